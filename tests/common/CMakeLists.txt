@@ -1,0 +1,3 @@
+primer_add_test(common_test
+  SOURCES error_test.cc rng_test.cc termination_test.cc derivative_check_test.cc
+  DEPS primer::common)

@@ -1,0 +1,5 @@
+add_library(primer_test_support derivative_check.cc)
+add_library(primer::test_support ALIAS primer_test_support)
+target_include_directories(primer_test_support PUBLIC "${PROJECT_SOURCE_DIR}/tests")
+target_link_libraries(primer_test_support PUBLIC primer::common GTest::gtest)
+primer_configure_target(primer_test_support)
