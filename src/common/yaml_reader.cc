@@ -1,0 +1,178 @@
+#include "common/yaml_reader.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+namespace primer {
+
+SourceLocation Where(const YAML::Node& node, std::string_view file_name) {
+  const YAML::Mark mark = node.Mark();
+  SourceLocation where{std::string(file_name), 0, 0};
+  if (mark.line >= 0) {
+    where.line = mark.line + 1;
+    where.column = mark.column + 1;
+  }
+  return where;
+}
+
+void FailAt(const YAML::Node& node, std::string_view file_name, std::string_view field,
+            std::string_view message) {
+  PRIMER_THROW(Where(node, file_name).ToString(), ": field '", field, "': ", message);
+}
+
+YAML::Node ParseYaml(std::string_view text, std::string_view file_name) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(std::string(text));
+  } catch (const YAML::Exception& e) {
+    SourceLocation where{std::string(file_name), 0, 0};
+    if (e.mark.line >= 0) {
+      where.line = e.mark.line + 1;
+      where.column = e.mark.column + 1;
+    }
+    PRIMER_THROW(where.ToString(), ": YAML syntax error: ", e.msg);
+  }
+  PRIMER_THROW_UNLESS(root.IsDefined() && !root.IsNull(), std::string(file_name),
+                      ": the file is empty");
+  return root;
+}
+
+std::string ReadTextFile(std::string_view path, std::string_view what) {
+  std::ifstream in{std::string(path), std::ios::binary};
+  PRIMER_THROW_UNLESS(in.good(), "cannot open ", what, " '", path, "': ", std::strerror(errno));
+  std::ostringstream text;
+  text << in.rdbuf();
+  PRIMER_THROW_UNLESS(!in.bad(), "cannot read ", what, " '", path, "'");
+  return text.str();
+}
+
+std::string ScalarText(const YAML::Node& node, std::string_view file_name,
+                       std::string_view field) {
+  if (!node.IsScalar()) {
+    FailAt(node, file_name, field,
+           node.IsMap() ? "expected a value, got a map"
+                        : (node.IsSequence() ? "expected a value, got a list"
+                                             : "expected a value, got nothing"));
+  }
+  return node.Scalar();
+}
+
+std::optional<double> ParseNumber(std::string_view text) {
+  const std::string copy(text);
+  if (copy.empty() || std::isspace(static_cast<unsigned char>(copy.front()))) return std::nullopt;
+  char* end = nullptr;
+  errno = 0;
+  const double value = std::strtod(copy.c_str(), &end);
+  if (end != copy.c_str() + copy.size() || errno == ERANGE || !std::isfinite(value)) {
+    return std::nullopt;
+  }
+  // strtod accepts hex floats and "infinity"/"nan" spellings; a file should not.
+  if (copy.find_first_of("xXnN") != std::string::npos) return std::nullopt;
+  return value;
+}
+
+double ScalarNumber(const YAML::Node& node, std::string_view file_name, std::string_view field) {
+  const std::string text = ScalarText(node, file_name, field);
+  const std::optional<double> value = ParseNumber(text);
+  if (!value) FailAt(node, file_name, field, "expected a finite number, got '" + text + "'");
+  return *value;
+}
+
+MapReader::MapReader(const YAML::Node& node, std::string file_name, std::string path)
+    : node_(node), file_name_(std::move(file_name)), path_(std::move(path)) {
+  if (!node_.IsMap()) {
+    FailAt(node_, file_name_, path_.empty() ? "<root>" : path_,
+           node_.IsSequence() ? "expected a map of keys, got a list"
+                              : "expected a map of keys, got '" +
+                                    (node_.IsScalar() ? node_.Scalar() : std::string()) + "'");
+  }
+  std::vector<std::string> seen;
+  for (const auto& entry : node_) {
+    if (!entry.first.IsScalar()) {
+      FailAt(entry.first, file_name_, path_.empty() ? "<root>" : path_,
+             "a key must be a plain name");
+    }
+    const std::string& key = entry.first.Scalar();
+    if (std::find(seen.begin(), seen.end(), key) != seen.end()) {
+      FailAt(entry.first, file_name_, Field(key), "duplicate key");
+    }
+    seen.push_back(key);
+  }
+}
+
+std::string MapReader::Field(std::string_view key) const {
+  return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+}
+
+std::optional<YAML::Node> MapReader::Optional(std::string_view key) {
+  asked_.emplace_back(key);
+  for (const auto& entry : node_) {
+    if (entry.first.IsScalar() && entry.first.Scalar() == key) return entry.second;
+  }
+  return std::nullopt;
+}
+
+YAML::Node MapReader::Required(std::string_view key) {
+  std::optional<YAML::Node> node = Optional(key);
+  if (!node) FailAt(node_, file_name_, Field(key), "missing (required)");
+  return *node;
+}
+
+double MapReader::Number(std::string_view key) {
+  return ScalarNumber(Required(key), file_name_, Field(key));
+}
+
+std::optional<double> MapReader::OptionalNumber(std::string_view key) {
+  std::optional<YAML::Node> node = Optional(key);
+  if (!node) return std::nullopt;
+  return ScalarNumber(*node, file_name_, Field(key));
+}
+
+std::string MapReader::String(std::string_view key) {
+  return ScalarText(Required(key), file_name_, Field(key));
+}
+
+std::optional<std::string> MapReader::OptionalString(std::string_view key) {
+  std::optional<YAML::Node> node = Optional(key);
+  if (!node) return std::nullopt;
+  return ScalarText(*node, file_name_, Field(key));
+}
+
+bool MapReader::Bool(std::string_view key, bool default_value) {
+  std::optional<YAML::Node> node = Optional(key);
+  if (!node) return default_value;
+  const std::string text = ScalarText(*node, file_name_, Field(key));
+  if (text == "true") return true;
+  if (text == "false") return false;
+  FailAt(*node, file_name_, Field(key), "expected true or false, got '" + text + "'");
+}
+
+int MapReader::Integer(std::string_view key, int default_value) {
+  std::optional<YAML::Node> node = Optional(key);
+  if (!node) return default_value;
+  const double value = ScalarNumber(*node, file_name_, Field(key));
+  if (value != std::floor(value) || std::abs(value) > 2e9) {
+    FailAt(*node, file_name_, Field(key), "expected an integer, got '" + node->Scalar() + "'");
+  }
+  return static_cast<int>(value);
+}
+
+void MapReader::Finish() const {
+  for (const auto& entry : node_) {
+    const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : std::string("?");
+    if (std::find(asked_.begin(), asked_.end(), key) != asked_.end()) continue;
+    std::string allowed;
+    std::vector<std::string> sorted = asked_;
+    std::sort(sorted.begin(), sorted.end());
+    sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+    for (const auto& k : sorted) allowed += (allowed.empty() ? "" : ", ") + k;
+    FailAt(entry.first, file_name_, Field(key), "unknown key (allowed here: " + allowed + ")");
+  }
+}
+
+}  // namespace primer

@@ -1,0 +1,868 @@
+#include "linkage/linkage.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "common/error.h"
+#include "common/units.h"
+
+namespace primer::linkage {
+namespace {
+
+constexpr double kTwoPi = 2.0 * kPi;
+// Newton stops once the loop residual is at round-off for the linkage's size.
+constexpr double kNewtonTargetRelative = 1e-15;
+// |sin(transmission angle)| below this is a dead point: M is singular.
+constexpr double kDeadPointSine = 1e-12;
+
+inline Vector2d Perp(const Vector2d& v) { return Vector2d(-v.y(), v.x()); }
+inline double Cross(const Vector2d& a, const Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+inline Matrix2d Rot(double t) {
+  const double c = std::cos(t), s = std::sin(t);
+  Matrix2d r;
+  r << c, -s, s, c;
+  return r;
+}
+// perp(R v) = P R v with P the rotation by +90 degrees.
+inline Matrix2d PerpOf(const Matrix2d& r) {
+  Matrix2d out;
+  out.row(0) = -r.row(1);
+  out.row(1) = r.row(0);
+  return out;
+}
+inline double Unwrap(double angle, double near) {
+  return near + std::remainder(angle - near, kTwoPi);
+}
+
+}  // namespace
+
+bool LinkageOptions::IsValid(std::string* why) const {
+  auto fail = [why](const std::string& message) {
+    if (why) *why = message;
+    return false;
+  };
+  if (!(residual_tolerance_m > 0.0 && std::isfinite(residual_tolerance_m))) {
+    return fail(::primer::internal::Concatenate("LinkageOptions: residual_tolerance_m = ",
+                                      residual_tolerance_m, ", must be > 0"));
+  }
+  if (max_newton_iterations < 1) {
+    return fail(::primer::internal::Concatenate("LinkageOptions: max_newton_iterations = ",
+                                      max_newton_iterations, ", must be >= 1"));
+  }
+  if (!(singularity_warning_deg > 0.0 && singularity_warning_deg < 90.0)) {
+    return fail(::primer::internal::Concatenate("LinkageOptions: singularity_warning_deg = ",
+                                      singularity_warning_deg, ", must be in (0, 90)"));
+  }
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Construction: topology, plan, assembly modes.
+
+Linkage::Linkage(Mechanism mechanism, const LinkageOptions& options)
+    : mechanism_(std::move(mechanism)), options_(options) {
+  std::string why;
+  PRIMER_THROW_UNLESS(options_.IsValid(&why), why);
+  nominal_parameters_ = mechanism_.ParameterValues();
+  for (const LinkDefinition& link : mechanism_.links) angle_names_.push_back(link.angle_name);
+  for (const RelativeAngle& r : mechanism_.relative_angles) angle_names_.push_back(r.name);
+
+  point_offset_.push_back(0);
+  for (const PointDefinition& p : mechanism_.ground) points_.push_back(&p);
+  for (const LinkDefinition& link : mechanism_.links) {
+    point_offset_.push_back(static_cast<int>(points_.size()));
+    for (const PointDefinition& p : link.points) points_.push_back(&p);
+  }
+  BuildPlan();
+
+  // Solve the reference configuration with the mechanism's own values, choosing branches.
+  reference_angles_.assign(num_links() + 1, 0.0);
+  for (int i = 0; i < num_links(); ++i) {
+    reference_angles_[i + 1] = mechanism_.links[i].initial_angle.value_or(0.0);
+  }
+  LinkageWorkspace ws(*this);
+  const Termination status = SolveImpl(*this, this, nominal_parameters_,
+                                       mechanism_.reference_crank_angle, 0.0, 0.0, false, &ws);
+  PRIMER_THROW_UNLESS(status == Termination::kConverged, mechanism_.file, ": mechanism '",
+                      mechanism_.name, "' does not assemble at its reference crank angle: ",
+                      ws.failure());
+  for (int b = 1; b <= num_links(); ++b) reference_angles_[b] = ws.th_[b];
+}
+
+int Linkage::GlobalPoint(const PointReference& ref) const {
+  return point_offset_[ref.body] + ref.point;
+}
+
+void Linkage::BuildPlan() {
+  const Mechanism& m = mechanism_;
+  const std::string where = m.file.empty() ? std::string("mechanism") : m.file;
+  const int n = num_links();
+  const int j = static_cast<int>(m.joints.size());
+  PRIMER_THROW_UNLESS(3 * n - 2 * j == 1, where, ": mechanism '", m.name, "' has ", n,
+                      " moving links and ", j, " revolute joints: 3*", n, " - 2*", j, " = ",
+                      3 * n - 2 * j, " degrees of freedom, expected 1 (the crank)");
+  PRIMER_THROW_UNLESS(m.input_link >= 0 && m.input_link < n, where, ": no input link");
+
+  std::vector<bool> known(n + 1, false), used(j, false);
+  known[0] = true;
+  const int crank_body = m.input_link + 1;
+  int crank_joint = -1;
+  for (int e = 0; e < j; ++e) {
+    const JointDefinition& jd = m.joints[e];
+    if ((jd.a.body == 0 && jd.b.body == crank_body) || (jd.b.body == 0 && jd.a.body == crank_body)) {
+      PRIMER_THROW_UNLESS(crank_joint < 0, where, ": the input link '", m.links[m.input_link].name,
+                          "' is pinned to the ground more than once; a crank has one pivot");
+      crank_joint = e;
+    }
+  }
+  PRIMER_THROW_UNLESS(crank_joint >= 0, where, ": the input link '", m.links[m.input_link].name,
+                      "' is not pinned to the ground");
+  {
+    const JointDefinition& jd = m.joints[crank_joint];
+    const PointReference g = jd.a.body == 0 ? jd.a : jd.b;
+    const PointReference c = jd.a.body == 0 ? jd.b : jd.a;
+    crank_ = CrankStep{crank_body, BodyPoint{0, GlobalPoint(g)}, GlobalPoint(c)};
+    used[crank_joint] = true;
+    known[crank_body] = true;
+    groups_.push_back(SolveGroup{SolveGroup::Kind::kCrank, "crank " + m.links[m.input_link].name,
+                                 {m.input_link}, {crank_joint}});
+  }
+
+  // The other end of joint e, seen from body `body` (or nullptr if e does not touch it).
+  auto other_end = [&](int e, int body, PointReference* mine, PointReference* other) {
+    const JointDefinition& jd = m.joints[e];
+    if (jd.a.body == body) {
+      *mine = jd.a;
+      *other = jd.b;
+      return true;
+    }
+    if (jd.b.body == body) {
+      *mine = jd.b;
+      *other = jd.a;
+      return true;
+    }
+    return false;
+  };
+
+  // Greedy dyad decomposition: any two unknown links pinned together, each also pinned to a
+  // known body, form an RRR dyad that closes in closed form.
+  bool progress = !options_.force_newton;
+  while (progress) {
+    progress = false;
+    for (int e = 0; e < j && !progress; ++e) {
+      if (used[e]) continue;
+      const JointDefinition& jab = m.joints[e];
+      if (known[jab.a.body] || known[jab.b.body]) continue;
+      for (int flip = 0; flip < 2 && !progress; ++flip) {
+        const PointReference pa = flip ? jab.b : jab.a;
+        const PointReference pb = flip ? jab.a : jab.b;
+        int ea = -1, eb = -1;
+        PointReference a_mine, a_other, b_mine, b_other;
+        for (int f = 0; f < j && ea < 0; ++f) {
+          if (used[f] || f == e) continue;
+          PointReference mine, other;
+          if (other_end(f, pa.body, &mine, &other) && known[other.body]) {
+            ea = f;
+            a_mine = mine;
+            a_other = other;
+          }
+        }
+        for (int f = 0; f < j && eb < 0; ++f) {
+          if (used[f] || f == e || f == ea) continue;
+          PointReference mine, other;
+          if (other_end(f, pb.body, &mine, &other) && known[other.body]) {
+            eb = f;
+            b_mine = mine;
+            b_other = other;
+          }
+        }
+        if (ea < 0 || eb < 0) continue;
+        DyadStep d;
+        d.group = static_cast<int>(groups_.size());
+        d.body_a = pa.body;
+        d.body_b = pb.body;
+        d.k1 = BodyPoint{a_other.body, GlobalPoint(a_other)};
+        d.k2 = BodyPoint{b_other.body, GlobalPoint(b_other)};
+        d.a1 = GlobalPoint(a_mine);
+        d.a_j = GlobalPoint(pa);
+        d.b_j = GlobalPoint(pb);
+        d.b2 = GlobalPoint(b_mine);
+        groups_.push_back(SolveGroup{
+            SolveGroup::Kind::kDyad,
+            "dyad " + m.BodyName(pa.body) + "-" + m.BodyName(pb.body) + " (joint " +
+                m.PointName(pa) + " = " + m.PointName(pb) + ")",
+            {pa.body - 1, pb.body - 1},
+            {ea, e, eb}});
+        used[e] = used[ea] = used[eb] = true;
+        known[pa.body] = known[pb.body] = true;
+        step_order_.push_back(static_cast<int>(dyads_.size()));
+        dyads_.push_back(d);
+        progress = true;
+      }
+    }
+  }
+
+  // Whatever remains is one Newton group on the full loop equations.
+  NewtonStep step;
+  step.unknown_of_body.assign(n + 1, -1);
+  SolveGroup group{SolveGroup::Kind::kNewton, "", {}, {}};
+  for (int b = 1; b <= n; ++b) {
+    if (known[b]) continue;
+    step.unknown_of_body[b] = static_cast<int>(step.bodies.size());
+    step.bodies.push_back(b);
+    group.links.push_back(b - 1);
+  }
+  if (!step.bodies.empty()) {
+    for (int e = 0; e < j; ++e) {
+      if (used[e]) continue;
+      const JointDefinition& jd = m.joints[e];
+      PRIMER_THROW_UNLESS(!(known[jd.a.body] && known[jd.b.body]), where, ":",
+                          jd.where.line > 0 ? std::to_string(jd.where.line) + ":" : "",
+                          " joint [", m.PointName(jd.a), ", ", m.PointName(jd.b),
+                          "] joins two bodies already fixed by the other joints: the mechanism "
+                          "is over-constrained there and under-constrained elsewhere");
+      step.joints.push_back(NewtonJoint{BodyPoint{jd.a.body, GlobalPoint(jd.a)},
+                                        BodyPoint{jd.b.body, GlobalPoint(jd.b)}});
+      group.joints.push_back(e);
+      used[e] = true;
+    }
+    std::string names;
+    for (int b : step.bodies) {
+      names += (names.empty() ? "" : ", ") + m.BodyName(b);
+      PRIMER_THROW_UNLESS(m.links[b - 1].initial_angle.has_value(), where, ": link '",
+                          m.BodyName(b),
+                          "' is in a loop that does not decompose into dyads and is solved by "
+                          "Newton: give its initial_deg (its angle at the reference crank angle)");
+    }
+    PRIMER_THROW_UNLESS(2 * step.joints.size() == 3 * step.bodies.size(), where,
+                        ": links {", names, "} have ", step.bodies.size(), " unknown poses but ",
+                        step.joints.size(), " joints: not one degree of freedom overall");
+    group.name = "newton group {" + names + "}";
+    step.group = static_cast<int>(groups_.size());
+    step.reference_q = VectorX::Zero(3 * static_cast<int>(step.bodies.size()));
+    groups_.push_back(group);
+    step_order_.push_back(-static_cast<int>(newton_.size()) - 1);
+    newton_.push_back(std::move(step));
+  }
+}
+
+int Linkage::AngleIndex(std::string_view name) const {
+  for (int i = 0; i < num_angles(); ++i) {
+    if (angle_names_[i] == name) return i;
+  }
+  for (int i = 0; i < num_links(); ++i) {
+    if (mechanism_.links[i].name == name) return i;
+  }
+  std::string known;
+  for (const std::string& a : angle_names_) known += (known.empty() ? "" : ", ") + a;
+  PRIMER_THROW("mechanism '", mechanism_.name, "' has no angle '", name, "' (it has: ", known,
+               ")");
+}
+
+int Linkage::ParameterIndex(std::string_view name) const {
+  const int index = mechanism_.ParameterIndex(name);
+  if (index >= 0) return index;
+  std::string known;
+  for (const Parameter& p : mechanism_.parameters) known += (known.empty() ? "" : ", ") + p.name;
+  PRIMER_THROW("mechanism '", mechanism_.name, "' has no parameter '", name, "' (it has: ",
+               known, ")");
+}
+
+// ---------------------------------------------------------------------------------------------
+// Workspace.
+
+LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
+    : linkage_(&linkage), np_(linkage.num_parameters()) {
+  const int nb = linkage.num_links() + 1;
+  const int npoints = static_cast<int>(linkage.points_.size());
+  evaluated_at_ = VectorX::Zero(np_);
+  local_.assign(npoints, Vector2d::Zero());
+  for (const PointDefinition* p : linkage.points_) {
+    gradient_offset_x_.push_back(static_cast<int>(gradient_x_.size()));
+    gradient_x_.resize(gradient_x_.size() + p->x.dependencies().size(), 0.0);
+    gradient_offset_y_.push_back(static_cast<int>(gradient_y_.size()));
+    gradient_y_.resize(gradient_y_.size() + p->y.dependencies().size(), 0.0);
+  }
+  o_.assign(nb, Vector2d::Zero());
+  od_.assign(nb, Vector2d::Zero());
+  odd_.assign(nb, Vector2d::Zero());
+  th_.assign(nb, 0.0);
+  if (!linkage.reference_angles_.empty()) th_ = linkage.reference_angles_;
+  thd_.assign(nb, 0.0);
+  thdd_.assign(nb, 0.0);
+  d_th_ = RowMajorMatrixX::Zero(nb, np_);
+  d_thd_ = RowMajorMatrixX::Zero(nb, np_);
+  d_o_ = RowMajorMatrixX::Zero(2 * nb, np_);
+  d_od_ = RowMajorMatrixX::Zero(2 * nb, np_);
+  scratch_ = RowMajorMatrixX::Zero(12, np_);
+  for (const Linkage::NewtonStep& step : linkage.newton_) {
+    const int nq = static_cast<int>(step.reference_q.size());
+    const int ne = 2 * static_cast<int>(step.joints.size());
+    q_.push_back(step.reference_q);
+    jacobian_.push_back(MatrixX::Zero(ne, nq));
+    lu_.emplace_back(nq);
+    residual_.push_back(VectorX::Zero(ne));
+    qd_.push_back(VectorX::Zero(nq));
+    qdd_.push_back(VectorX::Zero(nq));
+    rhs_p_.push_back(MatrixX::Zero(ne, np_));
+    dq_.push_back(MatrixX::Zero(nq, np_));
+    dqd_.push_back(MatrixX::Zero(nq, np_));
+  }
+  const int na = linkage.num_angles();
+  out_angle_ = VectorX::Zero(na);
+  out_rate_ = VectorX::Zero(na);
+  out_acceleration_ = VectorX::Zero(na);
+  out_d_angle_ = RowMajorMatrixX::Zero(na, np_);
+  out_d_rate_ = RowMajorMatrixX::Zero(na, np_);
+  transmission_deg_.assign(linkage.dyads_.size(), -1.0);
+  failure_.reserve(256);
+}
+
+Linkage::BodyPoint LinkageWorkspace::Find(std::string_view body, std::string_view point) const {
+  const Mechanism& m = linkage_->mechanism();
+  int b = -1;
+  const std::vector<PointDefinition>* points = nullptr;
+  if (body == "ground") {
+    b = 0;
+    points = &m.ground;
+  } else {
+    for (int i = 0; i < linkage_->num_links(); ++i) {
+      if (m.links[i].name == body) {
+        b = i + 1;
+        points = &m.links[i].points;
+      }
+    }
+  }
+  PRIMER_THROW_UNLESS(b >= 0, "mechanism '", m.name, "' has no link '", body, "'");
+  for (std::size_t i = 0; i < points->size(); ++i) {
+    if ((*points)[i].name == point) {
+      return Linkage::BodyPoint{b, linkage_->point_offset_[b] + static_cast<int>(i)};
+    }
+  }
+  PRIMER_THROW("mechanism '", m.name, "': '", body, "' has no point '", point, "'");
+}
+
+Vector2d LinkageWorkspace::PointPosition(std::string_view body, std::string_view point) const {
+  const Linkage::BodyPoint bp = Find(body, point);
+  return o_[bp.body] + Rot(th_[bp.body]) * local_[bp.point];
+}
+
+Vector2d LinkageWorkspace::PointVelocity(std::string_view body, std::string_view point) const {
+  const Linkage::BodyPoint bp = Find(body, point);
+  return od_[bp.body] + thd_[bp.body] * Perp(Rot(th_[bp.body]) * local_[bp.point]);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The solver.
+
+namespace {
+
+// Everything the solver does to one workspace, as small inline kernels.
+struct Kernels {
+  const Linkage& linkage;
+  LinkageWorkspace& ws;
+};
+
+}  // namespace
+
+Termination Solve(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
+                  double crank_angle, double crank_rate, double crank_acceleration,
+                  bool with_derivatives, LinkageWorkspace* workspace) {
+  return Linkage::SolveImpl(linkage, nullptr, p, crank_angle, crank_rate, crank_acceleration,
+                            with_derivatives, workspace);
+}
+
+Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
+                               const Eigen::Ref<const VectorX>& p, double crank_angle,
+                               double crank_rate, double crank_acceleration,
+                               bool with_derivatives, LinkageWorkspace* wsp) {
+  PRIMER_DEMAND(wsp != nullptr);
+  LinkageWorkspace& ws = *wsp;
+  PRIMER_THROW_UNLESS(p.size() == L.num_parameters(), "linkage Solve: p has size ", p.size(),
+                      ", mechanism '", L.mechanism_.name, "' has ", L.num_parameters(),
+                      " parameters");
+  const int np = ws.np_;
+  ws.failed_group_ = -1;
+  ws.failure_.clear();
+
+  // Local points depend on the parameters only: evaluate once per parameter vector.
+  if (!ws.evaluated_ || !(ws.evaluated_at_.array() == p.array()).all()) {
+    for (std::size_t i = 0; i < L.points_.size(); ++i) {
+      const PointDefinition& def = *L.points_[i];
+      ws.local_[i].x() = def.x.Evaluate(p, ws.gradient_x_.data() + ws.gradient_offset_x_[i]);
+      ws.local_[i].y() = def.y.Evaluate(p, ws.gradient_y_.data() + ws.gradient_offset_y_[i]);
+    }
+    ws.evaluated_at_ = p;
+    ws.evaluated_ = true;
+  }
+
+  // rows (x, y) += M * d(local point)/dp, using the point's sparse gradient.
+  auto add_local = [&](int point, const Matrix2d& M, auto&& x_row, auto&& y_row) {
+    const PointDefinition& def = *L.points_[point];
+    const std::vector<int>& dx = def.x.dependencies();
+    const double* gx = ws.gradient_x_.data() + ws.gradient_offset_x_[point];
+    for (std::size_t k = 0; k < dx.size(); ++k) {
+      x_row(dx[k]) += M(0, 0) * gx[k];
+      y_row(dx[k]) += M(1, 0) * gx[k];
+    }
+    const std::vector<int>& dy = def.y.dependencies();
+    const double* gy = ws.gradient_y_.data() + ws.gradient_offset_y_[point];
+    for (std::size_t k = 0; k < dy.size(); ++k) {
+      x_row(dy[k]) += M(0, 1) * gy[k];
+      y_row(dy[k]) += M(1, 1) * gy[k];
+    }
+  };
+
+  struct PointKin {
+    Vector2d p, v, a, rk;
+    Matrix2d r;
+  };
+  auto kin = [&](const BodyPoint& bp) {
+    PointKin k;
+    const int b = bp.body;
+    k.r = Rot(ws.th_[b]);
+    k.rk = k.r * ws.local_[bp.point];
+    const Vector2d prk = Perp(k.rk);
+    k.p = ws.o_[b] + k.rk;
+    k.v = ws.od_[b] + ws.thd_[b] * prk;
+    k.a = ws.odd_[b] + ws.thdd_[b] * prk - ws.thd_[b] * ws.thd_[b] * k.rk;
+    return k;
+  };
+  // Parameter derivatives of a point's position into scratch rows (row, row+1) and of its
+  // velocity into (row+2, row+3).
+  auto point_tangent = [&](const BodyPoint& bp, const PointKin& k, int row) {
+    const int b = bp.body;
+    const Vector2d prk = Perp(k.rk);
+    const double w = ws.thd_[b];
+    auto px = ws.scratch_.row(row);
+    auto py = ws.scratch_.row(row + 1);
+    auto vx = ws.scratch_.row(row + 2);
+    auto vy = ws.scratch_.row(row + 3);
+    px.noalias() = ws.d_o_.row(2 * b) + prk.x() * ws.d_th_.row(b);
+    py.noalias() = ws.d_o_.row(2 * b + 1) + prk.y() * ws.d_th_.row(b);
+    add_local(bp.point, k.r, px, py);
+    vx.noalias() = ws.d_od_.row(2 * b) + prk.x() * ws.d_thd_.row(b) - (w * k.rk.x()) * ws.d_th_.row(b);
+    vy.noalias() = ws.d_od_.row(2 * b + 1) + prk.y() * ws.d_thd_.row(b) - (w * k.rk.y()) * ws.d_th_.row(b);
+    add_local(bp.point, w * PerpOf(k.r), vx, vy);
+  };
+
+  // --- Crank.
+  {
+    const CrankStep& c = L.crank_;
+    const int b = c.body;
+    const Vector2d g = ws.local_[c.ground_point.point];
+    const Matrix2d r = Rot(crank_angle);
+    const Vector2d ra = r * ws.local_[c.crank_point];
+    ws.th_[b] = crank_angle;
+    ws.thd_[b] = crank_rate;
+    ws.thdd_[b] = crank_acceleration;
+    ws.o_[b] = g - ra;
+    ws.od_[b] = -crank_rate * Perp(ra);
+    ws.odd_[b] = -crank_acceleration * Perp(ra) + crank_rate * crank_rate * ra;
+    if (with_derivatives) {
+      ws.d_th_.row(b).setZero();
+      ws.d_thd_.row(b).setZero();
+      auto ox = ws.d_o_.row(2 * b);
+      auto oy = ws.d_o_.row(2 * b + 1);
+      auto vx = ws.d_od_.row(2 * b);
+      auto vy = ws.d_od_.row(2 * b + 1);
+      ox.setZero();
+      oy.setZero();
+      vx.setZero();
+      vy.setZero();
+      add_local(c.ground_point.point, Matrix2d::Identity(), ox, oy);
+      add_local(c.crank_point, -r, ox, oy);
+      add_local(c.crank_point, -crank_rate * PerpOf(r), vx, vy);
+    }
+  }
+
+  double scale = 0.0;  // a length scale for round-off targets
+  for (const Vector2d& v : ws.local_) scale = std::max(scale, v.lpNorm<Eigen::Infinity>());
+  scale = std::max(scale, 1e-3);
+
+  auto crank_deg = [&] { return RadiansToDegrees(crank_angle); };
+
+  for (int step_id : L.step_order_) {
+    if (step_id >= 0) {
+      // --- RRR dyad.
+      const DyadStep& d = L.dyads_[step_id];
+      const int A = d.body_a, B = d.body_b;
+      const PointKin k1 = kin(d.k1), k2 = kin(d.k2);
+      const Vector2d ua = ws.local_[d.a_j] - ws.local_[d.a1];
+      const Vector2d ub = ws.local_[d.b_j] - ws.local_[d.b2];
+      const Vector2d dk = k2.p - k1.p;
+      const double dist = dk.norm(), r1 = ua.norm(), r2 = ub.norm();
+      if (!(dist > 0.0) || dist > r1 + r2 || dist < std::abs(r1 - r2) || !(r1 > 0.0) ||
+          !(r2 > 0.0)) {
+        ws.failed_group_ = d.group;
+        ws.failure_ = ::primer::internal::Concatenate(
+            L.groups_[d.group].name, " cannot close at crank angle ", crank_deg(),
+            " deg: its known joints are ", MetresToMillimetres(dist),
+            " mm apart but its links reach only [", MetresToMillimetres(std::abs(r1 - r2)), ", ",
+            MetresToMillimetres(r1 + r2), "] mm");
+        return Termination::kInfeasible;
+      }
+      const double a = (r1 * r1 - r2 * r2 + dist * dist) / (2.0 * dist);
+      const double h = std::sqrt(std::max(0.0, r1 * r1 - a * a));
+      auto angles_for = [&](double sigma, double* tha, double* thb) {
+        const Vector2d j = k1.p + (a / dist) * dk + (sigma * h / dist) * Perp(dk);
+        const Vector2d wa = j - k1.p, wb = j - k2.p;
+        *tha = Unwrap(std::atan2(wa.y(), wa.x()) - std::atan2(ua.y(), ua.x()), ws.th_[A]);
+        *thb = Unwrap(std::atan2(wb.y(), wb.x()) - std::atan2(ub.y(), ub.x()), ws.th_[B]);
+      };
+      double sigma = d.sigma;
+      if (reference != nullptr) {
+        // Pick the branch nearest the given initial angles (counter-clockwise if none).
+        const auto& la = L.mechanism_.links[A - 1];
+        const auto& lb = L.mechanism_.links[B - 1];
+        double cost[2] = {0.0, 0.0};
+        for (int s = 0; s < 2; ++s) {
+          double ta, tb;
+          angles_for(s == 0 ? 1.0 : -1.0, &ta, &tb);
+          if (la.initial_angle) cost[s] += std::pow(std::remainder(ta - *la.initial_angle, kTwoPi), 2);
+          if (lb.initial_angle) cost[s] += std::pow(std::remainder(tb - *lb.initial_angle, kTwoPi), 2);
+        }
+        sigma = cost[1] < cost[0] ? -1.0 : 1.0;
+        reference->dyads_[step_id].sigma = sigma;
+      }
+      double tha, thb;
+      angles_for(sigma, &tha, &thb);
+      // Newton polish on g = K1 + R(θA) uA - K2 - R(θB) uB.
+      Vector2d wa, wb, g;
+      Matrix2d minv;
+      double det = 0.0;
+      for (int it = 0; it < 4; ++it) {
+        wa = Rot(tha) * ua;
+        wb = Rot(thb) * ub;
+        g = k1.p + wa - k2.p - wb;
+        Matrix2d m;
+        m.col(0) = Perp(wa);
+        m.col(1) = -Perp(wb);
+        det = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
+        minv << m(1, 1), -m(0, 1), -m(1, 0), m(0, 0);
+        minv /= det;
+        if (g.norm() <= kNewtonTargetRelative * scale || !(std::abs(det) > 0.0)) break;
+        const Vector2d step = -(minv * g);
+        tha += step.x();
+        thb += step.y();
+      }
+      const double sine = std::abs(Cross(wa, wb)) / (r1 * r2);
+      ws.transmission_deg_[step_id] = RadiansToDegrees(std::asin(std::min(1.0, sine)));
+      if (!(sine > kDeadPointSine) || !std::isfinite(tha) || !std::isfinite(thb)) {
+        ws.failed_group_ = d.group;
+        ws.failure_ = ::primer::internal::Concatenate(L.groups_[d.group].name, " is at a dead point at crank angle ",
+                                            crank_deg(), " deg (transmission angle 0): rates are unbounded");
+        return Termination::kNumericalFailure;
+      }
+      ws.th_[A] = tha;
+      ws.th_[B] = thb;
+      // Rates and accelerations: M [θ̇A; θ̇B] = K̇2 - K̇1, and the same M for accelerations.
+      const Vector2d rates = minv * (k2.v - k1.v);
+      const double wA = rates.x(), wB = rates.y();
+      const Vector2d accels = minv * (k2.a - k1.a + wA * wA * wa - wB * wB * wb);
+      ws.thd_[A] = wA;
+      ws.thd_[B] = wB;
+      ws.thdd_[A] = accels.x();
+      ws.thdd_[B] = accels.y();
+      const Matrix2d ra = Rot(tha), rb = Rot(thb);
+      const Vector2d ra1 = ra * ws.local_[d.a1], rb2 = rb * ws.local_[d.b2];
+      ws.o_[A] = k1.p - ra1;
+      ws.od_[A] = k1.v - wA * Perp(ra1);
+      ws.odd_[A] = k1.a - accels.x() * Perp(ra1) + wA * wA * ra1;
+      ws.o_[B] = k2.p - rb2;
+      ws.od_[B] = k2.v - wB * Perp(rb2);
+      ws.odd_[B] = k2.a - accels.y() * Perp(rb2) + wB * wB * rb2;
+
+      if (with_derivatives) {
+        auto& S = ws.scratch_;
+        point_tangent(d.k1, k1, 0);  // rows 0-1 δK1, 2-3 δK̇1
+        point_tangent(d.k2, k2, 4);  // rows 4-5 δK2, 6-7 δK̇2
+        // M [δθA; δθB] = -(δK1 - δK2 + R_A δuA - R_B δuB)
+        auto rpx = S.row(8);
+        auto rpy = S.row(9);
+        rpx.noalias() = S.row(4) - S.row(0);
+        rpy.noalias() = S.row(5) - S.row(1);
+        add_local(d.a_j, -ra, rpx, rpy);
+        add_local(d.a1, ra, rpx, rpy);
+        add_local(d.b_j, rb, rpx, rpy);
+        add_local(d.b2, -rb, rpx, rpy);
+        auto dtha = ws.d_th_.row(A);
+        auto dthb = ws.d_th_.row(B);
+        dtha.noalias() = minv(0, 0) * rpx + minv(0, 1) * rpy;
+        dthb.noalias() = minv(1, 0) * rpx + minv(1, 1) * rpy;
+        // M [δθ̇A; δθ̇B] = -(δK̇1 - δK̇2) + θ̇A wA δθA - θ̇B wB δθB
+        //                  - θ̇A perp(R_A δuA) + θ̇B perp(R_B δuB)
+        auto rvx = S.row(10);
+        auto rvy = S.row(11);
+        rvx.noalias() = S.row(6) - S.row(2) + (wA * wa.x()) * dtha - (wB * wb.x()) * dthb;
+        rvy.noalias() = S.row(7) - S.row(3) + (wA * wa.y()) * dtha - (wB * wb.y()) * dthb;
+        const Matrix2d pra = PerpOf(ra), prb = PerpOf(rb);
+        add_local(d.a_j, -wA * pra, rvx, rvy);
+        add_local(d.a1, wA * pra, rvx, rvy);
+        add_local(d.b_j, wB * prb, rvx, rvy);
+        add_local(d.b2, -wB * prb, rvx, rvy);
+        auto dwa = ws.d_thd_.row(A);
+        auto dwb = ws.d_thd_.row(B);
+        dwa.noalias() = minv(0, 0) * rvx + minv(0, 1) * rvy;
+        dwb.noalias() = minv(1, 0) * rvx + minv(1, 1) * rvy;
+        // Origins: o = K - R k, ȯ = K̇ - θ̇ perp(R k).
+        auto origin = [&](int body, int k_row, const Vector2d& rk, const Matrix2d& r, int point,
+                          double w, const auto& dth, const auto& dw) {
+          const Vector2d prk = Perp(rk);
+          auto ox = ws.d_o_.row(2 * body);
+          auto oy = ws.d_o_.row(2 * body + 1);
+          ox.noalias() = S.row(k_row) - prk.x() * dth;
+          oy.noalias() = S.row(k_row + 1) - prk.y() * dth;
+          add_local(point, -r, ox, oy);
+          auto vx = ws.d_od_.row(2 * body);
+          auto vy = ws.d_od_.row(2 * body + 1);
+          vx.noalias() = S.row(k_row + 2) - prk.x() * dw + (w * rk.x()) * dth;
+          vy.noalias() = S.row(k_row + 3) - prk.y() * dw + (w * rk.y()) * dth;
+          add_local(point, -w * PerpOf(r), vx, vy);
+        };
+        origin(A, 0, ra1, ra, d.a1, wA, dtha, dwa);
+        origin(B, 4, rb2, rb, d.b2, wB, dthb, dwb);
+      }
+    } else {
+      // --- Newton group on the full loop equations, q = (x, y, θ) per unknown body.
+      const int n = -step_id - 1;
+      const NewtonStep& step = L.newton_[n];
+      VectorX& q = ws.q_[n];
+      MatrixX& jac = ws.jacobian_[n];
+      VectorX& res = ws.residual_[n];
+      auto& lu = ws.lu_[n];
+      const int nb = static_cast<int>(step.bodies.size());
+      auto set_poses = [&] {
+        for (int i = 0; i < nb; ++i) {
+          const int b = step.bodies[i];
+          ws.o_[b] = q.segment<2>(3 * i);
+          ws.th_[b] = q[3 * i + 2];
+        }
+      };
+      if (reference != nullptr) {
+        // Initial guess: the given angles, positions placed joint by joint from known bodies.
+        std::vector<bool> placed(L.num_links() + 1, true);
+        for (int b : step.bodies) {
+          placed[b] = false;
+          ws.th_[b] = *L.mechanism_.links[b - 1].initial_angle;
+        }
+        for (int pass = 0; pass < nb; ++pass) {
+          for (const NewtonJoint& jt : step.joints) {
+            for (int side = 0; side < 2; ++side) {
+              const BodyPoint& from = side ? jt.b : jt.a;
+              const BodyPoint& to = side ? jt.a : jt.b;
+              if (placed[from.body] && !placed[to.body]) {
+                const Vector2d p_from = ws.o_[from.body] + Rot(ws.th_[from.body]) * ws.local_[from.point];
+                ws.o_[to.body] = p_from - Rot(ws.th_[to.body]) * ws.local_[to.point];
+                placed[to.body] = true;
+              }
+            }
+          }
+        }
+        for (int i = 0; i < nb; ++i) {
+          const int b = step.bodies[i];
+          q.segment<2>(3 * i) = ws.o_[b];
+          q[3 * i + 2] = ws.th_[b];
+        }
+      }
+      bool converged = false;
+      double res_norm = std::numeric_limits<double>::infinity();
+      for (int it = 0; it <= L.options_.max_newton_iterations; ++it) {
+        set_poses();
+        jac.setZero();
+        for (std::size_t e = 0; e < step.joints.size(); ++e) {
+          const NewtonJoint& jt = step.joints[e];
+          const PointKin ka = kin(jt.a), kb = kin(jt.b);
+          res.segment<2>(2 * e) = ka.p - kb.p;
+          const int ia = step.unknown_of_body[jt.a.body];
+          const int ib = step.unknown_of_body[jt.b.body];
+          if (ia >= 0) {
+            jac.block<2, 2>(2 * e, 3 * ia) += Matrix2d::Identity();
+            jac.block<2, 1>(2 * e, 3 * ia + 2) += Perp(ka.rk);
+          }
+          if (ib >= 0) {
+            jac.block<2, 2>(2 * e, 3 * ib) -= Matrix2d::Identity();
+            jac.block<2, 1>(2 * e, 3 * ib + 2) -= Perp(kb.rk);
+          }
+        }
+        res_norm = res.lpNorm<Eigen::Infinity>();
+        if (!std::isfinite(res_norm)) break;
+        if (res_norm <= kNewtonTargetRelative * scale) {
+          converged = true;
+          break;
+        }
+        if (it == L.options_.max_newton_iterations) break;
+        lu.compute(jac);
+        q.noalias() -= lu.solve(res);
+      }
+      if (!converged && res_norm <= L.options_.residual_tolerance_m) converged = true;
+      if (!converged) {
+        ws.failed_group_ = step.group;
+        ws.failure_ = ::primer::internal::Concatenate(L.groups_[step.group].name,
+                                            " did not close at crank angle ", crank_deg(),
+                                            " deg: loop residual ", res_norm, " m after ",
+                                            L.options_.max_newton_iterations,
+                                            " Newton iterations");
+        return Termination::kInfeasible;
+      }
+      lu.compute(jac);
+      if (!(std::abs(lu.determinant()) > 0.0)) {
+        ws.failed_group_ = step.group;
+        ws.failure_ = ::primer::internal::Concatenate(L.groups_[step.group].name,
+                                            " is singular at crank angle ", crank_deg(), " deg");
+        return Termination::kNumericalFailure;
+      }
+      if (reference != nullptr) reference->newton_[n].reference_q = q;
+      // Velocities: Φ_q q̇ = -(known bodies' point velocities); accelerations likewise with the
+      // centripetal terms of the unknown bodies.
+      VectorX& qd = ws.qd_[n];
+      VectorX& qdd = ws.qdd_[n];
+      for (std::size_t e = 0; e < step.joints.size(); ++e) {
+        const NewtonJoint& jt = step.joints[e];
+        Vector2d c = Vector2d::Zero();
+        const int ia = step.unknown_of_body[jt.a.body];
+        const int ib = step.unknown_of_body[jt.b.body];
+        if (ia < 0) c += kin(jt.a).v;
+        if (ib < 0) c -= kin(jt.b).v;
+        res.segment<2>(2 * e) = -c;
+      }
+      qd = lu.solve(res);
+      for (int i = 0; i < nb; ++i) {
+        ws.od_[step.bodies[i]] = qd.segment<2>(3 * i);
+        ws.thd_[step.bodies[i]] = qd[3 * i + 2];
+      }
+      for (std::size_t e = 0; e < step.joints.size(); ++e) {
+        const NewtonJoint& jt = step.joints[e];
+        const int ia = step.unknown_of_body[jt.a.body];
+        const int ib = step.unknown_of_body[jt.b.body];
+        const PointKin ka = kin(jt.a), kb = kin(jt.b);
+        Vector2d c = Vector2d::Zero();
+        c += ia < 0 ? ka.a : Vector2d(-ws.thd_[jt.a.body] * ws.thd_[jt.a.body] * ka.rk);
+        c -= ib < 0 ? kb.a : Vector2d(-ws.thd_[jt.b.body] * ws.thd_[jt.b.body] * kb.rk);
+        res.segment<2>(2 * e) = -c;
+      }
+      qdd = lu.solve(res);
+      for (int i = 0; i < nb; ++i) {
+        ws.odd_[step.bodies[i]] = qdd.segment<2>(3 * i);
+        ws.thdd_[step.bodies[i]] = qdd[3 * i + 2];
+      }
+      if (with_derivatives) {
+        MatrixX& rhs = ws.rhs_p_[n];
+        // Positions: Φ_q δq = -(δP_a - δP_b) over the parts not in δq.
+        auto side_terms = [&](const BodyPoint& bp, double sign, int e, bool velocity) {
+          const PointKin k = kin(bp);
+          const int i = step.unknown_of_body[bp.body];
+          auto& S = ws.scratch_;
+          if (i < 0) {
+            point_tangent(bp, k, 0);
+            const int r = velocity ? 2 : 0;
+            rhs.row(2 * e) += sign * S.row(r);
+            rhs.row(2 * e + 1) += sign * S.row(r + 1);
+          } else if (!velocity) {
+            S.row(0).setZero();
+            S.row(1).setZero();
+            add_local(bp.point, sign * k.r, S.row(0), S.row(1));
+            rhs.row(2 * e) += S.row(0);
+            rhs.row(2 * e + 1) += S.row(1);
+          } else {
+            // θ̇ (-R s δθ + perp(R δs))
+            const double w = ws.thd_[bp.body];
+            S.row(0) = (-sign * w * k.rk.x()) * ws.d_th_.row(bp.body);
+            S.row(1) = (-sign * w * k.rk.y()) * ws.d_th_.row(bp.body);
+            add_local(bp.point, sign * w * PerpOf(k.r), S.row(0), S.row(1));
+            rhs.row(2 * e) += S.row(0);
+            rhs.row(2 * e + 1) += S.row(1);
+          }
+        };
+        for (int pass = 0; pass < 2; ++pass) {
+          const bool velocity = pass == 1;
+          rhs.setZero();
+          for (std::size_t e = 0; e < step.joints.size(); ++e) {
+            side_terms(step.joints[e].a, 1.0, static_cast<int>(e), velocity);
+            side_terms(step.joints[e].b, -1.0, static_cast<int>(e), velocity);
+          }
+          MatrixX& out = velocity ? ws.dqd_[n] : ws.dq_[n];
+          out.noalias() = -lu.solve(rhs);
+          for (int i = 0; i < nb; ++i) {
+            const int b = step.bodies[i];
+            if (velocity) {
+              ws.d_od_.row(2 * b) = out.row(3 * i);
+              ws.d_od_.row(2 * b + 1) = out.row(3 * i + 1);
+              ws.d_thd_.row(b) = out.row(3 * i + 2);
+            } else {
+              ws.d_o_.row(2 * b) = out.row(3 * i);
+              ws.d_o_.row(2 * b + 1) = out.row(3 * i + 1);
+              ws.d_th_.row(b) = out.row(3 * i + 2);
+            }
+          }
+        }
+      }
+    }
+  }
+
+  // Every solution is checked by the loop-closure residual of every joint.
+  double residual = 0.0;
+  for (const JointDefinition& jd : L.mechanism_.joints) {
+    const BodyPoint a{jd.a.body, L.GlobalPoint(jd.a)}, b{jd.b.body, L.GlobalPoint(jd.b)};
+    residual = std::max(residual, (kin(a).p - kin(b).p).norm());
+  }
+  ws.residual_m_ = residual;
+  if (!(residual <= L.options_.residual_tolerance_m)) {
+    ws.failed_group_ = -1;
+    ws.failure_ = ::primer::internal::Concatenate("loop-closure residual ", residual,
+                                        " m exceeds the tolerance ",
+                                        L.options_.residual_tolerance_m, " m at crank angle ",
+                                        crank_deg(), " deg");
+    return Termination::kNumericalFailure;
+  }
+
+  // Outputs: link angles, then relative angles.
+  const int nl = L.num_links();
+  for (int i = 0; i < nl; ++i) {
+    ws.out_angle_[i] = ws.th_[i + 1];
+    ws.out_rate_[i] = ws.thd_[i + 1];
+    ws.out_acceleration_[i] = ws.thdd_[i + 1];
+    if (with_derivatives) {
+      ws.out_d_angle_.row(i) = ws.d_th_.row(i + 1);
+      ws.out_d_rate_.row(i) = ws.d_thd_.row(i + 1);
+    }
+  }
+  for (std::size_t r = 0; r < L.mechanism_.relative_angles.size(); ++r) {
+    const RelativeAngle& rel = L.mechanism_.relative_angles[r];
+    const int i = nl + static_cast<int>(r);
+    ws.out_angle_[i] = ws.out_angle_[rel.plus_link] - ws.out_angle_[rel.minus_link];
+    ws.out_rate_[i] = ws.out_rate_[rel.plus_link] - ws.out_rate_[rel.minus_link];
+    ws.out_acceleration_[i] =
+        ws.out_acceleration_[rel.plus_link] - ws.out_acceleration_[rel.minus_link];
+    if (with_derivatives) {
+      ws.out_d_angle_.row(i) = ws.out_d_angle_.row(rel.plus_link) - ws.out_d_angle_.row(rel.minus_link);
+      ws.out_d_rate_.row(i) = ws.out_d_rate_.row(rel.plus_link) - ws.out_d_rate_.row(rel.minus_link);
+    }
+  }
+  (void)np;
+  return Termination::kConverged;
+}
+
+void LinkageWorkspace::PointPositionDerivative(std::string_view body, std::string_view point,
+                                               Matrix2X* derivative) const {
+  PRIMER_DEMAND(derivative != nullptr);
+  const Linkage::BodyPoint bp = Find(body, point);
+  const int b = bp.body;
+  const Matrix2d r = Rot(th_[b]);
+  const Vector2d prk = Perp(r * local_[bp.point]);
+  derivative->resize(2, np_);
+  derivative->row(0) = d_o_.row(2 * b) + prk.x() * d_th_.row(b);
+  derivative->row(1) = d_o_.row(2 * b + 1) + prk.y() * d_th_.row(b);
+  const PointDefinition& def = *linkage_->points_[bp.point];
+  const double* gx = gradient_x_.data() + gradient_offset_x_[bp.point];
+  for (std::size_t k = 0; k < def.x.dependencies().size(); ++k) {
+    derivative->col(def.x.dependencies()[k]) += r.col(0) * gx[k];
+  }
+  const double* gy = gradient_y_.data() + gradient_offset_y_[bp.point];
+  for (std::size_t k = 0; k < def.y.dependencies().size(); ++k) {
+    derivative->col(def.y.dependencies()[k]) += r.col(1) * gy[k];
+  }
+}
+
+}  // namespace primer::linkage

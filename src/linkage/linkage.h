@@ -1,0 +1,239 @@
+#pragma once
+
+/// @file
+/// The kinematics engine: a Mechanism compiled into an ordered solve plan, solved at one crank
+/// angle at a time for positions, rates, accelerations and the derivatives of every link angle
+/// and rate with respect to every named parameter.
+///
+/// Method. The crank is placed first. Then, in dependency order, every RRR dyad — two unknown
+/// links A and B pinned together at J, A pinned to a known point K1 and B to a known point K2 —
+/// is solved in closed form (J is an intersection of the circles |J-K1| = |uA|, |J-K2| = |uB|)
+/// on the assembly branch fixed at construction, then polished by Newton on its loop equation
+///   g = K1 + R(θA) uA - K2 - R(θB) uB = 0,                                   (1)
+/// and checked by the residual |g|. Links that do not decompose into dyads form one group
+/// solved by Newton on the full loop equations in (x, y, θ) per link, continued from the last
+/// solution. Rates, accelerations and parameter derivatives follow from differentiating (1)
+/// (or the group's equations) once more: each is one solve with the same 2x2 (or group)
+/// Jacobian M = [perp(wA), -perp(wB)], wA = R(θA) uA, wB = R(θB) uB (implicit function
+/// theorem). M is singular exactly when the dyad is at a dead point (wA parallel to wB).
+///
+/// Transmission angle of a dyad: the acute angle between its two links at their common joint,
+/// asin(|wA x wB| / (|wA| |wB|)), in [0, 90] deg; 90 is ideal, 0 is a dead point.
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/LU>
+
+#include "common/eigen_types.h"
+#include "common/termination.h"
+#include "linkage/mechanism.h"
+
+namespace primer::linkage {
+
+/// Row-major matrix: one contiguous row of parameter derivatives per (sample, angle).
+using RowMajorMatrixX = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+struct LinkageOptions {
+  /// Largest loop-closure residual (m) accepted at a solved configuration, > 0. Closed-form
+  /// dyads with one Newton polish reach ~1e-17 m on Aerobat-sized linkages.
+  double residual_tolerance_m = 1e-10;
+  /// Newton iterations allowed per group and configuration (>= 1). Continuation from the last
+  /// sample converges in 2-4; more only helps with coarse steps.
+  int max_newton_iterations = 30;
+  /// A dyad whose transmission angle drops below this (deg, in (0, 90)) is reported as near a
+  /// singularity (still solved).
+  double singularity_warning_deg = 10.0;
+  /// Solve all links after the crank as one Newton group even where dyads apply. A
+  /// cross-check of the closed-form path, and the path for mechanisms without dyads. Slower.
+  bool force_newton = false;
+
+  /// True if every field is in range; else false with `why` naming field, value and rule.
+  bool IsValid(std::string* why) const;
+};
+
+/// One step of the solve plan.
+struct SolveGroup {
+  enum class Kind { kCrank, kDyad, kNewton };
+  Kind kind = Kind::kCrank;
+  /// "crank", "dyad coupler-humerus", "newton group {rod4, rocker, ...}".
+  std::string name;
+  std::vector<int> links;   ///< Link indices (into Mechanism::links) solved by this group.
+  std::vector<int> joints;  ///< Joint indices (into Mechanism::joints) it closes.
+};
+
+class LinkageWorkspace;
+
+/// An immutable compiled mechanism. Thread-safe to share; each thread needs its own
+/// LinkageWorkspace.
+class Linkage {
+ public:
+  /// Checks the topology (exactly one degree of freedom, the crank pinned to the ground),
+  /// builds the solve plan, and picks each dyad's assembly branch at the reference crank angle
+  /// with the mechanism's parameter values (the branch nearest the links' initial_deg; the
+  /// counter-clockwise one if none is given).
+  /// @throws primer::Error for an invalid topology, invalid options, or a mechanism that does
+  /// not assemble at its reference crank angle (the message names the dyad).
+  explicit Linkage(Mechanism mechanism, const LinkageOptions& options = {});
+
+  const Mechanism& mechanism() const { return mechanism_; }
+  const LinkageOptions& options() const { return options_; }
+  int num_parameters() const { return static_cast<int>(mechanism_.parameters.size()); }
+  /// Moving links (the crank included).
+  int num_links() const { return static_cast<int>(mechanism_.links.size()); }
+  /// Output angles: every link angle in file order, then the relative angles.
+  int num_angles() const { return static_cast<int>(angle_names_.size()); }
+  const std::vector<std::string>& angle_names() const { return angle_names_; }
+  /// Index of an output angle by its name ("shoulder") or its link's name ("humerus").
+  /// @throws primer::Error listing the known names.
+  int AngleIndex(std::string_view name) const;
+  /// Index of a parameter by name. @throws primer::Error listing the known names.
+  int ParameterIndex(std::string_view name) const;
+  /// The mechanism's parameter values (SI).
+  const VectorX& nominal_parameters() const { return nominal_parameters_; }
+  const std::vector<SolveGroup>& groups() const { return groups_; }
+  /// Number of dyads (the columns of Gait::transmission_deg), in solve order.
+  int num_dyads() const { return static_cast<int>(dyads_.size()); }
+  /// Name of dyad d ("dyad coupler-humerus").
+  const std::string& dyad_name(int d) const { return groups_[dyads_[d].group].name; }
+
+ private:
+  friend class LinkageWorkspace;
+  friend Termination Solve(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
+                           double, bool, LinkageWorkspace*);
+
+  // A point of a body, as indices into the flattened point tables.
+  struct BodyPoint {
+    int body = 0;   // 0 = ground, i + 1 = link i
+    int point = 0;  // global point id
+  };
+  struct CrankStep {
+    int body = 0;
+    BodyPoint ground_point;  // on the ground
+    int crank_point = 0;     // global id of the crank's pivot point
+  };
+  struct DyadStep {
+    int group = 0;
+    int body_a = 0, body_b = 0;
+    BodyPoint k1, k2;       // known points
+    int a1 = 0, a_j = 0;    // A's points at K1 and at J
+    int b_j = 0, b2 = 0;    // B's points at J and at K2
+    double sigma = 1.0;     // assembly branch: sign of cross(K2 - K1, J - K1)
+  };
+  struct NewtonJoint {
+    BodyPoint a, b;
+  };
+  struct NewtonStep {
+    int group = 0;
+    std::vector<int> bodies;            // unknown bodies, in unknown order
+    std::vector<int> unknown_of_body;   // body -> position in `bodies`, or -1
+    std::vector<NewtonJoint> joints;
+    VectorX reference_q;                // (x, y, θ) per body at the reference configuration
+  };
+
+  void BuildPlan();
+  // Solves with mode selection: when `reference` is non-null, dyads pick their assembly branch
+  // and Newton groups their reference configuration, written into *reference.
+  static Termination SolveImpl(const Linkage& linkage, Linkage* reference,
+                               const Eigen::Ref<const VectorX>& p, double crank_angle,
+                               double crank_rate, double crank_acceleration,
+                               bool with_derivatives, LinkageWorkspace* ws);
+  int GlobalPoint(const PointReference& ref) const;
+
+  Mechanism mechanism_;
+  LinkageOptions options_;
+  VectorX nominal_parameters_;
+  std::vector<std::string> angle_names_;
+  std::vector<SolveGroup> groups_;
+  std::vector<int> point_offset_;  // body -> first global point id
+  std::vector<const PointDefinition*> points_;  // global point id -> definition
+  CrankStep crank_;
+  std::vector<DyadStep> dyads_;
+  std::vector<NewtonStep> newton_;
+  std::vector<int> step_order_;  // solve order after the crank: >= 0 dyad d, < 0 newton -(n+1)
+  std::vector<double> reference_angles_;  // per body, at the reference configuration
+};
+
+/// Scratch memory and the results of the last Solve, sized once from a Linkage. Not
+/// thread-safe; one per thread. Holds a reference to nothing: it may outlive the Linkage only
+/// if it is not used again with another one.
+class LinkageWorkspace {
+ public:
+  explicit LinkageWorkspace(const Linkage& linkage);
+
+  /// Output angle i (Linkage::angle_names()), its rate and acceleration: rad, rad/s, rad/s².
+  double angle(int i) const { return out_angle_[i]; }
+  double rate(int i) const { return out_rate_[i]; }
+  double acceleration(int i) const { return out_acceleration_[i]; }
+  /// d angle(i) / d p and d rate(i) / d p: rows of size num_parameters (valid only after a
+  /// Solve with derivatives).
+  auto d_angle(int i) const { return out_d_angle_.row(i); }
+  auto d_rate(int i) const { return out_d_rate_.row(i); }
+  /// Transmission angle (deg, [0, 90]) of dyad d at the last solve.
+  double transmission_deg(int d) const { return transmission_deg_[d]; }
+  /// Largest loop-closure residual (m) over all joints at the last solve.
+  double residual_m() const { return residual_m_; }
+  /// After a failed Solve: the group that failed (index into Linkage::groups()) and why.
+  int failed_group() const { return failed_group_; }
+  const std::string& failure() const { return failure_; }
+
+  /// Plane position (m) and velocity (m/s) of a named point of a link or the ground.
+  /// @throws primer::Error for an unknown body or point name.
+  Vector2d PointPosition(std::string_view body, std::string_view point) const;
+  Vector2d PointVelocity(std::string_view body, std::string_view point) const;
+  /// d position / d p of a point (2 x num_parameters), after a Solve with derivatives.
+  void PointPositionDerivative(std::string_view body, std::string_view point,
+                               Matrix2X* derivative) const;
+
+ private:
+  friend Termination Solve(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
+                           double, bool, LinkageWorkspace*);
+  friend class Linkage;
+  Linkage::BodyPoint Find(std::string_view body, std::string_view point) const;
+
+  const Linkage* linkage_ = nullptr;  // only for name lookups in the accessors above
+  int np_ = 0;
+  // Local points (SI) and the parameters they were evaluated at.
+  VectorX evaluated_at_;
+  bool evaluated_ = false;
+  std::vector<Vector2d> local_;
+  std::vector<double> gradient_x_, gradient_y_;  // flattened per point, Expression order
+  std::vector<int> gradient_offset_x_, gradient_offset_y_;
+  // Body kinematics; index 0 is the ground.
+  std::vector<Vector2d> o_, od_, odd_;
+  std::vector<double> th_, thd_, thdd_;
+  RowMajorMatrixX d_th_, d_thd_;  // bodies x np
+  RowMajorMatrixX d_o_, d_od_;    // 2 bodies x np (rows 2b, 2b+1)
+  // Scratch rows for dyads.
+  RowMajorMatrixX scratch_;  // 12 x np
+  // Newton groups: unknowns, Jacobian, right-hand sides.
+  std::vector<VectorX> q_;
+  std::vector<MatrixX> jacobian_;
+  std::vector<Eigen::PartialPivLU<MatrixX>> lu_;
+  std::vector<VectorX> residual_, qd_, qdd_;
+  std::vector<MatrixX> rhs_p_;  // equations x np
+  std::vector<MatrixX> dq_, dqd_;
+  // Outputs.
+  VectorX out_angle_, out_rate_, out_acceleration_;
+  RowMajorMatrixX out_d_angle_, out_d_rate_;
+  std::vector<double> transmission_deg_;
+  double residual_m_ = -1.0;
+  int failed_group_ = -1;
+  std::string failure_;
+};
+
+/// Solves the mechanism at one crank angle (rad) with crank rate (rad/s) and crank
+/// acceleration (rad/s²), for parameter values `p` (size num_parameters, SI). With
+/// `with_derivatives`, also the derivatives of every angle and rate with respect to every
+/// parameter. Results are in `workspace`. Newton groups continue from the workspace's last
+/// solution (the reference configuration on first use). Does not allocate, except to write
+/// the failure message.
+/// @return kConverged, or kInfeasible if a dyad cannot close or a Newton group fails to
+/// converge at this crank angle (workspace->failure() names the group, the crank angle and
+/// the gap), or kNumericalFailure for a non-finite result.
+Termination Solve(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
+                  double crank_angle, double crank_rate, double crank_acceleration,
+                  bool with_derivatives, LinkageWorkspace* workspace);
+
+}  // namespace primer::linkage

@@ -1,0 +1,352 @@
+#include "linkage/linkage.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "common/error.h"
+#include "common/rng.h"
+#include "common/units.h"
+#include "linkage/mechanism_io.h"
+#include "support/derivative_check.h"
+#include "test_mechanisms.h"
+
+namespace primer::linkage {
+namespace {
+
+using testing::TestMechanism;
+
+// Closed-form dyads reach round-off; 1e-10 rad leaves room for the acos in Freudenstein's
+// closed form near the rocker's extreme positions.
+constexpr double kFreudensteinTolerance = 1e-10;
+
+// Factor from SI to file units per parameter (1e3 for lengths, 180/pi for angles).
+VectorX FileUnitScale(const Linkage& linkage) {
+  VectorX scale(linkage.num_parameters());
+  for (int i = 0; i < linkage.num_parameters(); ++i) {
+    scale[i] = linkage.mechanism().parameters[i].ToFileUnit(1.0);
+  }
+  return scale;
+}
+
+// Solves at phi by continuation from the reference crank angle in small steps, so that Newton
+// groups stay on their branch however far phi is from the reference.
+Termination SolveAt(const Linkage& linkage, const VectorX& p, double phi, double omega,
+                    double alpha, bool derivatives, LinkageWorkspace* ws) {
+  const double start = linkage.mechanism().reference_crank_angle;
+  const int steps = static_cast<int>(std::ceil(std::abs(phi - start) / 0.05));
+  for (int i = 1; i < steps; ++i) {
+    const Termination t = Solve(linkage, p, start + (phi - start) * i / steps, omega, alpha,
+                                false, ws);
+    if (t != Termination::kConverged) return t;
+  }
+  return Solve(linkage, p, phi, omega, alpha, derivatives, ws);
+}
+
+// Angles and rates of every output at one crank angle, stacked, as a function of p; the
+// workspace (a copy of `seed`) supplies the Newton continuation.
+VectorX AnglesAndRates(const Linkage& linkage, const LinkageWorkspace& seed, const VectorX& p,
+                       double phi, double omega, double alpha) {
+  LinkageWorkspace ws = seed;
+  const Termination t = Solve(linkage, p, phi, omega, alpha, false, &ws);
+  EXPECT_EQ(t, Termination::kConverged) << ws.failure();
+  const int na = linkage.num_angles();
+  VectorX out(2 * na);
+  for (int i = 0; i < na; ++i) {
+    out[i] = ws.angle(i);
+    out[na + i] = ws.rate(i);
+  }
+  return out;
+}
+
+TEST(Linkage, FourBarSatisfiesFreudensteinOverACycle) {
+  const Mechanism m = TestMechanism("fourbar");
+  const Linkage linkage(m);
+  const double a = 0.020, b = 0.060, c = 0.045, d = 0.050;
+  const double k1 = d / a, k2 = d / c, k3 = (a * a - b * b + c * c + d * d) / (2 * a * c);
+  LinkageWorkspace ws(linkage);
+  const int rocker = linkage.AngleIndex("rocker");
+  for (int i = 0; i < 720; ++i) {
+    const double t2 = 2 * kPi * i / 720;
+    ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), t2, 1.0, 0.0, false, &ws),
+              Termination::kConverged);
+    const double t4 = ws.angle(rocker);
+    // Freudenstein: K1 cos θ4 - K2 cos θ2 + K3 = cos(θ2 - θ4).
+    EXPECT_NEAR(k1 * std::cos(t4) - k2 * std::cos(t2) + k3, std::cos(t2 - t4), 1e-12);
+    // Its closed-form solution A cos θ4 + B sin θ4 + C = 0, on the branch we are on.
+    const double A = std::cos(t2) - k1, B = std::sin(t2), C = k2 * std::cos(t2) - k3;
+    const double base = std::atan2(B, A), spread = std::acos(-C / std::hypot(A, B));
+    const double e1 = std::abs(std::remainder(t4 - (base + spread), 2 * kPi));
+    const double e2 = std::abs(std::remainder(t4 - (base - spread), 2 * kPi));
+    EXPECT_LT(std::min(e1, e2), kFreudensteinTolerance) << "crank " << RadiansToDegrees(t2);
+  }
+}
+
+TEST(Linkage, AerobatReferenceConfigurationMatchesThePublishedOne) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  LinkageWorkspace ws(linkage);
+  ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), -kPi / 2, 0, 0, false, &ws),
+            Termination::kConverged);
+  // aerobat-model.md §1, given to 4 decimals.
+  const char* names[] = {"coupler", "rod4", "shoulder", "distal", "rocker", "rod6"};
+  const double published[] = {0.8912, 1.4493, 0.1980, -0.2806, 0.4953, -0.8275};
+  for (int i = 0; i < 6; ++i) {
+    EXPECT_NEAR(ws.angle(linkage.AngleIndex(names[i])), published[i], 1e-3) << names[i];
+  }
+  EXPECT_EQ(linkage.num_dyads(), 3);
+}
+
+TEST(Linkage, AerobatClosesToRoundOffAtEverySampleAndStaysOnOneBranch) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  LinkageWorkspace ws(linkage);
+  const int n = 3600;
+  VectorX previous(linkage.num_angles());
+  double max_step = 0.0, max_residual = 0.0;
+  for (int i = 0; i <= n; ++i) {
+    const double phi = -kPi / 2 + 2 * kPi * i / n;
+    ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), phi, 1.0, 0.0, false, &ws),
+              Termination::kConverged)
+        << ws.failure();
+    max_residual = std::max(max_residual, ws.residual_m());
+    VectorX angles(linkage.num_angles());
+    for (int a = 0; a < linkage.num_angles(); ++a) angles[a] = ws.angle(a);
+    if (i > 0) {
+      // Continuity: over 0.1 deg of crank, |Δθ| <= |dθ/dφ|max * Δφ; a branch jump is ~1 rad.
+      for (int a = 0; a < linkage.num_angles(); ++a) {
+        if (linkage.angle_names()[a] == "crank") continue;
+        max_step = std::max(max_step, std::abs(angles[a] - previous[a]));
+      }
+    }
+    previous = angles;
+  }
+  EXPECT_LT(max_residual, 1e-12);
+  EXPECT_LT(max_step, 0.02);  // 0.1 deg of crank moves no link by more than ~1 deg
+  // Periodic: after one revolution every angle is back where it started.
+  ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), -kPi / 2, 1.0, 0.0, false, &ws),
+            Termination::kConverged);
+  for (int a = 0; a < linkage.num_angles(); ++a) {
+    if (linkage.angle_names()[a] == "crank") continue;
+    EXPECT_NEAR(ws.angle(a), previous[a], 1e-12) << linkage.angle_names()[a];
+  }
+}
+
+class LinkageDerivatives : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(LinkageDerivatives, EveryParameterDerivativeMatchesCentralDifferences) {
+  const Linkage linkage(TestMechanism(GetParam()));
+  const VectorX p0 = linkage.nominal_parameters();
+  std::mt19937_64 rng = MakeRng();
+  std::uniform_real_distribution<double> angle(-kPi, kPi), rate(-70.0, 70.0);
+  for (int trial = 0; trial < 6; ++trial) {
+    const double phi = angle(rng), omega = rate(rng), alpha = rate(rng) * 10;
+    LinkageWorkspace ws(linkage);
+    ASSERT_EQ(SolveAt(linkage, p0, phi, omega, alpha, true, &ws), Termination::kConverged)
+        << ws.failure();
+    const int na = linkage.num_angles();
+    MatrixX analytic(2 * na, linkage.num_parameters());
+    for (int i = 0; i < na; ++i) {
+      analytic.row(i) = ws.d_angle(i);
+      analytic.row(na + i) = ws.d_rate(i);
+    }
+    // Differentiate in file units (mm, deg), where parameters are O(1-100) and the checker's
+    // step cbrt(eps)*max(1,|x|) is a small relative step; in metres it would be 1e-3 relative.
+    const VectorX to_file = FileUnitScale(linkage);
+    auto f = [&](const VectorX& p_file) {
+      return AnglesAndRates(linkage, ws, VectorX(p_file.cwiseQuotient(to_file)), phi, omega,
+                            alpha);
+    };
+    const MatrixX analytic_file = analytic * to_file.cwiseInverse().asDiagonal();
+    primer::testing::DerivativeCheckOptions options;
+    options.relative_tolerance = 1e-6;
+    options.absolute_tolerance = 1e-9 * (1.0 + std::abs(omega));  // rad/mm, rad/s/mm near zero
+    EXPECT_TRUE(primer::testing::JacobianMatches(f, p0.cwiseProduct(to_file), analytic_file,
+                                                 options))
+        << GetParam() << " at crank " << RadiansToDegrees(phi) << " deg, seed " << Seed();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Mechanisms, LinkageDerivatives,
+                         ::testing::Values("aerobat", "fourbar", "triad"));
+
+class LinkageRates : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(LinkageRates, RatesAndAccelerationsMatchDifferencesInCrankAngle) {
+  const Linkage linkage(TestMechanism(GetParam()));
+  const VectorX p = linkage.nominal_parameters();
+  const double omega = 2 * kPi * 10, alpha = 35.0;
+  const double h = 1e-4;  // rad of crank; central second difference error ~h² θ''''
+  for (double phi : {-1.3, 0.2, 1.9, 3.0}) {
+    LinkageWorkspace ws(linkage);
+    ASSERT_EQ(SolveAt(linkage, p, phi, omega, alpha, false, &ws), Termination::kConverged);
+    VectorX rate(linkage.num_angles()), accel(linkage.num_angles()), mid(linkage.num_angles());
+    for (int i = 0; i < linkage.num_angles(); ++i) {
+      rate[i] = ws.rate(i);
+      accel[i] = ws.acceleration(i);
+      mid[i] = ws.angle(i);
+    }
+    VectorX plus(linkage.num_angles()), minus(linkage.num_angles());
+    ASSERT_EQ(Solve(linkage, p, phi + h, omega, alpha, false, &ws), Termination::kConverged);
+    for (int i = 0; i < linkage.num_angles(); ++i) plus[i] = ws.angle(i);
+    ASSERT_EQ(Solve(linkage, p, phi - h, omega, alpha, false, &ws), Termination::kConverged);
+    for (int i = 0; i < linkage.num_angles(); ++i) minus[i] = ws.angle(i);
+    const VectorX d1 = (plus - minus) / (2 * h);            // dθ/dφ
+    const VectorX d2 = (plus - 2 * mid + minus) / (h * h);  // d²θ/dφ²
+    // θ̇ = θ' ω; θ̈ = θ'' ω² + θ' α.
+    primer::testing::DerivativeCheckOptions rate_tol{1e-7, 1e-7 * omega};
+    EXPECT_TRUE(primer::testing::MatricesMatch(rate, d1 * omega, rate_tol)) << GetParam();
+    primer::testing::DerivativeCheckOptions accel_tol{1e-5, 1e-5 * omega * omega};
+    EXPECT_TRUE(primer::testing::MatricesMatch(accel, d2 * omega * omega + d1 * alpha, accel_tol))
+        << GetParam();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Mechanisms, LinkageRates,
+                         ::testing::Values("aerobat", "fourbar", "triad"));
+
+TEST(Linkage, NewtonPathAgreesWithClosedFormDyads) {
+  const Mechanism m = LoadMechanism("aerobat");
+  const Linkage dyads(m);
+  LinkageOptions options;
+  options.force_newton = true;
+  const Linkage newton(m, options);
+  ASSERT_EQ(newton.num_dyads(), 0);
+  LinkageWorkspace wd(dyads), wn(newton);
+  const VectorX p = dyads.nominal_parameters();
+  for (int i = 0; i < 360; ++i) {
+    const double phi = -kPi / 2 + 2 * kPi * i / 360;
+    ASSERT_EQ(Solve(dyads, p, phi, 60.0, 5.0, true, &wd), Termination::kConverged);
+    ASSERT_EQ(Solve(newton, p, phi, 60.0, 5.0, true, &wn), Termination::kConverged)
+        << wn.failure();
+    for (int a = 0; a < dyads.num_angles(); ++a) {
+      ASSERT_NEAR(wd.angle(a), wn.angle(a), 1e-11) << dyads.angle_names()[a] << " sample " << i;
+      ASSERT_NEAR(wd.rate(a), wn.rate(a), 1e-8);
+      ASSERT_NEAR(wd.acceleration(a), wn.acceleration(a), 1e-5);
+      ASSERT_LT((wd.d_angle(a) - wn.d_angle(a)).lpNorm<Eigen::Infinity>(), 1e-7);
+      ASSERT_LT((wd.d_rate(a) - wn.d_rate(a)).lpNorm<Eigen::Infinity>(), 1e-5);
+    }
+  }
+}
+
+TEST(Linkage, TriadIsSolvedByNewtonAndCloses) {
+  const Linkage linkage(TestMechanism("triad"));
+  ASSERT_EQ(linkage.num_dyads(), 0);
+  ASSERT_EQ(linkage.groups().size(), 2u);
+  EXPECT_EQ(linkage.groups()[1].kind, SolveGroup::Kind::kNewton);
+  LinkageWorkspace ws(linkage);
+  for (int i = 0; i < 360; ++i) {
+    ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), 2 * kPi * i / 360, 1, 0, false, &ws),
+              Termination::kConverged)
+        << ws.failure();
+    EXPECT_LT(ws.residual_m(), 1e-12);
+  }
+}
+
+TEST(Linkage, DyadThatCannotCloseIsAStatusNamingDyadAndCrankAngle) {
+  // Make the four-bar non-Grashof: the rocker can no longer follow the crank all the way round.
+  Mechanism m = TestMechanism("fourbar");
+  ApplyOverride("a=40", &m);
+  ApplyOverride("c=35", &m);
+  m.reference_crank_angle = kPi;  // assembles there (90 mm apart, reach 95), not at 0 (10 < 25)
+  const Linkage linkage(m);
+  LinkageWorkspace ws(linkage);
+  bool failed = false;
+  for (int i = 0; i < 360 && !failed; ++i) {
+    const Termination t =
+        Solve(linkage, linkage.nominal_parameters(), 2 * kPi * i / 360, 1, 0, false, &ws);
+    if (t != Termination::kConverged) {
+      failed = true;
+      EXPECT_EQ(t, Termination::kInfeasible);
+      EXPECT_NE(ws.failure().find("dyad coupler-rocker"), std::string::npos) << ws.failure();
+      EXPECT_NE(ws.failure().find("cannot close at crank angle " + std::to_string(i)),
+                std::string::npos)
+          << ws.failure();
+      EXPECT_EQ(linkage.groups()[ws.failed_group()].kind, SolveGroup::Kind::kDyad);
+    }
+  }
+  EXPECT_TRUE(failed);
+}
+
+TEST(Linkage, RodFarTooShortFailsAtConstructionNamingTheDyad) {
+  Mechanism m = LoadMechanism("aerobat");
+  m.parameters[m.ParameterIndex("L4")].value = 0.002;  // 2 mm instead of 36 mm
+  try {
+    Linkage linkage(m);
+    FAIL() << "expected primer::Error";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("does not assemble at its reference crank angle"), std::string::npos);
+    EXPECT_NE(what.find("dyad rod4-rocker"), std::string::npos) << what;
+    EXPECT_NE(what.find("-90 deg"), std::string::npos) << what;
+  }
+}
+
+TEST(Linkage, WrongDegreesOfFreedomIsReported) {
+  Mechanism m = TestMechanism("fourbar");
+  m.joints.pop_back();  // drop the rocker pivot: two degrees of freedom
+  try {
+    Linkage linkage(m);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("3*3 - 2*3 = 3 degrees of freedom, expected 1"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Linkage, InvalidOptionsNameTheField) {
+  LinkageOptions options;
+  options.residual_tolerance_m = -1;
+  std::string why;
+  EXPECT_FALSE(options.IsValid(&why));
+  EXPECT_EQ(why, "LinkageOptions: residual_tolerance_m = -1, must be > 0");
+  EXPECT_THROW(Linkage(TestMechanism("fourbar"), options), Error);
+}
+
+TEST(Linkage, UnknownAngleNameListsTheKnownOnes) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  try {
+    linkage.AngleIndex("wrist");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("no angle 'wrist' (it has: crank, coupler, shoulder"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(Linkage, PointDerivativeMatchesDifferences) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  const double phi = 0.7;
+  auto tip = [&](const VectorX& p) {
+    LinkageWorkspace ws(linkage);
+    EXPECT_EQ(Solve(linkage, p, phi, 0, 0, false, &ws), Termination::kConverged);
+    return VectorX(ws.PointPosition("radius", "tip"));
+  };
+  LinkageWorkspace ws(linkage);
+  ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), phi, 0, 0, true, &ws),
+            Termination::kConverged);
+  Matrix2X d;
+  ws.PointPositionDerivative("radius", "tip", &d);
+  const VectorX to_file = FileUnitScale(linkage);
+  auto tip_file = [&](const VectorX& p_file) { return tip(p_file.cwiseQuotient(to_file)); };
+  const MatrixX d_file = d * to_file.cwiseInverse().asDiagonal();
+  EXPECT_TRUE(primer::testing::JacobianMatches(
+      tip_file, linkage.nominal_parameters().cwiseProduct(to_file), d_file, {1e-6, 1e-12}));
+}
+
+#ifdef PRIMER_CHECK_MALLOC
+TEST(Linkage, SolveWithDerivativesDoesNotAllocate) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  LinkageWorkspace ws(linkage);
+  const VectorX p = linkage.nominal_parameters();
+  ASSERT_EQ(Solve(linkage, p, 0.1, 60, 0, true, &ws), Termination::kConverged);
+  Eigen::internal::set_is_malloc_allowed(false);
+  const Termination t = Solve(linkage, p, 0.3, 60, 0, true, &ws);
+  Eigen::internal::set_is_malloc_allowed(true);
+  EXPECT_EQ(t, Termination::kConverged);
+}
+#endif
+
+}  // namespace
+}  // namespace primer::linkage
