@@ -1,0 +1,98 @@
+#include "aero/aero_model.h"
+
+#include <cmath>
+#include <utility>
+
+namespace primer::aero {
+namespace {
+
+template <typename... Parts>
+bool Fail(std::string* why, Parts&&... parts) {
+  if (why != nullptr) *why = ::primer::internal::Concatenate(std::forward<Parts>(parts)...);
+  return false;
+}
+
+UnsteadyLiftOptions UnsteadyOptionsOf(const AeroOptions& o) {
+  UnsteadyLiftOptions u;
+  u.lift_slope_per_rad = o.lift_slope_per_rad;
+  u.air_density_kgpm3 = o.air_density_kgpm3;
+  u.root_chord_m = o.root_chord_m;
+  u.wagner = o.wagner;
+  return u;
+}
+
+// Validates before the members are built, so that the first error reported names the
+// AeroOptions field rather than a derived one.
+const AeroOptions& Checked(const AeroOptions& options) {
+  std::string why;
+  PRIMER_THROW_UNLESS(options.IsValid(&why), why);
+  return options;
+}
+
+}  // namespace
+
+std::string_view ToString(CirculationDemand demand) {
+  switch (demand) {
+    case CirculationDemand::kLinearLiftSlope:
+      return "linear_lift_slope";
+    case CirculationDemand::kQuasiSteadyLift:
+      return "quasi_steady_lift";
+  }
+  PRIMER_DEMAND(false);
+  return {};
+}
+
+CirculationDemand CirculationDemandFromString(std::string_view text) {
+  for (const CirculationDemand d :
+       {CirculationDemand::kLinearLiftSlope, CirculationDemand::kQuasiSteadyLift}) {
+    if (ToString(d) == text) return d;
+  }
+  PRIMER_THROW("circulation_demand '", text,
+               "' is not one of: linear_lift_slope, quasi_steady_lift");
+}
+
+bool AeroOptions::IsValid(std::string* why) const {
+  if (!(std::isfinite(air_density_kgpm3) && air_density_kgpm3 > 0.0)) {
+    return Fail(why, "AeroOptions: air_density_kgpm3 = ", air_density_kgpm3,
+                ", must be finite and > 0");
+  }
+  if (!(std::isfinite(lift_slope_per_rad) && lift_slope_per_rad > 0.0)) {
+    return Fail(why, "AeroOptions: lift_slope_per_rad = ", lift_slope_per_rad,
+                ", must be finite and > 0");
+  }
+  if (!(std::isfinite(root_chord_m) && root_chord_m > 0.0)) {
+    return Fail(why, "AeroOptions: root_chord_m = ", root_chord_m, ", must be finite and > 0");
+  }
+  if (!(std::isfinite(regularization_speed_mps) && regularization_speed_mps > 0.0)) {
+    return Fail(why, "AeroOptions: regularization_speed_mps = ", regularization_speed_mps,
+                ", must be finite and > 0");
+  }
+  std::string inner;
+  if (!UnsteadyOptionsOf(*this).IsValid(&inner)) {
+    // Same field names (wagner.*) as in AeroOptions.
+    return Fail(why, "AeroOptions: ", inner.substr(inner.find(": ") + 2));
+  }
+  return true;
+}
+
+LiftingLineGeometry AerobatLiftingLine(const WingPlanform& planform) {
+  const std::vector<Strip> strips = MakeStrips(planform);
+  LiftingLineGeometry g;
+  g.span_m = planform.full_span_m();
+  for (const double side : {1.0, -1.0}) {
+    for (const Strip& s : strips) {
+      g.station_y_m.push_back(side * s.span_station_m);
+      g.chord_m.push_back(s.chord_m);
+      g.width_m.push_back(s.area_m2 / s.chord_m);
+    }
+  }
+  return g;
+}
+
+AeroModel::AeroModel(const WingPlanform& planform, const AeroOptions& options)
+    : planform_(planform),
+      options_(Checked(options)),
+      wing_strips_(MakeStrips(planform)),
+      unsteady_(AerobatLiftingLine(planform), UnsteadyOptionsOf(options)) {}
+
+}  // namespace primer::aero

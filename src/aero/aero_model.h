@@ -1,0 +1,187 @@
+#pragma once
+
+/// @file
+/// The Aerobat's aerodynamics for the plant: 16 blade-element strips (2 proximal + 6 distal
+/// per wing), quasi-steady drag, and lift either quasi-steady or from the unsteady
+/// Wagner/lifting-line model Σ_Aero (unsteady_lift.h; reference/aerobat-model.md §4).
+///
+/// Strip order (N = 16): strips 0..7 are the left wing, 8..15 the right wing; within a wing
+/// the proximal strips root to tip, then the distal ones (MakeStrips order). Strip j of
+/// either wing has the same segment-frame geometry (AeroModel::strip). Lifting-line station j
+/// sits at y = +span_station (left) or -span_station (right), span_station being the strip's
+/// distance from the symmetry plane with the wing spread flat (the seed's fixed stations).
+///
+/// Per strip j, from v_j = velocity of its quarter-chord point relative to the air in its
+/// segment frame (quasi_steady.h for U_j, α_j, l_j, d_j):
+///   q_j = ½ a0 c_j U_j α_j   (kLinearLiftSlope)  or  ½ c_j U_j CL(α_j)  (kQuasiSteadyLift)
+///   lift L_j = ρ U_j Γ_j w_j (unsteady, w_j = area_j / c_j)  or  ½ ρ U_j² A_j CL(α_j)
+///   drag D_j = ½ ρ U_j² A_j CD(α_j)          (always quasi-steady)
+///   F_j = L_j l_j + D_j d_j                  (N, segment frame, at the quarter chord)
+/// With w_j = A_j / c_j the unsteady lift of an isolated strip in steady flow equals the
+/// quasi-steady lift ½ ρ U² A C_l.
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "aero/planform.h"
+#include "aero/quasi_steady.h"
+#include "aero/unsteady_lift.h"
+#include "common/eigen_types.h"
+#include "common/error.h"
+#include "common/units.h"
+
+namespace primer::aero {
+
+/// 3 × N matrix of scalar T (one column per strip).
+template <typename T>
+using Matrix3XT = Eigen::Matrix<T, 3, Eigen::Dynamic>;
+
+/// What circulation the unsteady model is asked to reach per strip (its input y1).
+enum class CirculationDemand {
+  /// q = ½ a0 c U α: thin-airfoil lift slope, as in the seed's Σ_Aero (the default).
+  kLinearLiftSlope,
+  /// q = ½ c U CL(α) with the quasi-steady fit: the unsteady lift then relaxes to the
+  /// quasi-steady lift (less the induced-downwash loss) at high angles of attack too.
+  kQuasiSteadyLift,
+};
+
+/// "linear_lift_slope" or "quasi_steady_lift".
+std::string_view ToString(CirculationDemand demand);
+
+/// Inverse of ToString. @throws primer::Error naming the text and the valid values.
+CirculationDemand CirculationDemandFromString(std::string_view text);
+
+/// Options of the Aerobat aerodynamics (STYLE §3 shape).
+struct AeroOptions {
+  /// The quasi-steady coefficient fit (drag always; lift when unsteady_lift is false).
+  QuasiSteadyModel quasi_steady_model = QuasiSteadyModel::kDickinson1999;
+  /// Lift from the unsteady Wagner/lifting-line model (true) or quasi-steady (false). The
+  /// unsteady states are integrated either way; only the lift reported changes.
+  bool unsteady_lift = true;
+  /// The unsteady model's input.
+  CirculationDemand circulation_demand = CirculationDemand::kLinearLiftSlope;
+  /// Air density ρ (kg/m³), > 0. 1.225 by default [choice]; the group's code uses 1.0.
+  double air_density_kgpm3 = 1.225;
+  /// 2-D lift slope a0 (1/rad), > 0; 2π (thin airfoil).
+  double lift_slope_per_rad = 2.0 * kPi;
+  /// Root chord c0 (m), > 0; scales the seed's dimensionless mode amplitudes only.
+  double root_chord_m = 0.16;
+  /// Regularization speed ε (m/s), > 0, that keeps U, α and the forces smooth at zero relative
+  /// velocity (quasi_steady.h). Larger values smooth more but bias forces at speeds near ε.
+  double regularization_speed_mps = kDefaultRegularizationSpeed;
+  /// The Wagner approximation (R.T. Jones by default).
+  WagnerCoefficients wagner;
+
+  /// True if usable; otherwise false and "AeroOptions: <field> = <value>, must be <rule>".
+  bool IsValid(std::string* why) const;
+};
+
+/// Immutable model: strips, lifting-line stations and the factored unsteady model.
+class AeroModel {
+ public:
+  /// Number of wings (left, right).
+  static constexpr int kNumWings = 2;
+
+  /// @throws primer::Error if the planform or the options are invalid (message names the
+  ///   field), or the stations make the lifting line singular.
+  AeroModel(const WingPlanform& planform, const AeroOptions& options);
+
+  /// N = 16 for the Aerobat: strips over both wings (= lifting-line stations = modes).
+  int num_strips() const { return static_cast<int>(2 * wing_strips_.size()); }
+  /// Strips of one wing (8 for the Aerobat).
+  int num_strips_per_wing() const { return static_cast<int>(wing_strips_.size()); }
+  /// 3N = 48: the unsteady state size.
+  int num_states() const { return unsteady_.num_states(); }
+  /// Geometry of strip j in [0, N) in its segment frame (strip j mod num_strips_per_wing).
+  const Strip& strip(int j) const { return wing_strips_[j % wing_strips_.size()]; }
+  /// 0 for the left wing's strips, 1 for the right wing's.
+  int wing_of_strip(int j) const { return j / num_strips_per_wing(); }
+  const std::vector<Strip>& wing_strips() const { return wing_strips_; }
+  const WingPlanform& planform() const { return planform_; }
+  const AeroOptions& options() const { return options_; }
+  const UnsteadyLiftModel& unsteady() const { return unsteady_; }
+
+ private:
+  WingPlanform planform_;
+  AeroOptions options_;
+  std::vector<Strip> wing_strips_;
+  UnsteadyLiftModel unsteady_;
+};
+
+/// Scratch and results of EvaluateAero, sized once from the model (N strips).
+template <typename T>
+struct AeroWorkspace {
+  explicit AeroWorkspace(const AeroModel& model)
+      : unsteady(model.unsteady()),
+        speed(model.num_strips()),
+        alpha(model.num_strips()),
+        lift_coefficient(model.num_strips()),
+        drag_coefficient(model.num_strips()),
+        demand(model.num_strips()),
+        lift(model.num_strips()),
+        drag(model.num_strips()),
+        force_S(3, model.num_strips()),
+        state_dot(model.num_states()) {}
+
+  UnsteadyLiftWorkspace<T> unsteady;  ///< modes, circulation Γ_j, circulatory lift, wake
+  VectorXT<T> speed;                  ///< U_j (m/s), size N
+  VectorXT<T> alpha;                  ///< α_j (rad), size N
+  VectorXT<T> lift_coefficient;       ///< quasi-steady CL(α_j), size N
+  VectorXT<T> drag_coefficient;       ///< quasi-steady CD(α_j), size N
+  VectorXT<T> demand;                 ///< q_j (m²/s), the unsteady model's input, size N
+  VectorXT<T> lift;                   ///< L_j (N), magnitude along l_j, size N
+  VectorXT<T> drag;                   ///< D_j (N), magnitude along d_j, size N
+  Matrix3XT<T> force_S;               ///< F_j (N) in strip j's segment frame, 3 × N
+  VectorXT<T> state_dot;              ///< ξ̇ (m²/s²), size 3N
+};
+
+/// The hot aerodynamic evaluation: forces on all strips and the unsteady state derivative.
+/// v_S: 3 × N, column j = velocity (m/s) of strip j's quarter-chord point relative to the air,
+///   in strip j's segment frame. state: ξ, size 3N (unsteady_lift.h Eq. 7).
+/// Results in ws: force_S (N, apply at model.strip(j).p_SQ_S), state_dot, and the per-strip
+/// intermediates. Never allocates. T = double or ceres::Jet.
+template <typename T>
+void EvaluateAero(const AeroModel& model, const Eigen::Ref<const Matrix3XT<T>>& v_S,
+                  const Eigen::Ref<const VectorXT<T>>& state, AeroWorkspace<T>* ws) {
+  const AeroOptions& o = model.options();
+  const int n = model.num_strips();
+  PRIMER_ASSERT(v_S.cols() == n && state.size() == model.num_states());
+  const double rho = o.air_density_kgpm3;
+  for (int j = 0; j < n; ++j) {
+    const Strip& s = model.strip(j);
+    const Vector3<T> v = v_S.col(j);
+    StripKinematics(v, o.regularization_speed_mps, &ws->speed[j], &ws->alpha[j]);
+    QuasiSteadyCoefficients(o.quasi_steady_model, ws->alpha[j], &ws->lift_coefficient[j],
+                            &ws->drag_coefficient[j]);
+    const T half_c_u = (0.5 * s.chord_m) * ws->speed[j];
+    ws->demand[j] = o.circulation_demand == CirculationDemand::kLinearLiftSlope
+                        ? T(half_c_u * (o.lift_slope_per_rad * ws->alpha[j]))
+                        : T(half_c_u * ws->lift_coefficient[j]);
+  }
+  EvaluateUnsteadyLift<T>(model.unsteady(), state, ws->demand, ws->speed, &ws->unsteady,
+                          ws->state_dot);
+  for (int j = 0; j < n; ++j) {
+    const Strip& s = model.strip(j);
+    const T dynamic_force = (0.5 * rho * s.area_m2) * ws->speed[j] * ws->speed[j];
+    ws->lift[j] = o.unsteady_lift ? T(ws->unsteady.lift[j])
+                                  : T(dynamic_force * ws->lift_coefficient[j]);
+    ws->drag[j] = dynamic_force * ws->drag_coefficient[j];
+    // l = (-vz, 0, vx)/U, d = -(vx, 0, vz)/U.
+    const T inv_speed = 1.0 / ws->speed[j];
+    const T& vx = v_S(0, j);
+    const T& vz = v_S(2, j);
+    ws->force_S(0, j) = (-ws->lift[j] * vz - ws->drag[j] * vx) * inv_speed;
+    ws->force_S(1, j) = T(0.0);
+    ws->force_S(2, j) = (ws->lift[j] * vx - ws->drag[j] * vz) * inv_speed;
+  }
+}
+
+/// The lifting-line geometry AeroModel builds from a planform: N = 2 × strips per wing
+/// stations at ±span_station, chord = strip chord, width = area / chord, span = full span.
+/// @throws primer::Error if the planform is invalid.
+LiftingLineGeometry AerobatLiftingLine(const WingPlanform& planform);
+
+}  // namespace primer::aero

@@ -1,0 +1,8 @@
+primer_add_test(aero_test
+  SOURCES
+    planform_test.cc
+    quasi_steady_test.cc
+    unsteady_lift_test.cc
+    aero_model_test.cc
+    generalized_force_test.cc
+  DEPS primer::aero Ceres::ceres)
