@@ -9,7 +9,9 @@
 /// the proximal strips root to tip, then the distal ones (MakeStrips order). Strip j of
 /// either wing has the same segment-frame geometry (AeroModel::strip). Lifting-line station j
 /// sits at y = +span_station (left) or -span_station (right), span_station being the strip's
-/// distance from the symmetry plane with the wing spread flat (the seed's fixed stations).
+/// distance from the symmetry plane with the wing spread flat (the seed's fixed stations; the
+/// lifting line does not follow the wing's dihedral or folding). No station lies over the body
+/// (|y| < body radius): Γ(y) there is only the series' interpolation.
 ///
 /// Per strip j, from v_j = velocity of its quarter-chord point relative to the air in its
 /// segment frame (quasi_steady.h for U_j, α_j, l_j, d_j):
@@ -99,9 +101,13 @@ class AeroModel {
   const Strip& strip(int j) const { return wing_strips_[j % wing_strips_.size()]; }
   /// 0 for the left wing's strips, 1 for the right wing's.
   int wing_of_strip(int j) const { return j / num_strips_per_wing(); }
+  /// The strips of one wing (MakeStrips order), shared by both wings.
   const std::vector<Strip>& wing_strips() const { return wing_strips_; }
+  /// The planform the model was built from (a copy).
   const WingPlanform& planform() const { return planform_; }
+  /// The options in effect (a copy), for reports.
   const AeroOptions& options() const { return options_; }
+  /// The unsteady lifting-line model over the N stations.
   const UnsteadyLiftModel& unsteady() const { return unsteady_; }
 
  private:
@@ -114,6 +120,7 @@ class AeroModel {
 /// Scratch and results of EvaluateAero, sized once from the model (N strips).
 template <typename T>
 struct AeroWorkspace {
+  /// Sizes every member from `model`; the workspace must be used with that model only.
   explicit AeroWorkspace(const AeroModel& model)
       : unsteady(model.unsteady()),
         speed(model.num_strips()),

@@ -26,7 +26,13 @@
 /// smooth (C∞) functions of v, finite with finite derivatives at v = 0 (where α = 0 and
 /// F = ½ ρ ε A (CL l' + CD d') with l', d' -> 0, i.e. F -> 0 as v -> 0). For |v| ≫ ε the
 /// relative change is O(ε²/|v|²): with the default ε = 1e-6 m/s this is invisible at flight
-/// speeds. α lies in (-π, π]; the fits are applied as published at every α.
+/// speeds. α lies in (-π, π]; the fits are applied as published at every α. Reversed flow
+/// (vx < 0): where atan2 jumps from π to -π (vz crossing 0), the regularized α instead sweeps
+/// smoothly from π through 0 to -π within a band |vz| ~ ε (a measure-ε region, but its
+/// derivatives there are large, O(1/ε)).
+///
+/// Double and ceres::Jet evaluations round identically (the code divides only by double
+/// scalars or by reciprocals, as Jet does), so the Jet's value part equals the double result.
 ///
 /// Everything here is templated on the scalar T (double or ceres::Jet) and never allocates.
 

@@ -107,13 +107,11 @@ UnsteadyLiftModel::UnsteadyLiftModel(const LiftingLineGeometry& geometry,
   const double a0 = options.lift_slope_per_rad;
   theta_.resize(n);
   semichord_.resize(n);
-  width_.resize(n);
   sine_.resize(n, n);
   induction_.resize(n, n);
   for (int j = 0; j < n; ++j) {
     theta_[j] = std::acos(geometry.station_y_m[j] / half_span);
     semichord_[j] = 0.5 * geometry.chord_m[j];
-    width_[j] = geometry.width_m[j];
     const double sin_theta = std::sin(theta_[j]);
     for (int m = 1; m <= n; ++m) {
       const double s = std::sin(m * theta_[j]);

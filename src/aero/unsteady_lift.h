@@ -140,7 +140,9 @@ class UnsteadyLiftModel {
   /// 3N: [G̃ (N); g_1 (N); g_2 (N)].
   int num_states() const { return 3 * num_stations_; }
 
+  /// The geometry the model was built from (a copy).
   const LiftingLineGeometry& geometry() const { return geometry_; }
+  /// The options the model was built from (a copy).
   const UnsteadyLiftOptions& options() const { return options_; }
   /// θ_j (rad), size N.
   const VectorX& theta() const { return theta_; }
@@ -159,13 +161,14 @@ class UnsteadyLiftModel {
   LiftingLineGeometry geometry_;
   UnsteadyLiftOptions options_;
   int num_stations_ = 0;
-  VectorX theta_, semichord_, width_;
+  VectorX theta_, semichord_;
   MatrixX sine_, induction_, collocation_inverse_, induction_times_inverse_;
 };
 
 /// Scratch and results of EvaluateUnsteadyLift, sized once from the model (N = stations).
 template <typename T>
 struct UnsteadyLiftWorkspace {
+  /// Sizes every member from `model`; the workspace must be used with that model only.
   explicit UnsteadyLiftWorkspace(const UnsteadyLiftModel& model)
       : modes(model.num_stations()),
         effective_demand(model.num_stations()),
