@@ -11,6 +11,7 @@
 
 #include "common/error.h"
 #include "common/rng.h"
+#include "allocation_counter.h"
 #include "support/derivative_check.h"
 
 namespace primer::aero {
@@ -121,14 +122,12 @@ TEST(AeroModel, HotPathDoesNotAllocate) {
   AeroWorkspace<Jet> wsj(model);
   const Matrix3XT<Jet> vj = v.cast<Jet>();
   const VectorXT<Jet> xij = xi.cast<Jet>();
-#ifdef PRIMER_CHECK_MALLOC
-  Eigen::internal::set_is_malloc_allowed(false);
-#endif
-  EvaluateAero<double>(model, v, xi, &ws);
-  EvaluateAero<Jet>(model, vj, xij, &wsj);
-#ifdef PRIMER_CHECK_MALLOC
-  Eigen::internal::set_is_malloc_allowed(true);
-#endif
+  {
+    const AllocationCounter allocations;
+    EvaluateAero<double>(model, v, xi, &ws);
+    EvaluateAero<Jet>(model, vj, xij, &wsj);
+    EXPECT_EQ(allocations.count(), 0);
+  }
   EXPECT_TRUE(ws.force_S.allFinite());
 }
 

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "common/rng.h"
+#include "allocation_counter.h"
 #include "support/derivative_check.h"
 
 namespace primer::aero {
@@ -65,13 +66,11 @@ TEST(AddGeneralizedForce, WorksWithJetsWithoutAllocating) {
   }
   const Vector3<Jet> force(Jet(1.0, 0), Jet(2.0, 1), Jet(-1.0));
   Eigen::Matrix<Jet, Eigen::Dynamic, 1> generalized = Eigen::Matrix<Jet, Eigen::Dynamic, 1>::Constant(kNv, Jet(0.0));
-#ifdef PRIMER_CHECK_MALLOC
-  Eigen::internal::set_is_malloc_allowed(false);
-#endif
-  AddGeneralizedForce<Jet>(jacobian, force, generalized);
-#ifdef PRIMER_CHECK_MALLOC
-  Eigen::internal::set_is_malloc_allowed(true);
-#endif
+  {
+    const AllocationCounter allocations;
+    AddGeneralizedForce<Jet>(jacobian, force, generalized);
+    EXPECT_EQ(allocations.count(), 0);
+  }
   // Q_c = Σ_r J(r, c) F_r = 0.1 (c + 1)(1·1 + 2·2 + 3·(-1)) = 0.2 (c + 1); ∂Q_c/∂F_0 = 0.1(c+1).
   for (int c = 0; c < kNv; ++c) {
     EXPECT_NEAR(generalized[c].a, 0.2 * (c + 1), 1e-15);

@@ -13,6 +13,7 @@
 #include "aero/aero_model.h"
 #include "common/error.h"
 #include "common/rng.h"
+#include "allocation_counter.h"
 #include "support/derivative_check.h"
 
 namespace primer::aero {
@@ -274,17 +275,31 @@ TEST(UnsteadyLift, HotFunctionsDoNotAllocate) {
   UnsteadyLiftWorkspace<Jet> wsj(model);
   VectorXT<Jet> xij = xi.cast<Jet>(), qj = q.cast<Jet>(), uj = u.cast<Jet>(), dj(3 * n);
   VectorXT<Jet> q_dot_j = q_dot.cast<Jet>();
-#ifdef PRIMER_CHECK_MALLOC
-  Eigen::internal::set_is_malloc_allowed(false);
-#endif
-  EvaluateUnsteadyLift<double>(model, xi, q, u, &ws, xi_dot);
-  EvaluateWake<double>(model, xi_dot, q_dot, &ws);
-  EvaluateUnsteadyLift<Jet>(model, xij, qj, uj, &wsj, dj);
-  EvaluateWake<Jet>(model, dj, q_dot_j, &wsj);
-#ifdef PRIMER_CHECK_MALLOC
-  Eigen::internal::set_is_malloc_allowed(true);
-#endif
+  {
+    const AllocationCounter allocations;
+    EvaluateUnsteadyLift<double>(model, xi, q, u, &ws, xi_dot);
+    EvaluateWake<double>(model, xi_dot, q_dot, &ws);
+    EvaluateUnsteadyLift<Jet>(model, xij, qj, uj, &wsj, dj);
+    EvaluateWake<Jet>(model, dj, q_dot_j, &wsj);
+    EXPECT_EQ(allocations.count(), 0);
+  }
   EXPECT_TRUE(ws.lift.allFinite());
+}
+
+// The counter behind the no-allocation tests must see an Eigen heap allocation, or those tests
+// could not fail.
+TEST(AllocationCounter, SeesAnEigenAllocation) {
+  long count = 0;
+  {
+    AllocationCounter allocations;
+#ifdef PRIMER_CHECK_MALLOC
+    Eigen::internal::set_is_malloc_allowed(true);  // let this one through Eigen's own guard
+#endif
+    VectorX v = VectorX::Constant(100, 1.0);
+    count = allocations.count();
+    EXPECT_EQ(v.sum(), 100.0);
+  }
+  EXPECT_GE(count, 1);
 }
 
 TEST(UnsteadyLift, CirculationSeriesAndWakeOutputs) {

@@ -1,0 +1,27 @@
+#pragma once
+
+// Counts heap allocations made through malloc/realloc while a counter is alive.
+//
+// Why: the tests also switch on Eigen's guard (EIGEN_RUNTIME_NO_MALLOC +
+// set_is_malloc_allowed(false)), but that guard reports through eigen_assert, which NDEBUG
+// removes in the Release build the suite runs in; on its own it cannot fail there. aero_test
+// links with -Wl,--wrap=malloc,--wrap=realloc (tests/aero/CMakeLists.txt), so every call from
+// our code and from Eigen's inline allocation functions passes through a counter that works
+// in every build type.
+
+namespace primer::aero {
+
+class AllocationCounter {
+ public:
+  // Starts counting (and forbids Eigen allocations where the guard is active).
+  AllocationCounter();
+  // Stops counting and re-allows Eigen allocations.
+  ~AllocationCounter();
+  AllocationCounter(const AllocationCounter&) = delete;
+  AllocationCounter& operator=(const AllocationCounter&) = delete;
+
+  // malloc + realloc calls since construction.
+  long count() const;
+};
+
+}  // namespace primer::aero
