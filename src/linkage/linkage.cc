@@ -31,8 +31,27 @@ inline Matrix2d PerpOf(const Matrix2d& r) {
   out.row(1) = r.row(0);
   return out;
 }
+// The angle equal to `angle` modulo 2π that lies within π of `near`.
 inline double Unwrap(double angle, double near) {
-  return near + std::remainder(angle - near, kTwoPi);
+  const double d = angle - near;
+  if (d >= -kPi && d <= kPi) return angle;
+  return near + std::remainder(d, kTwoPi);
+}
+
+// Row kernels over the np parameter columns (plain loops: the compiler vectorizes them and
+// they avoid the per-expression overhead of dynamic-size Eigen rows, which dominates at np≈24).
+inline void Combine(double* __restrict out, double s, const double* a, double t, const double* b,
+                    int n) {
+  for (int k = 0; k < n; ++k) out[k] = s * a[k] + t * b[k];
+}
+inline void Combine3(double* __restrict out, double s, const double* a, double t,
+                     const double* b, double u, const double* c, int n) {
+  for (int k = 0; k < n; ++k) out[k] = s * a[k] + t * b[k] + u * c[k];
+}
+inline void Combine4(double* __restrict out, double s, const double* a, double t,
+                     const double* b, double u, const double* c, double v, const double* e,
+                     int n) {
+  for (int k = 0; k < n; ++k) out[k] = s * a[k] + t * b[k] + u * c[k] + v * e[k];
 }
 
 }  // namespace
@@ -289,6 +308,7 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   odd_.assign(nb, Vector2d::Zero());
   th_.assign(nb, 0.0);
   if (!linkage.reference_angles_.empty()) th_ = linkage.reference_angles_;
+  r_.assign(nb, Matrix2d::Identity());
   thd_.assign(nb, 0.0);
   thdd_.assign(nb, 0.0);
   d_th_ = RowMajorMatrixX::Zero(nb, np_);
@@ -399,18 +419,19 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
 
   // rows (x, y) += M * d(local point)/dp, using the point's sparse gradient.
   auto add_local = [&](int point, const Matrix2d& M, auto&& x_row, auto&& y_row) {
+    // x_row, y_row: double* or Eigen rows; indexed by parameter.
     const PointDefinition& def = *L.points_[point];
     const std::vector<int>& dx = def.x.dependencies();
     const double* gx = ws.gradient_x_.data() + ws.gradient_offset_x_[point];
     for (std::size_t k = 0; k < dx.size(); ++k) {
-      x_row(dx[k]) += M(0, 0) * gx[k];
-      y_row(dx[k]) += M(1, 0) * gx[k];
+      x_row[dx[k]] += M(0, 0) * gx[k];
+      y_row[dx[k]] += M(1, 0) * gx[k];
     }
     const std::vector<int>& dy = def.y.dependencies();
     const double* gy = ws.gradient_y_.data() + ws.gradient_offset_y_[point];
     for (std::size_t k = 0; k < dy.size(); ++k) {
-      x_row(dy[k]) += M(0, 1) * gy[k];
-      y_row(dy[k]) += M(1, 1) * gy[k];
+      x_row[dy[k]] += M(0, 1) * gy[k];
+      y_row[dy[k]] += M(1, 1) * gy[k];
     }
   };
 
@@ -421,7 +442,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   auto kin = [&](const BodyPoint& bp) {
     PointKin k;
     const int b = bp.body;
-    k.r = Rot(ws.th_[b]);
+    k.r = ws.r_[b];
     k.rk = k.r * ws.local_[bp.point];
     const Vector2d prk = Perp(k.rk);
     k.p = ws.o_[b] + k.rk;
@@ -435,15 +456,17 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     const int b = bp.body;
     const Vector2d prk = Perp(k.rk);
     const double w = ws.thd_[b];
-    auto px = ws.scratch_.row(row);
-    auto py = ws.scratch_.row(row + 1);
-    auto vx = ws.scratch_.row(row + 2);
-    auto vy = ws.scratch_.row(row + 3);
-    px.noalias() = ws.d_o_.row(2 * b) + prk.x() * ws.d_th_.row(b);
-    py.noalias() = ws.d_o_.row(2 * b + 1) + prk.y() * ws.d_th_.row(b);
+    double* px = ws.scratch_.row(row).data();
+    double* py = ws.scratch_.row(row + 1).data();
+    double* vx = ws.scratch_.row(row + 2).data();
+    double* vy = ws.scratch_.row(row + 3).data();
+    const double* dth = ws.d_th_.row(b).data();
+    const double* dthd = ws.d_thd_.row(b).data();
+    Combine(px, 1.0, ws.d_o_.row(2 * b).data(), prk.x(), dth, np);
+    Combine(py, 1.0, ws.d_o_.row(2 * b + 1).data(), prk.y(), dth, np);
     add_local(bp.point, k.r, px, py);
-    vx.noalias() = ws.d_od_.row(2 * b) + prk.x() * ws.d_thd_.row(b) - (w * k.rk.x()) * ws.d_th_.row(b);
-    vy.noalias() = ws.d_od_.row(2 * b + 1) + prk.y() * ws.d_thd_.row(b) - (w * k.rk.y()) * ws.d_th_.row(b);
+    Combine3(vx, 1.0, ws.d_od_.row(2 * b).data(), prk.x(), dthd, -w * k.rk.x(), dth, np);
+    Combine3(vy, 1.0, ws.d_od_.row(2 * b + 1).data(), prk.y(), dthd, -w * k.rk.y(), dth, np);
     add_local(bp.point, w * PerpOf(k.r), vx, vy);
   };
 
@@ -452,7 +475,8 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     const CrankStep& c = L.crank_;
     const int b = c.body;
     const Vector2d g = ws.local_[c.ground_point.point];
-    const Matrix2d r = Rot(crank_angle);
+    ws.r_[b] = Rot(crank_angle);
+    const Matrix2d& r = ws.r_[b];
     const Vector2d ra = r * ws.local_[c.crank_point];
     ws.th_[b] = crank_angle;
     ws.thd_[b] = crank_rate;
@@ -503,13 +527,30 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
             MetresToMillimetres(r1 + r2), "] mm");
         return Termination::kInfeasible;
       }
+      // J on branch sigma: the intersection of |J - K1| = r1 and |J - K2| = r2, polished by
+      // Newton on those two circle equations (no trigonometry on the hot path).
       const double a = (r1 * r1 - r2 * r2 + dist * dist) / (2.0 * dist);
       const double h = std::sqrt(std::max(0.0, r1 * r1 - a * a));
-      auto angles_for = [&](double sigma, double* tha, double* thb) {
-        const Vector2d j = k1.p + (a / dist) * dk + (sigma * h / dist) * Perp(dk);
-        const Vector2d wa = j - k1.p, wb = j - k2.p;
-        *tha = Unwrap(std::atan2(wa.y(), wa.x()) - std::atan2(ua.y(), ua.x()), ws.th_[A]);
-        *thb = Unwrap(std::atan2(wb.y(), wb.x()) - std::atan2(ub.y(), ub.x()), ws.th_[B]);
+      auto joint_for = [&](double sigma) {
+        Vector2d j = k1.p + (a / dist) * dk + (sigma * h / dist) * Perp(dk);
+        for (int it = 0; it < 2; ++it) {
+          const Vector2d e1 = j - k1.p, e2 = j - k2.p;
+          const Vector2d f(e1.squaredNorm() - r1 * r1, e2.squaredNorm() - r2 * r2);
+          if (f.lpNorm<Eigen::Infinity>() <= kNewtonTargetRelative * scale * scale) break;
+          const double det = 2.0 * Cross(e1, e2);
+          if (!(std::abs(det) > 0.0)) break;
+          // [2 e1^T; 2 e2^T] dj = -f
+          j.x() -= (2.0 * e2.y() * f.x() - 2.0 * e1.y() * f.y()) / det;
+          j.y() -= (-2.0 * e2.x() * f.x() + 2.0 * e1.x() * f.y()) / det;
+        }
+        return j;
+      };
+      // The rotation taking local u to world w (|w| = |u| up to round-off), and its angle.
+      auto rotation = [](const Vector2d& u, const Vector2d& w, Matrix2d* r) {
+        const double n = u.norm() * w.norm();
+        const double c = u.dot(w) / n, s = Cross(u, w) / n;
+        *r << c, -s, s, c;
+        return std::atan2(s, c);
       };
       double sigma = d.sigma;
       if (reference != nullptr) {
@@ -518,41 +559,33 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         const auto& lb = L.mechanism_.links[B - 1];
         double cost[2] = {0.0, 0.0};
         for (int s = 0; s < 2; ++s) {
-          double ta, tb;
-          angles_for(s == 0 ? 1.0 : -1.0, &ta, &tb);
+          const Vector2d j = joint_for(s == 0 ? 1.0 : -1.0);
+          Matrix2d r;
+          const double ta = rotation(ua, j - k1.p, &r), tb = rotation(ub, j - k2.p, &r);
           if (la.initial_angle) cost[s] += std::pow(std::remainder(ta - *la.initial_angle, kTwoPi), 2);
           if (lb.initial_angle) cost[s] += std::pow(std::remainder(tb - *lb.initial_angle, kTwoPi), 2);
         }
         sigma = cost[1] < cost[0] ? -1.0 : 1.0;
         reference->dyads_[step_id].sigma = sigma;
       }
-      double tha, thb;
-      angles_for(sigma, &tha, &thb);
-      // Newton polish on g = K1 + R(θA) uA - K2 - R(θB) uB.
-      Vector2d wa, wb, g;
+      const Vector2d joint = joint_for(sigma);
+      Matrix2d& ra = ws.r_[A];
+      Matrix2d& rb = ws.r_[B];
+      const double tha = Unwrap(rotation(ua, joint - k1.p, &ra), ws.th_[A]);
+      const double thb = Unwrap(rotation(ub, joint - k2.p, &rb), ws.th_[B]);
+      const Vector2d wa = ra * ua, wb = rb * ub;
+      // M = [perp(wA), -perp(wB)] and its inverse.
+      const double det = wa.y() * wb.x() - wa.x() * wb.y();  // = -cross(wA, wB)
       Matrix2d minv;
-      double det = 0.0;
-      for (int it = 0; it < 4; ++it) {
-        wa = Rot(tha) * ua;
-        wb = Rot(thb) * ub;
-        g = k1.p + wa - k2.p - wb;
-        Matrix2d m;
-        m.col(0) = Perp(wa);
-        m.col(1) = -Perp(wb);
-        det = m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
-        minv << m(1, 1), -m(0, 1), -m(1, 0), m(0, 0);
-        minv /= det;
-        if (g.norm() <= kNewtonTargetRelative * scale || !(std::abs(det) > 0.0)) break;
-        const Vector2d step = -(minv * g);
-        tha += step.x();
-        thb += step.y();
-      }
-      const double sine = std::abs(Cross(wa, wb)) / (r1 * r2);
+      minv << -wb.x(), -wb.y(), -wa.x(), -wa.y();  // adj(M)
+      minv /= det;
+      const double sine = std::abs(det) / (r1 * r2);
       ws.transmission_deg_[step_id] = RadiansToDegrees(std::asin(std::min(1.0, sine)));
       if (!(sine > kDeadPointSine) || !std::isfinite(tha) || !std::isfinite(thb)) {
         ws.failed_group_ = d.group;
-        ws.failure_ = ::primer::internal::Concatenate(L.groups_[d.group].name, " is at a dead point at crank angle ",
-                                            crank_deg(), " deg (transmission angle 0): rates are unbounded");
+        ws.failure_ = ::primer::internal::Concatenate(
+            L.groups_[d.group].name, " is at a dead point at crank angle ", crank_deg(),
+            " deg (transmission angle 0): rates are unbounded");
         return Termination::kNumericalFailure;
       }
       ws.th_[A] = tha;
@@ -565,7 +598,6 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       ws.thd_[B] = wB;
       ws.thdd_[A] = accels.x();
       ws.thdd_[B] = accels.y();
-      const Matrix2d ra = Rot(tha), rb = Rot(thb);
       const Vector2d ra1 = ra * ws.local_[d.a1], rb2 = rb * ws.local_[d.b2];
       ws.o_[A] = k1.p - ra1;
       ws.od_[A] = k1.v - wA * Perp(ra1);
@@ -579,46 +611,48 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         point_tangent(d.k1, k1, 0);  // rows 0-1 δK1, 2-3 δK̇1
         point_tangent(d.k2, k2, 4);  // rows 4-5 δK2, 6-7 δK̇2
         // M [δθA; δθB] = -(δK1 - δK2 + R_A δuA - R_B δuB)
-        auto rpx = S.row(8);
-        auto rpy = S.row(9);
-        rpx.noalias() = S.row(4) - S.row(0);
-        rpy.noalias() = S.row(5) - S.row(1);
+        double* rpx = S.row(8).data();
+        double* rpy = S.row(9).data();
+        Combine(rpx, 1.0, S.row(4).data(), -1.0, S.row(0).data(), np);
+        Combine(rpy, 1.0, S.row(5).data(), -1.0, S.row(1).data(), np);
         add_local(d.a_j, -ra, rpx, rpy);
         add_local(d.a1, ra, rpx, rpy);
         add_local(d.b_j, rb, rpx, rpy);
         add_local(d.b2, -rb, rpx, rpy);
-        auto dtha = ws.d_th_.row(A);
-        auto dthb = ws.d_th_.row(B);
-        dtha.noalias() = minv(0, 0) * rpx + minv(0, 1) * rpy;
-        dthb.noalias() = minv(1, 0) * rpx + minv(1, 1) * rpy;
+        double* dtha = ws.d_th_.row(A).data();
+        double* dthb = ws.d_th_.row(B).data();
+        Combine(dtha, minv(0, 0), rpx, minv(0, 1), rpy, np);
+        Combine(dthb, minv(1, 0), rpx, minv(1, 1), rpy, np);
         // M [δθ̇A; δθ̇B] = -(δK̇1 - δK̇2) + θ̇A wA δθA - θ̇B wB δθB
         //                  - θ̇A perp(R_A δuA) + θ̇B perp(R_B δuB)
-        auto rvx = S.row(10);
-        auto rvy = S.row(11);
-        rvx.noalias() = S.row(6) - S.row(2) + (wA * wa.x()) * dtha - (wB * wb.x()) * dthb;
-        rvy.noalias() = S.row(7) - S.row(3) + (wA * wa.y()) * dtha - (wB * wb.y()) * dthb;
+        double* rvx = S.row(10).data();
+        double* rvy = S.row(11).data();
+        Combine4(rvx, 1.0, S.row(6).data(), -1.0, S.row(2).data(), wA * wa.x(), dtha,
+                 -wB * wb.x(), dthb, np);
+        Combine4(rvy, 1.0, S.row(7).data(), -1.0, S.row(3).data(), wA * wa.y(), dtha,
+                 -wB * wb.y(), dthb, np);
         const Matrix2d pra = PerpOf(ra), prb = PerpOf(rb);
         add_local(d.a_j, -wA * pra, rvx, rvy);
         add_local(d.a1, wA * pra, rvx, rvy);
         add_local(d.b_j, wB * prb, rvx, rvy);
         add_local(d.b2, -wB * prb, rvx, rvy);
-        auto dwa = ws.d_thd_.row(A);
-        auto dwb = ws.d_thd_.row(B);
-        dwa.noalias() = minv(0, 0) * rvx + minv(0, 1) * rvy;
-        dwb.noalias() = minv(1, 0) * rvx + minv(1, 1) * rvy;
+        double* dwa = ws.d_thd_.row(A).data();
+        double* dwb = ws.d_thd_.row(B).data();
+        Combine(dwa, minv(0, 0), rvx, minv(0, 1), rvy, np);
+        Combine(dwb, minv(1, 0), rvx, minv(1, 1), rvy, np);
         // Origins: o = K - R k, ȯ = K̇ - θ̇ perp(R k).
         auto origin = [&](int body, int k_row, const Vector2d& rk, const Matrix2d& r, int point,
-                          double w, const auto& dth, const auto& dw) {
+                          double w, const double* dth, const double* dw) {
           const Vector2d prk = Perp(rk);
-          auto ox = ws.d_o_.row(2 * body);
-          auto oy = ws.d_o_.row(2 * body + 1);
-          ox.noalias() = S.row(k_row) - prk.x() * dth;
-          oy.noalias() = S.row(k_row + 1) - prk.y() * dth;
+          double* ox = ws.d_o_.row(2 * body).data();
+          double* oy = ws.d_o_.row(2 * body + 1).data();
+          Combine(ox, 1.0, S.row(k_row).data(), -prk.x(), dth, np);
+          Combine(oy, 1.0, S.row(k_row + 1).data(), -prk.y(), dth, np);
           add_local(point, -r, ox, oy);
-          auto vx = ws.d_od_.row(2 * body);
-          auto vy = ws.d_od_.row(2 * body + 1);
-          vx.noalias() = S.row(k_row + 2) - prk.x() * dw + (w * rk.x()) * dth;
-          vy.noalias() = S.row(k_row + 3) - prk.y() * dw + (w * rk.y()) * dth;
+          double* vx = ws.d_od_.row(2 * body).data();
+          double* vy = ws.d_od_.row(2 * body + 1).data();
+          Combine3(vx, 1.0, S.row(k_row + 2).data(), -prk.x(), dw, w * rk.x(), dth, np);
+          Combine3(vy, 1.0, S.row(k_row + 3).data(), -prk.y(), dw, w * rk.y(), dth, np);
           add_local(point, -w * PerpOf(r), vx, vy);
         };
         origin(A, 0, ra1, ra, d.a1, wA, dtha, dwa);
@@ -638,6 +672,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
           const int b = step.bodies[i];
           ws.o_[b] = q.segment<2>(3 * i);
           ws.th_[b] = q[3 * i + 2];
+          ws.r_[b] = Rot(ws.th_[b]);
         }
       };
       if (reference != nullptr) {

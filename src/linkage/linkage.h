@@ -203,6 +203,7 @@ class LinkageWorkspace {
   // Body kinematics; index 0 is the ground.
   std::vector<Vector2d> o_, od_, odd_;
   std::vector<double> th_, thd_, thdd_;
+  std::vector<Matrix2d> r_;  // rotation of each body, kept equal to Rot(th_)
   RowMajorMatrixX d_th_, d_thd_;  // bodies x np
   RowMajorMatrixX d_o_, d_od_;    // 2 bodies x np (rows 2b, 2b+1)
   // Scratch rows for dyads.

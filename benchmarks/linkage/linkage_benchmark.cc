@@ -1,0 +1,75 @@
+// Kinematics engine benchmarks: one crank cycle of the Aerobat armwing, and one configuration.
+#include <memory>
+
+#include <benchmark/benchmark.h>
+
+#include "linkage/gait.h"
+#include "linkage/linkage.h"
+#include "linkage/mechanism_io.h"
+
+namespace primer::linkage {
+namespace {
+
+class AerobatFixture : public benchmark::Fixture {
+ public:
+  void SetUp(const benchmark::State&) override {
+    linkage_ = std::make_unique<Linkage>(LoadMechanism("aerobat"));
+    workspace_ = std::make_unique<LinkageWorkspace>(*linkage_);
+    p_ = linkage_->nominal_parameters();
+    p_[linkage_->ParameterIndex("L3b")] += 1e-3;  // off-nominal, as a primer would set it
+  }
+  void TearDown(const benchmark::State&) override {
+    workspace_.reset();
+    linkage_.reset();
+  }
+
+ protected:
+  std::unique_ptr<Linkage> linkage_;
+  std::unique_ptr<LinkageWorkspace> workspace_;
+  VectorX p_;
+  Gait gait_;
+};
+
+// DESIGN.md target: <= 100 us for 360 samples with positions, rates and all derivatives.
+BENCHMARK_DEFINE_F(AerobatFixture, BM_GaitCycle)(benchmark::State& state) {
+  GaitOptions options;
+  options.num_samples = static_cast<int>(state.range(0));
+  options.parameter_derivatives = state.range(1) != 0;
+  for (auto _ : state) {
+    GaitSummary summary = ComputeGait(*linkage_, p_, options, workspace_.get(), &gait_);
+    benchmark::DoNotOptimize(summary);
+    benchmark::DoNotOptimize(gait_.d_rate.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["samples_per_s"] = benchmark::Counter(
+      static_cast<double>(state.iterations()) * options.num_samples, benchmark::Counter::kIsRate);
+  state.counters["parameters"] = linkage_->num_parameters();
+}
+BENCHMARK_REGISTER_F(AerobatFixture, BM_GaitCycle)
+    ->ArgNames({"samples", "derivatives"})
+    ->Args({360, 1})
+    ->Args({360, 0})
+    ->Args({3600, 1})
+    ->Unit(benchmark::kMicrosecond);
+
+// One configuration (what the plant calls per right-hand side).
+BENCHMARK_DEFINE_F(AerobatFixture, BM_LinkageSolve)(benchmark::State& state) {
+  const bool derivatives = state.range(0) != 0;
+  double phi = 0.3;
+  for (auto _ : state) {
+    phi += 1e-3;
+    const Termination t = Solve(*linkage_, p_, phi, 62.8, 0.0, derivatives, workspace_.get());
+    benchmark::DoNotOptimize(t);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK_REGISTER_F(AerobatFixture, BM_LinkageSolve)
+    ->ArgNames({"derivatives"})
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kNanosecond);
+
+}  // namespace
+}  // namespace primer::linkage
+
+BENCHMARK_MAIN();

@@ -1,0 +1,8 @@
+primer_add_library(cli_commands
+  SOURCES commands.cc gait_command.cc
+  PUBLIC_DEPS primer::report
+  PRIVATE_DEPS Boost::program_options)
+
+add_executable(primer main.cc)
+target_link_libraries(primer PRIVATE primer::cli_commands)
+primer_configure_target(primer)

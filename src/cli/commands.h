@@ -1,0 +1,25 @@
+#pragma once
+
+/// @file
+/// The `primer` command line. Exit codes: 0 success, 2 bad input (the message names file,
+/// line and field where there is one), 1 a run that failed or produced an unusable result.
+
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace primer::cli {
+
+inline constexpr int kExitSuccess = 0;
+inline constexpr int kExitFailedRun = 1;
+inline constexpr int kExitBadInput = 2;
+
+/// Runs `primer <args...>` (args excludes the program name), printing to out/err.
+/// Never throws: every error becomes a message on `err` and an exit code.
+int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+/// `primer gait ...` (args after the command name). Throws primer::Error or
+/// boost::program_options errors for bad input; Run() turns them into exit code 2.
+int RunGait(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+}  // namespace primer::cli

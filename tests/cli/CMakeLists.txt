@@ -1,0 +1,1 @@
+primer_add_test(cli_gait_command_test SOURCES gait_command_test.cc DEPS primer::cli_commands)
