@@ -11,7 +11,7 @@
 
 #include "common/error.h"
 #include "common/rng.h"
-#include "allocation_counter.h"
+#include "support/allocation_counter.h"
 #include "support/derivative_check.h"
 
 namespace primer::aero {
@@ -123,7 +123,7 @@ TEST(AeroModel, HotPathDoesNotAllocate) {
   const Matrix3XT<Jet> vj = v.cast<Jet>();
   const VectorXT<Jet> xij = xi.cast<Jet>();
   {
-    const AllocationCounter allocations;
+    const primer::testing::AllocationCounter allocations;
     EvaluateAero<double>(model, v, xi, &ws);
     EvaluateAero<Jet>(model, vj, xij, &wsj);
     EXPECT_EQ(allocations.count(), 0);

@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "common/rng.h"
-#include "allocation_counter.h"
+#include "support/allocation_counter.h"
 #include "support/derivative_check.h"
 
 namespace primer::aero {
@@ -67,7 +67,7 @@ TEST(AddGeneralizedForce, WorksWithJetsWithoutAllocating) {
   const Vector3<Jet> force(Jet(1.0, 0), Jet(2.0, 1), Jet(-1.0));
   Eigen::Matrix<Jet, Eigen::Dynamic, 1> generalized = Eigen::Matrix<Jet, Eigen::Dynamic, 1>::Constant(kNv, Jet(0.0));
   {
-    const AllocationCounter allocations;
+    const primer::testing::AllocationCounter allocations;
     AddGeneralizedForce<Jet>(jacobian, force, generalized);
     EXPECT_EQ(allocations.count(), 0);
   }

@@ -13,7 +13,7 @@
 #include "aero/aero_model.h"
 #include "common/error.h"
 #include "common/rng.h"
-#include "allocation_counter.h"
+#include "support/allocation_counter.h"
 #include "support/derivative_check.h"
 
 namespace primer::aero {
@@ -276,7 +276,7 @@ TEST(UnsteadyLift, HotFunctionsDoNotAllocate) {
   VectorXT<Jet> xij = xi.cast<Jet>(), qj = q.cast<Jet>(), uj = u.cast<Jet>(), dj(3 * n);
   VectorXT<Jet> q_dot_j = q_dot.cast<Jet>();
   {
-    const AllocationCounter allocations;
+    const primer::testing::AllocationCounter allocations;
     EvaluateUnsteadyLift<double>(model, xi, q, u, &ws, xi_dot);
     EvaluateWake<double>(model, xi_dot, q_dot, &ws);
     EvaluateUnsteadyLift<Jet>(model, xij, qj, uj, &wsj, dj);
@@ -291,7 +291,7 @@ TEST(UnsteadyLift, HotFunctionsDoNotAllocate) {
 TEST(AllocationCounter, SeesAnEigenAllocation) {
   long count = 0;
   {
-    AllocationCounter allocations;
+    primer::testing::AllocationCounter allocations;
 #ifdef PRIMER_CHECK_MALLOC
     Eigen::internal::set_is_malloc_allowed(true);  // let this one through Eigen's own guard
 #endif

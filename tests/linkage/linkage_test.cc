@@ -9,6 +9,7 @@
 #include "common/rng.h"
 #include "common/units.h"
 #include "linkage/mechanism_io.h"
+#include "support/allocation_counter.h"
 #include "support/derivative_check.h"
 #include "test_mechanisms.h"
 
@@ -335,18 +336,30 @@ TEST(Linkage, PointDerivativeMatchesDifferences) {
       tip_file, linkage.nominal_parameters().cwiseProduct(to_file), d_file, {1e-6, 1e-12}));
 }
 
-#ifdef PRIMER_CHECK_MALLOC
 TEST(Linkage, SolveWithDerivativesDoesNotAllocate) {
   const Linkage linkage(LoadMechanism("aerobat"));
   LinkageWorkspace ws(linkage);
-  const VectorX p = linkage.nominal_parameters();
+  VectorX p = linkage.nominal_parameters();
   ASSERT_EQ(Solve(linkage, p, 0.1, 60, 0, true, &ws), Termination::kConverged);
-  Eigen::internal::set_is_malloc_allowed(false);
-  const Termination t = Solve(linkage, p, 0.3, 60, 0, true, &ws);
-  Eigen::internal::set_is_malloc_allowed(true);
+  p[linkage.ParameterIndex("L3b")] += 1e-4;  // a new parameter vector re-evaluates the points
+  long allocations = -1;
+  Termination t = Termination::kNotRun;
+  {
+    primer::testing::AllocationCounter counter;
+    t = Solve(linkage, p, 0.3, 60, 0, true, &ws);
+    allocations = counter.count();
+  }
   EXPECT_EQ(t, Termination::kConverged);
+  EXPECT_EQ(allocations, 0);
 }
-#endif
+
+TEST(Linkage, AllocationCounterSeesAnAllocation) {
+  // The check above can fail: a workspace construction allocates and is counted.
+  const Linkage linkage(LoadMechanism("aerobat"));
+  primer::testing::AllocationCounter counter;
+  LinkageWorkspace ws(linkage);
+  EXPECT_GT(counter.count(), 0);
+}
 
 }  // namespace
 }  // namespace primer::linkage

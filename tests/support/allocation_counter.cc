@@ -1,4 +1,4 @@
-#include "allocation_counter.h"
+#include "support/allocation_counter.h"
 
 #include <atomic>
 #include <cstddef>
@@ -28,7 +28,7 @@ void* __wrap_realloc(void* pointer, std::size_t size) {
 }
 }
 
-namespace primer::aero {
+namespace primer::testing {
 
 AllocationCounter::AllocationCounter() {
   g_count.store(0);
@@ -47,4 +47,4 @@ AllocationCounter::~AllocationCounter() {
 
 long AllocationCounter::count() const { return g_count.load(); }
 
-}  // namespace primer::aero
+}  // namespace primer::testing

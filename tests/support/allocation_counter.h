@@ -4,12 +4,12 @@
 //
 // Why: the tests also switch on Eigen's guard (EIGEN_RUNTIME_NO_MALLOC +
 // set_is_malloc_allowed(false)), but that guard reports through eigen_assert, which NDEBUG
-// removes in the Release build the suite runs in; on its own it cannot fail there. aero_test
-// links with -Wl,--wrap=malloc,--wrap=realloc (tests/aero/CMakeLists.txt), so every call from
-// our code and from Eigen's inline allocation functions passes through a counter that works
-// in every build type.
+// removes in the Release build the suite runs in; on its own it cannot fail there. A test that
+// links primer::test_allocation_counter gets -Wl,--wrap=malloc,--wrap=realloc
+// (tests/support/CMakeLists.txt), so every call from our code and from Eigen's inline
+// allocation functions passes through a counter that works in every build type.
 
-namespace primer::aero {
+namespace primer::testing {
 
 class AllocationCounter {
  public:
@@ -24,4 +24,4 @@ class AllocationCounter {
   long count() const;
 };
 
-}  // namespace primer::aero
+}  // namespace primer::testing
