@@ -38,20 +38,33 @@ inline double Unwrap(double angle, double near) {
   return near + std::remainder(d, kTwoPi);
 }
 
-// Row kernels over the np parameter columns (plain loops: the compiler vectorizes them and
-// they avoid the per-expression overhead of dynamic-size Eigen rows, which dominates at np≈24).
-inline void Combine(double* __restrict out, double s, const double* a, double t, const double* b,
-                    int n) {
-  for (int k = 0; k < n; ++k) out[k] = s * a[k] + t * b[k];
+// Row kernels over the parameter columns. Rows are padded to a multiple of 4 columns (the pad
+// stays zero), so these loops have no remainder and vectorize without runtime checks; at
+// np ~ 24 the per-expression overhead of dynamic-size Eigen rows would dominate.
+constexpr int kColumnBlock = 4;
+inline int PaddedColumns(int n) { return (n + kColumnBlock - 1) / kColumnBlock * kColumnBlock; }
+inline void Combine(double* __restrict out, double s, const double* __restrict a, double t,
+                    const double* __restrict b, int n) {
+  for (int k = 0; k < n; k += kColumnBlock) {
+    for (int i = 0; i < kColumnBlock; ++i) out[k + i] = s * a[k + i] + t * b[k + i];
+  }
 }
-inline void Combine3(double* __restrict out, double s, const double* a, double t,
-                     const double* b, double u, const double* c, int n) {
-  for (int k = 0; k < n; ++k) out[k] = s * a[k] + t * b[k] + u * c[k];
+inline void Combine3(double* __restrict out, double s, const double* __restrict a, double t,
+                     const double* __restrict b, double u, const double* __restrict c, int n) {
+  for (int k = 0; k < n; k += kColumnBlock) {
+    for (int i = 0; i < kColumnBlock; ++i) {
+      out[k + i] = s * a[k + i] + t * b[k + i] + u * c[k + i];
+    }
+  }
 }
-inline void Combine4(double* __restrict out, double s, const double* a, double t,
-                     const double* b, double u, const double* c, double v, const double* e,
-                     int n) {
-  for (int k = 0; k < n; ++k) out[k] = s * a[k] + t * b[k] + u * c[k] + v * e[k];
+inline void Combine4(double* __restrict out, double s, const double* __restrict a, double t,
+                     const double* __restrict b, double u, const double* __restrict c, double v,
+                     const double* __restrict e, int n) {
+  for (int k = 0; k < n; k += kColumnBlock) {
+    for (int i = 0; i < kColumnBlock; ++i) {
+      out[k + i] = s * a[k + i] + t * b[k + i] + u * c[k + i] + v * e[k + i];
+    }
+  }
 }
 
 }  // namespace
@@ -94,6 +107,23 @@ Linkage::Linkage(Mechanism mechanism, const LinkageOptions& options)
     for (const PointDefinition& p : link.points) points_.push_back(&p);
   }
   BuildPlan();
+  needs_tangent_.assign(num_links() + 1, false);
+  dyad_of_body_.assign(num_links() + 1, -1);
+  side_of_body_.assign(num_links() + 1, -1);
+  needs_tangent_[crank_.body] = true;
+  for (std::size_t d = 0; d < dyads_.size(); ++d) {
+    needs_tangent_[dyads_[d].k1.body] = needs_tangent_[dyads_[d].k2.body] = true;
+    dyad_of_body_[dyads_[d].body_a] = dyad_of_body_[dyads_[d].body_b] = static_cast<int>(d);
+    side_of_body_[dyads_[d].body_a] = 0;
+    side_of_body_[dyads_[d].body_b] = 1;
+  }
+  for (const NewtonStep& step : newton_) {
+    for (int b : step.bodies) needs_tangent_[b] = true;
+    for (const NewtonJoint& jt : step.joints) {
+      needs_tangent_[jt.a.body] = needs_tangent_[jt.b.body] = true;
+    }
+  }
+  needs_tangent_[0] = false;  // the ground's rows are zero and never written
 
   // Solve the reference configuration with the mechanism's own values, choosing branches.
   reference_angles_.assign(num_links() + 1, 0.0);
@@ -292,7 +322,7 @@ int Linkage::ParameterIndex(std::string_view name) const {
 // Workspace.
 
 LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
-    : linkage_(&linkage), np_(linkage.num_parameters()) {
+    : linkage_(&linkage), np_(linkage.num_parameters()), ncols_(PaddedColumns(np_)) {
   const int nb = linkage.num_links() + 1;
   const int npoints = static_cast<int>(linkage.points_.size());
   evaluated_at_ = VectorX::Zero(np_);
@@ -311,11 +341,11 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   r_.assign(nb, Matrix2d::Identity());
   thd_.assign(nb, 0.0);
   thdd_.assign(nb, 0.0);
-  d_th_ = RowMajorMatrixX::Zero(nb, np_);
-  d_thd_ = RowMajorMatrixX::Zero(nb, np_);
-  d_o_ = RowMajorMatrixX::Zero(2 * nb, np_);
-  d_od_ = RowMajorMatrixX::Zero(2 * nb, np_);
-  scratch_ = RowMajorMatrixX::Zero(12, np_);
+  d_th_ = RowMajorMatrixX::Zero(nb, ncols_);
+  d_thd_ = RowMajorMatrixX::Zero(nb, ncols_);
+  d_o_ = RowMajorMatrixX::Zero(2 * nb, ncols_);
+  d_od_ = RowMajorMatrixX::Zero(2 * nb, ncols_);
+  scratch_ = RowMajorMatrixX::Zero(12, ncols_);
   for (const Linkage::NewtonStep& step : linkage.newton_) {
     const int nq = static_cast<int>(step.reference_q.size());
     const int ne = 2 * static_cast<int>(step.joints.size());
@@ -402,7 +432,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   PRIMER_THROW_UNLESS(p.size() == L.num_parameters(), "linkage Solve: p has size ", p.size(),
                       ", mechanism '", L.mechanism_.name, "' has ", L.num_parameters(),
                       " parameters");
-  const int np = ws.np_;
+  const int np = ws.ncols_;  // padded; columns past np_ stay zero
   ws.failed_group_ = -1;
   ws.failure_.clear();
 
@@ -415,6 +445,10 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     }
     ws.evaluated_at_ = p;
     ws.evaluated_ = true;
+    ws.length_scale_ = 1e-3;
+    for (const Vector2d& v : ws.local_) {
+      ws.length_scale_ = std::max(ws.length_scale_, v.lpNorm<Eigen::Infinity>());
+    }
   }
 
   // rows (x, y) += M * d(local point)/dp, using the point's sparse gradient.
@@ -454,6 +488,13 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   // velocity into (row+2, row+3).
   auto point_tangent = [&](const BodyPoint& bp, const PointKin& k, int row) {
     const int b = bp.body;
+    if (b == 0) {
+      // A ground point moves only with its own parameters.
+      for (int r = row; r < row + 4; ++r) std::fill_n(ws.scratch_.row(r).data(), np, 0.0);
+      add_local(bp.point, Matrix2d::Identity(), ws.scratch_.row(row).data(),
+                ws.scratch_.row(row + 1).data());
+      return;
+    }
     const Vector2d prk = Perp(k.rk);
     const double w = ws.thd_[b];
     double* px = ws.scratch_.row(row).data();
@@ -501,9 +542,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     }
   }
 
-  double scale = 0.0;  // a length scale for round-off targets
-  for (const Vector2d& v : ws.local_) scale = std::max(scale, v.lpNorm<Eigen::Infinity>());
-  scale = std::max(scale, 1e-3);
+  const double scale = ws.length_scale_;  // for round-off targets
 
   auto crank_deg = [&] { return RadiansToDegrees(crank_angle); };
 
@@ -655,8 +694,8 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
           Combine3(vy, 1.0, S.row(k_row + 3).data(), -prk.y(), dw, w * rk.y(), dth, np);
           add_local(point, -w * PerpOf(r), vx, vy);
         };
-        origin(A, 0, ra1, ra, d.a1, wA, dtha, dwa);
-        origin(B, 4, rb2, rb, d.b2, wB, dthb, dwb);
+        if (L.needs_tangent_[A]) origin(A, 0, ra1, ra, d.a1, wA, dtha, dwa);
+        if (L.needs_tangent_[B]) origin(B, 4, rb2, rb, d.b2, wB, dthb, dwb);
       }
     } else {
       // --- Newton group on the full loop equations, q = (x, y, θ) per unknown body.
@@ -792,22 +831,22 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
           if (i < 0) {
             point_tangent(bp, k, 0);
             const int r = velocity ? 2 : 0;
-            rhs.row(2 * e) += sign * S.row(r);
-            rhs.row(2 * e + 1) += sign * S.row(r + 1);
+            rhs.row(2 * e) += sign * S.row(r).head(ws.np_);
+            rhs.row(2 * e + 1) += sign * S.row(r + 1).head(ws.np_);
           } else if (!velocity) {
             S.row(0).setZero();
             S.row(1).setZero();
             add_local(bp.point, sign * k.r, S.row(0), S.row(1));
-            rhs.row(2 * e) += S.row(0);
-            rhs.row(2 * e + 1) += S.row(1);
+            rhs.row(2 * e) += S.row(0).head(ws.np_);
+            rhs.row(2 * e + 1) += S.row(1).head(ws.np_);
           } else {
             // θ̇ (-R s δθ + perp(R δs))
             const double w = ws.thd_[bp.body];
             S.row(0) = (-sign * w * k.rk.x()) * ws.d_th_.row(bp.body);
             S.row(1) = (-sign * w * k.rk.y()) * ws.d_th_.row(bp.body);
             add_local(bp.point, sign * w * PerpOf(k.r), S.row(0), S.row(1));
-            rhs.row(2 * e) += S.row(0);
-            rhs.row(2 * e + 1) += S.row(1);
+            rhs.row(2 * e) += S.row(0).head(ws.np_);
+            rhs.row(2 * e + 1) += S.row(1).head(ws.np_);
           }
         };
         for (int pass = 0; pass < 2; ++pass) {
@@ -822,13 +861,13 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
           for (int i = 0; i < nb; ++i) {
             const int b = step.bodies[i];
             if (velocity) {
-              ws.d_od_.row(2 * b) = out.row(3 * i);
-              ws.d_od_.row(2 * b + 1) = out.row(3 * i + 1);
-              ws.d_thd_.row(b) = out.row(3 * i + 2);
+              ws.d_od_.row(2 * b).head(ws.np_) = out.row(3 * i);
+              ws.d_od_.row(2 * b + 1).head(ws.np_) = out.row(3 * i + 1);
+              ws.d_thd_.row(b).head(ws.np_) = out.row(3 * i + 2);
             } else {
-              ws.d_o_.row(2 * b) = out.row(3 * i);
-              ws.d_o_.row(2 * b + 1) = out.row(3 * i + 1);
-              ws.d_th_.row(b) = out.row(3 * i + 2);
+              ws.d_o_.row(2 * b).head(ws.np_) = out.row(3 * i);
+              ws.d_o_.row(2 * b + 1).head(ws.np_) = out.row(3 * i + 1);
+              ws.d_th_.row(b).head(ws.np_) = out.row(3 * i + 2);
             }
           }
         }
@@ -839,8 +878,10 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   // Every solution is checked by the loop-closure residual of every joint.
   double residual = 0.0;
   for (const JointDefinition& jd : L.mechanism_.joints) {
-    const BodyPoint a{jd.a.body, L.GlobalPoint(jd.a)}, b{jd.b.body, L.GlobalPoint(jd.b)};
-    residual = std::max(residual, (kin(a).p - kin(b).p).norm());
+    const int pa = L.GlobalPoint(jd.a), pb = L.GlobalPoint(jd.b);
+    const Vector2d gap = (ws.o_[jd.a.body] + ws.r_[jd.a.body] * ws.local_[pa]) -
+                         (ws.o_[jd.b.body] + ws.r_[jd.b.body] * ws.local_[pb]);
+    residual = std::max(residual, gap.norm());
   }
   ws.residual_m_ = residual;
   if (!(residual <= L.options_.residual_tolerance_m)) {
@@ -859,8 +900,8 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     ws.out_rate_[i] = ws.thd_[i + 1];
     ws.out_acceleration_[i] = ws.thdd_[i + 1];
     if (with_derivatives) {
-      ws.out_d_angle_.row(i) = ws.d_th_.row(i + 1);
-      ws.out_d_rate_.row(i) = ws.d_thd_.row(i + 1);
+      ws.out_d_angle_.row(i) = ws.d_th_.row(i + 1).head(ws.np_);
+      ws.out_d_rate_.row(i) = ws.d_thd_.row(i + 1).head(ws.np_);
     }
   }
   for (std::size_t r = 0; r < L.mechanism_.relative_angles.size(); ++r) {
@@ -883,20 +924,45 @@ void LinkageWorkspace::PointPositionDerivative(std::string_view body, std::strin
                                                Matrix2X* derivative) const {
   PRIMER_DEMAND(derivative != nullptr);
   const Linkage::BodyPoint bp = Find(body, point);
+  const Linkage& L = *linkage_;
   const int b = bp.body;
-  const Matrix2d r = Rot(th_[b]);
-  const Vector2d prk = Perp(r * local_[bp.point]);
-  derivative->resize(2, np_);
-  derivative->row(0) = d_o_.row(2 * b) + prk.x() * d_th_.row(b);
-  derivative->row(1) = d_o_.row(2 * b + 1) + prk.y() * d_th_.row(b);
-  const PointDefinition& def = *linkage_->points_[bp.point];
-  const double* gx = gradient_x_.data() + gradient_offset_x_[bp.point];
-  for (std::size_t k = 0; k < def.x.dependencies().size(); ++k) {
-    derivative->col(def.x.dependencies()[k]) += r.col(0) * gx[k];
+  // d(origin)/dp of the body: kept by the solver if a later group needs it, else rebuilt here
+  // from the dyad that placed the body, o = K - R k (K the dyad's known joint on its parent).
+  Matrix2X d_origin(2, np_);
+  if (b == 0 || L.needs_tangent_[b] || L.dyad_of_body_[b] < 0) {
+    d_origin.row(0) = d_o_.row(2 * b).head(np_);
+    d_origin.row(1) = d_o_.row(2 * b + 1).head(np_);
+  } else {
+    const Linkage::DyadStep& d = L.dyads_[L.dyad_of_body_[b]];
+    const bool side_a = L.side_of_body_[b] == 0;
+    const Linkage::BodyPoint known = side_a ? d.k1 : d.k2;
+    const int anchor = side_a ? d.a1 : d.b2;
+    const int parent = known.body;
+    const Vector2d rk_parent = r_[parent] * local_[known.point];
+    d_origin.row(0) = (d_o_.row(2 * parent) + -rk_parent.y() * d_th_.row(parent)).head(np_);
+    d_origin.row(1) = (d_o_.row(2 * parent + 1) + rk_parent.x() * d_th_.row(parent)).head(np_);
+    AddLocalDerivative(known.point, r_[parent], &d_origin);
+    const Vector2d rk = r_[b] * local_[anchor];
+    d_origin.row(0) -= -rk.y() * d_th_.row(b).head(np_);
+    d_origin.row(1) -= rk.x() * d_th_.row(b).head(np_);
+    AddLocalDerivative(anchor, -r_[b], &d_origin);
   }
-  const double* gy = gradient_y_.data() + gradient_offset_y_[bp.point];
+  const Vector2d prk = Perp(r_[b] * local_[bp.point]);
+  derivative->resize(2, np_);
+  derivative->row(0) = d_origin.row(0) + prk.x() * d_th_.row(b).head(np_);
+  derivative->row(1) = d_origin.row(1) + prk.y() * d_th_.row(b).head(np_);
+  AddLocalDerivative(bp.point, r_[b], derivative);
+}
+
+void LinkageWorkspace::AddLocalDerivative(int point, const Matrix2d& m, Matrix2X* d) const {
+  const PointDefinition& def = *linkage_->points_[point];
+  const double* gx = gradient_x_.data() + gradient_offset_x_[point];
+  for (std::size_t k = 0; k < def.x.dependencies().size(); ++k) {
+    d->col(def.x.dependencies()[k]) += m.col(0) * gx[k];
+  }
+  const double* gy = gradient_y_.data() + gradient_offset_y_[point];
   for (std::size_t k = 0; k < def.y.dependencies().size(); ++k) {
-    derivative->col(def.y.dependencies()[k]) += r.col(1) * gy[k];
+    d->col(def.y.dependencies()[k]) += m.col(1) * gy[k];
   }
 }
 

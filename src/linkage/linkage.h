@@ -153,6 +153,12 @@ class Linkage {
   std::vector<NewtonStep> newton_;
   std::vector<int> step_order_;  // solve order after the crank: >= 0 dyad d, < 0 newton -(n+1)
   std::vector<double> reference_angles_;  // per body, at the reference configuration
+  // Per body: whether a later group reads its points (so its origin derivative rows must be
+  // kept up to date); the others get them only on request (PointPositionDerivative).
+  std::vector<bool> needs_tangent_;
+  // Per body solved in a dyad: that dyad and the side (0: link A, anchored at K1; 1: link B,
+  // anchored at K2); -1 for the ground, the crank and Newton bodies.
+  std::vector<int> dyad_of_body_, side_of_body_;
 };
 
 /// Scratch memory and the results of the last Solve, sized once from a Linkage. Not
@@ -191,12 +197,16 @@ class LinkageWorkspace {
                            double, bool, LinkageWorkspace*);
   friend class Linkage;
   Linkage::BodyPoint Find(std::string_view body, std::string_view point) const;
+  // d += m * d(local point)/dp (2 x np).
+  void AddLocalDerivative(int point, const Matrix2d& m, Matrix2X* d) const;
 
   const Linkage* linkage_ = nullptr;  // only for name lookups in the accessors above
   int np_ = 0;
+  int ncols_ = 0;  // np_ padded to a multiple of 4 for the row kernels
   // Local points (SI) and the parameters they were evaluated at.
   VectorX evaluated_at_;
   bool evaluated_ = false;
+  double length_scale_ = 1e-3;  // largest local coordinate (m), for round-off targets
   std::vector<Vector2d> local_;
   std::vector<double> gradient_x_, gradient_y_;  // flattened per point, Expression order
   std::vector<int> gradient_offset_x_, gradient_offset_y_;

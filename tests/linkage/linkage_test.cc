@@ -317,23 +317,31 @@ TEST(Linkage, UnknownAngleNameListsTheKnownOnes) {
 }
 
 TEST(Linkage, PointDerivativeMatchesDifferences) {
+  // Bodies on both sides of a dyad, kept (humerus, rocker) and rebuilt on request (rod4,
+  // radius), and a ground point.
   const Linkage linkage(LoadMechanism("aerobat"));
   const double phi = 0.7;
-  auto tip = [&](const VectorX& p) {
-    LinkageWorkspace ws(linkage);
-    EXPECT_EQ(Solve(linkage, p, phi, 0, 0, false, &ws), Termination::kConverged);
-    return VectorX(ws.PointPosition("radius", "tip"));
-  };
-  LinkageWorkspace ws(linkage);
-  ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), phi, 0, 0, true, &ws),
-            Termination::kConverged);
-  Matrix2X d;
-  ws.PointPositionDerivative("radius", "tip", &d);
   const VectorX to_file = FileUnitScale(linkage);
-  auto tip_file = [&](const VectorX& p_file) { return tip(p_file.cwiseQuotient(to_file)); };
-  const MatrixX d_file = d * to_file.cwiseInverse().asDiagonal();
-  EXPECT_TRUE(primer::testing::JacobianMatches(
-      tip_file, linkage.nominal_parameters().cwiseProduct(to_file), d_file, {1e-6, 1e-12}));
+  const std::pair<const char*, const char*> points[] = {
+      {"radius", "tip"}, {"rod4", "rocker_pin"}, {"humerus", "elbow"},
+      {"rocker", "rod6_pin"}, {"ground", "P8"}, {"rod6", "radius_pin"}};
+  for (const auto& [body, point] : points) {
+    auto position = [&](const VectorX& p_file) {
+      LinkageWorkspace ws(linkage);
+      EXPECT_EQ(Solve(linkage, p_file.cwiseQuotient(to_file), phi, 0, 0, false, &ws),
+                Termination::kConverged);
+      return VectorX(ws.PointPosition(body, point));
+    };
+    LinkageWorkspace ws(linkage);
+    ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), phi, 0, 0, true, &ws),
+              Termination::kConverged);
+    Matrix2X d;
+    ws.PointPositionDerivative(body, point, &d);
+    const MatrixX d_file = d * to_file.cwiseInverse().asDiagonal();
+    EXPECT_TRUE(primer::testing::JacobianMatches(
+        position, linkage.nominal_parameters().cwiseProduct(to_file), d_file, {1e-6, 1e-12}))
+        << body << "." << point;
+  }
 }
 
 TEST(Linkage, SolveWithDerivativesDoesNotAllocate) {
