@@ -35,6 +35,14 @@ set_package_properties(NLopt PROPERTIES TYPE REQUIRED PURPOSE "outer design opti
 set_package_properties(yaml-cpp PROPERTIES TYPE REQUIRED PURPOSE "mechanism, plant and study files")
 set_package_properties(nlohmann_json PROPERTIES TYPE REQUIRED PURPOSE "JSON results and summaries")
 
+if(PRIMER_FUZZ AND NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "PRIMER_FUZZ needs clang for libFuzzer: configure a separate build "
+                      "directory with -DCMAKE_CXX_COMPILER=clang++-14 (scripts/ci-fuzz.sh does)")
+endif()
+if(PRIMER_FUZZ AND NOT PRIMER_BUILD_TESTS)
+  message(FATAL_ERROR "PRIMER_FUZZ needs PRIMER_BUILD_TESTS=ON (the targets live in tests/fuzz)")
+endif()
+
 list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(PrimerHelpers)
 
@@ -45,6 +53,12 @@ if(PRIMER_BUILD_TESTS)
   include(GoogleTest)
   enable_testing()
   add_subdirectory(tests)
+  # The fuzz targets' replay tests (committed crash inputs and seeds) run in every build, not
+  # only with PRIMER_FUZZ; tests/fuzz/CMakeLists.txt sets PRIMER_FUZZ_DIR_ADDED.
+  get_property(primer_fuzz_dir_added GLOBAL PROPERTY PRIMER_FUZZ_DIR_ADDED)
+  if(NOT primer_fuzz_dir_added)
+    add_subdirectory(tests/fuzz)
+  endif()
 endif()
 
 if(PRIMER_BUILD_BENCHMARKS)

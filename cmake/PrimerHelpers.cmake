@@ -10,14 +10,19 @@ function(primer_configure_target target)
   if(PRIMER_NAN_INIT)
     target_compile_definitions(${target} PUBLIC EIGEN_INITIALIZE_MATRICES_BY_NAN)
   endif()
-  if(PRIMER_SANITIZE)
+  # Sanitizers: every report is fatal (-fno-sanitize-recover), so a test or fuzz input that
+  # triggers one fails. _GLIBCXX_ASSERTIONS adds libstdc++ bounds checks (operator[] etc.),
+  # which catch reads past size() that stay inside a vector's capacity, where ASan is blind.
+  if(PRIMER_SANITIZE OR PRIMER_FUZZ)
     target_compile_options(${target} PUBLIC -fsanitize=address,undefined
                            -fno-sanitize-recover=all -fno-omit-frame-pointer)
+    target_compile_definitions(${target} PUBLIC _GLIBCXX_ASSERTIONS)
     target_link_options(${target} PUBLIC -fsanitize=address,undefined)
   endif()
+  # Fuzzing: coverage instrumentation on every target; only the fuzz executables themselves
+  # link libFuzzer's main (-fsanitize=fuzzer, tests/fuzz/CMakeLists.txt).
   if(PRIMER_FUZZ)
-    target_compile_options(${target} PUBLIC -fsanitize=fuzzer-no-link,address,undefined)
-    target_link_options(${target} PUBLIC -fsanitize=address,undefined)
+    target_compile_options(${target} PUBLIC -fsanitize=fuzzer-no-link)
   endif()
 endfunction()
 

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# CI stage: the whole ctest suite under AddressSanitizer + UndefinedBehaviorSanitizer.
+#
+# Configures a separate tree ($PRIMER_ASAN_BUILD_DIR, default build-asan/) with
+# -DPRIMER_SANITIZE=ON, as a Debug build compiled at -O1 -g1: PRIMER_ASSERT, Eigen's index
+# checks and libstdc++'s _GLIBCXX_ASSERTIONS stay on, at a speed the numerical tests can live
+# with. Every sanitizer report is fatal (-fno-sanitize-recover=all, halt_on_error=1), so any
+# report fails its test and this script. Benchmarks are not built here.
+#
+#   scripts/ci-asan.sh            configure, build, run every test
+#   PRIMER_JOBS=1 scripts/ci-asan.sh
+set -euo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build_dir="${PRIMER_ASAN_BUILD_DIR:-$here/build-asan}"
+jobs="${PRIMER_JOBS:-2}"
+
+cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Debug -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" \
+  -DPRIMER_SANITIZE=ON -DPRIMER_BUILD_TESTS=ON -DPRIMER_BUILD_BENCHMARKS=OFF >/dev/null
+cmake --build "$build_dir" --parallel "$jobs"
+
+export ASAN_OPTIONS="halt_on_error=1:print_stacktrace=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
+export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
+ctest --test-dir "$build_dir" --output-on-failure --parallel "$jobs" --timeout 900

@@ -1,0 +1,19 @@
+name: fourbar
+parameters:
+  a: {value: 20, unit: mm}
+  b: {value: 60, unit: mm}
+  c: {value: 50, unit: mm}
+  gx: {value: 50, unit: mm}
+ground:
+  O: [0, 0]
+  C: [gx, 0]
+links:
+  crank: {angle: crank, points: {pivot: [0, 0], tip: [a, 0]}}
+  coupler: {angle: coupler, initial_deg: 60, points: {a_pin: [0, 0], b_pin: [b, 0]}}
+  rocker: {angle: rocker, initial_deg: 100, points: {pivot: [0, 0], pin: [c, 0]}}
+joints:
+  - [ground.O, crank.pivot]
+  - [crank.tip, coupler.a_pin]
+  - [coupler.b_pin, rocker.pin]
+  - [ground.C, rocker.pivot]
+input: crank
