@@ -1,0 +1,96 @@
+// The plant: 1 s of flight (10,000 RK4 steps, 16 strips, unsteady aero), one right-hand side,
+// and one right-hand side with Jets (its Jacobian with respect to the state and inputs).
+
+#include <memory>
+
+#include <benchmark/benchmark.h>
+#include <ceres/jet.h>
+
+#include "plant/plant_dynamics.h"
+#include "plant/plant_io.h"
+#include "plant/simulate.h"
+
+namespace primer::plant {
+namespace {
+
+// Builds the Aerobat plant and a non-trivial flight state (after 25 ms of flapping, roll rate
+// disturbed, primers moving toward asymmetric commands).
+class PlantFixture : public benchmark::Fixture {
+ public:
+  void SetUp(const benchmark::State&) override {
+    model_ = std::make_unique<PlantModel>(LoadPlant("aerobat"));
+    ws_ = std::make_unique<PlantWorkspace>(*model_);
+    x0_ = model_->InitialState();
+    x0_[StateLayout::kBodyRate] = 2.0;
+    u_ = model_->NominalCommands();
+    PlantOptions options;
+    for (int i = 0; i < 250; ++i) Step(*model_, options, u_, 1e-4, false, x0_, ws_.get());
+    u_[0] += 5e-4;
+    u_[model_->num_sites()] -= 5e-4;
+  }
+  void TearDown(const benchmark::State&) override {
+    ws_.reset();
+    model_.reset();
+  }
+
+ protected:
+  std::unique_ptr<PlantModel> model_;
+  std::unique_ptr<PlantWorkspace> ws_;
+  VectorX x0_, u_;
+};
+
+BENCHMARK_DEFINE_F(PlantFixture, BM_PlantOneSecond)(benchmark::State& state) {
+  PlantOptions options;
+  VectorX x = x0_;
+  const VectorX u_fixed = model_->NominalCommands();
+  for (auto _ : state) {
+    x = x0_;
+    for (int i = 0; i < 10000; ++i) {
+      // Commands held at nominal (primers settle) as in `primer simulate --controller none`.
+      Step(*model_, options, u_fixed, 1e-4, false, x, ws_.get());
+    }
+    benchmark::DoNotOptimize(x.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["steps_per_s"] =
+      benchmark::Counter(10000.0 * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate);
+}
+BENCHMARK_REGISTER_F(PlantFixture, BM_PlantOneSecond)->Unit(benchmark::kMillisecond);
+
+BENCHMARK_DEFINE_F(PlantFixture, BM_PlantRhs)(benchmark::State& state) {
+  PlantOptions options;
+  VectorX x_dot(model_->nx());
+  for (auto _ : state) {
+    EvaluateDynamics<double>(*model_, options, x0_, u_, false, &ws_->dynamics, x_dot);
+    benchmark::DoNotOptimize(x_dot.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK_REGISTER_F(PlantFixture, BM_PlantRhs);
+
+// Jets over the full state and input (nx + nu = 75): one evaluation gives the whole Jacobian.
+using Jet75 = ceres::Jet<double, 75>;
+BENCHMARK_DEFINE_F(PlantFixture, BM_PlantRhsJet)(benchmark::State& state) {
+  PlantOptions options;
+  const int nx = model_->nx(), nu = model_->nu();
+  if (nx + nu != 75) {
+    state.SkipWithError("nx + nu != 75");
+    return;
+  }
+  VectorXT<Jet75> x(nx), u(nu), x_dot(nx);
+  for (int i = 0; i < nx; ++i) x[i] = Jet75(x0_[i], i);
+  for (int i = 0; i < nu; ++i) u[i] = Jet75(u_[i], nx + i);
+  DynamicsWorkspace<Jet75> ws(*model_);
+  for (auto _ : state) {
+    EvaluateDynamics<Jet75>(*model_, options, x, u, false, &ws, x_dot);
+    benchmark::DoNotOptimize(x_dot.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK_REGISTER_F(PlantFixture, BM_PlantRhsJet)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace primer::plant
+
+BENCHMARK_MAIN();

@@ -1,0 +1,212 @@
+#include "plant/plant_io.h"
+
+#include <cmath>
+#include <filesystem>
+#include <optional>
+
+#include "common/units.h"
+#include "common/yaml_reader.h"
+#include "linkage/mechanism_io.h"
+
+namespace primer::plant {
+
+// Defined in the generated builtin_plants.cc (the text of studies/plants/*.yaml).
+namespace internal {
+struct BuiltinPlant {
+  const char* name;
+  const char* source_path;
+  const char* text;
+};
+extern const BuiltinPlant kBuiltinPlants[];
+extern const int kNumBuiltinPlants;
+}  // namespace internal
+
+namespace {
+
+std::string Str(double v) { return ::primer::internal::Concatenate(v); }
+
+enum class Rule { kPositive, kNonNegative, kAny };
+
+class PlantParser {
+ public:
+  PlantParser(std::string_view file, bool builtin) : file_(file), builtin_(builtin) {}
+
+  PlantParameters Parse(std::string_view text) {
+    const YAML::Node root = ParseYaml(text, file_);
+    MapReader r(root, file_, "");
+    PlantParameters p;
+    p.file = file_;
+    p.name = r.String("name");
+    p.description = r.OptionalString("description").value_or("");
+    const YAML::Node mech = r.Required("mechanism");
+    p.mechanism = LoadMechanismAt(mech, ScalarText(mech, file_, "mechanism"));
+    if (std::optional<YAML::Node> sites = r.Optional("primer_sites")) {
+      if (!sites->IsSequence()) FailAt(*sites, file_, "primer_sites", "expected a list of names");
+      for (std::size_t i = 0; i < sites->size(); ++i) {
+        const std::string field = "primer_sites[" + std::to_string(i) + "]";
+        const std::string name = ScalarText((*sites)[i], file_, field);
+        const int index = p.mechanism.ParameterIndex(name);
+        if (index < 0) FailAt((*sites)[i], file_, field, "no mechanism parameter '" + name + "'");
+        if (!p.mechanism.parameters[index].has_primer()) {
+          FailAt((*sites)[i], file_, field, "parameter '" + name + "' has no primer range");
+        }
+        p.primer_sites.push_back(name);
+      }
+    }
+    p.body = Mass(r.Required("body"), "body");
+    p.humerus = Mass(r.Required("humerus"), "humerus");
+    p.radius = Mass(r.Required("radius"), "radius");
+    p.shoulder_offset_x_m = MillimetresToMetres(Num(r, "shoulder_offset_x_mm", Rule::kAny));
+    p.gravity_mps2 = Num(r, "gravity_mps2", Rule::kNonNegative);
+    {
+      MapReader d(r.Required("joint_damping"), file_, "joint_damping");
+      p.shoulder_damping_nms = Num(d, "shoulder_nms_per_rad", Rule::kNonNegative);
+      p.elbow_damping_nms = Num(d, "elbow_nms_per_rad", Rule::kNonNegative);
+      d.Finish();
+    }
+    {
+      MapReader c(r.Required("crank"), file_, "crank");
+      p.flapping_frequency_hz = Num(c, "frequency_hz", Rule::kPositive);
+      p.crank_gain_per_s = Num(c, "regulator_gain_per_s", Rule::kPositive);
+      c.Finish();
+    }
+    {
+      MapReader a(r.Required("primer_actuator"), file_, "primer_actuator");
+      p.primer_time_constant_s = 1e-3 * Num(a, "time_constant_ms", Rule::kPositive);
+      p.primer_rate_limit_mps = MillimetresToMetres(Num(a, "rate_limit_mmps", Rule::kPositive));
+      a.Finish();
+    }
+    if (std::optional<YAML::Node> aero = r.Optional("aero")) {
+      MapReader a(*aero, file_, "aero");
+      if (a.Optional("air_density_kgpm3")) {
+        p.aero.air_density_kgpm3 = Num(a, "air_density_kgpm3", Rule::kPositive);
+      }
+      if (std::optional<YAML::Node> n = a.Optional("quasi_steady_model")) {
+        p.aero.quasi_steady_model =
+            Enum(*n, a.Field("quasi_steady_model"), aero::QuasiSteadyModelFromString);
+      }
+      p.aero.unsteady_lift = a.Bool("unsteady_lift", p.aero.unsteady_lift);
+      if (std::optional<YAML::Node> n = a.Optional("circulation_demand")) {
+        p.aero.circulation_demand =
+            Enum(*n, a.Field("circulation_demand"), aero::CirculationDemandFromString);
+      }
+      a.Finish();
+    }
+    {
+      MapReader i(r.Required("initial"), file_, "initial");
+      InitialConditions& ic = p.initial;
+      ic.forward_speed_mps = Num(i, "forward_speed_mps", Rule::kNonNegative);
+      ic.pitch_deg = Num(i, "pitch_deg", Rule::kAny);
+      ic.crank_deg = Num(i, "crank_deg", Rule::kAny);
+      if (i.Optional("roll_deg")) ic.roll_deg = Num(i, "roll_deg", Rule::kAny);
+      if (i.Optional("yaw_deg")) ic.yaw_deg = Num(i, "yaw_deg", Rule::kAny);
+      if (std::optional<YAML::Node> n = i.Optional("body_rates_radps")) {
+        ic.body_rates_radps = Vec3(*n, i.Field("body_rates_radps"));
+      }
+      if (std::optional<YAML::Node> n = i.Optional("position_m")) {
+        ic.position_m = Vec3(*n, i.Field("position_m"));
+      }
+      if (i.Optional("crank_rate_hz")) {
+        ic.crank_rate_radps = 2.0 * kPi * Num(i, "crank_rate_hz", Rule::kNonNegative);
+      }
+      i.Finish();
+    }
+    r.Finish();
+    try {
+      p.Validate();
+    } catch (const Error& e) {
+      FailAt(root, file_, "", e.what());
+    }
+    return p;
+  }
+
+ private:
+  linkage::Mechanism LoadMechanismAt(const YAML::Node& node, const std::string& name) {
+    for (const std::string& builtin : linkage::BuiltinMechanismNames()) {
+      if (name == builtin) return linkage::LoadMechanism(name);
+    }
+    if (builtin_) {
+      FailAt(node, file_, "mechanism", "a built-in plant must name a built-in mechanism");
+    }
+    std::filesystem::path path(name);
+    if (path.is_relative()) path = std::filesystem::path(file_).parent_path() / path;
+    try {
+      return linkage::LoadMechanism(path.string());
+    } catch (const Error& e) {
+      FailAt(node, file_, "mechanism", e.what());
+    }
+  }
+
+  double Num(MapReader& r, std::string_view key, Rule rule) {
+    const YAML::Node node = r.Required(key);
+    const double v = ScalarNumber(node, file_, r.Field(key));
+    if (rule == Rule::kPositive && !(v > 0.0)) {
+      FailAt(node, file_, r.Field(key), "must be > 0, got " + Str(v));
+    }
+    if (rule == Rule::kNonNegative && !(v >= 0.0)) {
+      FailAt(node, file_, r.Field(key), "must be >= 0, got " + Str(v));
+    }
+    return v;
+  }
+
+  Vector3d Vec3(const YAML::Node& node, const std::string& field, bool positive = false) {
+    if (!node.IsSequence() || node.size() != 3) FailAt(node, file_, field, "expected [x, y, z]");
+    Vector3d v;
+    for (int k = 0; k < 3; ++k) {
+      const std::string f = field + "[" + std::to_string(k) + "]";
+      v[k] = ScalarNumber(node[k], file_, f);
+      if (positive && !(v[k] > 0.0)) FailAt(node[k], file_, f, "must be > 0, got " + Str(v[k]));
+    }
+    return v;
+  }
+
+  MassProperties Mass(const YAML::Node& node, const std::string& name) {
+    MapReader r(node, file_, name);
+    MassProperties m;
+    m.mass_kg = 1e-3 * Num(r, "mass_g", Rule::kPositive);
+    m.inertia_kgm2 = Vec3(r.Required("inertia_kgm2"), r.Field("inertia_kgm2"), true);
+    r.Finish();
+    return m;
+  }
+
+  template <typename F>
+  auto Enum(const YAML::Node& node, const std::string& field, F from_string)
+      -> decltype(from_string(std::string_view())) {
+    const std::string text = ScalarText(node, file_, field);
+    try {
+      return from_string(text);
+    } catch (const Error& e) {
+      FailAt(node, file_, field, e.what());
+    }
+  }
+
+  std::string file_;
+  bool builtin_;
+};
+
+}  // namespace
+
+PlantParameters ParsePlant(std::string_view yaml_text, std::string_view file_name) {
+  return PlantParser(file_name, false).Parse(yaml_text);
+}
+
+PlantParameters LoadPlant(std::string_view path_or_builtin) {
+  for (int i = 0; i < internal::kNumBuiltinPlants; ++i) {
+    const auto& builtin = internal::kBuiltinPlants[i];
+    if (path_or_builtin == builtin.name) {
+      return PlantParser(builtin.source_path, true).Parse(builtin.text);
+    }
+  }
+  const std::string text = ReadTextFile(path_or_builtin, "plant file");
+  return ParsePlant(text, path_or_builtin);
+}
+
+std::vector<std::string> BuiltinPlantNames() {
+  std::vector<std::string> names;
+  for (int i = 0; i < internal::kNumBuiltinPlants; ++i) {
+    names.push_back(internal::kBuiltinPlants[i].name);
+  }
+  return names;
+}
+
+}  // namespace primer::plant

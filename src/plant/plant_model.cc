@@ -1,0 +1,197 @@
+#include "plant/plant_model.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "common/units.h"
+
+namespace primer::plant {
+
+namespace {
+
+std::string Str(double v) { return ::primer::internal::Concatenate(v); }
+
+void CheckPositive(double v, const std::string& field) {
+  PRIMER_THROW_UNLESS(std::isfinite(v) && v > 0.0, "PlantParameters: ", field, " = ", Str(v),
+                      ", must be > 0");
+}
+void CheckNonNegative(double v, const std::string& field) {
+  PRIMER_THROW_UNLESS(std::isfinite(v) && v >= 0.0, "PlantParameters: ", field, " = ", Str(v),
+                      ", must be >= 0");
+}
+void CheckMass(const MassProperties& m, const std::string& name) {
+  CheckPositive(m.mass_kg, name + ".mass_kg");
+  for (int k = 0; k < 3; ++k) {
+    CheckPositive(m.inertia_kgm2[k], name + ".inertia_kgm2[" + std::to_string(k) + "]");
+  }
+}
+
+double Parameter(const linkage::Linkage& linkage, std::string_view name) {
+  return linkage.nominal_parameters()[linkage.ParameterIndex(name)];
+}
+
+}  // namespace
+
+void PlantParameters::Validate() const {
+  CheckMass(body, "body");
+  CheckMass(humerus, "humerus");
+  CheckMass(radius, "radius");
+  PRIMER_THROW_UNLESS(std::isfinite(shoulder_offset_x_m), "PlantParameters: shoulder_offset_x_m = ",
+                      Str(shoulder_offset_x_m), ", must be finite");
+  CheckNonNegative(gravity_mps2, "gravity_mps2");
+  CheckNonNegative(shoulder_damping_nms, "shoulder_damping_nms");
+  CheckNonNegative(elbow_damping_nms, "elbow_damping_nms");
+  CheckPositive(flapping_frequency_hz, "flapping_frequency_hz");
+  CheckPositive(crank_gain_per_s, "crank_gain_per_s");
+  CheckPositive(primer_time_constant_s, "primer_time_constant_s");
+  CheckPositive(primer_rate_limit_mps, "primer_rate_limit_mps");
+  std::string why;
+  PRIMER_THROW_UNLESS(aero.IsValid(&why), why);
+  PRIMER_THROW_UNLESS(planform.IsValid(&why), why);
+  CheckNonNegative(initial.forward_speed_mps, "initial.forward_speed_mps");
+  PRIMER_THROW_UNLESS(initial.position_m.allFinite() && initial.velocity_extra_mps.allFinite() &&
+                          initial.body_rates_radps.allFinite() &&
+                          std::isfinite(initial.roll_deg) && std::isfinite(initial.pitch_deg) &&
+                          std::isfinite(initial.yaw_deg) && std::isfinite(initial.crank_deg) &&
+                          std::isfinite(initial.crank_rate_radps),
+                      "PlantParameters: initial conditions must be finite");
+}
+
+std::string_view ToString(CrankMode mode) {
+  return mode == CrankMode::kRegulated ? "regulated" : "unregulated";
+}
+
+CrankMode CrankModeFromString(std::string_view text) {
+  if (text == "regulated") return CrankMode::kRegulated;
+  if (text == "unregulated") return CrankMode::kUnregulated;
+  PRIMER_THROW("crank mode '", text, "' is unknown (valid: regulated, unregulated)");
+}
+
+bool PlantOptions::IsValid(std::string* why) const {
+  auto fail = [&](const std::string& field, double value, const std::string& rule) {
+    if (why != nullptr) *why = "PlantOptions: " + field + " = " + Str(value) + ", must be " + rule;
+    return false;
+  };
+  if (!(std::isfinite(time_step_s) && time_step_s > 0.0 && time_step_s <= 1e-2)) {
+    return fail("time_step_s", time_step_s, "in (0, 0.01]");
+  }
+  if (decimation < 1) return fail("decimation", decimation, ">= 1");
+  if (!(std::isfinite(controller_period_s) && controller_period_s >= time_step_s)) {
+    return fail("controller_period_s", controller_period_s,
+                ">= time_step_s (" + Str(time_step_s) + ")");
+  }
+  if (!(std::isfinite(max_speed_mps) && max_speed_mps > 0.0)) {
+    return fail("max_speed_mps", max_speed_mps, "> 0");
+  }
+  if (!(std::isfinite(max_rate_radps) && max_rate_radps > 0.0)) {
+    return fail("max_rate_radps", max_rate_radps, "> 0");
+  }
+  return true;
+}
+
+PlantModel::PlantModel(PlantParameters parameters)
+    : parameters_((parameters.Validate(), std::move(parameters))),
+      linkage_(parameters_.mechanism),
+      aero_(parameters_.planform, parameters_.aero) {
+  const linkage::Mechanism& mech = linkage_.mechanism();
+  std::vector<std::string> sites = parameters_.primer_sites;
+  if (sites.empty()) {
+    for (const linkage::Parameter& p : mech.parameters) {
+      if (p.has_primer()) sites.push_back(p.name);
+    }
+  }
+  PRIMER_THROW_UNLESS(static_cast<int>(sites.size()) <= kMaxPrimerSites, "PlantModel: ",
+                      sites.size(), " primer sites, at most ", kMaxPrimerSites, " supported");
+  const char* fixed[] = {"P5x", "P5y", "L3a", "L3c", "alpha3", "L7a"};
+  for (const std::string& name : sites) {
+    const int index = linkage_.ParameterIndex(name);  // throws listing the known names
+    const linkage::Parameter& p = mech.parameters[index];
+    PRIMER_THROW_UNLESS(p.has_primer(), "PlantModel: primer site '", name,
+                        "' has no primer range in mechanism '", mech.name, "'");
+    for (const char* f : fixed) {
+      PRIMER_THROW_UNLESS(name != f, "PlantModel: primer site '", name,
+                          "' changes segment geometry the plant holds fixed");
+    }
+    PRIMER_THROW_UNLESS(std::find(site_names_.begin(), site_names_.end(), name) ==
+                            site_names_.end(),
+                        "PlantModel: primer site '", name, "' listed twice");
+    site_parameter_.push_back(index);
+    site_names_.push_back(name);
+    site_min_.push_back(*p.primer_min);
+    site_max_.push_back(*p.primer_max);
+  }
+  layout_.num_sites = static_cast<int>(sites.size());
+  layout_.aero = StateLayout::kPrimers + 2 * layout_.num_sites;
+  layout_.nx = layout_.aero + aero_.num_states();
+  layout_.nu = 2 * layout_.num_sites;
+  shoulder_angle_ = linkage_.AngleIndex("shoulder");
+  distal_angle_ = linkage_.AngleIndex("distal");
+  total_mass_ = parameters_.body.mass_kg +
+                2.0 * (parameters_.humerus.mass_kg + parameters_.radius.mass_kg);
+  // §3 geometry; linkage x = body y, linkage y = body z.
+  const double l3a = Parameter(linkage_, "L3a"), l3c = Parameter(linkage_, "L3c");
+  const double alpha3 = Parameter(linkage_, "alpha3"), l7a = Parameter(linkage_, "L7a");
+  shoulder_B_ = Vector3d(parameters_.shoulder_offset_x_m, Parameter(linkage_, "P5x"),
+                         Parameter(linkage_, "P5y"));
+  elbow_H_ = Vector3d(0.0, l3a + l3c * std::sin(alpha3), l3c * std::cos(alpha3));
+  humerus_com_H_ = Vector3d(0.0, 0.5 * l3a + l3c * std::sin(alpha3), l3c * std::cos(alpha3));
+  radius_com_R_ = Vector3d(0.0, 0.5 * l7a, 0.0);
+  if (mech.ParameterIndex("Ltip") >= 0) tip_length_ = Parameter(linkage_, "Ltip");
+}
+
+VectorX PlantModel::InitialState(const InitialConditions& initial) const {
+  VectorX x = VectorX::Zero(nx());
+  x.segment<3>(StateLayout::kPosition) = initial.position_m;
+  x.segment<4>(StateLayout::kAttitude) =
+      QuaternionFromAttitude(DegreesToRadians(initial.roll_deg),
+                             DegreesToRadians(initial.pitch_deg), DegreesToRadians(initial.yaw_deg));
+  x.segment<3>(StateLayout::kVelocity) =
+      Vector3d(initial.forward_speed_mps, 0.0, 0.0) + initial.velocity_extra_mps;
+  x.segment<3>(StateLayout::kBodyRate) = initial.body_rates_radps;
+  x[StateLayout::kCrank] = DegreesToRadians(initial.crank_deg);
+  x[StateLayout::kCrankRate] = initial.crank_rate_radps >= 0.0
+                                   ? initial.crank_rate_radps
+                                   : 2.0 * kPi * parameters_.flapping_frequency_hz;
+  for (int side = 0; side < 2; ++side) {
+    for (int k = 0; k < num_sites(); ++k) x[layout_.PrimerIndex(side, k)] = site_nominal(k);
+  }
+  return x;
+}
+
+VectorX PlantModel::NominalCommands() const {
+  VectorX u(nu());
+  for (int side = 0; side < 2; ++side) {
+    for (int k = 0; k < num_sites(); ++k) u[side * num_sites() + k] = site_nominal(k);
+  }
+  return u;
+}
+
+Matrix3d RotationFromQuaternion(const Vector4d& q) {
+  const Vector4d n = q / q.norm();
+  const double w = n[0], a = n[1], b = n[2], c = n[3];
+  Matrix3d r;
+  r << 1 - 2 * (b * b + c * c), 2 * (a * b - w * c), 2 * (a * c + w * b),  //
+      2 * (a * b + w * c), 1 - 2 * (a * a + c * c), 2 * (b * c - w * a),   //
+      2 * (a * c - w * b), 2 * (b * c + w * a), 1 - 2 * (a * a + b * b);
+  return r;
+}
+
+Vector4d QuaternionFromAttitude(double roll, double pitch, double yaw) {
+  // q = qz(yaw) ⊗ qy(-pitch) ⊗ qx(roll).
+  const double cr = std::cos(0.5 * roll), sr = std::sin(0.5 * roll);
+  const double cp = std::cos(-0.5 * pitch), sp = std::sin(-0.5 * pitch);
+  const double cy = std::cos(0.5 * yaw), sy = std::sin(0.5 * yaw);
+  return Vector4d(cy * cp * cr + sy * sp * sr, cy * cp * sr - sy * sp * cr,
+                  cy * sp * cr + sy * cp * sr, sy * cp * cr - cy * sp * sr);
+}
+
+Vector3d AttitudeFromQuaternion(const Vector4d& q) {
+  const Matrix3d r = RotationFromQuaternion(q);
+  // R = Rz(ψ) Ry(θ) Rx(φ) with θ = -pitch.
+  const double theta = std::asin(std::clamp(-r(2, 0), -1.0, 1.0));
+  const double roll = std::atan2(r(2, 1), r(2, 2));
+  const double yaw = std::atan2(r(1, 0), r(0, 0));
+  return Vector3d(roll, -theta, yaw);
+}
+
+}  // namespace primer::plant

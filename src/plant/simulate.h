@@ -1,0 +1,158 @@
+#pragma once
+
+/// @file
+/// Fixed-step RK4 simulation of the plant (reference/aerobat-model.md §3: dt = 1e-4 s), its
+/// trajectory, the summary `primer simulate` writes, and the roll-rate PD baseline.
+///
+/// One step (classic RK4, all states — body, crank, primers, 48 aero states — together):
+///   k1 = f(x), k2 = f(x + dt/2 k1), k3 = f(x + dt/2 k2), k4 = f(x + dt k3),
+///   x+ = x + dt/6 (k1 + 2 k2 + 2 k3 + k4), then q ← q/|q| (projection onto SO(3); does not
+/// change the order). The primer commands are held over the step (and over the controller
+/// period). After each step the state is checked: non-finite or beyond the divergence guards
+/// of PlantOptions ends the run with kNumericalFailure, a linkage that cannot close with
+/// kInfeasible; neither throws.
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "common/eigen_types.h"
+#include "common/termination.h"
+#include "plant/plant_dynamics.h"
+#include "plant/plant_model.h"
+
+namespace primer::plant {
+
+/// Scratch for RK4 steps (double), sized once from a model.
+class PlantWorkspace {
+ public:
+  explicit PlantWorkspace(const PlantModel& model);
+  DynamicsWorkspace<double> dynamics;  ///< also holds the outputs of the last k1 evaluation
+  VectorX k1, k2, k3, k4, stage;       ///< size nx
+};
+
+/// One RK4 step of length dt (s) from x (size nx, updated in place) with commands u (size nu).
+/// `with_outputs`: evaluate k1 with outputs, so ws->dynamics holds the constraint torques,
+/// aero force and lift/weight at the step's start. Never allocates on success.
+/// Precondition: options.IsValid().
+/// @return kConverged, kInfeasible (a linkage did not close; x unchanged) or kNumericalFailure
+///   (non-finite or diverged state).
+Termination Step(const PlantModel& model, const PlantOptions& options,
+                 const Eigen::Ref<const VectorX>& u, double dt, bool with_outputs,
+                 Eigen::Ref<VectorX> x, PlantWorkspace* ws);
+
+/// A controller: given the time (s) and the state x (size nx), writes the primer commands
+/// u (m, size nu: left sites then right sites). Called at t = 0 and every controller period.
+using Controller =
+    std::function<void(double time_s, const Eigen::Ref<const VectorX>& x, Eigen::Ref<VectorX> u)>;
+
+/// One recorded sample (every `decimation` steps, and the final state).
+struct TrajectorySample {
+  double time_s = 0.0;
+  Vector3d position_m = Vector3d::Zero();    ///< body CoM in W
+  Vector3d velocity_mps = Vector3d::Zero();  ///< v_WB_W
+  double roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 0.0;  ///< InitialConditions conventions
+  Vector3d body_rates_radps = Vector3d::Zero();           ///< (p, q, r), body frame
+  double crank_rad = 0.0;       ///< φ (unwrapped)
+  double crank_rate_radps = 0.0;
+  /// Primer lengths (m) [0 left, 1 right][site], sites as PlantModel::site_name.
+  Eigen::Matrix<double, 2, kMaxPrimerSites> primer_length_m =
+      Eigen::Matrix<double, 2, kMaxPrimerSites>::Zero();
+  /// Primer commands in effect (m), same layout.
+  Eigen::Matrix<double, 2, kMaxPrimerSites> primer_command_m =
+      Eigen::Matrix<double, 2, kMaxPrimerSites>::Zero();
+  /// Joint angles θ5, θ6 (rad, linkage sign) [wing][joint].
+  Eigen::Matrix2d joint_angle_rad = Eigen::Matrix2d::Zero();
+  /// Constraint torques τ_s, τ_e (N·m, linkage sign) [wing][joint] (plant_dynamics.h).
+  Eigen::Matrix2d joint_torque_nm = Eigen::Matrix2d::Zero();
+  double motor_torque_nm = 0.0;  ///< crank motor torque
+  Vector3d aero_force_B_n = Vector3d::Zero();    ///< body frame
+  Vector3d aero_moment_B_nm = Vector3d::Zero();  ///< about the body CoM, body frame
+  double lift_over_weight = 0.0;  ///< world-vertical aero force / (total mass · g)
+  /// Circulation Γ_j (m²/s) at the 16 lifting-line stations (aero_model.h strip order).
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 64, 1> circulation_m2ps;
+};
+
+/// The recorded trajectory.
+struct Trajectory {
+  std::vector<std::string> site_names;  ///< primer sites (columns of primer_length_m)
+  std::vector<TrajectorySample> samples;
+};
+
+/// What a simulation did (STYLE §3). Fields start at sentinels.
+struct SimulationSummary {
+  /// kConverged: ran the requested duration with a finite state; kNumericalFailure: NaN/Inf
+  /// or divergence; kInfeasible: a linkage could not close; kNotRun: nothing ran.
+  Termination termination = Termination::kNotRun;
+  std::string message;  ///< why it stopped early ("" if it did not)
+  double duration_requested_s = -1.0;
+  double duration_s = -1.0;  ///< simulated time reached (s)
+  double time_step_s = -1.0;
+  int steps_requested = -1;
+  int steps = -1;  ///< RK4 steps taken
+  int samples = -1;  ///< trajectory samples recorded
+  bool finite = false;  ///< the final state is finite
+  /// Mean of lift/weight over the steps taken (NaN if none).
+  double mean_lift_over_weight = -1.0;
+  /// f × the earliest time after which |p| < 0.5 rad/s to the end; nullopt if |p| >= 0.5 at
+  /// the end (never settled).
+  std::optional<double> roll_rate_settle_cycles;
+  double max_abs_roll_deg = -1.0;
+  /// Half the peak-to-peak pitch (deg) over the last full flapping cycle (or the whole run if
+  /// shorter).
+  double pitch_oscillation_amplitude_deg = -1.0;
+  double wall_time_s = -1.0;
+  VectorX final_state;  ///< x at the end (size nx)
+
+  std::string BriefReport() const;
+  std::string FullReport() const;
+  /// termination == kConverged and finite.
+  bool IsUsable() const;
+};
+
+/// Simulates `duration_s` (> 0) from x0 (size nx) with the controller called every
+/// options.controller_period_s. `trajectory` may be null.
+/// @throws primer::Error for invalid options (PlantOptions::IsValid), a wrong x0 size,
+///   duration_s <= 0, or a controller writing a non-finite command.
+SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
+                           const Eigen::Ref<const VectorX>& x0, const Controller& controller,
+                           double duration_s, Trajectory* trajectory);
+
+/// The same with fixed primer commands u (m, size nu).
+SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
+                           const Eigen::Ref<const VectorX>& x0, const Eigen::Ref<const VectorX>& u,
+                           double duration_s, Trajectory* trajectory);
+
+/// Roll-rate PD baseline on the left/right primer difference of one site:
+///   δ = kp (p_target - p) - kd ṗ,  u_left = u_nom + δ/2,  u_right = u_nom - δ/2  (clamped by
+/// the actuator to the stroke range), other sites at nominal; ṗ from successive calls.
+struct RollRatePdOptions {
+  std::string site = "L3b";  ///< primer site (a PlantModel::site_name)
+  /// Proportional gain (m per rad/s). The sign is set so that positive δ opposes positive
+  /// roll rate on the Aerobat (from the simulated roll moment per mm of L3b difference).
+  double kp_m_per_radps = 1e-3;
+  double kd_m_per_radps2 = 0.0;  ///< derivative gain (m per rad/s²), >= 0
+  double target_roll_rate_radps = 0.0;
+  /// True if usable; else false and `why` names the field, value and rule.
+  bool IsValid(std::string* why) const;
+};
+
+/// A Controller implementing RollRatePdOptions (holds its own derivative state).
+/// @throws primer::Error for invalid options or an unknown site (listing the known ones).
+Controller MakeRollRatePd(const PlantModel& model, const RollRatePdOptions& options);
+
+/// Energy and momenta of a state (analysis; allocates), for conservation tests and reports.
+struct Mechanics {
+  double kinetic_j = 0.0;
+  double potential_j = 0.0;  ///< m g z over all parts (z of each CoM, W)
+  Vector3d linear_momentum_W = Vector3d::Zero();   ///< kg·m/s
+  Vector3d angular_momentum_W = Vector3d::Zero();  ///< about the system CoM, kg·m²/s
+  Vector3d com_W = Vector3d::Zero();               ///< system CoM (m)
+};
+/// Evaluates Mechanics at x with commands u (the primer rates follow from them).
+/// @throws primer::Error if a linkage does not close at x.
+Mechanics EvaluateMechanics(const PlantModel& model, const PlantOptions& options,
+                            const Eigen::Ref<const VectorX>& x, const Eigen::Ref<const VectorX>& u);
+
+}  // namespace primer::plant

@@ -1,0 +1,54 @@
+# The Aerobat full plant, the group's simulation mass set (the default plant, built in as
+# `aerobat`). Source for every value: ../shared/reference/aerobat-model.md (§2 primers, §3 the
+# full plant, §4 aerodynamics), which gathers the seed paper ("Actuation and Flight Control of
+# High-DOF Dynamic Morphing Wing Flight by Shifting Structure Response"), the group's papers
+# (arXiv 2103.16566, 2207.12353, ...) and the group's public simulation code.
+# Units: grams, millimetres, degrees and the units the field names state; SI inside.
+name: aerobat
+description: >-
+  Aerobat: floating body plus humerus and radius segments per wing slaved to the armwing
+  linkage, crank regulated at 10 Hz, group's simulation mass set.
+
+# §1: the left armwing linkage (the right wing is its mirror image).
+mechanism: aerobat
+# §2: the three shiftable lengths of the group's code (each has a primer range in the
+# mechanism file).
+primer_sites: [L3b, L5a, L5b]
+
+# §3, "group's simulation" column. Body: cylinder r = 25 mm, l = 40 mm, axis along x.
+body: {mass_g: 60, inertia_kgm2: [1.875e-5, 1.738e-5, 1.738e-5]}
+# §3: humerus segment, plate 50 x 70 x 0.5 mm (segment frame: x chord, y span, z normal).
+humerus: {mass_g: 2, inertia_kgm2: [4.17e-7, 8.17e-7, 1.23e-6]}
+# §3: radius segment, plate 130 x 70 x 0.5 mm.
+radius: {mass_g: 4, inertia_kgm2: [5.63e-6, 1.63e-6, 7.27e-6]}
+# §3: offset_x = -42 mm, wing root behind the body centre of mass (the shoulder's y, z are the
+# linkage's own P5).
+shoulder_offset_x_mm: -42
+# §3: gravity 9.81 m/s².
+gravity_mps2: 9.81
+# §3 [choice]: joint damping of the group's MuJoCo model.
+joint_damping: {shoulder_nms_per_rad: 0.01, elbow_nms_per_rad: 0.02}
+# §3: flapping frequency 10 Hz (seed paper); crank regulator k = 400 1/s.
+crank: {frequency_hz: 10, regulator_gain_per_s: 400}
+# §2 [choice]: primer response, first-order lag 10 ms, rate limit 100 mm/s (stroke limits are
+# the primer ranges of the mechanism file).
+primer_actuator: {time_constant_ms: 10, rate_limit_mmps: 100}
+# §3 [choice]: air density 1.225 kg/m³ (the group's code uses 1.0); §4: Dickinson et al. 1999
+# coefficients (default), unsteady Wagner/lifting-line lift (the seed's Σ_Aero).
+aero:
+  air_density_kgpm3: 1.225
+  quasi_steady_model: dickinson1999
+  unsteady_lift: true
+  circulation_demand: linear_lift_slope
+# §3: the group's flight condition: forward speed 2.08 m/s, pitch 16° nose-up, crank starting
+# at -90°, aero states zero, body rates zero. [choice] the crank starts at its regulated speed
+# (10 Hz) so that flapping is steady from t = 0.
+initial:
+  forward_speed_mps: 2.08
+  pitch_deg: 16
+  roll_deg: 0
+  yaw_deg: 0
+  crank_deg: -90
+  crank_rate_hz: 10
+  body_rates_radps: [0, 0, 0]
+  position_m: [0, 0, 0]

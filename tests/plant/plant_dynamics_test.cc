@@ -1,0 +1,224 @@
+// The right-hand side: Jet equals double, its Jacobian matches central differences, the
+// constraint torques satisfy virtual work, and a step allocates nothing.
+
+#include "plant/plant_dynamics.h"
+
+#include <memory>
+#include <random>
+
+#include <ceres/jet.h>
+#include <gtest/gtest.h>
+
+#include "common/rng.h"
+#include "plant/plant_io.h"
+#include "plant/simulate.h"
+#include "support/allocation_counter.h"
+#include "support/derivative_check.h"
+
+namespace primer::plant {
+namespace {
+
+const PlantModel& Model() {
+  static const PlantModel* model = new PlantModel(LoadPlant("aerobat"));
+  return *model;
+}
+
+// A random non-zero flight state: rates, aero states, primers off nominal (within the
+// actuator's linear range: |command - length| / τ below the rate limit).
+void RandomState(const PlantModel& model, VectorX* x, VectorX* u) {
+  auto rng = MakeRng();
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  *x = model.InitialState();
+  for (int k = 0; k < 3; ++k) {
+    (*x)[StateLayout::kVelocity + k] += 0.5 * uni(rng);
+    (*x)[StateLayout::kBodyRate + k] = 3.0 * uni(rng);
+    (*x)[StateLayout::kPosition + k] = 0.1 * uni(rng);
+  }
+  Vector4d q = QuaternionFromAttitude(0.2 * uni(rng), 0.3 + 0.1 * uni(rng), 0.2 * uni(rng));
+  x->segment<4>(StateLayout::kAttitude) = q;
+  (*x)[StateLayout::kCrank] = 0.7 + 0.2 * uni(rng);
+  (*x)[StateLayout::kCrankRate] = 60.0 + 5.0 * uni(rng);
+  *u = model.NominalCommands();
+  for (int i = 0; i < model.nu(); ++i) {
+    const int k = i % model.num_sites();
+    const double span = model.site_max(k) - model.site_min(k);
+    (*x)[StateLayout::kPrimers + i] = model.site_nominal(k) + 0.05 * span * (0.5 + 0.5 * uni(rng));
+    (*u)[i] = (*x)[StateLayout::kPrimers + i] + 3e-4 * uni(rng);
+  }
+  for (int i = model.layout().aero; i < model.nx(); ++i) (*x)[i] = 0.05 * uni(rng);
+}
+
+VectorX Rhs(const PlantModel& model, const PlantOptions& options, const VectorX& x,
+            const VectorX& u) {
+  DynamicsWorkspace<double> ws(model);
+  VectorX x_dot(model.nx());
+  EXPECT_TRUE(EvaluateDynamics<double>(model, options, x, u, false, &ws, x_dot)) << ws.failure;
+  return x_dot;
+}
+
+constexpr int kJetSize = 75;  // nx + nu for the Aerobat (3 sites per wing)
+using Jet = ceres::Jet<double, kJetSize>;
+
+TEST(PlantDynamics, JetRightHandSideEqualsDoubleAndMatchesFiniteDifferences) {
+  const PlantModel& model = Model();
+  ASSERT_EQ(model.nx() + model.nu(), kJetSize);
+  for (CrankMode mode : {CrankMode::kRegulated, CrankMode::kUnregulated}) {
+    PlantOptions options;
+    options.crank_mode = mode;
+    VectorX x, u;
+    RandomState(model, &x, &u);
+    const VectorX f = Rhs(model, options, x, u);
+    VectorXT<Jet> xj(model.nx()), uj(model.nu()), fj(model.nx());
+    for (int i = 0; i < model.nx(); ++i) xj[i] = Jet(x[i], i);
+    for (int i = 0; i < model.nu(); ++i) uj[i] = Jet(u[i], model.nx() + i);
+    DynamicsWorkspace<Jet> wsj(model);
+    ASSERT_TRUE(EvaluateDynamics<Jet>(model, options, xj, uj, true, &wsj, fj)) << wsj.failure;
+    MatrixX jacobian(model.nx(), kJetSize);
+    // Values: the same operations in the same order; only Eigen's 3-vector kernels may round
+    // differently, hence a round-off tolerance rather than bit equality.
+    constexpr double kValueTolerance = 1e-12;
+    for (int i = 0; i < model.nx(); ++i) {
+      EXPECT_NEAR(fj[i].a, f[i], kValueTolerance * (1.0 + std::abs(f[i]))) << "row " << i;
+      jacobian.row(i) = fj[i].v.transpose();
+    }
+    // The checker differences in millimetres for the primer lengths (state and commands):
+    // its step cbrt(eps) max(1, |z|) is sized for variables of order one, and 6e-6 m is too
+    // coarse for lengths whose effects vary on a 0.1 mm scale. J' = J diag(scale).
+    VectorX scale = VectorX::Ones(kJetSize);
+    scale.segment(StateLayout::kPrimers, model.nu()).setConstant(1e-3);
+    scale.tail(model.nu()).setConstant(1e-3);
+    VectorX z(kJetSize);
+    z << x, u;
+    z = z.cwiseQuotient(scale);
+    auto fun = [&](const VectorX& zz) {
+      const VectorX si = zz.cwiseProduct(scale);
+      return Rhs(model, options, si.head(model.nx()), si.tail(model.nu()));
+    };
+    jacobian = jacobian * scale.asDiagonal();
+    // Default relative tolerance; the absolute floor is 1e-6 of the largest entries (rates of
+    // up to ~1e4 per unit).
+    testing::DerivativeCheckOptions check;
+    check.relative_tolerance = 1e-6;
+    check.absolute_tolerance = 1e-5;
+    EXPECT_TRUE(testing::JacobianMatches(fun, z, jacobian, check)) << ToString(mode);
+  }
+}
+
+TEST(PlantDynamics, JacobianCheckRejectsAWrongJacobian) {
+  const PlantModel& model = Model();
+  PlantOptions options;
+  VectorX x, u;
+  RandomState(model, &x, &u);
+  VectorX z(model.nx() + model.nu());
+  z << x, u;
+  auto fun = [&](const VectorX& zz) {
+    return Rhs(model, options, zz.head(model.nx()), zz.tail(model.nu()));
+  };
+  MatrixX wrong = testing::NumericalJacobian(fun, z);
+  wrong(StateLayout::kBodyRate, StateLayout::kCrank) *= 1.01;
+  testing::DerivativeCheckOptions check;
+  check.relative_tolerance = 1e-5;
+  check.absolute_tolerance = 1e-4;
+  EXPECT_FALSE(testing::JacobianMatches(fun, z, wrong, check));
+}
+
+TEST(PlantDynamics, ConstraintTorquesDoTheMotorsVirtualWork) {
+  // Σ_wings h_φ5 (τ_s - τ_e) + h_φ6 τ_e = τ_m (plant_dynamics.h): the joint torques the linkage
+  // delivers, projected through the linkage, are exactly what the crank motor supplies.
+  const PlantModel& model = Model();
+  PlantOptions options;
+  VectorX x, u;
+  RandomState(model, &x, &u);
+  for (int i = 0; i < model.nu(); ++i) u[i] = x[StateLayout::kPrimers + i];  // ṗ = 0
+  DynamicsWorkspace<double> ws(model);
+  VectorX x_dot(model.nx());
+  ASSERT_TRUE(EvaluateDynamics<double>(model, options, x, u, true, &ws, x_dot));
+  linkage::LinkageWorkspace lw(model.linkage());
+  double work = 0.0;
+  for (int side = 0; side < 2; ++side) {
+    VectorX p = model.linkage().nominal_parameters();
+    for (int k = 0; k < model.num_sites(); ++k) {
+      p[model.site_parameter(k)] = x[model.layout().PrimerIndex(side, k)];
+    }
+    ASSERT_EQ(linkage::Solve(model.linkage(), p, x[StateLayout::kCrank], 1.0, 0.0, false, &lw),
+              Termination::kConverged);
+    const double j5 = lw.rate(model.shoulder_angle()), j6 = lw.rate(model.distal_angle());
+    work += j5 * (ws.joint_torque[side][0] - ws.joint_torque[side][1]) +
+            j6 * ws.joint_torque[side][1];
+  }
+  constexpr double kTolerance = 1e-9;  // round-off on torques of order 1 N·m
+  EXPECT_NEAR(work, ws.motor_torque, kTolerance * (1.0 + std::abs(ws.motor_torque)));
+  EXPECT_GT(std::abs(ws.motor_torque), 1e-3);
+}
+
+TEST(PlantDynamics, Rk4StepDoesNotAllocate) {
+  const PlantModel& model = Model();
+  PlantOptions options;
+  VectorX x, u;
+  RandomState(model, &x, &u);
+  PlantWorkspace ws(model);
+  ASSERT_EQ(Step(model, options, u, 1e-4, true, x, &ws), Termination::kConverged);  // warm
+  long count = -1;
+  Termination status;
+  {
+    testing::AllocationCounter counter;
+    status = Step(model, options, u, 1e-4, true, x, &ws);
+    status = Step(model, options, u, 1e-4, false, x, &ws);
+    count = counter.count();
+  }
+  EXPECT_EQ(status, Termination::kConverged);
+  EXPECT_EQ(count, 0);
+}
+
+TEST(PlantDynamics, AllocationCounterSeesAnAllocation) {
+  // The check above can fail: building a workspace allocates and is counted.
+  testing::AllocationCounter counter;
+  PlantWorkspace ws(Model());
+  EXPECT_GT(counter.count(), 0);
+}
+
+TEST(PlantDynamics, NonFiniteStateIsATerminationNotAnException) {
+  const PlantModel& model = Model();
+  PlantOptions options;
+  VectorX x = model.InitialState();
+  x[model.layout().aero] = std::numeric_limits<double>::quiet_NaN();
+  PlantWorkspace ws(model);
+  EXPECT_EQ(Step(model, options, model.NominalCommands(), 1e-4, false, x, &ws),
+            Termination::kNumericalFailure);
+}
+
+TEST(PlantOptions, IsValidNamesFieldValueAndRule) {
+  std::string why;
+  PlantOptions o;
+  EXPECT_TRUE(o.IsValid(&why));
+  o.time_step_s = -1e-4;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "PlantOptions: time_step_s = -0.0001, must be in (0, 0.01]");
+  o = PlantOptions();
+  o.decimation = 0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "PlantOptions: decimation = 0, must be >= 1");
+  o = PlantOptions();
+  o.controller_period_s = 1e-5;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("controller_period_s"), std::string::npos);
+  EXPECT_EQ(CrankModeFromString("unregulated"), CrankMode::kUnregulated);
+  EXPECT_THROW(CrankModeFromString("free"), Error);
+}
+
+TEST(PlantModel, BadParametersThrowNamingTheField) {
+  PlantParameters p = LoadPlant("aerobat");
+  p.radius.mass_kg = -1.0;
+  try {
+    PlantModel model(p);
+    ADD_FAILURE() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("radius.mass_kg = -1"), std::string::npos) << e.what();
+  }
+  p = LoadPlant("aerobat");
+  p.primer_sites = {"L3a"};
+  EXPECT_THROW(PlantModel model(p), Error);
+}
+
+}  // namespace
+}  // namespace primer::plant
