@@ -361,7 +361,6 @@ Mechanics EvaluateMechanics(const PlantModel& model, const PlantOptions& options
       const Vector3d omega_i = omega + sigma * rates[seg] * ex;
       parts.push_back({mp.mass_kg, p_W + R * r_B, v_W + R * (omega.cross(r_B) + v_rel_B),
                        R * (I_B * omega_i)});
-      (void)I_B;
     }
   }
   // Kinetic energy: ½ m v² + ½ ωᵢ·Hᵢ (H in W, ω in W).
@@ -379,7 +378,7 @@ Mechanics EvaluateMechanics(const PlantModel& model, const PlantOptions& options
     out.potential_j += p.m * g * p.c_W[2];
     out.angular_momentum_W += p.m * (p.c_W - out.com_W).cross(p.v_W) + p.h_W;
   }
-  // Spin kinetic energy needs each part's ω in W: recompute from the stored momenta.
+  // Kinetic energy: translation of each CoM plus spin ½ ω_i · H_i.
   out.kinetic_j = 0.5 * par.body.mass_kg * v_W.squaredNorm() +
                   0.5 * omega.dot(par.body.inertia_kgm2.asDiagonal() * omega);
   for (int side = 0, i = 1; side < 2; ++side) {
