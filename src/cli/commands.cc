@@ -20,7 +20,7 @@ struct Command {
 constexpr Command kCommands[] = {
     {"gait", "one wing's gait over a crank cycle (CSV + summary JSON)", &RunGait},
     {"sensitivity", "rank primer sites (not implemented yet)", nullptr},
-    {"simulate", "fly the full plant (not implemented yet)", nullptr},
+    {"simulate", "fly the full plant (trajectory CSV, summary JSON, HTML report)", &RunSimulate},
     {"study", "run a design study (not implemented yet)", nullptr},
     {"report", "rebuild a report from results on disk (not implemented yet)", nullptr},
 };

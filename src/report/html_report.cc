@@ -357,6 +357,7 @@ std::string HtmlReport::Render(const HtmlReportOptions& options, HtmlReportSumma
     RenderTable(meta, "meta", html);
   }
   int section = 0;
+  std::string timed_out_on;  // title of the plot gnuplot timed out on, if any
   for (const Block& block : blocks_) {
     if (const auto* s = std::get_if<Section>(&block)) {
       html << "<h2 id=\"s" << ++section << "\">" << HtmlEscape(s->heading) << "</h2>\n";
@@ -371,8 +372,18 @@ std::string HtmlReport::Render(const HtmlReportOptions& options, HtmlReportSumma
     } else if (const auto* pb = std::get_if<PlotBlock>(&block)) {
       const Plot& plot = pb->plot;
       const int index = ++local.plots_requested;
-      const RenderedPlot drawn = RenderSvg(plot, options.plot);
       const std::string name = plot.title.empty() ? "plot " + std::to_string(index) : plot.title;
+      // After one timeout the others would most likely hang too: the report would take
+      // (number of plots) × timeout. They are skipped, each saying so.
+      RenderedPlot drawn;
+      if (timed_out_on.empty()) {
+        drawn = RenderSvg(plot, options.plot);
+        if (drawn.status == PlotStatus::kTimedOut) timed_out_on = name;
+      } else {
+        drawn.status = PlotStatus::kTimedOut;
+        drawn.reason =
+            "not attempted: gnuplot timed out on an earlier plot ('" + timed_out_on + "')";
+      }
       html << "<figure id=\"plot" << index << "\">\n";
       std::string svg;
       if (drawn.IsUsable()) svg = EmbeddableSvg(drawn.svg, "p" + std::to_string(index) + "-");

@@ -97,7 +97,9 @@ class HtmlReport {
   int num_plots() const;
 
   /// Renders the page, drawing every plot with gnuplot (a plot that cannot be drawn becomes a
-  /// visible line with the reason, its data table left open). `summary` may be null.
+  /// visible line with the reason, its data table left open). Once gnuplot times out, the
+  /// remaining plots are not attempted (status kTimedOut, saying so), so that rendering takes
+  /// at most about one PlotOptions::timeout_s longer than normal. `summary` may be null.
   /// @throws primer::Error if `options.IsValid()` fails.
   std::string Render(const HtmlReportOptions& options, HtmlReportSummary* summary) const;
 

@@ -4,6 +4,7 @@
 #include <signal.h>
 #include <sys/resource.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -267,6 +268,33 @@ TEST_F(HtmlReportTest, WithoutGnuplotTheReportSaysWhyAndKeepsTheData) {
   options.plot.gnuplot = "/bin/false";
   const std::string failed = report.Render(options, &summary);
   EXPECT_NE(failed.find("gnuplot_failed: gnuplot exited with status 1"), std::string::npos);
+}
+
+TEST_F(HtmlReportTest, AfterOneTimeoutTheOtherPlotsAreNotAttempted) {
+  const fs::path program = dir_ / "gnuplot";
+  std::ofstream(program) << "#!/bin/sh\nsleep 30\n";
+  fs::permissions(program, fs::perms::owner_all);
+  HtmlReportOptions options;
+  options.plot.gnuplot = program.string();
+  options.plot.timeout_s = 0.3;
+  HtmlReport report("hanging gnuplot");
+  for (const char* title : {"first", "second", "third"}) report.AddPlot(Wave(title));
+  const auto start = std::chrono::steady_clock::now();
+  HtmlReportSummary summary;
+  const std::string html = report.Render(options, &summary);
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LT(elapsed, 0.3 + 2.0);  // one timeout, not three (generous: shared machine)
+  EXPECT_EQ(summary.plots_drawn, 0);
+  ASSERT_EQ(summary.plot_problems.size(), 3u);
+  EXPECT_NE(summary.plot_problems[0].find("first: timed_out: gnuplot did not finish"),
+            std::string::npos)
+      << summary.plot_problems[0];
+  EXPECT_NE(summary.plot_problems[2].find("not attempted: gnuplot timed out on an earlier "
+                                          "plot ('first')"),
+            std::string::npos)
+      << summary.plot_problems[2];
+  EXPECT_EQ(Count(html, "<p class=\"plot-missing\">"), 3);
 }
 
 TEST_F(HtmlReportTest, LongDataIsDecimatedAndSaysSo) {

@@ -1,0 +1,337 @@
+#include <unistd.h>
+
+#include <boost/program_options.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <sstream>
+
+#include "cli/commands.h"
+#include "common/error.h"
+#include "common/units.h"
+#include "plant/plant_io.h"
+#include "plant/plant_model.h"
+#include "plant/simulate.h"
+#include "report/file_output.h"
+#include "report/html_report.h"
+#include "report/simulation_report.h"
+
+namespace primer::cli {
+namespace {
+
+namespace po = boost::program_options;
+
+// Progress is shown only on a terminal, and only once a run has taken this long (a short run
+// would just flicker).
+constexpr double kProgressAfterS = 1.0;
+constexpr double kProgressEveryS = 0.25;
+// Limits that keep a run's memory bounded (the summary keeps a few doubles per step, the
+// trajectory one sample per recorded step): 120 s of flight is 1.2 million default steps.
+constexpr double kMaxDurationS = 120.0;
+constexpr double kMaxSteps = 2e7;
+
+void RequireFinite(double value, const char* option, const char* unit) {
+  PRIMER_THROW_UNLESS(std::isfinite(value), "--", option, " = ", value,
+                      ", must be a finite number (", unit, ")");
+}
+
+// "SITE=MM" of --left-primer/--right-primer: sets u for that side, in metres.
+void ApplyPrimerSetting(const plant::PlantModel& model, const std::string& option, int side,
+                        const std::string& assignment, VectorX* u) {
+  const auto eq = assignment.find('=');
+  PRIMER_THROW_UNLESS(eq != std::string::npos && eq > 0, "--", option, " '", assignment,
+                      "': expected SITE=MM, e.g. L3b=10.5");
+  const std::string site = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  int k = -1;
+  std::string known;
+  for (int i = 0; i < model.num_sites(); ++i) {
+    if (model.site_name(i) == site) k = i;
+    known += (known.empty() ? "" : ", ") + model.site_name(i);
+  }
+  PRIMER_THROW_UNLESS(
+      k >= 0, "--", option, " '", assignment, "': '", site,
+      "' is not a primer site of this plant (known: ", known.empty() ? "none" : known, ")");
+  double mm = 0.0;
+  std::size_t used = 0;
+  try {
+    mm = std::stod(text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  PRIMER_THROW_UNLESS(used == text.size() && !text.empty() && std::isfinite(mm), "--", option, " '",
+                      assignment, "': '", text, "' is not a finite number of millimetres");
+  const double lo = 1e3 * model.site_min(k), hi = 1e3 * model.site_max(k);
+  PRIMER_THROW_UNLESS(mm >= lo - 1e-9 && mm <= hi + 1e-9, "--", option, " '", assignment,
+                      "': ", site, " = ", mm, " mm is outside its stroke range [", lo, ", ", hi,
+                      "] mm");
+  (*u)[side * model.num_sites() + k] = 1e-3 * mm;
+}
+
+// True if `err` is the process's stderr and that is a terminal.
+bool ErrIsTerminal(const std::ostream& err) {
+  return err.rdbuf() == std::cerr.rdbuf() && ::isatty(STDERR_FILENO) == 1;
+}
+
+}  // namespace
+
+int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  std::string plant_source = "aerobat";
+  double duration_s = 1.0;
+  std::string controller_name = "none";
+  std::string out_dir;
+  std::vector<std::string> left_settings, right_settings;
+  plant::PlantOptions plant_options;
+  plant::RollRatePdOptions pd;
+  double pd_kp_mm = 1e3 * pd.kp_m_per_radps;
+  double pd_kd_mm = 1e3 * pd.kd_m_per_radps2;
+  std::string gnuplot = "gnuplot";
+  po::options_description options(
+      "primer simulate: fly the full plant (body + armwings + aerodynamics, RK4).\n"
+      "Initial conditions come from the plant file; the options below override them.\n\n"
+      "options");
+  // clang-format off
+  options.add_options()
+      ("help,h", "show this help")
+      ("plant", po::value(&plant_source)->default_value("aerobat"),
+       "plant file (YAML), or a built-in name: aerobat, aerobat_cad")
+      ("duration", po::value(&duration_s)->default_value(1.0), "simulated time in s, in (0, 120]")
+      ("roll-rate", po::value<double>(), "initial roll rate p, rad/s about body x")
+      ("pitch-rate", po::value<double>(), "initial pitch rate q, rad/s about body y")
+      ("yaw-rate", po::value<double>(), "initial yaw rate r, rad/s about body z")
+      ("forward-speed", po::value<double>(), "initial forward speed along world x, m/s")
+      ("roll", po::value<double>(), "initial roll in deg (positive: left wing up)")
+      ("pitch", po::value<double>(), "initial pitch in deg (nose-up positive)")
+      ("yaw", po::value<double>(), "initial yaw in deg (nose-left positive)")
+      ("controller", po::value(&controller_name)->default_value("none"),
+       "none (primers fixed), pd (roll-rate PD on the left/right primer difference), "
+       "mpc (not implemented yet)")
+      ("left-primer", po::value(&left_settings)->composing(),
+       "SITE=MM: fixed length of one primer site on the left wing, mm (controller none); "
+       "repeatable; others at nominal")
+      ("right-primer", po::value(&right_settings)->composing(),
+       "SITE=MM: the same for the right wing")
+      ("pd-site", po::value(&pd.site)->default_value(pd.site),
+       "primer site the PD moves (controller pd)")
+      ("pd-kp", po::value(&pd_kp_mm)->default_value(pd_kp_mm),
+       "PD proportional gain: mm of left-right primer difference per rad/s of roll-rate error")
+      ("pd-kd", po::value(&pd_kd_mm)->default_value(pd_kd_mm),
+       "PD derivative gain: mm per rad/s^2, >= 0")
+      ("pd-target-roll-rate", po::value(&pd.target_roll_rate_radps)->default_value(0.0),
+       "PD roll-rate target, rad/s")
+      ("time-step", po::value(&plant_options.time_step_s)->default_value(1e-4),
+       "RK4 step in s, in (0, 0.01]")
+      ("decimation", po::value(&plant_options.decimation)->default_value(10),
+       "record every N-th step in trajectory.csv (10: 1 kHz at the default step)")
+      ("out", po::value(&out_dir),
+       "write DIR/trajectory.csv, DIR/summary.json and DIR/report.html")
+      ("gnuplot", po::value(&gnuplot)->default_value("gnuplot"),
+       "gnuplot program for the report's plots (a name on PATH or a path); without it the "
+       "report says why and keeps the tables");
+  // clang-format on
+  // Positional arguments are collected only to be rejected by name.
+  std::vector<std::string> positional;
+  po::options_description hidden;
+  hidden.add_options()("positional", po::value(&positional));
+  po::options_description all;
+  all.add(options).add(hidden);
+  po::positional_options_description positions;
+  positions.add("positional", -1);
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(all).positional(positions).run(), vm);
+  if (vm.count("help")) {
+    out << options
+        << "\nOutputs (with --out DIR):\n"
+           "  trajectory.csv  time_s, position, velocity, roll/pitch/yaw_deg, p/q/r_radps, "
+           "crank,\n"
+           "                  primer lengths and commands per side (mm), joint angles and "
+           "torques,\n"
+           "                  aerodynamic force and moment (body frame), lift_over_weight\n"
+           "  summary.json    duration_s, steps, finite, mean_lift_over_weight,\n"
+           "                  roll_rate_settle_cycles, max_abs_roll_deg,\n"
+           "                  pitch_oscillation_amplitude_deg, wall_time_s, ...\n"
+           "  report.html     self-contained report with plots\n"
+           "Exit codes: 0 ok, 2 bad input, 1 a run that failed or is unusable (diverged, "
+           "linkage\ncannot close, controller not available).\n";
+    return kExitSuccess;
+  }
+  po::notify(vm);
+  PRIMER_THROW_UNLESS(positional.empty(), "unexpected argument '",
+                      positional.empty() ? "" : positional.front(),
+                      "': primer simulate takes options only");
+
+  // Options first (exit 2), then what cannot run (exit 1).
+  PRIMER_THROW_UNLESS(std::isfinite(duration_s) && duration_s > 0 && duration_s <= kMaxDurationS,
+                      "--duration = ", duration_s, ", must be in (0, ", kMaxDurationS, "] (s)");
+  PRIMER_THROW_UNLESS(
+      controller_name == "none" || controller_name == "pd" || controller_name == "mpc",
+      "--controller = '", controller_name, "', must be one of: none, pd, mpc");
+  std::string why;
+  PRIMER_THROW_UNLESS(plant_options.IsValid(&why), why, " (--time-step, --decimation)");
+  PRIMER_THROW_UNLESS(duration_s / plant_options.time_step_s <= kMaxSteps, "--duration ",
+                      duration_s, " s at --time-step ", plant_options.time_step_s, " s is ",
+                      duration_s / plant_options.time_step_s, " steps, more than ", kMaxSteps);
+  PRIMER_THROW_UNLESS(
+      controller_name == "none" || (left_settings.empty() && right_settings.empty()),
+      "--left-primer/--right-primer fix the primers and apply only to --controller none (got "
+      "--controller ",
+      controller_name, ")");
+  for (const char* name : {"pd-site", "pd-kp", "pd-kd", "pd-target-roll-rate"}) {
+    PRIMER_THROW_UNLESS(controller_name == "pd" || vm[name].defaulted(), "--", name,
+                        " applies only to --controller pd (got --controller ", controller_name,
+                        ")");
+  }
+  RequireFinite(pd_kp_mm, "pd-kp", "mm per rad/s");
+  PRIMER_THROW_UNLESS(std::isfinite(pd_kd_mm) && pd_kd_mm >= 0, "--pd-kd = ", pd_kd_mm,
+                      ", must be >= 0 (mm per rad/s^2)");
+  RequireFinite(pd.target_roll_rate_radps, "pd-target-roll-rate", "rad/s");
+  pd.kp_m_per_radps = 1e-3 * pd_kp_mm;
+  pd.kd_m_per_radps2 = 1e-3 * pd_kd_mm;
+  if (controller_name == "mpc") {
+    err << "error: --controller mpc is not implemented yet (the collocation MPC comes with the "
+           "controller issue); use --controller none or pd\n";
+    return kExitFailedRun;
+  }
+
+  plant::PlantParameters parameters = plant::LoadPlant(plant_source);
+  plant::InitialConditions& initial = parameters.initial;
+  const char* rate_options[3] = {"roll-rate", "pitch-rate", "yaw-rate"};
+  for (int k = 0; k < 3; ++k) {
+    if (vm.count(rate_options[k])) {
+      initial.body_rates_radps[k] = vm[rate_options[k]].as<double>();
+      RequireFinite(initial.body_rates_radps[k], rate_options[k], "rad/s");
+    }
+  }
+  if (vm.count("forward-speed")) {
+    initial.forward_speed_mps = vm["forward-speed"].as<double>();
+    RequireFinite(initial.forward_speed_mps, "forward-speed", "m/s");
+  }
+  const struct {
+    const char* name;
+    double* value;
+  } attitude[3] = {
+      {"roll", &initial.roll_deg}, {"pitch", &initial.pitch_deg}, {"yaw", &initial.yaw_deg}};
+  for (const auto& a : attitude) {
+    if (vm.count(a.name)) {
+      *a.value = vm[a.name].as<double>();
+      RequireFinite(*a.value, a.name, "deg");
+    }
+  }
+  const plant::PlantModel model(std::move(parameters));
+  const plant::PlantParameters& par = model.parameters();
+
+  VectorX u = model.NominalCommands();
+  std::vector<std::string> settings_given;
+  for (const std::string& s : left_settings) {
+    ApplyPrimerSetting(model, "left-primer", 0, s, &u);
+    settings_given.push_back("left " + s);
+  }
+  for (const std::string& s : right_settings) {
+    ApplyPrimerSetting(model, "right-primer", 1, s, &u);
+    settings_given.push_back("right " + s);
+  }
+  plant::Controller controller;
+  if (controller_name == "pd") {
+    controller = plant::MakeRollRatePd(model, pd);
+  } else {
+    controller = [u](double, const Eigen::Ref<const VectorX>&, Eigen::Ref<VectorX> command) {
+      command = u;
+    };
+  }
+
+  // Progress on a terminal: the controller is called every control period with the time.
+  const bool terminal = ErrIsTerminal(err);
+  bool progress_shown = false;
+  const auto started = std::chrono::steady_clock::now();
+  double last_progress = 0.0;
+  plant::Controller with_progress = controller;
+  if (terminal) {
+    with_progress = [&, inner = controller](double t, const Eigen::Ref<const VectorX>& x,
+                                            Eigen::Ref<VectorX> command) {
+      inner(t, x, command);
+      const double wall =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+      if (wall >= kProgressAfterS && wall - last_progress >= kProgressEveryS) {
+        last_progress = wall;
+        progress_shown = true;
+        char line[128];
+        std::snprintf(line, sizeof(line), "\rsimulating: %.3f of %.3f s (%3.0f%%), %.1f s wall", t,
+                      duration_s, 100.0 * t / duration_s, wall);
+        err << line << std::flush;
+      }
+    };
+  }
+
+  plant::Trajectory trajectory;
+  const plant::SimulationSummary summary = plant::Simulate(
+      model, plant_options, model.InitialState(), with_progress, duration_s, &trajectory);
+  if (progress_shown) err << "\r\033[K" << std::flush;
+
+  report::SimulationRunInfo info;
+  info.plant_source = plant_source;
+  info.controller = controller_name;
+  info.primer_settings = settings_given;
+  nlohmann::json& s = info.settings;
+  s["plant"] = {{"source", plant_source}, {"name", par.name}, {"file", par.file}};
+  s["duration_s"] = duration_s;
+  s["plant_options"] = {{"time_step_s", plant_options.time_step_s},
+                        {"decimation", plant_options.decimation},
+                        {"controller_period_s", plant_options.controller_period_s},
+                        {"aerodynamics", plant_options.aerodynamics},
+                        {"gravity", plant_options.gravity},
+                        {"joint_damping", plant_options.joint_damping},
+                        {"crank_mode", std::string(plant::ToString(plant_options.crank_mode))}};
+  s["initial"] = {
+      {"position_m",
+       {par.initial.position_m[0], par.initial.position_m[1], par.initial.position_m[2]}},
+      {"forward_speed_mps", par.initial.forward_speed_mps},
+      {"roll_deg", par.initial.roll_deg},
+      {"pitch_deg", par.initial.pitch_deg},
+      {"yaw_deg", par.initial.yaw_deg},
+      {"body_rates_radps",
+       {par.initial.body_rates_radps[0], par.initial.body_rates_radps[1],
+        par.initial.body_rates_radps[2]}},
+      {"crank_deg", par.initial.crank_deg}};
+  s["controller"] = {{"name", controller_name}};
+  if (controller_name == "pd") {
+    s["controller"]["site"] = pd.site;
+    s["controller"]["kp_mm_per_radps"] = pd_kp_mm;
+    s["controller"]["kd_mm_per_radps2"] = pd_kd_mm;
+    s["controller"]["target_roll_rate_radps"] = pd.target_roll_rate_radps;
+  }
+  nlohmann::json primers = nlohmann::json::object();
+  for (int side = 0; side < 2; ++side) {
+    for (int k = 0; k < model.num_sites(); ++k) {
+      primers[side == 0 ? "left" : "right"][model.site_name(k)] =
+          1e3 * u[side * model.num_sites() + k];
+    }
+  }
+  s["primer_commands_mm"] =
+      controller_name == "none" ? primers : nlohmann::json("set by the PD controller");
+
+  if (!out_dir.empty()) {
+    const std::string dir = out_dir.back() == '/' ? out_dir : out_dir + "/";
+    report::WriteFileAtomically(dir + "summary.json",
+                                report::SimulationSummaryJson(summary, info).dump(2) + "\n");
+    report::WriteFileAtomically(dir + "trajectory.csv", report::TrajectoryCsv(trajectory));
+    report::HtmlReportOptions report_options;
+    report_options.plot.gnuplot = gnuplot;
+    const report::HtmlReportSummary written =
+        report::SimulationReport(model, trajectory, summary, info)
+            .Write(dir + "report.html", report_options);
+    if (!written.AllPlotsDrawn()) {
+      err << "warning: " << written.BriefReport() << "; the report says why\n";
+    }
+  }
+  if (!summary.IsUsable()) {
+    err << "error: " << summary.BriefReport() << "\n";
+    return kExitFailedRun;
+  }
+  out << summary.BriefReport() << "\n";
+  return kExitSuccess;
+}
+
+}  // namespace primer::cli

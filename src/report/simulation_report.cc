@@ -1,0 +1,590 @@
+#include "report/simulation_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <sstream>
+
+#include "common/termination.h"
+#include "common/units.h"
+
+namespace primer::report {
+namespace {
+
+using plant::PlantModel;
+using plant::SimulationSummary;
+using plant::Trajectory;
+using plant::TrajectorySample;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// Time plots keep at most this many points per series (every k-th sample beyond it): enough
+// for 50 points per cycle over 100 cycles, and the SVG stays a few hundred kB.
+constexpr std::size_t kMaxPlotPoints = 5000;
+// Snapshots of the wings (front view) and of the spanwise circulation over one cycle.
+constexpr int kFrontViewSnapshots = 12;
+constexpr int kCirculationSnapshots = 8;
+const char* const kSide[2] = {"left", "right"};
+
+std::string Num(double v) { return FormatNumber(v, 6); }
+
+// Indices of the samples shown in time plots.
+std::vector<std::size_t> PlotIndices(std::size_t n) {
+  std::vector<std::size_t> picked;
+  const std::size_t stride = n <= kMaxPlotPoints ? 1 : (n + kMaxPlotPoints - 1) / kMaxPlotPoints;
+  for (std::size_t i = 0; i < n; i += stride) picked.push_back(i);
+  if (n > 0 && picked.back() != n - 1) picked.push_back(n - 1);
+  return picked;
+}
+
+// A time series of one quantity of the samples.
+template <typename Getter>
+Series TimeSeries(const Trajectory& trajectory, const std::vector<std::size_t>& indices,
+                  std::string name, Getter get) {
+  Series s;
+  s.name = std::move(name);
+  s.x.reserve(indices.size());
+  s.y.reserve(indices.size());
+  for (std::size_t i : indices) {
+    s.x.push_back(trajectory.samples[i].time_s);
+    s.y.push_back(get(trajectory.samples[i]));
+  }
+  return s;
+}
+
+Plot TimePlot(std::string title, std::string y_label) {
+  Plot plot;
+  plot.title = std::move(title);
+  plot.x_label = "time (s)";
+  plot.y_label = std::move(y_label);
+  return plot;
+}
+
+// Rx(θ) v.
+Vector3d RotateX(double theta, const Vector3d& v) {
+  const double c = std::cos(theta), s = std::sin(theta);
+  return Vector3d(v[0], c * v[1] - s * v[2], s * v[1] + c * v[2]);
+}
+
+// Shoulder, elbow and tip of one wing in the body frame (m), from the joint angles in the
+// linkage sign: the plant's geometry (plant_model.h), the right wing mirrored in y.
+struct WingPoints {
+  Vector3d shoulder, elbow, tip;
+};
+WingPoints Wing(const PlantModel& model, const TrajectorySample& s, int side) {
+  WingPoints w;
+  w.shoulder = model.shoulder_B();
+  w.elbow = w.shoulder + RotateX(s.joint_angle_rad(side, 0), model.elbow_H());
+  w.tip = w.elbow + RotateX(s.joint_angle_rad(side, 1), Vector3d(0.0, model.tip_length_m(), 0.0));
+  if (side == 1) {
+    w.shoulder[1] = -w.shoulder[1];
+    w.elbow[1] = -w.elbow[1];
+    w.tip[1] = -w.tip[1];
+  }
+  return w;
+}
+
+// The samples of the last full flapping cycle: [first, last] indices, or the whole run if it
+// is shorter than a cycle (then *full = false).
+std::pair<std::size_t, std::size_t> LastCycle(const Trajectory& t, double frequency_hz,
+                                              bool* full) {
+  const std::size_t n = t.samples.size();
+  const double t_end = t.samples.back().time_s;
+  const double from = t_end - 1.0 / frequency_hz;
+  *full = t.samples.front().time_s <= from + 1e-12;
+  std::size_t first = 0;
+  if (*full) {
+    while (first + 1 < n && t.samples[first].time_s + 1e-12 < from) ++first;
+  }
+  return {first, n - 1};
+}
+
+std::string Degrees(double deg) { return FormatNumber(deg, 4) + "°"; }
+
+void AddSummaryTable(const SimulationSummary& s, const PlantModel& model, HtmlReport* report) {
+  Table t;
+  t.caption = "Summary (summary.json)";
+  t.header = {"key", "value", "unit", "definition"};
+  const double f = model.parameters().flapping_frequency_hz;
+  t.rows.push_back({"duration_s", Num(s.duration_s), "s",
+                    "simulated time reached (requested " + Num(s.duration_requested_s) + " s)"});
+  t.rows.push_back({"steps", std::to_string(s.steps), "",
+                    "RK4 steps taken, of " + Num(s.time_step_s) + " s each (requested " +
+                        std::to_string(s.steps_requested) + ")"});
+  t.rows.push_back({"finite", s.finite ? "true" : "false", "",
+                    "every component of the final state is a finite number"});
+  t.rows.push_back({"mean_lift_over_weight", Num(s.mean_lift_over_weight), "",
+                    "mean over the steps taken of the world-vertical (+z) aerodynamic force "
+                    "divided by the total weight m g, m = " +
+                        Num(model.total_mass_kg()) + " kg (body and both wings' segments)"});
+  t.rows.push_back(
+      {"roll_rate_settle_cycles",
+       s.roll_rate_settle_cycles ? Num(*s.roll_rate_settle_cycles) : "null (never settled)",
+       "cycles",
+       "flapping frequency f = " + Num(f) +
+           " Hz times the earliest time after which the roll rate |p| stays below 0.5 rad/s "
+           "to the end of the run; 0 if it never reached 0.5 rad/s; null if |p| >= 0.5 rad/s "
+           "at the end"});
+  t.rows.push_back(
+      {"max_abs_roll_deg", Num(s.max_abs_roll_deg), "deg", "largest |roll| over the run"});
+  t.rows.push_back({"pitch_oscillation_amplitude_deg", Num(s.pitch_oscillation_amplitude_deg),
+                    "deg",
+                    "half the peak-to-peak pitch over the last full flapping cycle (the whole "
+                    "run if shorter than one cycle)"});
+  t.rows.push_back({"wall_time_s", Num(s.wall_time_s), "s",
+                    "wall-clock time of the simulation (not of writing the outputs)"});
+  report->AddTable(std::move(t));
+}
+
+void AddTimePlots(const PlantModel& model, const Trajectory& traj, HtmlReport* report) {
+  const std::vector<std::size_t> idx = PlotIndices(traj.samples.size());
+  if (idx.size() < traj.samples.size()) {
+    report->AddNote("The time plots show " + std::to_string(idx.size()) + " of the " +
+                    std::to_string(traj.samples.size()) +
+                    " recorded samples (evenly spaced); trajectory.csv has them all.");
+  }
+  report->AddSection("Attitude and body rates");
+  report->AddParagraph(
+      "Roll is the rotation about the body x axis (positive: left wing up), pitch is nose-up "
+      "positive, yaw is about the body z axis, nose-left positive; they are the Euler angles "
+      "of R_WB = Rz(yaw) Ry(-pitch) Rx(roll), computed from the attitude quaternion for "
+      "output only. p, q, r are the body angular velocity components about the body x "
+      "(forward), y (left) and z (up) axes, in rad/s.");
+  {
+    Plot plot = TimePlot("Attitude", "angle (deg)");
+    plot.series = {
+        TimeSeries(traj, idx, "roll", [](const TrajectorySample& s) { return s.roll_deg; }),
+        TimeSeries(traj, idx, "pitch", [](const TrajectorySample& s) { return s.pitch_deg; }),
+        TimeSeries(traj, idx, "yaw", [](const TrajectorySample& s) { return s.yaw_deg; })};
+    report->AddPlot(std::move(plot));
+  }
+  {
+    Plot plot = TimePlot("Body rates", "angular rate (rad/s)");
+    const char* names[3] = {"p (roll rate)", "q (pitch rate)", "r (yaw rate)"};
+    for (int k = 0; k < 3; ++k) {
+      plot.series.push_back(TimeSeries(
+          traj, idx, names[k], [k](const TrajectorySample& s) { return s.body_rates_radps[k]; }));
+    }
+    report->AddPlot(std::move(plot));
+  }
+
+  report->AddSection("Primers");
+  const int ns = static_cast<int>(traj.site_names.size());
+  if (ns == 0) {
+    report->AddNote("The plant has no primer sites: no primer lengths to show.");
+  } else {
+    report->AddParagraph(
+        "Primer length of each site on each wing (mm, the mechanism file's unit): the "
+        "actuator state, which follows its command with a first-order lag of " +
+        Num(1e3 * model.parameters().primer_time_constant_s) + " ms and a rate limit of " +
+        Num(1e3 * model.parameters().primer_rate_limit_mps) + " mm/s, within the stroke range.");
+    Plot plot = TimePlot("Primer lengths", "length (mm)");
+    for (int side = 0; side < 2; ++side) {
+      for (int k = 0; k < ns; ++k) {
+        plot.series.push_back(TimeSeries(
+            traj, idx, traj.site_names[k] + " " + kSide[side],
+            [side, k](const TrajectorySample& s) { return 1e3 * s.primer_length_m(side, k); }));
+      }
+    }
+    report->AddPlot(std::move(plot));
+  }
+
+  report->AddSection("Aerodynamic loads");
+  report->AddParagraph(
+      "Sum over all blade-element strips of both wings of the aerodynamic force (N) and its "
+      "moment about the body centre of mass (N·m), in the body frame (x forward, y left, z "
+      "up). Lift/weight is the world-vertical component of the aerodynamic force divided by "
+      "the total weight m g (m = " +
+      Num(model.total_mass_kg()) + " kg); 1 means the weight is carried.");
+  {
+    Plot plot = TimePlot("Aerodynamic force (body frame)", "force (N)");
+    const char* names[3] = {"Fx", "Fy", "Fz"};
+    for (int k = 0; k < 3; ++k) {
+      plot.series.push_back(TimeSeries(
+          traj, idx, names[k], [k](const TrajectorySample& s) { return s.aero_force_B_n[k]; }));
+    }
+    report->AddPlot(std::move(plot));
+  }
+  {
+    Plot plot = TimePlot("Aerodynamic moment about the body CoM (body frame)", "moment (N·m)");
+    const char* names[3] = {"Mx (roll)", "My (pitch)", "Mz (yaw)"};
+    for (int k = 0; k < 3; ++k) {
+      plot.series.push_back(TimeSeries(
+          traj, idx, names[k], [k](const TrajectorySample& s) { return s.aero_moment_B_nm[k]; }));
+    }
+    report->AddPlot(std::move(plot));
+  }
+  {
+    Plot plot = TimePlot("Lift over weight", "lift / weight");
+    plot.series.push_back(TimeSeries(traj, idx, "lift/weight",
+                                     [](const TrajectorySample& s) { return s.lift_over_weight; }));
+    // Mean over each full flapping cycle, drawn at the cycle's middle.
+    const double period = 1.0 / model.parameters().flapping_frequency_hz;
+    Series mean{"cycle mean", {}, {}, SeriesStyle::kLinesPoints, 2.0};
+    const double t0 = traj.samples.front().time_s;
+    double sum = 0.0;
+    int count = 0, cycle = 0;
+    for (const TrajectorySample& s : traj.samples) {
+      const int c = static_cast<int>(std::floor((s.time_s - t0) / period + 1e-9));
+      if (c != cycle) {
+        if (count > 0) {
+          mean.x.push_back(t0 + (cycle + 0.5) * period);
+          mean.y.push_back(sum / count);
+        }
+        cycle = c;
+        sum = 0.0;
+        count = 0;
+      }
+      sum += s.lift_over_weight;
+      ++count;
+    }
+    if (!mean.x.empty()) plot.series.push_back(std::move(mean));
+    report->AddPlot(std::move(plot),
+                    "The cycle mean is the mean of the recorded samples of "
+                    "each complete flapping cycle.");
+  }
+
+  report->AddSection("Wing joints");
+  report->AddParagraph(
+      "Shoulder θ5 and distal θ6 joint angles of each wing (deg) in the linkage's sign "
+      "(positive raises the wing; the right wing's body-frame angles are their negatives), "
+      "slaved to that wing's linkage and primer lengths.");
+  {
+    Plot plot = TimePlot("Wing joint angles", "angle (deg)");
+    for (int side = 0; side < 2; ++side) {
+      for (int j = 0; j < 2; ++j) {
+        plot.series.push_back(
+            TimeSeries(traj, idx, std::string(j == 0 ? "shoulder θ5 " : "distal θ6 ") + kSide[side],
+                       [side, j](const TrajectorySample& s) {
+                         return RadiansToDegrees(s.joint_angle_rad(side, j));
+                       }));
+      }
+    }
+    report->AddPlot(std::move(plot));
+  }
+}
+
+void AddCyclePlots(const PlantModel& model, const Trajectory& traj, HtmlReport* report) {
+  const double f = model.parameters().flapping_frequency_hz;
+  bool full = false;
+  const auto [first, last] = LastCycle(traj, f, &full);
+  const double t_start = traj.samples[first].time_s;
+  const std::string window =
+      full ? "the last full flapping cycle, t = " + Num(t_start) + " to " +
+                 Num(traj.samples[last].time_s) + " s"
+           : "the whole run, shorter than one flapping cycle (" + Num(1.0 / f) + " s)";
+  if (!full) {
+    report->AddNote(
+        "The run is shorter than one flapping cycle: the cycle plots below cover "
+        "only the " +
+        Num(traj.samples[last].time_s - t_start) + " s simulated.");
+  }
+
+  report->AddSection("Front view of both wings over one cycle");
+  report->AddParagraph(
+      "Shoulder, elbow and wingtip of both wings in the body's frontal plane (body y to the "
+      "left, z up, mm), seen from the front (the robot's left wing on the right), at " +
+      std::to_string(kFrontViewSnapshots) + " instants evenly spaced over " + window +
+      ", and the path of each wingtip. Each wing is drawn as the humerus (shoulder to elbow) "
+      "and the radius (elbow to the tip, " +
+      Num(1e3 * model.tip_length_m()) + " mm), from the recorded joint angles.");
+  {
+    Plot plot;
+    plot.title = "Front view of the wings (body frame)";
+    plot.x_label = "body y, left (mm)";
+    plot.y_label = "body z, up (mm)";
+    plot.equal_axes = true;
+    plot.height_px = 480;
+    for (int side = 0; side < 2; ++side) {
+      Series wing{std::string(kSide[side]) + " wing", {}, {}, SeriesStyle::kLinesPoints, 1.2};
+      Series path{std::string(kSide[side]) + " tip path", {}, {}, SeriesStyle::kLines, 1.0};
+      const std::size_t count = last - first + 1;
+      for (int k = 0; k < kFrontViewSnapshots; ++k) {
+        const std::size_t i =
+            first +
+            static_cast<std::size_t>(std::llround(
+                static_cast<double>(k) * static_cast<double>(count - 1) / kFrontViewSnapshots));
+        const WingPoints w = Wing(model, traj.samples[i], side);
+        for (const Vector3d& p : {w.shoulder, w.elbow, w.tip}) {
+          wing.x.push_back(1e3 * p[1]);
+          wing.y.push_back(1e3 * p[2]);
+        }
+        wing.x.push_back(kNaN);  // a gap between snapshots
+        wing.y.push_back(kNaN);
+      }
+      for (std::size_t i = first; i <= last; ++i) {
+        const WingPoints w = Wing(model, traj.samples[i], side);
+        path.x.push_back(1e3 * w.tip[1]);
+        path.y.push_back(1e3 * w.tip[2]);
+      }
+      plot.series.push_back(std::move(wing));
+      plot.series.push_back(std::move(path));
+    }
+    report->AddPlot(std::move(plot));
+  }
+
+  report->AddSection("Spanwise circulation and shed vorticity");
+  const int n_stations = model.aero().num_strips();
+  bool have_circulation = n_stations > 0;
+  for (std::size_t i = first; i <= last && have_circulation; ++i) {
+    have_circulation = traj.samples[i].circulation_m2ps.size() == n_stations;
+  }
+  if (!have_circulation) {
+    report->AddNote(
+        "The trajectory holds no circulation at the lifting-line stations: the "
+        "spanwise circulation and shed vorticity plots are not available.");
+    return;
+  }
+  // Stations across the span, right tip (y < 0) to left tip (y > 0).
+  std::vector<int> order(n_stations);
+  std::vector<double> station_y(n_stations);
+  for (int j = 0; j < n_stations; ++j) {
+    const double y = model.aero().strip(j).span_station_m;
+    station_y[j] = model.aero().wing_of_strip(j) == 0 ? y : -y;
+  }
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return station_y[a] < station_y[b]; });
+  report->AddParagraph(
+      "Circulation Γ (m²/s) of the unsteady lifting-line model at its " +
+      std::to_string(n_stations) +
+      " stations across the span (y > 0 left wing, y < 0 right wing, at the stations' "
+      "positions with the wings spread flat), over " +
+      window + ". Cycle phase is 360° × f × (t − t_start), t_start = " + Num(t_start) +
+      " s (crank " + Degrees(RadiansToDegrees(traj.samples[first].crank_rad)) +
+      " there). The shed vorticity released into the wake is proportional to −∂Γ/∂t; here it "
+      "is estimated at the outermost station of each wing by central differences of the "
+      "recorded Γ (recording interval " +
+      Num(traj.samples.size() > 1 ? traj.samples[1].time_s - traj.samples[0].time_s : 0.0) +
+      " s).");
+  {
+    Plot plot;
+    plot.title = "Spanwise circulation over one cycle";
+    plot.x_label = "spanwise station y (mm)";
+    plot.y_label = "circulation Γ (m²/s)";
+    const std::size_t count = last - first + 1;
+    for (int k = 0; k < kCirculationSnapshots; ++k) {
+      const std::size_t i =
+          first +
+          static_cast<std::size_t>(std::llround(
+              static_cast<double>(k) * static_cast<double>(count - 1) / kCirculationSnapshots));
+      const TrajectorySample& s = traj.samples[i];
+      Series series{"phase " + Degrees(360.0 * f * (s.time_s - t_start)),
+                    {},
+                    {},
+                    SeriesStyle::kLinesPoints,
+                    1.2};
+      for (int j : order) {
+        series.x.push_back(1e3 * station_y[j]);
+        series.y.push_back(s.circulation_m2ps[j]);
+      }
+      plot.series.push_back(std::move(series));
+    }
+    report->AddPlot(std::move(plot));
+  }
+  const std::size_t count = last - first + 1;
+  if (count >= 2) {
+    Plot plot;
+    plot.title = "Circulation across the span over one cycle";
+    plot.x_label = "cycle phase (deg)";
+    plot.y_label = "spanwise station y (mm)";
+    plot.height_px = 480;
+    HeatMap map;
+    map.value_label = "Γ (m²/s)";
+    for (std::size_t i = first; i <= last; ++i) {
+      map.x.push_back(360.0 * f * (traj.samples[i].time_s - t_start));
+    }
+    // One row per station, in spanwise order, labelled with its position (rows of equal
+    // height, so that the map is an image rather than 16 × n boxes).
+    for (int r = 0; r < n_stations; ++r) {
+      map.y.push_back(r);
+      map.y_tick_labels.push_back(FormatNumber(1e3 * station_y[order[r]], 3));
+    }
+    map.values.resize(n_stations, static_cast<Eigen::Index>(count));
+    for (int r = 0; r < n_stations; ++r) {
+      for (std::size_t i = first; i <= last; ++i) {
+        map.values(r, static_cast<Eigen::Index>(i - first)) =
+            traj.samples[i].circulation_m2ps[order[r]];
+      }
+    }
+    // Samples closer than the time resolution would make x non-increasing; such a map is
+    // skipped rather than drawn wrong.
+    bool increasing = true;
+    for (std::size_t i = 1; i < map.x.size(); ++i)
+      increasing = increasing && map.x[i] > map.x[i - 1];
+    if (increasing) {
+      plot.heat_map = std::move(map);
+      report->AddPlot(std::move(plot));
+    } else {
+      report->AddNote(
+          "The circulation map is not drawn: its samples are not strictly "
+          "ordered in time.");
+    }
+  }
+  if (count >= 3) {
+    Plot plot;
+    plot.title = "Shed vorticity near the wingtips";
+    plot.x_label = "cycle phase (deg)";
+    plot.y_label = "−∂Γ/∂t (m²/s²)";
+    const int tips[2] = {order.back(), order.front()};  // left tip (max y), right tip (min y)
+    for (int side = 0; side < 2; ++side) {
+      const int j = tips[side];
+      Series s{std::string(kSide[side]) + " tip station, y = " + Num(1e3 * station_y[j]) + " mm",
+               {},
+               {}};
+      for (std::size_t i = std::max<std::size_t>(first, 1);
+           i <= last && i + 1 < traj.samples.size(); ++i) {
+        const TrajectorySample& a = traj.samples[i - 1];
+        const TrajectorySample& b = traj.samples[i + 1];
+        const double dt = b.time_s - a.time_s;
+        if (!(dt > 0)) continue;
+        s.x.push_back(360.0 * f * (traj.samples[i].time_s - t_start));
+        s.y.push_back(-(b.circulation_m2ps[j] - a.circulation_m2ps[j]) / dt);
+      }
+      plot.series.push_back(std::move(s));
+    }
+    report->AddPlot(std::move(plot));
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> TrajectoryCsvColumns(const std::vector<std::string>& site_names) {
+  std::vector<std::string> c = {"time_s",  "x_m",     "y_m",      "z_m",       "vx_mps",
+                                "vy_mps",  "vz_mps",  "roll_deg", "pitch_deg", "yaw_deg",
+                                "p_radps", "q_radps", "r_radps",  "crank_deg", "crank_rate_radps"};
+  for (const char* kind : {"primer", "command"}) {
+    for (const char* side : kSide) {
+      for (const std::string& site : site_names) {
+        c.push_back(std::string(kind) + "_" + side + "_" + site + "_mm");
+      }
+    }
+  }
+  for (const char* side : kSide) {
+    c.push_back(std::string("shoulder_") + side + "_deg");
+    c.push_back(std::string("distal_") + side + "_deg");
+  }
+  for (const char* side : kSide) {
+    c.push_back(std::string("tau_shoulder_") + side + "_nm");
+    c.push_back(std::string("tau_elbow_") + side + "_nm");
+  }
+  for (const char* name : {"motor_torque_nm", "aero_fx_n", "aero_fy_n", "aero_fz_n", "aero_mx_nm",
+                           "aero_my_nm", "aero_mz_nm", "lift_over_weight"}) {
+    c.push_back(name);
+  }
+  return c;
+}
+
+std::string TrajectoryCsv(const Trajectory& trajectory) {
+  std::ostringstream out;
+  out.precision(10);
+  const std::vector<std::string> columns = TrajectoryCsvColumns(trajectory.site_names);
+  for (std::size_t i = 0; i < columns.size(); ++i) out << (i > 0 ? "," : "") << columns[i];
+  out << "\n";
+  const int ns = static_cast<int>(trajectory.site_names.size());
+  for (const TrajectorySample& s : trajectory.samples) {
+    out << s.time_s;
+    for (int k = 0; k < 3; ++k) out << "," << s.position_m[k];
+    for (int k = 0; k < 3; ++k) out << "," << s.velocity_mps[k];
+    out << "," << s.roll_deg << "," << s.pitch_deg << "," << s.yaw_deg;
+    for (int k = 0; k < 3; ++k) out << "," << s.body_rates_radps[k];
+    out << "," << RadiansToDegrees(s.crank_rad) << "," << s.crank_rate_radps;
+    for (int side = 0; side < 2; ++side) {
+      for (int k = 0; k < ns; ++k) out << "," << 1e3 * s.primer_length_m(side, k);
+    }
+    for (int side = 0; side < 2; ++side) {
+      for (int k = 0; k < ns; ++k) out << "," << 1e3 * s.primer_command_m(side, k);
+    }
+    for (int side = 0; side < 2; ++side) {
+      for (int j = 0; j < 2; ++j) out << "," << RadiansToDegrees(s.joint_angle_rad(side, j));
+    }
+    for (int side = 0; side < 2; ++side) {
+      for (int j = 0; j < 2; ++j) out << "," << s.joint_torque_nm(side, j);
+    }
+    out << "," << s.motor_torque_nm;
+    for (int k = 0; k < 3; ++k) out << "," << s.aero_force_B_n[k];
+    for (int k = 0; k < 3; ++k) out << "," << s.aero_moment_B_nm[k];
+    out << "," << s.lift_over_weight << "\n";
+  }
+  return out.str();
+}
+
+nlohmann::json SimulationSummaryJson(const SimulationSummary& s, const SimulationRunInfo& info) {
+  using nlohmann::json;
+  // nlohmann writes NaN and infinities as null; the keys are always present.
+  json j;
+  j["duration_s"] = s.duration_s;
+  j["steps"] = s.steps;
+  j["finite"] = s.finite;
+  j["mean_lift_over_weight"] = s.mean_lift_over_weight;
+  j["roll_rate_settle_cycles"] =
+      s.roll_rate_settle_cycles ? json(*s.roll_rate_settle_cycles) : json(nullptr);
+  j["max_abs_roll_deg"] = s.max_abs_roll_deg;
+  j["pitch_oscillation_amplitude_deg"] = s.pitch_oscillation_amplitude_deg;
+  j["wall_time_s"] = s.wall_time_s;
+  j["status"] = std::string(ToString(s.termination));
+  j["usable"] = s.IsUsable();
+  j["message"] = s.message;
+  j["duration_requested_s"] = s.duration_requested_s;
+  j["steps_requested"] = s.steps_requested;
+  j["time_step_s"] = s.time_step_s;
+  j["samples"] = s.samples;
+  j["plant"] = info.plant_source;
+  j["controller"] = info.controller;
+  j["primer_settings"] = info.primer_settings;
+  j["settings"] = info.settings;
+  return j;
+}
+
+HtmlReport SimulationReport(const PlantModel& model, const Trajectory& trajectory,
+                            const SimulationSummary& summary, const SimulationRunInfo& info) {
+  const plant::PlantParameters& par = model.parameters();
+  HtmlReport report("primer simulate: " + par.name);
+  report.AddMetadata("plant", par.name + " (" + info.plant_source + ")");
+  if (!par.description.empty()) report.AddMetadata("plant description", par.description);
+  report.AddMetadata("controller", info.controller);
+  std::string settings;
+  for (const std::string& p : info.primer_settings) settings += (settings.empty() ? "" : ", ") + p;
+  report.AddMetadata("fixed primer settings", settings.empty() ? "none (nominal)" : settings);
+  report.AddMetadata("status", std::string(ToString(summary.termination)) +
+                                   (summary.IsUsable() ? " (usable)" : " (not usable)"));
+  report.AddMetadata("simulated", Num(summary.duration_s) + " s of " +
+                                      Num(summary.duration_requested_s) + " s requested, " +
+                                      std::to_string(summary.steps) + " RK4 steps of " +
+                                      Num(summary.time_step_s) + " s");
+  report.AddMetadata("flapping frequency", Num(par.flapping_frequency_hz) + " Hz");
+  report.AddMetadata(
+      "wall time", Num(summary.wall_time_s) + " s" +
+                       (summary.wall_time_s > 0 && summary.duration_s > 0
+                            ? " (" + Num(summary.duration_s / summary.wall_time_s) + "× real time)"
+                            : ""));
+  report.AddMetadata("recorded samples",
+                     std::to_string(trajectory.samples.size()) + " (trajectory.csv)");
+
+  report.AddSection("Result");
+  if (!summary.IsUsable()) {
+    report.AddNote("The run is not usable: " + std::string(ToString(summary.termination)) +
+                   (summary.message.empty() ? "" : " (" + summary.message + ")") +
+                   ". The plots show the trajectory recorded up to that point.");
+  }
+  report.AddParagraph(
+      "The full plant: a floating body with two armwings whose shoulder and elbow angles are "
+      "slaved to each wing's linkage and primer lengths, a regulated crank, primer actuators, "
+      "gravity, joint damping and blade-element aerodynamics with the unsteady "
+      "Wagner/lifting-line lift, integrated by fixed-step RK4. Frames: world W has x forward "
+      "(the initial flight direction), y left, z up; the body frame B has its origin at the "
+      "body's centre of mass, x forward, y left, z up.");
+  AddSummaryTable(summary, model, &report);
+
+  if (trajectory.samples.empty()) {
+    report.AddNote("No trajectory sample was recorded: there is nothing to plot.");
+  } else {
+    AddTimePlots(model, trajectory, &report);
+    AddCyclePlots(model, trajectory, &report);
+  }
+
+  report.AddSection("Settings in effect");
+  report.AddPreformatted(info.settings.dump(2));
+  return report;
+}
+
+}  // namespace primer::report

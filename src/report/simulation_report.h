@@ -1,0 +1,68 @@
+#pragma once
+
+/// @file
+/// The outputs of `primer simulate`: the trajectory table (CSV), the summary (JSON) and the
+/// HTML report with its plots.
+///
+/// trajectory.csv, one row per recorded sample (every PlantOptions::decimation RK4 steps and
+/// the final state), columns in this order (units in the names; angles in degrees, primer
+/// lengths in millimetres like the mechanism files, everything else SI):
+///   time_s; x_m, y_m, z_m (body CoM, world W: x forward, y left, z up);
+///   vx_mps, vy_mps, vz_mps (v_WB_W); roll_deg, pitch_deg, yaw_deg (InitialConditions
+///   conventions); p_radps, q_radps, r_radps (body rates, body axes); crank_deg (unwrapped),
+///   crank_rate_radps; primer_left_<site>_mm ... then primer_right_<site>_mm ... (lengths),
+///   command_left_<site>_mm ... then command_right_<site>_mm ... (commands in effect);
+///   shoulder_left_deg, distal_left_deg, shoulder_right_deg, distal_right_deg (θ5, θ6 in the
+///   linkage sign); tau_shoulder_left_nm, tau_elbow_left_nm, tau_shoulder_right_nm,
+///   tau_elbow_right_nm (constraint torques); motor_torque_nm; aero_fx_n, aero_fy_n,
+///   aero_fz_n, aero_mx_nm, aero_my_nm, aero_mz_nm (aerodynamic force and moment about the
+///   body CoM, body frame); lift_over_weight.
+///
+/// summary.json: duration_s, steps, finite, mean_lift_over_weight, roll_rate_settle_cycles
+/// (null if never settled), max_abs_roll_deg, pitch_oscillation_amplitude_deg, wall_time_s
+/// (plant/simulate.h SimulationSummary for the definitions), then status, message,
+/// duration_requested_s, steps_requested, time_step_s, samples, and the run's settings.
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "plant/plant_model.h"
+#include "plant/simulate.h"
+#include "report/html_report.h"
+
+namespace primer::report {
+
+/// What `primer simulate` ran with, for the summary and the report.
+struct SimulationRunInfo {
+  std::string plant_source;         ///< --plant as given: a file path or a built-in name
+  std::string controller = "none";  ///< "none" or "pd"
+  /// Fixed primer settings as given ("left L3b=10.5"); empty = all at nominal.
+  std::vector<std::string> primer_settings;
+  /// The settings in effect (options, initial conditions, controller gains), written as is
+  /// under "settings" in summary.json and shown in the report.
+  nlohmann::json settings = nlohmann::json::object();
+};
+
+/// The column names of trajectory.csv for a trajectory's primer sites (file comment).
+std::vector<std::string> TrajectoryCsvColumns(const std::vector<std::string>& site_names);
+
+/// The trajectory table as CSV text: the header of TrajectoryCsvColumns, then one row per
+/// sample. Non-finite values are written as "nan" / "inf".
+std::string TrajectoryCsv(const plant::Trajectory& trajectory);
+
+/// The summary as JSON (file comment for the keys).
+nlohmann::json SimulationSummaryJson(const plant::SimulationSummary& summary,
+                                     const SimulationRunInfo& info);
+
+/// The self-contained report: run metadata, the summary with its definitions, and plots of
+/// attitude and body rates against time, primer lengths, aerodynamic force and moment and
+/// lift/weight, joint angles, a front view of both wings over the last full cycle, the
+/// spanwise circulation over that cycle and the shed vorticity near the tips. A plot whose
+/// data the trajectory does not hold is replaced by a note saying so.
+/// `model` must be the model the trajectory was simulated with (geometry of the front view,
+/// lifting-line stations). Render or Write it with HtmlReportOptions.
+HtmlReport SimulationReport(const plant::PlantModel& model, const plant::Trajectory& trajectory,
+                            const plant::SimulationSummary& summary, const SimulationRunInfo& info);
+
+}  // namespace primer::report

@@ -1,0 +1,350 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli/commands.h"
+#include "plant/plant_io.h"
+#include "plant/plant_model.h"
+#include "report/plot.h"
+#include "report/simulation_report.h"
+
+namespace primer::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+// 1.2 flapping cycles at 10 Hz: a full cycle for the cycle plots, 1200 RK4 steps.
+const std::string kShortRun = "0.12";
+
+struct Result {
+  int code = -1;
+  std::string out, err;
+};
+
+Result Primer(const std::vector<std::string>& args) {
+  std::ostringstream out, err;
+  Result r;
+  r.code = Run(args, out, err);
+  r.out = out.str();
+  r.err = err.str();
+  return r;
+}
+
+std::string Read(const fs::path& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> cells;
+  std::stringstream s(line);
+  for (std::string cell; std::getline(s, cell, ',');) cells.push_back(cell);
+  return cells;
+}
+
+// trajectory.csv as its header and one map column -> values.
+struct Csv {
+  std::vector<std::string> header;
+  std::map<std::string, std::vector<double>> columns;
+  std::size_t rows = 0;
+};
+
+Csv ReadCsv(const fs::path& path) {
+  Csv csv;
+  std::ifstream in(path);
+  std::string line;
+  if (!std::getline(in, line)) return csv;
+  csv.header = SplitCsvLine(line);
+  while (std::getline(in, line)) {
+    const std::vector<std::string> cells = SplitCsvLine(line);
+    EXPECT_EQ(cells.size(), csv.header.size()) << "row " << csv.rows;
+    for (std::size_t i = 0; i < cells.size() && i < csv.header.size(); ++i) {
+      csv.columns[csv.header[i]].push_back(std::stod(cells[i]));
+    }
+    ++csv.rows;
+  }
+  return csv;
+}
+
+class SimulateCommand : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("primer_simulate_cli_" +
+            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+  fs::path dir_;
+};
+
+TEST_F(SimulateCommand, WritesTrajectorySummaryAndReportAsSpecified) {
+  const Result r = Primer({"simulate", "--plant", "aerobat", "--controller", "none", "--duration",
+                           kShortRun, "--out", Path("o")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("simulation: converged"), std::string::npos) << r.out;
+
+  const plant::PlantModel model(plant::LoadPlant("aerobat"));
+  std::vector<std::string> sites;
+  for (int k = 0; k < model.num_sites(); ++k) sites.push_back(model.site_name(k));
+  const Csv csv = ReadCsv(dir_ / "o" / "trajectory.csv");
+  EXPECT_EQ(csv.header, report::TrajectoryCsvColumns(sites));
+  // The columns issue 3 names, by name.
+  for (const char* column : {"time_s",
+                             "x_m",
+                             "y_m",
+                             "z_m",
+                             "vx_mps",
+                             "vy_mps",
+                             "vz_mps",
+                             "roll_deg",
+                             "pitch_deg",
+                             "yaw_deg",
+                             "p_radps",
+                             "q_radps",
+                             "r_radps",
+                             "crank_deg",
+                             "primer_left_L3b_mm",
+                             "primer_right_L3b_mm",
+                             "aero_fx_n",
+                             "aero_fz_n",
+                             "aero_mx_nm",
+                             "aero_mz_nm",
+                             "lift_over_weight"}) {
+    EXPECT_EQ(csv.columns.count(column), 1u) << column;
+  }
+  // 1 kHz by default: samples at 0, 1 ms, ..., 120 ms.
+  ASSERT_EQ(csv.rows, 121u);
+  const std::vector<double>& t = csv.columns.at("time_s");
+  EXPECT_DOUBLE_EQ(t.front(), 0.0);
+  EXPECT_NEAR(t.back(), 0.12, 1e-12);
+  EXPECT_NEAR(t[1] - t[0], 1e-3, 1e-12);
+  // Initial conditions of the plant file: pitch 16 deg, forward 2.08 m/s, crank -90 deg.
+  EXPECT_NEAR(csv.columns.at("pitch_deg").front(), 16.0, 1e-9);
+  EXPECT_NEAR(csv.columns.at("vx_mps").front(), 2.08, 1e-9);
+  EXPECT_NEAR(csv.columns.at("crank_deg").front(), -90.0, 1e-9);
+  // Symmetric primers, no initial roll or yaw rate: no roll or yaw rate develops.
+  for (const char* rate : {"p_radps", "r_radps"}) {
+    for (double v : csv.columns.at(rate)) EXPECT_NEAR(v, 0.0, 1e-9) << rate;
+  }
+
+  const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
+  for (const char* key :
+       {"duration_s", "steps", "finite", "mean_lift_over_weight", "roll_rate_settle_cycles",
+        "max_abs_roll_deg", "pitch_oscillation_amplitude_deg", "wall_time_s"}) {
+    EXPECT_TRUE(s.contains(key)) << key;
+  }
+  EXPECT_NEAR(s["duration_s"].get<double>(), 0.12, 1e-12);
+  EXPECT_EQ(s["steps"].get<int>(), 1200);
+  EXPECT_TRUE(s["finite"].get<bool>());
+  EXPECT_TRUE(s["mean_lift_over_weight"].is_number());
+  EXPECT_TRUE(s["roll_rate_settle_cycles"].is_number());  // |p| never left 0.5 rad/s: 0
+  EXPECT_EQ(s["roll_rate_settle_cycles"].get<double>(), 0.0);
+  EXPECT_GT(s["pitch_oscillation_amplitude_deg"].get<double>(), 0.0);
+  EXPECT_GT(s["wall_time_s"].get<double>(), 0.0);
+  EXPECT_EQ(s["status"], "converged");
+  EXPECT_EQ(s["controller"], "none");
+  EXPECT_EQ(s["samples"].get<int>(), 121);
+  EXPECT_EQ(s["settings"]["plant_options"]["time_step_s"].get<double>(), 1e-4);
+
+  const std::string html = Read(dir_ / "o" / "report.html");
+  for (const char* text :
+       {"primer simulate: aerobat", "Attitude", "Body rates", "Primer lengths", "Aerodynamic force",
+        "Front view of the wings", "Spanwise circulation over one cycle",
+        "Shed vorticity near the wingtips", "roll_rate_settle_cycles"}) {
+    EXPECT_NE(html.find(text), std::string::npos) << text;
+  }
+  if (report::FindProgram("gnuplot")) {
+    EXPECT_EQ(html.find("Plot not drawn"), std::string::npos);
+    EXPECT_GE(std::count(html.begin(), html.end(), '\n'), 100);
+    int svgs = 0;
+    for (auto at = html.find("<svg"); at != std::string::npos; at = html.find("<svg", at + 1)) {
+      ++svgs;
+    }
+    EXPECT_GE(svgs, 9);
+    EXPECT_EQ(r.err.find("warning"), std::string::npos) << r.err;
+  }
+}
+
+TEST_F(SimulateCommand, InitialRatesAttitudeAndSpeedOverrideThePlantFile) {
+  const Result r = Primer({"simulate", "--duration", "0.01", "--roll-rate", "2", "--pitch-rate",
+                           "-0.5", "--yaw-rate", "0.25", "--forward-speed", "1.5", "--pitch", "10",
+                           "--roll", "3", "--yaw", "-4", "--out", Path("o")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Csv csv = ReadCsv(dir_ / "o" / "trajectory.csv");
+  ASSERT_GT(csv.rows, 1u);
+  EXPECT_DOUBLE_EQ(csv.columns.at("p_radps").front(), 2.0);
+  EXPECT_DOUBLE_EQ(csv.columns.at("q_radps").front(), -0.5);
+  EXPECT_DOUBLE_EQ(csv.columns.at("r_radps").front(), 0.25);
+  EXPECT_NEAR(csv.columns.at("vx_mps").front(), 1.5, 1e-12);
+  EXPECT_NEAR(csv.columns.at("pitch_deg").front(), 10.0, 1e-9);
+  EXPECT_NEAR(csv.columns.at("roll_deg").front(), 3.0, 1e-9);
+  EXPECT_NEAR(csv.columns.at("yaw_deg").front(), -4.0, 1e-9);
+  const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
+  EXPECT_GT(s["max_abs_roll_deg"].get<double>(), 3.0);  // rolling at 2 rad/s from 3 deg
+  // |p| = 2 rad/s at the end of 10 ms: never settled.
+  EXPECT_TRUE(s["roll_rate_settle_cycles"].is_null());
+  EXPECT_EQ(s["settings"]["initial"]["forward_speed_mps"].get<double>(), 1.5);
+}
+
+TEST_F(SimulateCommand, FixedPrimerSettingsAreHeldPerSide) {
+  const plant::PlantModel model(plant::LoadPlant("aerobat"));
+  int k = 0;
+  while (k < model.num_sites() && model.site_name(k) != "L3b") ++k;
+  ASSERT_LT(k, model.num_sites());
+  const double lo = 1e3 * model.site_min(k), hi = 1e3 * model.site_max(k);
+  const double left = lo + 0.25 * (hi - lo), right = lo + 0.75 * (hi - lo);
+  std::ostringstream l, rr;
+  l.precision(17);
+  rr.precision(17);
+  l << "L3b=" << left;
+  rr << "L3b=" << right;
+  const Result r = Primer({"simulate", "--duration", "0.03", "--left-primer", l.str(),
+                           "--right-primer", rr.str(), "--out", Path("o")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Csv csv = ReadCsv(dir_ / "o" / "trajectory.csv");
+  for (double v : csv.columns.at("command_left_L3b_mm")) EXPECT_NEAR(v, left, 1e-9);
+  for (double v : csv.columns.at("command_right_L3b_mm")) EXPECT_NEAR(v, right, 1e-9);
+  // The primers move toward their commands (10 ms lag, 100 mm/s limit).
+  const double nominal = 1e3 * model.site_nominal(k);
+  const auto& pl = csv.columns.at("primer_left_L3b_mm");
+  EXPECT_NEAR(pl.front(), nominal, 1e-9);
+  EXPECT_LT(std::abs(pl.back() - left), std::abs(nominal - left) + 1e-12);
+  // Different sides: the robot starts to roll.
+  const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
+  EXPECT_EQ(s["primer_settings"][0], "left " + l.str());
+  EXPECT_NEAR(s["settings"]["primer_commands_mm"]["right"]["L3b"].get<double>(), right, 1e-9);
+}
+
+TEST_F(SimulateCommand, PdControllerMovesThePrimersApart) {
+  const Result r = Primer({"simulate", "--controller", "pd", "--roll-rate", "2", "--duration",
+                           "0.03", "--pd-kp", "2", "--out", Path("o")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const Csv csv = ReadCsv(dir_ / "o" / "trajectory.csv");
+  const double l = csv.columns.at("command_left_L3b_mm").front();
+  const double rt = csv.columns.at("command_right_L3b_mm").front();
+  EXPECT_GT(std::abs(l - rt), 0.1);  // δ = kp (0 - p): about 2 mm × 2 rad/s, clamped
+  const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
+  EXPECT_EQ(s["controller"], "pd");
+  EXPECT_EQ(s["settings"]["controller"]["kp_mm_per_radps"].get<double>(), 2.0);
+}
+
+TEST_F(SimulateCommand, WithoutGnuplotTheReportStillAppearsAndSaysWhy) {
+  const Result r = Primer(
+      {"simulate", "--duration", kShortRun, "--gnuplot", Path("no/gnuplot"), "--out", Path("o")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: report: 0 of"), std::string::npos) << r.err;
+  const std::string html = Read(dir_ / "o" / "report.html");
+  EXPECT_EQ(html.find("<svg"), std::string::npos);
+  EXPECT_NE(html.find("Plot not drawn: Attitude"), std::string::npos);
+  EXPECT_NE(html.find("does not exist or is not executable"), std::string::npos);
+  EXPECT_NE(html.find("<details open><summary>Data: Attitude"), std::string::npos);
+  EXPECT_NE(html.find("Summary (summary.json)"), std::string::npos);
+}
+
+TEST_F(SimulateCommand, DivergingRunExits1AndStillWritesItsOutputs) {
+  // Beyond the plant's rate guard (1e4 rad/s): the run stops as a numerical failure.
+  const Result r = Primer({"simulate", "--duration", "0.01", "--roll-rate", "2e4", "--gnuplot",
+                           Path("none"), "--out", Path("o")});
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("error: simulation: numerical_failure"), std::string::npos) << r.err;
+  const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
+  EXPECT_EQ(s["status"], "numerical_failure");
+  EXPECT_FALSE(s["usable"].get<bool>());
+  EXPECT_LT(s["steps"].get<int>(), 100);
+  EXPECT_NE(Read(dir_ / "o" / "report.html").find("The run is not usable"), std::string::npos);
+}
+
+TEST_F(SimulateCommand, MpcIsNotImplementedYetAndExits1) {
+  const Result r = Primer({"simulate", "--controller", "mpc", "--out", Path("o")});
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.err.find("--controller mpc is not implemented yet"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir_ / "o"));
+}
+
+TEST_F(SimulateCommand, BadOptionsExit2NamingThem) {
+  struct Case {
+    std::vector<std::string> args;
+    std::string expect;
+  };
+  const std::vector<Case> cases = {
+      {{"--rol-rate", "1"}, "rol-rate"},
+      {{"--duration", "0"}, "--duration = 0, must be in (0, 120] (s)"},
+      {{"--duration", "500"}, "--duration = 500"},
+      {{"--duration", "soon"}, "duration"},
+      {{"--roll-rate", "nan"}, "roll-rate"},
+      {{"--controller", "fuzzy"}, "--controller = 'fuzzy', must be one of: none, pd, mpc"},
+      {{"--left-primer", "L9=3"}, "'L9' is not a primer site of this plant (known: L3b"},
+      {{"--left-primer", "L3b=1000"}, "L3b = 1000 mm is outside its stroke range"},
+      {{"--right-primer", "L3b"}, "--right-primer 'L3b': expected SITE=MM"},
+      {{"--right-primer", "L3b=ten"}, "'ten' is not a finite number of millimetres"},
+      {{"--controller", "pd", "--left-primer", "L3b=10"}, "apply only to --controller none"},
+      {{"--pd-kp", "3"}, "--pd-kp applies only to --controller pd"},
+      {{"--controller", "pd", "--pd-site", "L7a"}, "site = 'L7a' is not a primer site"},
+      {{"--controller", "pd", "--pd-kd", "-1"}, "--pd-kd = -1, must be >= 0"},
+      {{"--time-step", "0"}, "time_step_s = 0"},
+      {{"--decimation", "0"}, "decimation = 0"},
+      {{"--plant", "/nonexistent/plant.yaml"}, "/nonexistent/plant.yaml"},
+      {{"extra"}, "unexpected argument 'extra'"},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = {"simulate"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    args.insert(args.end(), {"--out", Path("o")});
+    const Result r = Primer(args);
+    EXPECT_EQ(r.code, 2) << c.expect << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("(see 'primer simulate --help')"), std::string::npos) << r.err;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "o"));  // nothing written for bad input
+}
+
+TEST_F(SimulateCommand, BadPlantFileExits2WithFileLineAndKey) {
+  const std::string original =
+      Read(std::string(PRIMER_SOURCE_DIR) + "/studies/plants/aerobat.yaml");
+  const std::string from = "shoulder_offset_x_mm: -42";
+  const auto at = original.find(from);
+  ASSERT_NE(at, std::string::npos);
+  int line = 1;
+  for (std::size_t i = 0; i < at; ++i) line += original[i] == '\n';
+  const std::string file = Path("p.yaml");
+  // A wrong type, and an unknown key: each named with the file and the line.
+  for (const std::string& edit :
+       {std::string("shoulder_offset_x_mm: far"), std::string(from + "\nshoulder_colour: red")}) {
+    std::string text = original;
+    text.replace(at, from.size(), edit);
+    std::ofstream(file) << text;
+    const Result r = Primer({"simulate", "--plant", file, "--duration", "0.01"});
+    EXPECT_EQ(r.code, 2) << r.err;
+    const std::string key =
+        edit.find("colour") != std::string::npos ? "shoulder_colour" : "shoulder_offset_x_mm";
+    const int key_line = key == "shoulder_colour" ? line + 1 : line;
+    EXPECT_NE(r.err.find(file + ":" + std::to_string(key_line) + ":"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(key), std::string::npos) << r.err;
+  }
+}
+
+TEST_F(SimulateCommand, HelpExits0AndListsTheOptions) {
+  const Result r = Primer({"simulate", "--help"});
+  EXPECT_EQ(r.code, 0);
+  for (const char* option : {"--plant", "--duration", "--roll-rate", "--pitch-rate", "--yaw-rate",
+                             "--forward-speed", "--controller", "--left-primer", "--out",
+                             "trajectory.csv", "summary.json", "report.html"}) {
+    EXPECT_NE(r.out.find(option), std::string::npos) << option;
+  }
+  EXPECT_NE(Primer({"--help"}).out.find("simulate"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace primer::cli
