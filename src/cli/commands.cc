@@ -19,7 +19,7 @@ struct Command {
 // Commands of DESIGN.md that are not built yet are listed, and say so when called.
 constexpr Command kCommands[] = {
     {"gait", "one wing's gait over a crank cycle (CSV + summary JSON)", &RunGait},
-    {"sensitivity", "rank primer sites (not implemented yet)", nullptr},
+    {"sensitivity", "rank primer sites (sensitivity JSON/CSV, HTML report)", &RunSensitivity},
     {"simulate", "fly the full plant (trajectory CSV, summary JSON, HTML report)", &RunSimulate},
     {"study", "run a design study (not implemented yet)", nullptr},
     {"report", "rebuild a report from results on disk (not implemented yet)", nullptr},

@@ -22,6 +22,12 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
 /// boost::program_options errors for bad input; Run() turns them into exit code 2.
 int RunGait(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
+/// `primer sensitivity ...` (args after the command name): rank primer sites, DESIGN.md "The
+/// command line". Throws primer::Error (bad site names: naming them and listing the valid
+/// ones) or boost::program_options errors for bad input (exit 2); returns kExitBadInput if
+/// the nominal linkage cannot close, kExitFailedRun for another unusable result.
+int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
 /// `primer simulate ...` (args after the command name): the full plant, DESIGN.md "The command
 /// line". Throws primer::Error or boost::program_options errors for bad input (exit 2);
 /// returns kExitFailedRun for a run that failed or is unusable, and for `--controller mpc`

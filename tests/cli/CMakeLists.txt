@@ -1,2 +1,4 @@
 primer_add_test(cli_gait_command_test SOURCES gait_command_test.cc DEPS primer::cli_commands)
 primer_add_test(cli_simulate_command_test SOURCES simulate_command_test.cc DEPS primer::cli_commands)
+primer_add_test(cli_sensitivity_command_test SOURCES sensitivity_command_test.cc
+                DEPS primer::cli_commands)

@@ -11,6 +11,7 @@
 #include "common/error.h"
 #include "common/units.h"
 #include "linkage/linkage.h"
+#include "plant/plant_dynamics.h"
 #include "plant/plant_io.h"
 #include "support/derivative_check.h"
 
@@ -64,6 +65,41 @@ TEST(SensitivityModel, HoldsThePlantsFlightCondition) {
   EXPECT_NEAR(ref.v_B_mps.norm(), 2.08, 1e-12);
   EXPECT_LT(ref.v_B_mps[2], 0.0);
   EXPECT_LT(ref.g_B_mps2[0], 0.0);
+}
+
+// The screening's cycle-mean wrench is the plant's own aerodynamic force and moment (with
+// quasi-steady lift) averaged over the held cycle: same strips, frames and mirror.
+TEST(EvaluateWingCycle, BothWingsMatchThePlantsAeroWrenchWithQuasiSteadyLift) {
+  plant::PlantParameters parameters = plant::LoadPlant("aerobat");
+  parameters.aero.unsteady_lift = false;
+  const plant::PlantModel pm(parameters);
+  const SensitivityModel model(pm);
+  constexpr int kSamples = 24;
+  plant::DynamicsWorkspace<double> ws(pm);
+  const plant::PlantOptions options;
+  VectorX x = pm.InitialState();
+  const VectorX u = pm.NominalCommands();
+  VectorX x_dot(pm.nx());
+  Wrench plant_mean = Wrench::Zero();
+  const Matrix3d& R = model.reference().R_WB;
+  for (int i = 0; i < kSamples; ++i) {
+    x[plant::StateLayout::kCrank] = model.reference().start_crank_rad + 2.0 * kPi * i / kSamples;
+    ASSERT_TRUE(plant::EvaluateDynamics<double>(pm, options, x, u, true, &ws, x_dot));
+    const Vector3d f_W = R * ws.aero_force_B;
+    plant_mean[kThrust] += f_W[0] / kSamples;
+    plant_mean[kSideForce] += f_W[1] / kSamples;
+    plant_mean[kLift] += f_W[2] / kSamples;
+    plant_mean.tail<3>() += ws.aero_moment_B / kSamples;
+  }
+  const VectorX& p0 = pm.linkage().nominal_parameters();
+  const Wrench ours = EvaluateWingCycle(model, Side::kLeft, p0, kSamples).wrench +
+                      EvaluateWingCycle(model, Side::kRight, p0, kSamples).wrench;
+  constexpr double kRoundOff = 1e-12;
+  for (int c = 0; c < 6; ++c) {
+    EXPECT_NEAR(ours[c], plant_mean[c], kRoundOff * plant_mean.cwiseAbs().maxCoeff())
+        << WrenchComponentName(c);
+  }
+  EXPECT_GT(ours[kLift], 0.0);
 }
 
 // F_k(φ) = -J_k(φ)ᵀ Q(φ) must equal the rate of work done against the joint loads Q(φ)
