@@ -522,6 +522,15 @@ HtmlReport SensitivityHtmlReport(const SensitivityModel& model, const Sensitivit
         t << " (" << Num(std::abs(s->wrench_per_unit[kRoll] / best->wrench_per_unit[kRoll]))
           << "x the top site " << best->name << ")";
       }
+      if (s->d_roll.size() > 0) {
+        const double rms = std::sqrt(s->d_roll.squaredNorm() / s->d_roll.size());
+        const double mean = std::abs(s->wrench_per_unit[kRoll]);
+        if (rms > 0) {
+          t << "; within the cycle its roll moment changes by " << Num(rms)
+            << " N*m per mm RMS, of which the cycle mean keeps " << Num(100.0 * mean / rms)
+            << " %" << (mean < 0.1 * rms ? " (the up- and downstroke changes largely cancel)" : "");
+        }
+      }
       t << "; power " << Num(s->power_w) << " W";
       if (best != nullptr && best != s && best->power_w > 0) {
         t << " (" << Num(s->power_w / best->power_w) << "x " << best->name << "'s)";
@@ -529,7 +538,7 @@ HtmlReport SensitivityHtmlReport(const SensitivityModel& model, const Sensitivit
       t << ", from a load RMS of " << Num(s->load_rms) << " N and a reference speed of "
         << Num(s->v_ref) << " m/s (its " << Num(s->stroke) << " mm stroke in "
         << options.control_period_s * 1e3
-        << " ms: a long primer range costs power in proportion). Gait RMS "
+        << " ms; power grows in proportion to the stroke). Gait RMS "
         << Num(s->gait_rms_rad_per_unit) << " rad per mm.";
       page.AddParagraph(t.str());
     }
