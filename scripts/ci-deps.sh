@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Installs the extra Debian 12 packages that the CI quality stages need (only the missing ones):
 # clang-14 + libclang-rt-14-dev (libFuzzer, scripts/ci-fuzz.sh) and valgrind
-# (benchmarks/track). scripts/setup.sh installs everything the build itself needs.
+# (benchmarks/track), libmujoco-dev (the plant's MuJoCo cross-check, skipped without it).
+# scripts/setup.sh installs everything the build itself needs.
 set -euo pipefail
 
-packages=(clang-14 libclang-rt-14-dev valgrind python3)
+packages=(clang-14 libclang-rt-14-dev valgrind python3 libmujoco-dev)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -1,0 +1,460 @@
+// An independent engine (issue 3): the plant's five rigid parts rebuilt in MuJoCo (MJCF from
+// the PlantModel's own data), driven by the plant's constraint torques with aero off,
+// reproduce the plant's body attitude, body position and the four joint angles over 0.1 s.
+//
+// Why this checks the plant. The crank and linkage bars are massless, so the wrench they
+// exert on the 5-part tree sums to zero: in tree coordinates (free body + 4 hinges) it is
+// exactly the joint torques τ_s, τ_e the plant reports (plant_dynamics.h), plus the damping
+// the plant subtracts from them. A tree integrator forced by τ(t) therefore follows the
+// plant's trajectory when the plant's Kane's equations, mass data, frames, mirror and torque
+// outputs are right, and an error in any of them shows as a difference (a flipped right-wing
+// sign: > 0.1 rad; a 0.14 % inertia change: 1.3e-4 rad). MuJoCo (Todorov's recursive algorithms,
+// its own free-joint and hinge conventions) shares no code with the plant.
+//
+// Mapping. MuJoCo hinges are relative: shoulder q_s = θ5, elbow q_e = θ6 - θ5 (θ5, θ6 the
+// plant's absolute linkage-plane angles). The left wing's hinges turn about +x, the right
+// wing's about -x, so every MuJoCo joint coordinate and torque is in the plant's linkage sign
+// and the right wing's geometry is the left's with y negated (M = diag(1, -1, 1)).
+//
+// Torque timing. The plant reports τ at its step starts t_k = k dt. MuJoCo's RK4 evaluates
+// forces at t, t + dt/2 (twice) and t + dt and calls mjcb_control at each stage with d->time
+// set to that stage's time (checked below). The callback sets qfrc_applied to the cubic
+// Lagrange interpolant of the plant's samples at d->time (error O(dt⁴ τ⁗), negligible at
+// 10 Hz flapping). A zero-order hold (τ(t_k) over the whole step) delays the forcing by dt/2, an
+// O(dt) error that the open-loop tree integrates twice: measured 14 mrad on the joint angles and
+// 1.6 mrad on the attitude over 0.1 s, beyond even the issue's 1e-3 rad, so it is not used.
+//
+// Scope: primers held (ṗ = 0). With primers moving the plant's (C1) drops h_pp ṗ ṗ, so its
+// joint accelerations are not those of its own θ = h(φ, p(t)); that case does not match
+// MuJoCo today (reported with the plant, not tested here).
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <ostream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "plant/plant_dynamics.h"
+#include "plant/plant_io.h"
+#include "plant/plant_model.h"
+#include "plant/simulate.h"
+
+#if PRIMER_HAVE_MUJOCO
+#include <mujoco/mujoco.h>
+#endif
+
+namespace primer::plant {
+namespace {
+
+struct Case {
+  const char* name;
+  bool gravity;
+  bool joint_damping;
+  bool asymmetric;  // body rates and left/right primer lengths that differ
+};
+// gtest prints parameters in test names (and ctest's): the name, not the bytes.
+void PrintTo(const Case& c, std::ostream* out) { *out << c.name; }
+
+#if PRIMER_HAVE_MUJOCO
+
+constexpr double kTimeStep = 1e-4;  // s, the plant's default and MuJoCo's
+constexpr int kSteps = 1000;        // 0.1 s (one flapping cycle at 10 Hz)
+
+// Tolerances. Issue 3 asks for 1e-3 rad; the test holds the engines 100× tighter, because
+// 1e-3 would pass real modelling errors: writing MuJoCo's balanced radius inertia (Iz 0.14 %
+// low, see Balanced) instead of the plant's already moves the attitude by 1.3e-4 rad. The two
+// engines integrate the same ODE by RK4 at the same step, so what remains is RK4's own error
+// in each formulation, the torque interpolation and the open-loop drift of a torque-driven
+// tree: measured maxima 2.9e-7 rad (attitude, asymmetric case), 2.5e-8 rad (joints) and
+// 2.3e-9 m (position) over 0.1 s, i.e. >= 35× inside the bounds below.
+constexpr double kAngleTolerance = 1e-5;     // rad, attitude and the four joint angles
+constexpr double kPositionTolerance = 1e-7;  // m, body CoM (it travels ~0.2 m in 0.1 s)
+
+// One plant run: per step k = 0..kSteps the state and the outputs at t_k.
+struct PlantRecord {
+  std::vector<Vector3d> position;                          // p_WB_W
+  std::vector<Vector4d> attitude;                          // q_WB (w, x, y, z)
+  std::vector<Eigen::Matrix2d> joint_angle, joint_torque;  // [wing][θ5/τ_s, θ6/τ_e]
+  Eigen::Matrix2d joint_rate0;                             // at t = 0
+  Vector3d velocity0_W, body_rate0_B;
+};
+
+const PlantModel& Model() {
+  static const PlantModel* model = new PlantModel(LoadPlant("aerobat"));
+  return *model;
+}
+
+PlantOptions OptionsFor(const Case& c) {
+  PlantOptions options;
+  options.time_step_s = kTimeStep;
+  options.aerodynamics = false;
+  options.gravity = c.gravity;
+  options.joint_damping = c.joint_damping;
+  options.crank_mode = CrankMode::kRegulated;
+  return options;
+}
+
+// Initial state and (held) commands. Asymmetric: body rates about all three axes and each
+// wing's primers at its own fixed length (command = length, so ṗ = 0: the plant's (C1) is
+// exact, no rheonomic term is neglected).
+void InitialStateFor(const Case& c, VectorX* x, VectorX* u) {
+  const PlantModel& model = Model();
+  *x = model.InitialState();
+  *u = model.NominalCommands();
+  if (!c.asymmetric) return;
+  x->segment<3>(StateLayout::kBodyRate) << 2.0, -1.0, 0.5;
+  for (int k = 0; k < model.num_sites(); ++k) {
+    const double lo = model.site_min(k), hi = model.site_max(k);
+    const double left = lo + 0.7 * (hi - lo), right = lo + 0.2 * (hi - lo);
+    (*x)[model.layout().PrimerIndex(0, k)] = (*u)[k] = left;
+    (*x)[model.layout().PrimerIndex(1, k)] = (*u)[model.num_sites() + k] = right;
+  }
+}
+
+PlantRecord RunPlant(const Case& c) {
+  const PlantModel& model = Model();
+  const PlantOptions options = OptionsFor(c);
+  VectorX x, u;
+  InitialStateFor(c, &x, &u);
+  PlantWorkspace ws(model);
+  DynamicsWorkspace<double> outputs(model);
+  VectorX x_dot(model.nx());
+  PlantRecord r;
+  r.velocity0_W = x.segment<3>(StateLayout::kVelocity);
+  r.body_rate0_B = x.segment<3>(StateLayout::kBodyRate);
+  for (int k = 0; k <= kSteps; ++k) {
+    // Outputs at x_k from their own evaluation (Step's workspace ends on its k4 stage).
+    EXPECT_TRUE(EvaluateDynamics<double>(model, options, x, u, true, &outputs, x_dot))
+        << outputs.failure;
+    Eigen::Matrix2d angle, torque;
+    for (int w = 0; w < 2; ++w) {
+      for (int j = 0; j < 2; ++j) {
+        angle(w, j) = outputs.joint_angle[w][j];
+        torque(w, j) = outputs.joint_torque[w][j];
+        if (k == 0) r.joint_rate0(w, j) = outputs.joint_rate[w][j];
+      }
+    }
+    r.position.push_back(x.segment<3>(StateLayout::kPosition));
+    r.attitude.push_back(x.segment<4>(StateLayout::kAttitude));
+    r.joint_angle.push_back(angle);
+    r.joint_torque.push_back(torque);
+    if (k < kSteps) {
+      EXPECT_EQ(Step(model, options, u, kTimeStep, false, x, &ws), Termination::kConverged);
+    }
+  }
+  return r;
+}
+
+// Cubic Lagrange interpolation of samples y_k at t_k = k dt (k = 0..n-1, n >= 4).
+double Interpolate(const std::vector<Eigen::Matrix2d>& y, int w, int j, double t) {
+  const int n = static_cast<int>(y.size());
+  const double s = t / kTimeStep;
+  const int i0 = std::clamp(static_cast<int>(std::floor(s)) - 1, 0, n - 4);
+  double sum = 0.0;
+  for (int a = 0; a < 4; ++a) {
+    double l = 1.0;
+    for (int b = 0; b < 4; ++b) {
+      if (b != a) l *= (s - (i0 + b)) / static_cast<double>(a - b);
+    }
+    sum += l * y[i0 + a](w, j);
+  }
+  return sum;
+}
+
+std::string Vec(const Vector3d& v) {
+  std::ostringstream out;
+  out.precision(17);
+  out << v[0] << ' ' << v[1] << ' ' << v[2];
+  return out.str();
+}
+
+Vector3d Mirror(const Vector3d& v) { return Vector3d(v[0], -v[1], v[2]); }
+
+// The MJCF model: a free body with, per wing, a humerus hinge at the shoulder and a radius
+// hinge at the elbow, both about body x (+x left, -x right); parts as the plant's data (the
+// body frame is at the body's CoM; each segment's principal axes are its hinge frame at zero
+// angle, plant_model.h). No geoms: nothing collides, nothing is inferred from geometry.
+std::string Mjcf(const Case& c) {
+  const PlantModel& model = Model();
+  const PlantParameters& par = model.parameters();
+  auto inertial = [](const Vector3d& pos, const MassProperties& mp) {
+    std::ostringstream out;
+    out.precision(17);
+    out << "<inertial pos='" << Vec(pos) << "' mass='" << mp.mass_kg << "' diaginertia='"
+        << Vec(mp.inertia_kgm2) << "'/>";
+    return out.str();
+  };
+  std::ostringstream x;
+  x.precision(17);
+  x << "<mujoco model='aerobat_crosscheck'>"
+    << "<compiler angle='radian' inertiafromgeom='false' boundmass='0' boundinertia='0'/>"
+    << "<option timestep='" << kTimeStep << "' integrator='RK4' gravity='0 0 "
+    << (c.gravity ? -par.gravity_mps2 : 0.0) << "'>"
+    << "<flag contact='disable' constraint='disable'/></option>"
+    << "<worldbody><body name='body'><freejoint name='root'/>"
+    << inertial(Vector3d::Zero(), par.body);
+  for (int side = 0; side < 2; ++side) {
+    const char* wing = side == 0 ? "left" : "right";
+    auto m = [side](const Vector3d& v) { return side == 0 ? v : Mirror(v); };
+    const char* axis = side == 0 ? "1 0 0" : "-1 0 0";
+    const double cs = c.joint_damping ? par.shoulder_damping_nms : 0.0;
+    const double ce = c.joint_damping ? par.elbow_damping_nms : 0.0;
+    x << "<body name='humerus_" << wing << "' pos='" << Vec(m(model.shoulder_B())) << "'>"
+      << "<joint name='shoulder_" << wing << "' type='hinge' axis='" << axis << "' damping='" << cs
+      << "'/>" << inertial(m(model.humerus_com_H()), par.humerus) << "<body name='radius_" << wing
+      << "' pos='" << Vec(m(model.elbow_H())) << "'>"
+      << "<joint name='elbow_" << wing << "' type='hinge' axis='" << axis << "' damping='" << ce
+      << "'/>" << inertial(m(model.radius_com_R()), par.radius) << "</body></body>";
+  }
+  x << "</body></worldbody></mujoco>";
+  return x.str();
+}
+
+// MuJoCo's compiler rejects principal inertias that break A + B >= C (a rigid body's
+// triangle inequality). The plant file's radius, a 130 × 70 × 0.5 mm plate, has
+// Ix + Iy = 7.26e-6 < Iz = 7.27e-6 kg·m² (each rounded to 3 digits from 5.633, 1.633 and
+// 7.267e-6). The model is compiled with Iz lowered to Ix + Iy and the plant's exact values
+// are then written into mjModel::body_inertia, which MuJoCo reads on every step (mj_comPos);
+// only constraint-solver scalings, unused here, derive from the compiled value.
+struct MassOverride {
+  std::string body;
+  Vector3d inertia;
+};
+
+std::string Balanced(std::string xml, std::vector<MassOverride>* overrides) {
+  const PlantModel& model = Model();
+  const PlantParameters& par = model.parameters();
+  const std::pair<const char*, const MassProperties*> parts[] = {
+      {"body", &par.body}, {"humerus", &par.humerus}, {"radius", &par.radius}};
+  for (const auto& [name, mp] : parts) {
+    Vector3d i = mp->inertia_kgm2;
+    bool changed = false;
+    for (int a = 0; a < 3; ++a) {
+      const double others = i[(a + 1) % 3] + i[(a + 2) % 3];
+      if (i[a] > others) {
+        i[a] = others;
+        changed = true;
+      }
+    }
+    if (!changed) continue;
+    const std::string from = "diaginertia='" + Vec(mp->inertia_kgm2) + "'";
+    const std::string to = "diaginertia='" + Vec(i) + "'";
+    for (size_t at = xml.find(from); at != std::string::npos; at = xml.find(from, at)) {
+      xml.replace(at, from.size(), to);
+    }
+    if (std::strcmp(name, "body") == 0) {
+      overrides->push_back({"body", mp->inertia_kgm2});
+    } else {
+      overrides->push_back({std::string(name) + "_left", mp->inertia_kgm2});
+      overrides->push_back({std::string(name) + "_right", mp->inertia_kgm2});
+    }
+  }
+  return xml;
+}
+
+struct ModelDeleter {
+  void operator()(mjModel* m) const { mj_deleteModel(m); }
+};
+struct DataDeleter {
+  void operator()(mjData* d) const { mj_deleteData(d); }
+};
+
+std::unique_ptr<mjModel, ModelDeleter> LoadMjcf(const std::string& xml) {
+  auto vfs = std::make_unique<mjVFS>();
+  mj_defaultVFS(vfs.get());
+  const char* kFile = "aerobat_crosscheck.xml";
+  EXPECT_EQ(mj_makeEmptyFileVFS(vfs.get(), kFile, static_cast<int>(xml.size())), 0);
+  const int index = mj_findFileVFS(vfs.get(), kFile);
+  std::memcpy(vfs->filedata[index], xml.data(), xml.size());
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(kFile, vfs.get(), error, sizeof(error));
+  mj_deleteVFS(vfs.get());
+  EXPECT_NE(m, nullptr) << "MuJoCo: " << error << "\n" << xml;
+  return std::unique_ptr<mjModel, ModelDeleter>(m);
+}
+
+// What mjcb_control reads (a C callback: no closure).
+struct Replay {
+  const PlantRecord* record = nullptr;
+  int dof[2][2] = {};               // [wing][shoulder, elbow] dof addresses
+  double right_sign = 1.0;          // -1: the control case with the right wing's torques flipped
+  std::vector<double> stage_times;  // d->time at each call (first step only)
+};
+Replay* g_replay = nullptr;
+
+void ApplyPlantTorques(const mjModel* /*m*/, mjData* d) {
+  Replay& r = *g_replay;
+  if (r.stage_times.size() < 5) r.stage_times.push_back(d->time);
+  for (int w = 0; w < 2; ++w) {
+    const double sign = w == 0 ? 1.0 : r.right_sign;
+    for (int j = 0; j < 2; ++j) {
+      d->qfrc_applied[r.dof[w][j]] = sign * Interpolate(r.record->joint_torque, w, j, d->time);
+    }
+  }
+}
+
+struct Difference {
+  double attitude_rad = 0.0, position_m = 0.0, joint_rad = 0.0;
+  double attitude_at_s = 0.0, joint_at_s = 0.0;
+  std::vector<double> stage_times;
+};
+
+// Runs MuJoCo from the plant's initial state with the plant's torques and returns the largest
+// differences over the run (every step).
+Difference RunMuJoCo(const Case& c, const PlantRecord& rec, double right_sign = 1.0) {
+  std::vector<MassOverride> overrides;
+  const std::string xml = Balanced(Mjcf(c), &overrides);
+  auto m = LoadMjcf(xml);
+  if (m == nullptr) return {};
+  for (const MassOverride& o : overrides) {
+    const int id = mj_name2id(m.get(), mjOBJ_BODY, o.body.c_str());
+    EXPECT_GE(id, 0) << o.body;
+    for (int a = 0; a < 3; ++a) m->body_inertia[3 * id + a] = o.inertia[a];
+  }
+  std::unique_ptr<mjData, DataDeleter> d(mj_makeData(m.get()));
+  // The model is what the plant says it is.
+  EXPECT_EQ(m->nq, 7 + 4);
+  EXPECT_EQ(m->nv, 6 + 4);
+  double mass = 0.0;
+  for (int b = 1; b < m->nbody; ++b) mass += m->body_mass[b];
+  EXPECT_NEAR(mass, Model().total_mass_kg(), 1e-15);
+
+  Replay replay;
+  replay.record = &rec;
+  replay.right_sign = right_sign;
+  int qadr[2][2];
+  for (int w = 0; w < 2; ++w) {
+    const std::string wing = w == 0 ? "left" : "right";
+    const std::string names[2] = {"shoulder_" + wing, "elbow_" + wing};
+    for (int j = 0; j < 2; ++j) {
+      const int id = mj_name2id(m.get(), mjOBJ_JOINT, names[j].c_str());
+      EXPECT_GE(id, 0) << names[j];
+      replay.dof[w][j] = m->jnt_dofadr[id];
+      qadr[w][j] = m->jnt_qposadr[id];
+    }
+  }
+  const int root = mj_name2id(m.get(), mjOBJ_JOINT, "root");
+  const int q0 = m->jnt_qposadr[root], v0 = m->jnt_dofadr[root];
+
+  // Same start: free joint (position, quaternion; world linear velocity, body-frame angular
+  // velocity: MuJoCo's free-joint convention and the plant's), hinges from the linkage.
+  for (int a = 0; a < 3; ++a) d->qpos[q0 + a] = rec.position[0][a];
+  for (int a = 0; a < 4; ++a) d->qpos[q0 + 3 + a] = rec.attitude[0][a];
+  for (int a = 0; a < 3; ++a) {
+    d->qvel[v0 + a] = rec.velocity0_W[a];
+    d->qvel[v0 + 3 + a] = rec.body_rate0_B[a];
+  }
+  for (int w = 0; w < 2; ++w) {
+    d->qpos[qadr[w][0]] = rec.joint_angle[0](w, 0);
+    d->qpos[qadr[w][1]] = rec.joint_angle[0](w, 1) - rec.joint_angle[0](w, 0);
+    d->qvel[replay.dof[w][0]] = rec.joint_rate0(w, 0);
+    d->qvel[replay.dof[w][1]] = rec.joint_rate0(w, 1) - rec.joint_rate0(w, 0);
+  }
+  d->time = 0.0;
+
+  g_replay = &replay;
+  mjcb_control = ApplyPlantTorques;
+  Difference diff;
+  for (int k = 0; k <= kSteps; ++k) {
+    if (k > 0) mj_step(m.get(), d.get());
+    const double t = k * kTimeStep;
+    const Vector4d& qp = rec.attitude[k];
+    const Vector4d qm(d->qpos[q0 + 3], d->qpos[q0 + 4], d->qpos[q0 + 5], d->qpos[q0 + 6]);
+    // Attitude: the rotation angle of q_plant⁻¹ q_mujoco (atan2 form: acos near 1 would
+    // floor at ~4e-8 rad).
+    const Vector4d a = qp / qp.norm(), b = qm / qm.norm();
+    const Vector3d av(a[1], a[2], a[3]), bv(b[1], b[2], b[3]);
+    const Vector3d relative_xyz = a[0] * bv - b[0] * av - av.cross(bv);
+    const double attitude = 2.0 * std::atan2(relative_xyz.norm(), std::abs(a.dot(b)));
+    if (attitude > diff.attitude_rad) {
+      diff.attitude_rad = attitude;
+      diff.attitude_at_s = t;
+    }
+    const Vector3d pm(d->qpos[q0], d->qpos[q0 + 1], d->qpos[q0 + 2]);
+    diff.position_m = std::max(diff.position_m, (pm - rec.position[k]).norm());
+    for (int w = 0; w < 2; ++w) {
+      const double shoulder = d->qpos[qadr[w][0]];
+      const double distal = shoulder + d->qpos[qadr[w][1]];
+      const double e = std::max(std::abs(shoulder - rec.joint_angle[k](w, 0)),
+                                std::abs(distal - rec.joint_angle[k](w, 1)));
+      if (e > diff.joint_rad) {
+        diff.joint_rad = e;
+        diff.joint_at_s = t;
+      }
+    }
+  }
+  mjcb_control = nullptr;
+  g_replay = nullptr;
+  EXPECT_NEAR(d->time, kSteps * kTimeStep, 1e-12);
+  diff.stage_times = replay.stage_times;
+  return diff;
+}
+
+#endif  // PRIMER_HAVE_MUJOCO
+
+class MuJoCoCrossCheck : public ::testing::TestWithParam<Case> {};
+
+TEST_P(MuJoCoCrossCheck, ReproducesBodyAndJointTrajectories) {
+#if !PRIMER_HAVE_MUJOCO
+  GTEST_SKIP() << "MuJoCo not found at configure time (install libmujoco-dev; "
+                  "scripts/ci-deps.sh does)";
+#else
+  const Case& c = GetParam();
+  const PlantRecord rec = RunPlant(c);
+  ASSERT_EQ(static_cast<int>(rec.joint_torque.size()), kSteps + 1);
+  const Difference diff = RunMuJoCo(c, rec);
+  // RK4 stages call the control callback at t, t + dt/2, t + dt/2, t + dt (the interpolation
+  // relies on it); mj_step's own mj_forward is the first call.
+  ASSERT_GE(diff.stage_times.size(), 4u);
+  EXPECT_DOUBLE_EQ(diff.stage_times[0], 0.0);
+  EXPECT_DOUBLE_EQ(diff.stage_times[1], 0.5 * kTimeStep);
+  EXPECT_DOUBLE_EQ(diff.stage_times[2], 0.5 * kTimeStep);
+  EXPECT_DOUBLE_EQ(diff.stage_times[3], kTimeStep);
+  EXPECT_LT(diff.attitude_rad, kAngleTolerance) << "at t = " << diff.attitude_at_s << " s";
+  EXPECT_LT(diff.joint_rad, kAngleTolerance) << "at t = " << diff.joint_at_s << " s";
+  EXPECT_LT(diff.position_m, kPositionTolerance);
+  // The wings did move and the body did respond (the comparison is not trivially passed).
+  double stroke = 0.0;
+  for (const Eigen::Matrix2d& a : rec.joint_angle) {
+    stroke = std::max(stroke, std::abs(a(0, 0) - rec.joint_angle[0](0, 0)));
+  }
+  EXPECT_GT(stroke, 0.5);
+  std::printf(
+      "[ %s ] max |Δ| attitude %.3e rad (t = %.4f s), joints %.3e rad (t = %.4f s), "
+      "position %.3e m\n",
+      c.name, diff.attitude_rad, diff.attitude_at_s, diff.joint_rad, diff.joint_at_s,
+      diff.position_m);
+#endif
+}
+
+INSTANTIATE_TEST_SUITE_P(Plant, MuJoCoCrossCheck,
+                         ::testing::Values(Case{"GravityOff", false, false, false},
+                                           Case{"GravityOn", true, false, false},
+                                           Case{"GravityOnDampingMatched", true, true, false},
+                                           Case{"AsymmetricGravityDamping", true, true, true}),
+                         [](const ::testing::TestParamInfo<Case>& info) {
+                           return std::string(info.param.name);
+                         });
+
+TEST(MuJoCoCrossCheck, NoticesAWrongMirrorSign) {
+#if !PRIMER_HAVE_MUJOCO
+  GTEST_SKIP() << "MuJoCo not found at configure time (install libmujoco-dev)";
+#else
+  // The right wing's torques applied about +x instead of -x (the mirror error the test is
+  // meant to catch) puts the joints far outside the tolerance.
+  const Case c{"Asymmetric", true, true, true};
+  const PlantRecord rec = RunPlant(c);
+  const Difference diff = RunMuJoCo(c, rec, -1.0);
+  EXPECT_GT(diff.joint_rad, 100.0 * kAngleTolerance);
+#endif
+}
+
+}  // namespace
+}  // namespace primer::plant
