@@ -30,20 +30,15 @@ void* __wrap_realloc(void* pointer, std::size_t size) {
 
 namespace primer::testing {
 
+// Eigen's own guard (set_is_malloc_allowed) is deliberately not switched on here: in builds
+// with assertions (the sanitizer build) it aborts on the first Eigen allocation, which would
+// kill the tests that check this counter does see an allocation. The count is the check.
 AllocationCounter::AllocationCounter() {
   g_count.store(0);
   g_counting.store(true);
-#ifdef PRIMER_CHECK_MALLOC
-  Eigen::internal::set_is_malloc_allowed(false);
-#endif
 }
 
-AllocationCounter::~AllocationCounter() {
-#ifdef PRIMER_CHECK_MALLOC
-  Eigen::internal::set_is_malloc_allowed(true);
-#endif
-  g_counting.store(false);
-}
+AllocationCounter::~AllocationCounter() { g_counting.store(false); }
 
 long AllocationCounter::count() const { return g_count.load(); }
 

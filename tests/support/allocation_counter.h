@@ -2,9 +2,9 @@
 
 // Counts heap allocations made through malloc/realloc while a counter is alive.
 //
-// Why: the tests also switch on Eigen's guard (EIGEN_RUNTIME_NO_MALLOC +
-// set_is_malloc_allowed(false)), but that guard reports through eigen_assert, which NDEBUG
-// removes in the Release build the suite runs in; on its own it cannot fail there. A test that
+// Why not Eigen's guard (EIGEN_RUNTIME_NO_MALLOC + set_is_malloc_allowed(false)): it reports
+// through eigen_assert, which NDEBUG removes in the Release build the suite runs in, so on its
+// own it cannot fail there. A test that
 // links primer::test_allocation_counter gets -Wl,--wrap=malloc,--wrap=realloc
 // (tests/support/CMakeLists.txt), so every call from our code and from Eigen's inline
 // allocation functions passes through a counter that works in every build type.
@@ -13,9 +13,9 @@ namespace primer::testing {
 
 class AllocationCounter {
  public:
-  // Starts counting (and forbids Eigen allocations where the guard is active).
+  // Starts counting.
   AllocationCounter();
-  // Stops counting and re-allows Eigen allocations.
+  // Stops counting.
   ~AllocationCounter();
   AllocationCounter(const AllocationCounter&) = delete;
   AllocationCounter& operator=(const AllocationCounter&) = delete;
