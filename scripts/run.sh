@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Sets everything up and runs primer's main job on its built-in default.
-# Today that is the Aerobat armwing gait (primer gait); once studies/default.yaml exists it is
-# the default design study. Outputs go to reports/default/.
+# Sets everything up and runs primer's main job on its built-in default, the Aerobat.
+# Until the design-study runner exists (studies/default.yaml), that is the Aerobat's gait, its
+# primer-site sensitivity ranking and a one-second open-loop flight of the full plant; once
+# studies/default.yaml exists it is the default design study. Outputs go to reports/default/.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${PRIMER_BUILD_DIR:-$here/build}"
@@ -12,7 +13,8 @@ primer="$build_dir/src/cli/primer"
 if [ -f "$here/studies/default.yaml" ]; then
   "$primer" study "$here/studies/default.yaml" --out "$out" "$@"
 else
-  "$primer" gait --mechanism aerobat --out "$out/gait.csv" --summary "$out/gait_summary.json" "$@"
-  echo "run: wrote $out/gait.csv and $out/gait_summary.json"
-  cat "$out/gait_summary.json"
+  "$primer" gait --mechanism aerobat --out "$out/gait.csv" --summary "$out/gait_summary.json"
+  "$primer" sensitivity --plant aerobat --sites all --out "$out/sensitivity"
+  "$primer" simulate --plant aerobat --controller none --duration 1 --out "$out/simulate"
+  echo "run: wrote $out/gait.csv, $out/gait_summary.json, $out/sensitivity/ and $out/simulate/"
 fi
