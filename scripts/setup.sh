@@ -14,22 +14,11 @@ packages=(
   libeigen3-dev libceres-dev libsuitesparse-dev libgoogle-glog-dev libgflags-dev
   libnlopt-dev libnlopt-cxx-dev libboost-program-options-dev libyaml-cpp-dev
   nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
+  # The independent-engine cross-check of the plant (tests/plant/mujoco_crosscheck_test.cc).
+  libmujoco-dev
 )
 
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
-if [ ${#missing[@]} -gt 0 ]; then
-  echo "setup: installing ${missing[*]}"
-  sudo_cmd=()
-  [ "$(id -u)" -eq 0 ] || sudo_cmd=(sudo)
-  "${sudo_cmd[@]}" apt-get update -qq
-  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y -qq --no-install-recommends \
-    "${missing[@]}"
-else
-  echo "setup: all packages present"
-fi
+"$here/scripts/install-packages.sh" setup "${packages[@]}"
 
 [ "${1:-}" = "--no-build" ] && exit 0
 
