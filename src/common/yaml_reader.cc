@@ -117,10 +117,42 @@ std::optional<YAML::Node> MapReader::Optional(std::string_view key) {
   return std::nullopt;
 }
 
+namespace {
+
+// Edit distance (insertions, deletions, substitutions), for "did you mean" hints.
+std::size_t EditDistance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] != b[j - 1] ? 1 : 0)});
+      diagonal = up;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
 YAML::Node MapReader::Required(std::string_view key) {
   std::optional<YAML::Node> node = Optional(key);
-  if (!node) FailAt(node_, file_name_, Field(key), "missing (required)");
-  return *node;
+  if (node) return *node;
+  // A misspelled key is the usual cause: name the closest key present, with its line.
+  std::string hint;
+  std::size_t best = std::max<std::size_t>(2, key.size() / 4) + 1;
+  for (const auto& entry : node_) {
+    const std::string& present = entry.first.Scalar();
+    const std::size_t d = EditDistance(present, key);
+    if (d < best) {
+      best = d;
+      hint = "; found '" + present + "' at " + Where(entry.first, file_name_).ToString() +
+             " instead (misspelled?)";
+    }
+  }
+  FailAt(node_, file_name_, Field(key), "missing (required)" + hint);
 }
 
 double MapReader::Number(std::string_view key) {
