@@ -27,6 +27,7 @@ cmake --build "$build_dir" --target primer_fuzz --parallel "$jobs"
 export ASAN_OPTIONS="halt_on_error=1:print_stacktrace=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
 
+cd "$here"  # relative paths inside inputs resolve from the source root (as in fuzz_replay.*)
 failed=()
 summary=()
 while read -r name exe dict corpus regressions seeds; do

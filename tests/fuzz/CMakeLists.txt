@@ -44,8 +44,11 @@ function(primer_add_fuzz_target name)
   target_link_libraries(fuzz_replay_${name} PRIVATE ${ARG_DEPS})
   primer_configure_target(fuzz_replay_${name})
   target_compile_definitions(fuzz_replay_${name} PRIVATE PRIMER_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # From the source root, as scripts/ci-fuzz.sh runs the fuzzers, so that relative paths in
+  # inputs (a plant's `mechanism:`) resolve the same way in both.
   add_test(NAME fuzz_replay.${name}
-           COMMAND fuzz_replay_${name} "${regressions}" "${corpus}" ${seeds})
+           COMMAND fuzz_replay_${name} "${regressions}" "${corpus}" ${seeds}
+           WORKING_DIRECTORY "${PROJECT_SOURCE_DIR}")
   set_tests_properties(fuzz_replay.${name} PROPERTIES TIMEOUT 300)
 
   if(PRIMER_FUZZ)
@@ -69,6 +72,8 @@ primer_add_fuzz_target(override SOURCES override_fuzz.cc DEPS primer::linkage
                        DICT dicts/override.dict)
 primer_add_fuzz_target(expression SOURCES expression_fuzz.cc DEPS primer::linkage
                        DICT dicts/expression.dict)
+primer_add_fuzz_target(plant SOURCES plant_fuzz.cc DEPS primer::plant
+                       SEEDS studies/plants DICT dicts/plant.dict)
 
 if(PRIMER_FUZZ)
   file(GENERATE OUTPUT "${PROJECT_BINARY_DIR}/fuzz_targets.txt" CONTENT "${primer_fuzz_lines}")
