@@ -33,12 +33,26 @@
 /// Primers (position sources, §2 [choice]): per site, ṗ = sat_r((sat_range(u) - p)/τ) and
 /// p̈ = -ṗ/τ where the rate limit r is inactive (0 where it saturates), u the command.
 ///
+/// Primer curvature: the term h_pp[ṗ, ṗ] of (C1), per wing and joint, only when that wing's
+/// ṗ ≠ 0 (else it is zero with all its derivatives). The linkage gives h_p and h_φp
+/// analytically but no second parameter derivatives, so with e = ṗ/|ṗ| and δ = 1e-6 m two
+/// extra solves with derivatives at p ± δe give D = (h_p(p + δe) - h_p(p - δe)) / 2δ = h_pp e
+/// + O(δ²) and h_pp[ṗ, ṗ] = |ṗ| ṗᵀ D. Measured over a flapping cycle at the nominal lengths,
+/// every primer at 0.1 m/s: the error is 2.3e-7 of the largest value (truncation, falling as
+/// δ²; round-off stays below 3e-9 down to δ = 1e-8 because h_p is analytic, not differenced),
+/// i.e. < 2e-3 rad/s² on values up to 8e3 rad/s². The same two solves give the term's partial
+/// derivatives for the Jet path: ∂/∂ṗ = 2 |ṗ| D, ∂/∂φ = |ṗ| ṗᵀ (h_φp(p + δe) - h_φp(p - δe)) / 2δ
+/// (h_φp = ∂h_φ/∂p, mixed partials commute), ∂/∂p_k = |ṗ|² (h_pk(p + δe) - 2 h_pk(p) +
+/// h_pk(p - δe)) / δ².
+///
 /// Jets. The linkage solve is double-only. The T path builds first-order Jets for every
 /// linkage quantity q(φ, p) ∈ {θ, h_φ, h_φφ, h_φp, h_p} from its value and its slopes:
 /// θ's slopes are the analytic h_φ and h_p; h_φ's are the analytic h_φφ and h_φp; the slopes
 /// of h_φφ, h_φp and h_p are central differences of the analytic values (steps 1e-4 rad and
-/// 1e-6 m; error ~1e-9 relative). So the Jet's derivative is that of the double function to
-/// finite-difference accuracy, and its value is the double value exactly.
+/// 1e-6 m; error ~1e-9 relative). The primer-curvature term's Jet is its double value plus the
+/// partial derivatives above times the slopes of φ, p and ṗ. So the Jet's derivative is that
+/// of the double function to finite-difference accuracy, and its value is the double value
+/// exactly (the same solves, in the same order, feed both).
 
 #include <cmath>
 #include <string>
@@ -120,6 +134,56 @@ inline bool ReadLinkage(const PlantModel& model, const VectorX& params, double p
   return true;
 }
 
+// ṗᵀ h_pp ṗ, the second derivative of θ = h(φ, p) along one wing's primer velocity ṗ, per joint,
+// and its partial derivatives (for the Jet path); file comment, "Primer curvature".
+struct PrimerCurvature {
+  double value[2] = {};  // ṗᵀ h_pp ṗ (rad/s²)
+  double d_phi[2] = {};  // ∂/∂φ = ṗᵀ (h_φ)_pp ṗ
+  // ∂/∂p_k = Σ_ij ṗ_i ṗ_j ∂³h/∂p_i ∂p_j ∂p_k and ∂/∂ṗ_k = 2 (h_pp ṗ)_k.
+  double d_p[2][kMaxPrimerSites] = {};
+  double d_pdot[2][kMaxPrimerSites] = {};
+};
+
+// Step (m) along the unit primer direction e = ṗ/|ṗ| (file comment, "Primer curvature").
+inline constexpr double kPrimerCurvatureStep = 1e-6;
+
+// Solves the linkage at p ± δ e (with derivatives) and differences the analytic h_p and h_φp
+// found there. `center`: ReadLinkage at (φ, p) with derivatives. `params` is perturbed and
+// restored exactly. pdot: size ns, not all zero. False if either solve fails.
+inline bool ReadPrimerCurvature(const PlantModel& model, const LinkageQuantities& center,
+                                const double* pdot, double phi, VectorX* params,
+                                linkage::LinkageWorkspace* lw, PrimerCurvature* out) {
+  const int ns = model.num_sites();
+  double speed2 = 0.0;
+  for (int k = 0; k < ns; ++k) speed2 += pdot[k] * pdot[k];
+  const double speed = std::sqrt(speed2);
+  constexpr double h = kPrimerCurvatureStep;
+  double base[kMaxPrimerSites];
+  for (int k = 0; k < ns; ++k) base[k] = (*params)[model.site_parameter(k)];
+  LinkageQuantities lp, lm;
+  for (int k = 0; k < ns; ++k) (*params)[model.site_parameter(k)] = base[k] + h * (pdot[k] / speed);
+  bool ok = ReadLinkage(model, *params, phi, true, lw, &lp);
+  for (int k = 0; k < ns; ++k) (*params)[model.site_parameter(k)] = base[k] - h * (pdot[k] / speed);
+  ok = ok && ReadLinkage(model, *params, phi, true, lw, &lm);
+  for (int k = 0; k < ns; ++k) (*params)[model.site_parameter(k)] = base[k];
+  if (!ok) return false;
+  // With D = (q(p + δe) - q(p - δe)) / 2δ ≈ q_p e for q = h_p, h_φp: ṗᵀ h_pp ṗ = |ṗ| ṗᵀ D.
+  const double c1 = speed / (2.0 * h), c2 = speed2 / (h * h);
+  for (int j = 0; j < 2; ++j) {
+    double v = 0.0, v_phi = 0.0;
+    for (int k = 0; k < ns; ++k) {
+      const double plus = lp.q[lp.H(j, k)], minus = lm.q[lm.H(j, k)];
+      v += pdot[k] * (plus - minus);
+      v_phi += pdot[k] * (lp.q[lp.B(j, k)] - lm.q[lm.B(j, k)]);
+      out->d_pdot[j][k] = 2.0 * c1 * (plus - minus);
+      out->d_p[j][k] = c2 * (plus - 2.0 * center.q[center.H(j, k)] + minus);
+    }
+    out->value[j] = c1 * v;
+    out->d_phi[j] = c1 * v_phi;
+  }
+  return true;
+}
+
 // Kinematics of a point fixed on a wing segment, body frame: position, ∂p/∂θ5, ∂p/∂θ6,
 // ∂p/∂φ, the relative velocity and the relative acceleration without the φ̈ term.
 template <typename T>
@@ -164,6 +228,9 @@ class DynamicsWorkspace {
   /// the linkage's sign (the right wing's body-frame angles are their negatives).
   T joint_angle[2][2];
   T joint_rate[2][2];
+  /// Joint accelerations θ̈5, θ̈6 (rad/s²), same layout and sign: (C1) of plant_model.h with
+  /// the crank acceleration found (always filled).
+  T joint_acceleration[2][2];
   /// Constraint torques (N·m) [wing][0 shoulder τ_s, 1 elbow τ_e], linkage sign (only with
   /// outputs requested).
   T joint_torque[2][2];
@@ -351,10 +418,23 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       ws->failure = (side == 0 ? "left wing: " : "right wing: ") + lw->failure();
       return false;
     }
+    // ṗᵀ h_pp ṗ of (C1), zero (with all its derivatives) while the wing's primers rest.
+    internal::PrimerCurvature curvature;
+    double pdot_value[kMaxPrimerSites];
+    for (int k = 0; k < ns; ++k) pdot_value[k] = Value(pdot[side][k]);
+    if (moving[side] &&
+        !internal::ReadPrimerCurvature(model, lq, pdot_value, phi_value, &params, lw, &curvature)) {
+      ws->failure =
+          (side == 0 ? "left wing (primer curvature): " : "right wing (primer curvature): ") +
+          lw->failure();
+      return false;
+    }
     T qT[internal::kMaxLinkageQuantities];
+    T hpp[2];
     const int nq = lq.size();
     if constexpr (kIsDouble) {
       for (int i = 0; i < nq; ++i) qT[i] = lq.q[i];
+      for (int j = 0; j < 2; ++j) hpp[j] = curvature.value[j];
     } else {
       // Slopes: dq/dφ and dq/dp_k, analytic for θ and h_φ, central differences otherwise.
       double dphi[internal::kMaxLinkageQuantities];
@@ -397,6 +477,14 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
         for (int k = 0; k < ns; ++k) v += dp[k][i] * delta_p[k];
         qT[i] = v;
       }
+      for (int j = 0; j < 2; ++j) {
+        T v = T(curvature.value[j]) + curvature.d_phi[j] * delta_phi;
+        for (int k = 0; k < ns; ++k) {
+          v += curvature.d_p[j][k] * delta_p[k] +
+               curvature.d_pdot[j][k] * (pdot[side][k] - T(pdot_value[k]));
+        }
+        hpp[j] = v;
+      }
     }
     for (int j = 0; j < 2; ++j) {
       th[side][j] = qT[LinkageQuantities::Theta(j)];
@@ -409,8 +497,8 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       }
       thd[side][j] = J[side][j] * phi_dot + vp;
       // (C1) without the φ̈ term.
-      thdd_b[side][j] = qT[LinkageQuantities::Aphi(j)] * phi_dot * phi_dot +
-                        T(2.0) * phi_dot * bp + hp;
+      thdd_b[side][j] =
+          qT[LinkageQuantities::Aphi(j)] * phi_dot * phi_dot + T(2.0) * phi_dot * bp + hpp[j] + hp;
       ws->joint_angle[side][j] = th[side][j];
       ws->joint_rate[side][j] = thd[side][j];
     }
@@ -608,6 +696,11 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     }
   }
   ws->motor_torque = motor;
+  for (int side = 0; side < 2; ++side) {
+    for (int j = 0; j < 2; ++j) {
+      ws->joint_acceleration[side][j] = J[side][j] * acc[6] + thdd_b[side][j];
+    }
+  }
 
   // ẋ.
   for (int k = 0; k < 3; ++k) x_dot[L::kPosition + k] = v_W[k];

@@ -164,8 +164,15 @@ class PlantParser {
     MapReader r(node, file_, name);
     MassProperties m;
     m.mass_kg = 1e-3 * Num(r, "mass_g", Rule::kPositive);
-    m.inertia_kgm2 = Vec3(r.Required("inertia_kgm2"), r.Field("inertia_kgm2"), true);
+    const YAML::Node inertia = r.Required("inertia_kgm2");
+    m.inertia_kgm2 = Vec3(inertia, r.Field("inertia_kgm2"), true);
     r.Finish();
+    // The triangle inequality here, so the message points at the inertia's line.
+    try {
+      m.Validate(name);
+    } catch (const Error& e) {
+      FailAt(inertia, file_, r.Field("inertia_kgm2"), e.what());
+    }
     return m;
   }
 

@@ -19,23 +19,35 @@ void CheckNonNegative(double v, const std::string& field) {
   PRIMER_THROW_UNLESS(std::isfinite(v) && v >= 0.0, "PlantParameters: ", field, " = ", Str(v),
                       ", must be >= 0");
 }
-void CheckMass(const MassProperties& m, const std::string& name) {
-  CheckPositive(m.mass_kg, name + ".mass_kg");
-  for (int k = 0; k < 3; ++k) {
-    CheckPositive(m.inertia_kgm2[k], name + ".inertia_kgm2[" + std::to_string(k) + "]");
-  }
-}
-
 double Parameter(const linkage::Linkage& linkage, std::string_view name) {
   return linkage.nominal_parameters()[linkage.ParameterIndex(name)];
 }
 
 }  // namespace
 
+void MassProperties::Validate(const std::string& part) const {
+  CheckPositive(mass_kg, part + ".mass_kg");
+  for (int k = 0; k < 3; ++k) {
+    CheckPositive(inertia_kgm2[k], part + ".inertia_kgm2[" + std::to_string(k) + "]");
+  }
+  // Principal moments of any mass distribution: I_z = Σ m (x² + y²) <= I_x + I_y = Σ m (x² + y²
+  // + 2 z²), and cyclically.
+  const char* axis = "xyz";
+  for (int a = 0; a < 3; ++a) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    const int lo = std::min(b, c), hi = std::max(b, c);
+    const Vector3d& i = inertia_kgm2;
+    PRIMER_THROW_UNLESS(i[a] <= (i[lo] + i[hi]) * (1.0 + kInertiaTriangleSlack),
+                        "PlantParameters: ", part, ".inertia_kgm2 = (", Str(i[0]), ", ", Str(i[1]),
+                        ", ", Str(i[2]), "), violates the triangle inequality I", axis[a], " <= I",
+                        axis[lo], " + I", axis[hi]);
+  }
+}
+
 void PlantParameters::Validate() const {
-  CheckMass(body, "body");
-  CheckMass(humerus, "humerus");
-  CheckMass(radius, "radius");
+  body.Validate("body");
+  humerus.Validate("humerus");
+  radius.Validate("radius");
   PRIMER_THROW_UNLESS(std::isfinite(shoulder_offset_x_m), "PlantParameters: shoulder_offset_x_m = ",
                       Str(shoulder_offset_x_m), ", must be finite");
   CheckNonNegative(gravity_mps2, "gravity_mps2");

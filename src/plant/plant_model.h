@@ -18,8 +18,13 @@
 /// Generalized coordinates (the holonomic, rheonomic constraint of §3): the body's 6 degrees of
 /// freedom and the crank angle φ. The wing joint angles are θ = h(φ, p(t)) with p the primer
 /// lengths of that wing (actuator states, position sources), so
-///   θ̇ = h_φ φ̇ + h_p ṗ,   θ̈ = h_φ φ̈ + h_φφ φ̇² + 2 h_φp φ̇ ṗ + h_p p̈        (C1)
-/// (h_pp ṗ ṗ is neglected: with |ṗ| <= 0.1 m/s it is below 1e-3 of h_φφ φ̇² at 10 Hz).
+///   θ̇ = h_φ φ̇ + h_p ṗ,
+///   θ̈ = h_φ φ̈ + h_φφ φ̇² + 2 h_φp[φ̇, ṗ] + h_pp[ṗ, ṗ] + h_p p̈                (C1)
+/// exactly. The primer-curvature term h_pp[ṗ, ṗ] = ṗᵀ (∂²h/∂p²) ṗ matters: with the primers
+/// at the 0.1 m/s rate limit it reaches ~4e2 rad/s² on a sweep between 0.2 and 0.7 of the
+/// ranges and ~8e3 rad/s² on the distal angle near the nominal lengths, against h_φφ φ̇² of
+/// ~1e4 rad/s² at 10 Hz. It is a central difference of the analytic h_p along ṗ/|ṗ| (step
+/// 1e-6 m, relative error ~2e-7; plant_dynamics.h, "Primer curvature").
 
 #include <array>
 #include <string>
@@ -41,8 +46,25 @@ inline constexpr int kMaxPrimerSites = 8;
 /// in its own frame (body: B; segments: segment frame S, x chordwise, y spanwise, z normal).
 struct MassProperties {
   double mass_kg = 0.0;                          ///< > 0
-  Vector3d inertia_kgm2 = Vector3d::Zero();      ///< diagonal, each > 0 (kg·m²)
+  /// Principal moments (Ix, Iy, Iz), each > 0 and at most the sum of the other two (kg·m²).
+  Vector3d inertia_kgm2 = Vector3d::Zero();
+
+  /// Checks the mass (> 0), the moments (> 0) and the rigid-body triangle inequality
+  /// I_a <= (I_b + I_c)(1 + kInertiaTriangleSlack) for every axis a. `part` names the part in
+  /// messages ("radius").
+  /// @throws primer::Error "PlantParameters: radius.inertia_kgm2 = (5.63e-06, 1.63e-06,
+  ///   7.27e-06), violates the triangle inequality Iz <= Ix + Iy" (or "<field> = <value>,
+  ///   must be > 0").
+  void Validate(const std::string& part) const;
 };
+
+/// Relative slack of the inertia triangle inequality (MassProperties::Validate). A thin plate
+/// sits on the boundary (Iz = Ix + Iy - m t²/6), so rounding alone can push a real part past
+/// it: each of three values quoted to 4 significant digits is within 5e-4 of its own size,
+/// which moves I_a - (I_b + I_c) by up to ~1e-3 of I_b + I_c (the radius plate's 4-digit values
+/// are 1.4e-4 over). A wrong value breaks it by more: a swapped axis, a slipped exponent, or
+/// 3-digit rounding of a plate (the radius's former values, 1.4e-3 over).
+inline constexpr double kInertiaTriangleSlack = 1e-3;
 
 /// Initial conditions (§3 flight condition), overridable in code.
 struct InitialConditions {

@@ -19,8 +19,12 @@ primer_sites: [L3b, L5a, L5b]
 body: {mass_g: 60, inertia_kgm2: [1.875e-5, 1.738e-5, 1.738e-5]}
 # §3: humerus segment, plate 50 x 70 x 0.5 mm (segment frame: x chord, y span, z normal).
 humerus: {mass_g: 2, inertia_kgm2: [4.17e-7, 8.17e-7, 1.23e-6]}
-# §3: radius segment, plate 130 x 70 x 0.5 mm.
-radius: {mass_g: 4, inertia_kgm2: [5.63e-6, 1.63e-6, 7.27e-6]}
+# §3: radius segment, plate 130 x 70 x 0.5 mm (span y 130, chord x 70, thickness t 0.5), 4 g:
+# Ix = m (b_y² + t²)/12, Iy = m (c_x² + t²)/12, Iz = m (b_y² + c_x²)/12, to 4 digits. A thin
+# plate sits on the triangle inequality's boundary (Ix + Iy - Iz = m t²/6): 3 digits gave
+# Ix + Iy = 7.26e-6 < Iz = 7.27e-6 (rejected); 4 digits are 1.4e-4 over, within the rounding
+# slack the plant allows.
+radius: {mass_g: 4, inertia_kgm2: [5.633e-6, 1.633e-6, 7.267e-6]}
 # §3: offset_x = -42 mm, wing root behind the body centre of mass (the shoulder's y, z are the
 # linkage's own P5).
 shoulder_offset_x_mm: -42

@@ -24,9 +24,11 @@
 // O(dt) error that the open-loop tree integrates twice: measured 14 mrad on the joint angles and
 // 1.6 mrad on the attitude over 0.1 s, beyond even the 1e-3 rad, so it is not used.
 //
-// Scope: primers held (ṗ = 0). With primers moving the plant's (C1) drops h_pp ṗ ṗ, so its
-// joint accelerations are not those of its own θ = h(φ, p(t)); that case does not match
-// MuJoCo today (reported with the plant, not tested here).
+// Scope: primers held (ṗ = 0), and primers moving (every rheonomic term of (C1) active, none
+// crossing its rate limit: see InitialStateFor). Before the plant's (C1) had its h_pp[ṗ, ṗ]
+// term, the moving case disagreed by 21 mrad (joints) and 31 mrad (attitude), a sweep of every
+// primer from 0.7 to 0.2 of its range by 19 and 44 mrad; with it, the moving case is held to
+// the same tolerances as the others (measured 1.0e-8 and 1.7e-7 rad).
 
 #include <algorithm>
 #include <cmath>
@@ -57,7 +59,8 @@ struct Case {
   const char* name;
   bool gravity;
   bool joint_damping;
-  bool asymmetric;  // body rates and left/right primer lengths that differ
+  bool asymmetric;              // body rates and left/right primer lengths that differ
+  bool moving_primers = false;  // every primer moving all run (InitialStateFor)
 };
 // gtest prints parameters in test names (and ctest's): the name, not the bytes.
 void PrintTo(const Case& c, std::ostream* out) { *out << c.name; }
@@ -84,6 +87,7 @@ struct PlantRecord {
   std::vector<Eigen::Matrix2d> joint_angle, joint_torque;  // [wing][θ5/τ_s, θ6/τ_e]
   Eigen::Matrix2d joint_rate0;                             // at t = 0
   Vector3d velocity0_W, body_rate0_B;
+  int rate_limit_switches = 0;  // primers entering or leaving their rate limit during the run
 };
 
 const PlantModel& Model() {
@@ -102,19 +106,46 @@ PlantOptions OptionsFor(const Case& c) {
 }
 
 // Initial state and (held) commands. Asymmetric: body rates about all three axes and each
-// wing's primers at its own fixed length (command = length, so ṗ = 0: the plant's (C1) is
-// exact, no rheonomic term is neglected).
+// wing's primers at its own fixed length (command = length, so ṗ = 0).
+//
+// Moving primers: every primer moves all run, the left wing's down its range and the right
+// wing's up, and none enters or leaves its rate limit (checked): a site whose stroke allows it
+// (L3b) sweeps 0.8 of its range on the 0.1 m/s limit for the whole 0.1 s; the others start in
+// the linear zone with the largest gap that keeps them there (0.99 of r τ, so ṗ(0) = 0.099
+// m/s, then ṗ decays with τ). Every rheonomic term of (C1), h_pp[ṗ, ṗ] among them, acts. A
+// primer leaving its limit mid-run makes p̈, hence θ̈ and the torques, jump; fixed-step RK4
+// integrates such a jump with an O(jump · dt) error that differs between the plant (θ from p)
+// and the tree (θ from θ̈): measured 3e-5 rad (joints) and 1.4e-4 rad (attitude) for a sweep
+// from 0.7 to 0.2 of each range, in steps at the three exits and flat in between. That is
+// the integrator's, not the model's, so this case avoids it; the sweep's θ̈ is checked
+// against the linkage in plant_dynamics_test.cc instead.
 void InitialStateFor(const Case& c, VectorX* x, VectorX* u) {
   const PlantModel& model = Model();
   *x = model.InitialState();
   *u = model.NominalCommands();
   if (!c.asymmetric) return;
   x->segment<3>(StateLayout::kBodyRate) << 2.0, -1.0, 0.5;
+  const double rate_limit = model.parameters().primer_rate_limit_mps;
+  const double tau = model.parameters().primer_time_constant_s;
   for (int k = 0; k < model.num_sites(); ++k) {
     const double lo = model.site_min(k), hi = model.site_max(k);
-    const double left = lo + 0.7 * (hi - lo), right = lo + 0.2 * (hi - lo);
-    (*x)[model.layout().PrimerIndex(0, k)] = (*u)[k] = left;
-    (*x)[model.layout().PrimerIndex(1, k)] = (*u)[model.num_sites() + k] = right;
+    double left = lo + 0.7 * (hi - lo), right = lo + 0.2 * (hi - lo);
+    double left_command = left, right_command = right;
+    if (c.moving_primers) {
+      const double sweep = 0.8 * (hi - lo);
+      if (sweep > rate_limit * (tau + 1.02 * kSteps * kTimeStep)) {  // on the limit all run
+        left = right_command = lo + 0.9 * (hi - lo);
+        right = left_command = left - sweep;
+      } else {  // linear zone from the start
+        const double mid = 0.5 * (lo + hi), gap = 0.99 * rate_limit * tau;
+        left = right_command = mid + 0.5 * gap;
+        right = left_command = mid - 0.5 * gap;
+      }
+    }
+    (*x)[model.layout().PrimerIndex(0, k)] = left;
+    (*x)[model.layout().PrimerIndex(1, k)] = right;
+    (*u)[k] = left_command;
+    (*u)[model.num_sites() + k] = right_command;
   }
 }
 
@@ -129,7 +160,16 @@ PlantRecord RunPlant(const Case& c) {
   PlantRecord r;
   r.velocity0_W = x.segment<3>(StateLayout::kVelocity);
   r.body_rate0_B = x.segment<3>(StateLayout::kBodyRate);
+  const int nu = model.nu();
+  const double tau = model.parameters().primer_time_constant_s;
+  const double rate_limit = model.parameters().primer_rate_limit_mps;
+  std::vector<int> saturated(nu, -1);
   for (int k = 0; k <= kSteps; ++k) {
+    for (int i = 0; i < nu; ++i) {
+      const int now = std::abs(u[i] - x[StateLayout::kPrimers + i]) / tau > rate_limit;
+      if (k > 0 && now != saturated[i]) ++r.rate_limit_switches;
+      saturated[i] = now;
+    }
     // Outputs at x_k from their own evaluation (Step's workspace ends on its k4 stage).
     EXPECT_TRUE(EvaluateDynamics<double>(model, options, x, u, true, &outputs, x_dot))
         << outputs.failure;
@@ -218,11 +258,13 @@ std::string Mjcf(const Case& c) {
 }
 
 // MuJoCo's compiler rejects principal inertias that break A + B >= C (a rigid body's
-// triangle inequality). The plant file's radius, a 130 × 70 × 0.5 mm plate, has
-// Ix + Iy = 7.26e-6 < Iz = 7.27e-6 kg·m² (each rounded to 3 digits from 5.633, 1.633 and
-// 7.267e-6). The model is compiled with Iz lowered to Ix + Iy and the plant's exact values
-// are then written into mjModel::body_inertia, which MuJoCo reads on every step (mj_comPos);
-// only constraint-solver scalings, unused here, derive from the compiled value.
+// triangle inequality) beyond round-off. A thin plate sits on that boundary (Ix + Iy - Iz =
+// m t²/6), so values rounded to a few digits can fall just outside it: the plant file's radius,
+// a 130 × 70 × 0.5 mm plate, has Ix + Iy = 7.266e-6 < Iz = 7.267e-6 kg·m² (4 digits; the plant
+// accepts it, PlantParameters::Validate). The model is compiled with Iz lowered to Ix + Iy and
+// the plant's values are then written into mjModel::body_inertia, which MuJoCo reads on every
+// step (mj_comPos); only constraint-solver scalings, unused here, derive from the compiled
+// value.
 struct MassOverride {
   std::string body;
   Vector3d inertia;
@@ -426,6 +468,8 @@ TEST_P(MuJoCoCrossCheck, ReproducesBodyAndJointTrajectories) {
     stroke = std::max(stroke, std::abs(a(0, 0) - rec.joint_angle[0](0, 0)));
   }
   EXPECT_GT(stroke, 0.5);
+  // Forcing smooth in time: no primer entered or left its rate limit (InitialStateFor).
+  EXPECT_EQ(rec.rate_limit_switches, 0);
   std::printf(
       "[ %s ] max |Δ| attitude %.3e rad (t = %.4f s), joints %.3e rad (t = %.4f s), "
       "position %.3e m\n",
@@ -438,7 +482,8 @@ INSTANTIATE_TEST_SUITE_P(Plant, MuJoCoCrossCheck,
                          ::testing::Values(Case{"GravityOff", false, false, false},
                                            Case{"GravityOn", true, false, false},
                                            Case{"GravityOnDampingMatched", true, true, false},
-                                           Case{"AsymmetricGravityDamping", true, true, true}),
+                                           Case{"AsymmetricGravityDamping", true, true, true},
+                                           Case{"MovingPrimers", true, true, true, true}),
                          [](const ::testing::TestParamInfo<Case>& info) {
                            return std::string(info.param.name);
                          });

@@ -3,8 +3,12 @@
 
 #include "plant/plant_dynamics.h"
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <memory>
 #include <random>
+#include <vector>
 
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
@@ -149,6 +153,96 @@ TEST(PlantDynamics, ConstraintTorquesDoTheMotorsVirtualWork) {
   constexpr double kTolerance = 1e-9;  // round-off on torques of order 1 N·m
   EXPECT_NEAR(work, ws.motor_torque, kTolerance * (1.0 + std::abs(ws.motor_torque)));
   EXPECT_GT(std::abs(ws.motor_torque), 1e-3);
+}
+
+TEST(PlantDynamics, JointAccelerationIsTheSecondDerivativeOfTheLinkageAlongARun) {
+  // θ = h(φ, p) exactly, so along any run the plant's θ̈ (its dynamics outputs) must be the
+  // second time derivative of h(φ(t), p(t)) recomputed by the linkage from the recorded crank
+  // angle and primer lengths, including the term h_pp[ṗ, ṗ] of (C1). The primers sweep
+  // (left from 0.7 to 0.2 of each range, right the reverse, every site): each starts on its
+  // 0.1 m/s rate limit and leaves it at its own time, so the run covers ṗ saturated and in
+  // the linear zone.
+  const PlantModel& model = Model();
+  const int ns = model.num_sites();
+  PlantOptions options;
+  VectorX x = model.InitialState();
+  VectorX u = model.NominalCommands();
+  for (int k = 0; k < ns; ++k) {
+    const double lo = model.site_min(k), span = model.site_max(k) - lo;
+    x[model.layout().PrimerIndex(0, k)] = lo + 0.7 * span;
+    u[k] = lo + 0.2 * span;
+    x[model.layout().PrimerIndex(1, k)] = lo + 0.2 * span;
+    u[ns + k] = lo + 0.7 * span;
+  }
+  constexpr double kDt = 1e-4;
+  constexpr int kSteps = 1000;  // 0.1 s, one flapping cycle
+  PlantWorkspace ws(model);
+  DynamicsWorkspace<double> outputs(model);
+  linkage::LinkageWorkspace lw(model.linkage());
+  VectorX x_dot(model.nx());
+  std::vector<Eigen::Matrix2d> theta, theta_ddot;
+  std::vector<unsigned> saturated;  // bit per (wing, site): on the rate limit
+  for (int step = 0; step <= kSteps; ++step) {
+    ASSERT_TRUE(EvaluateDynamics<double>(model, options, x, u, true, &outputs, x_dot))
+        << outputs.failure;
+    Eigen::Matrix2d angle, acceleration;
+    unsigned bits = 0;
+    for (int side = 0; side < 2; ++side) {
+      VectorX p = model.linkage().nominal_parameters();
+      for (int k = 0; k < ns; ++k) {
+        const int i = model.layout().PrimerIndex(side, k);
+        p[model.site_parameter(k)] = x[i];
+        const double rate = (u[side * ns + k] - x[i]) / model.parameters().primer_time_constant_s;
+        if (std::abs(rate) > model.parameters().primer_rate_limit_mps) {
+          bits |= 1u << (side * ns + k);
+        }
+      }
+      ASSERT_EQ(linkage::Solve(model.linkage(), p, x[StateLayout::kCrank], 1.0, 0.0, false, &lw),
+                Termination::kConverged);
+      angle(side, 0) = lw.angle(model.shoulder_angle());
+      angle(side, 1) = lw.angle(model.distal_angle());
+      for (int j = 0; j < 2; ++j) acceleration(side, j) = outputs.joint_acceleration[side][j];
+    }
+    theta.push_back(angle);
+    theta_ddot.push_back(acceleration);
+    saturated.push_back(bits);
+    if (step < kSteps) {
+      ASSERT_EQ(Step(model, options, u, kDt, false, x, &ws), Termination::kConverged);
+    }
+  }
+  // Fourth-order central second difference; skipped where a site enters or leaves its rate
+  // limit inside the five-point stencil (p̈ jumps there, so θ̈ does).
+  double worst = 0.0, largest = 0.0, worst_at = -1.0;
+  int compared = 0, compared_saturated = 0;
+  for (int k = 2; k + 2 <= kSteps; ++k) {
+    bool same = true;
+    for (int i = k - 2; i <= k + 2; ++i) same = same && saturated[i] == saturated[k];
+    if (!same) continue;
+    ++compared;
+    if (saturated[k] != 0) ++compared_saturated;
+    const Eigen::Matrix2d fd = (-theta[k + 2] + 16.0 * theta[k + 1] - 30.0 * theta[k] +
+                                16.0 * theta[k - 1] - theta[k - 2]) /
+                               (12.0 * kDt * kDt);
+    const double e = (fd - theta_ddot[k]).cwiseAbs().maxCoeff();
+    largest = std::max(largest, theta_ddot[k].cwiseAbs().maxCoeff());
+    if (e > worst) {
+      worst = e;
+      worst_at = k * kDt;
+    }
+  }
+  // Both regimes are covered, and nearly every step is compared.
+  EXPECT_GT(compared_saturated, 300);
+  EXPECT_GT(compared - compared_saturated, 300);
+  EXPECT_GT(compared, kSteps - 40);
+  // Tolerance: the stencil's truncation error dt⁴/90 θ⁽⁶⁾ and round-off ~5 eps |θ| / dt²
+  // (~1e-7 rad/s²), the RK4 error of the recorded φ, p, and the O(δ²) error of the plant's
+  // central difference for h_pp (plant_dynamics.h). Without h_pp the error is ~4e2 rad/s².
+  constexpr double kAccelerationTolerance = 1e-2;  // rad/s², against θ̈ up to ~1.4e4 rad/s²
+  EXPECT_LT(worst, kAccelerationTolerance) << "at t = " << worst_at << " s, max |θ̈| = " << largest;
+  std::printf(
+      "[ joint acceleration ] max |θ̈ - Δ²h| = %.3e rad/s² (t = %.4f s), max |θ̈| = %.3e, "
+      "%d steps compared (%d on the rate limit)\n",
+      worst, worst_at, largest, compared, compared_saturated);
 }
 
 TEST(PlantDynamics, Rk4StepDoesNotAllocate) {

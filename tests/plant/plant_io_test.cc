@@ -2,6 +2,7 @@
 
 #include "plant/plant_io.h"
 
+#include <algorithm>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -24,6 +25,14 @@ std::string AerobatWith(const std::string& from, const std::string& to) {
   return text;
 }
 
+// The 1-based line (as text) of the first line of the built-in aerobat file containing `what`.
+std::string LineOf(const std::string& what) {
+  const std::string text = AerobatWith("", "");
+  const std::size_t at = text.find(what);
+  EXPECT_NE(at, std::string::npos) << what;
+  return std::to_string(1 + std::count(text.begin(), text.begin() + at, '\n'));
+}
+
 std::string ErrorOf(const std::string& text) {
   try {
     ParsePlant(text, "bad.yaml");
@@ -37,7 +46,7 @@ TEST(PlantIo, BuiltinsLoadWithTheirMassSets) {
   const PlantParameters p = LoadPlant("aerobat");
   EXPECT_EQ(p.name, "aerobat");
   EXPECT_DOUBLE_EQ(p.body.mass_kg, 0.060);
-  EXPECT_DOUBLE_EQ(p.radius.inertia_kgm2[2], 7.27e-6);
+  EXPECT_DOUBLE_EQ(p.radius.inertia_kgm2[2], 7.267e-6);
   EXPECT_DOUBLE_EQ(p.shoulder_offset_x_m, -0.042);
   EXPECT_DOUBLE_EQ(p.primer_time_constant_s, 0.01);
   EXPECT_DOUBLE_EQ(p.primer_rate_limit_mps, 0.1);
@@ -72,7 +81,54 @@ TEST(PlantIo, OutOfRangeNamesLineAndField) {
   EXPECT_NE(e.find("primer_actuator.time_constant_ms"), std::string::npos) << e;
   EXPECT_NE(e.find("must be > 0"), std::string::npos) << e;
   // The line of the offending value (1-based) is in the message.
-  EXPECT_NE(e.find("bad.yaml:35:"), std::string::npos) << e;
+  EXPECT_NE(e.find("bad.yaml:" + LineOf("time_constant_ms: 10") + ":"), std::string::npos) << e;
+}
+
+TEST(PlantIo, InertiaBreakingTheTriangleInequalityNamesFileLineAndPart) {
+  // The radius's former 3-digit values: Ix + Iy = 7.26e-6 < Iz = 7.27e-6, 1.4e-3 over.
+  const std::string e =
+      ErrorOf(AerobatWith("[5.633e-6, 1.633e-6, 7.267e-6]", "[5.63e-6, 1.63e-6, 7.27e-6]"));
+  EXPECT_NE(e.find("bad.yaml:" + LineOf("radius: {") + ":"), std::string::npos) << e;
+  EXPECT_NE(e.find("field 'radius.inertia_kgm2'"), std::string::npos) << e;
+  EXPECT_NE(e.find("PlantParameters: radius.inertia_kgm2 = (5.63e-06, 1.63e-06, 7.27e-06), "
+                   "violates the triangle inequality Iz <= Ix + Iy"),
+            std::string::npos)
+      << e;
+  // Every axis is checked, and the message names the one broken.
+  EXPECT_NE(ErrorOf(AerobatWith("[4.17e-7, 8.17e-7, 1.23e-6]", "[4.17e-7, 1.9e-6, 1.23e-6]"))
+                .find("humerus.inertia_kgm2 = (4.17e-07, 1.9e-06, 1.23e-06), violates the "
+                      "triangle inequality Iy <= Ix + Iz"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(AerobatWith("[1.875e-5, 1.738e-5, 1.738e-5]", "[3.5e-5, 1.738e-5, 1.738e-5]"))
+                .find("body.inertia_kgm2 = (3.5e-05, 1.738e-05, 1.738e-05), violates the "
+                      "triangle inequality Ix <= Iy + Iz"),
+            std::string::npos);
+  // Rounding to 4 digits stays within the slack: the file's 5.633 + 1.633 < 7.267 (1.4e-4
+  // over) loads, and so does the thin-plate limit Iz = Ix + Iy.
+  EXPECT_EQ(ErrorOf(AerobatWith("", "")), "(no error)");
+  EXPECT_EQ(ErrorOf(AerobatWith("[5.633e-6, 1.633e-6, 7.267e-6]", "[5.6e-6, 1.6e-6, 7.2e-6]")),
+            "(no error)");
+}
+
+TEST(PlantIo, ValidateRejectsAnImpossibleInertiaBuiltInCode) {
+  // The same rule for parameters built in code (PlantModel's constructor validates).
+  PlantParameters p = LoadPlant("aerobat");
+  p.radius.inertia_kgm2 = Vector3d(5.63e-6, 1.63e-6, 7.27e-6);
+  try {
+    p.Validate();
+    ADD_FAILURE() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(),
+                 "PlantParameters: radius.inertia_kgm2 = (5.63e-06, 1.63e-06, 7.27e-06), violates "
+                 "the triangle inequality Iz <= Ix + Iy");
+  }
+  // Just inside the slack passes, just outside fails.
+  p.radius.inertia_kgm2 = Vector3d(5.0e-6, 2.0e-6, 7.0e-6 * (1.0 + 0.9 * kInertiaTriangleSlack));
+  EXPECT_NO_THROW(p.Validate());
+  p.radius.inertia_kgm2 = Vector3d(5.0e-6, 2.0e-6, 7.0e-6 * (1.0 + 1.1 * kInertiaTriangleSlack));
+  EXPECT_THROW(p.Validate(), Error);
+  // Both built-in mass sets are physical.
+  EXPECT_NO_THROW(LoadPlant("aerobat_cad").Validate());
 }
 
 TEST(PlantIo, MissingFieldAndBadInertiaAndUnknownSite) {
