@@ -53,12 +53,6 @@ if(PRIMER_BUILD_TESTS)
   include(GoogleTest)
   enable_testing()
   add_subdirectory(tests)
-  # The fuzz targets' replay tests (committed crash inputs and seeds) run in every build, not
-  # only with PRIMER_FUZZ; tests/fuzz/CMakeLists.txt sets PRIMER_FUZZ_DIR_ADDED.
-  get_property(primer_fuzz_dir_added GLOBAL PROPERTY PRIMER_FUZZ_DIR_ADDED)
-  if(NOT primer_fuzz_dir_added)
-    add_subdirectory(tests/fuzz)
-  endif()
 endif()
 
 if(PRIMER_BUILD_BENCHMARKS)

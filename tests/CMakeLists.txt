@@ -4,6 +4,6 @@ foreach(subsystem common linkage aero plant sensitivity control design study rep
     add_subdirectory(${subsystem})
   endif()
 endforeach()
-if(PRIMER_FUZZ)
-  add_subdirectory(fuzz)
-endif()
+# Fuzz targets (PRIMER_FUZZ, clang) and, in every build, the replay of their committed seeds and
+# crash inputs as ordinary tests.
+add_subdirectory(fuzz)

@@ -2,16 +2,19 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <sstream>
+#include <string_view>
 
 namespace primer {
 
 std::string SourceLocation::ToString() const {
-  std::string out = file.empty() ? std::string("<input>") : file;
+  std::ostringstream out;
+  out << (file.empty() ? std::string_view("<input>") : std::string_view(file));
   if (line > 0) {
-    out += ":" + std::to_string(line);
-    if (column > 0) out += ":" + std::to_string(column);
+    out << ':' << line;
+    if (column > 0) out << ':' << column;
   }
-  return out;
+  return out.str();
 }
 
 namespace internal {

@@ -12,7 +12,6 @@
 # With PRIMER_FUZZ (clang) there is also fuzz_<name>, the libFuzzer binary, and the line
 #   <name> <exe> <dict|-> <corpus> <regressions> <seeds>...
 # in <build>/fuzz_targets.txt, which scripts/ci-fuzz.sh runs.
-set_property(GLOBAL PROPERTY PRIMER_FUZZ_DIR_ADDED TRUE)
 
 if(PRIMER_FUZZ)
   add_custom_target(primer_fuzz)  # builds every fuzz_<name>
