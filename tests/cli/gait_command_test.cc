@@ -9,52 +9,22 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
+#include "cli_test_util.h"
 
 namespace primer::cli {
 namespace {
 
 namespace fs = std::filesystem;
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
+using test_util::Primer;
+using test_util::Read;
+using test_util::Result;
 
-Result Primer(const std::vector<std::string>& args) {
-  std::ostringstream out, err;
-  Result r;
-  r.code = Run(args, out, err);
-  r.out = out.str();
-  r.err = err.str();
-  return r;
-}
-
-class GaitCommand : public ::testing::Test {
+class GaitCommand : public test_util::CommandTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("primer_gait_cli_" + std::string(::testing::UnitTest::GetInstance()
-                                                 ->current_test_info()
-                                                 ->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
-  std::string Write(const std::string& name, const std::string& text) const {
-    std::ofstream(Path(name)) << text;
-    return Path(name);
-  }
-  static std::string Read(const std::string& path) {
-    std::ifstream in(path);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-  }
   static std::string FourBar() {
     return Read(std::string(PRIMER_SOURCE_DIR) + "/tests/linkage/data/fourbar.yaml");
   }
-  fs::path dir_;
 };
 
 TEST_F(GaitCommand, AerobatWritesCsvAndSummaryAsSpecified) {

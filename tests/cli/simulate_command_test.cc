@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "cli_test_util.h"
 #include "plant/plant_io.h"
 #include "plant/plant_model.h"
 #include "report/plot.h"
@@ -23,26 +24,9 @@ namespace fs = std::filesystem;
 // 1.2 flapping cycles at 10 Hz: a full cycle for the cycle plots, 1200 RK4 steps.
 const std::string kShortRun = "0.12";
 
-struct Result {
-  int code = -1;
-  std::string out, err;
-};
-
-Result Primer(const std::vector<std::string>& args) {
-  std::ostringstream out, err;
-  Result r;
-  r.code = Run(args, out, err);
-  r.out = out.str();
-  r.err = err.str();
-  return r;
-}
-
-std::string Read(const fs::path& path) {
-  std::ifstream in(path);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using test_util::Primer;
+using test_util::Read;
+using test_util::Result;
 
 std::vector<std::string> SplitCsvLine(const std::string& line) {
   std::vector<std::string> cells;
@@ -75,19 +59,7 @@ Csv ReadCsv(const fs::path& path) {
   return csv;
 }
 
-class SimulateCommand : public ::testing::Test {
- protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("primer_simulate_cli_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
-  fs::path dir_;
-};
+class SimulateCommand : public test_util::CommandTest {};
 
 TEST_F(SimulateCommand, WritesTrajectorySummaryAndReportAsSpecified) {
   const Result r = Primer({"simulate", "--plant", "aerobat", "--controller", "none", "--duration",
