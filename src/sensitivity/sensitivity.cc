@@ -1,5 +1,7 @@
 #include "sensitivity/sensitivity.h"
 
+#include "plant/plant_dynamics.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -35,15 +37,9 @@ template <typename T>
 Vector3<T> Perp(const Vector3<T>& v) {
   return Vector3<T>(T(0.0), -v[2], v[1]);
 }
-template <typename T>
-Vector3<T> Cross(const Vector3<T>& a, const Vector3<T>& b) {
-  return Vector3<T>(a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
-                    a[0] * b[1] - a[1] * b[0]);
-}
-template <typename T>
-T Dot(const Vector3<T>& a, const Vector3<T>& b) {
-  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
+// The plant's scalar-generic vector helpers (plant_dynamics.h).
+using plant::internal::Cross;
+using plant::internal::Dot;
 
 // One wing's quasi-steady aerodynamics at one instant, body held (ω = 0, air at rest):
 // wrench (lift, thrust, side; roll, pitch, yaw) and the generalized forces on (θ5, θ6).
