@@ -322,7 +322,7 @@ int Linkage::ParameterIndex(std::string_view name) const {
 // Workspace.
 
 LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
-    : linkage_(&linkage), np_(linkage.num_parameters()), ncols_(PaddedColumns(np_)) {
+    : linkage_(&linkage), np_(linkage.num_parameters()) {
   const int nb = linkage.num_links() + 1;
   const int npoints = static_cast<int>(linkage.points_.size());
   evaluated_at_ = VectorX::Zero(np_);
@@ -341,11 +341,6 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   r_.assign(nb, Matrix2d::Identity());
   thd_.assign(nb, 0.0);
   thdd_.assign(nb, 0.0);
-  d_th_ = RowMajorMatrixX::Zero(nb, ncols_);
-  d_thd_ = RowMajorMatrixX::Zero(nb, ncols_);
-  d_o_ = RowMajorMatrixX::Zero(2 * nb, ncols_);
-  d_od_ = RowMajorMatrixX::Zero(2 * nb, ncols_);
-  scratch_ = RowMajorMatrixX::Zero(12, ncols_);
   for (const Linkage::NewtonStep& step : linkage.newton_) {
     const int nq = static_cast<int>(step.reference_q.size());
     const int ne = 2 * static_cast<int>(step.joints.size());
@@ -355,9 +350,6 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
     residual_.push_back(VectorX::Zero(ne));
     qd_.push_back(VectorX::Zero(nq));
     qdd_.push_back(VectorX::Zero(nq));
-    rhs_p_.push_back(MatrixX::Zero(ne, np_));
-    dq_.push_back(MatrixX::Zero(nq, np_));
-    dqd_.push_back(MatrixX::Zero(nq, np_));
   }
   const int na = linkage.num_angles();
   out_angle_ = VectorX::Zero(na);
@@ -367,6 +359,54 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   out_d_rate_ = RowMajorMatrixX::Zero(na, np_);
   transmission_deg_.assign(linkage.dyads_.size(), -1.0);
   failure_.reserve(256);
+  std::vector<int> all(np_);
+  for (int i = 0; i < np_; ++i) all[i] = i;
+  SetDerivativeParameters(all);
+}
+
+void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameters) {
+  const Linkage& L = *linkage_;
+  column_of_parameter_.assign(np_, -1);
+  parameter_of_column_.clear();
+  for (int p : parameters) {
+    PRIMER_THROW_UNLESS(p >= 0 && p < np_, "LinkageWorkspace::SetDerivativeParameters: index ",
+                        p, " is not a parameter of mechanism '", L.mechanism_.name, "' (0..",
+                        np_ - 1, ")");
+    PRIMER_THROW_UNLESS(column_of_parameter_[p] < 0,
+                        "LinkageWorkspace::SetDerivativeParameters: parameter '",
+                        L.mechanism_.parameters[p].name, "' is listed twice");
+    column_of_parameter_[p] = static_cast<int>(parameter_of_column_.size());
+    parameter_of_column_.push_back(p);
+  }
+  nact_ = static_cast<int>(parameter_of_column_.size());
+  ncols_ = PaddedColumns(std::max(nact_, 1));
+  all_active_ = nact_ == np_;
+  for (int c = 0; c < nact_ && all_active_; ++c) all_active_ = parameter_of_column_[c] == c;
+  // The column of each point coordinate's dependency (-1: not differentiated).
+  columns_x_.clear();
+  columns_y_.clear();
+  for (const PointDefinition* def : L.points_) {
+    for (int dep : def->x.dependencies()) columns_x_.push_back(column_of_parameter_[dep]);
+    for (int dep : def->y.dependencies()) columns_y_.push_back(column_of_parameter_[dep]);
+  }
+  const int nb = L.num_links() + 1;
+  d_th_ = RowMajorMatrixX::Zero(nb, ncols_);
+  d_thd_ = RowMajorMatrixX::Zero(nb, ncols_);
+  d_o_ = RowMajorMatrixX::Zero(2 * nb, ncols_);
+  d_od_ = RowMajorMatrixX::Zero(2 * nb, ncols_);
+  scratch_ = RowMajorMatrixX::Zero(12, ncols_);
+  rhs_p_.clear();
+  dq_.clear();
+  dqd_.clear();
+  for (const Linkage::NewtonStep& step : L.newton_) {
+    const int nq = static_cast<int>(step.reference_q.size());
+    const int ne = 2 * static_cast<int>(step.joints.size());
+    rhs_p_.push_back(MatrixX::Zero(ne, nact_));
+    dq_.push_back(MatrixX::Zero(nq, nact_));
+    dqd_.push_back(MatrixX::Zero(nq, nact_));
+  }
+  out_d_angle_.setZero();
+  out_d_rate_.setZero();
 }
 
 Linkage::BodyPoint LinkageWorkspace::Find(std::string_view body, std::string_view point) const {
@@ -432,7 +472,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   PRIMER_THROW_UNLESS(p.size() == L.num_parameters(), "linkage Solve: p has size ", p.size(),
                       ", mechanism '", L.mechanism_.name, "' has ", L.num_parameters(),
                       " parameters");
-  const int np = ws.ncols_;  // padded; columns past np_ stay zero
+  const int np = ws.ncols_;  // differentiated parameters, padded; the pad stays zero
   ws.failed_group_ = -1;
   ws.failure_.clear();
 
@@ -454,18 +494,22 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   // rows (x, y) += M * d(local point)/dp, using the point's sparse gradient.
   auto add_local = [&](int point, const Matrix2d& M, auto&& x_row, auto&& y_row) {
     // x_row, y_row: double* or Eigen rows; indexed by parameter.
+    // Columns are the differentiated parameters (SetDerivativeParameters); -1 is skipped.
     const PointDefinition& def = *L.points_[point];
-    const std::vector<int>& dx = def.x.dependencies();
+    const std::size_t nx = def.x.dependencies().size(), ny = def.y.dependencies().size();
     const double* gx = ws.gradient_x_.data() + ws.gradient_offset_x_[point];
-    for (std::size_t k = 0; k < dx.size(); ++k) {
-      x_row[dx[k]] += M(0, 0) * gx[k];
-      y_row[dx[k]] += M(1, 0) * gx[k];
+    const int* cx = ws.columns_x_.data() + ws.gradient_offset_x_[point];
+    for (std::size_t k = 0; k < nx; ++k) {
+      if (cx[k] < 0) continue;
+      x_row[cx[k]] += M(0, 0) * gx[k];
+      y_row[cx[k]] += M(1, 0) * gx[k];
     }
-    const std::vector<int>& dy = def.y.dependencies();
     const double* gy = ws.gradient_y_.data() + ws.gradient_offset_y_[point];
-    for (std::size_t k = 0; k < dy.size(); ++k) {
-      x_row[dy[k]] += M(0, 1) * gy[k];
-      y_row[dy[k]] += M(1, 1) * gy[k];
+    const int* cy = ws.columns_y_.data() + ws.gradient_offset_y_[point];
+    for (std::size_t k = 0; k < ny; ++k) {
+      if (cy[k] < 0) continue;
+      x_row[cy[k]] += M(0, 1) * gy[k];
+      y_row[cy[k]] += M(1, 1) * gy[k];
     }
   };
 
@@ -831,22 +875,22 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
           if (i < 0) {
             point_tangent(bp, k, 0);
             const int r = velocity ? 2 : 0;
-            rhs.row(2 * e) += sign * S.row(r).head(ws.np_);
-            rhs.row(2 * e + 1) += sign * S.row(r + 1).head(ws.np_);
+            rhs.row(2 * e) += sign * S.row(r).head(ws.nact_);
+            rhs.row(2 * e + 1) += sign * S.row(r + 1).head(ws.nact_);
           } else if (!velocity) {
             S.row(0).setZero();
             S.row(1).setZero();
             add_local(bp.point, sign * k.r, S.row(0), S.row(1));
-            rhs.row(2 * e) += S.row(0).head(ws.np_);
-            rhs.row(2 * e + 1) += S.row(1).head(ws.np_);
+            rhs.row(2 * e) += S.row(0).head(ws.nact_);
+            rhs.row(2 * e + 1) += S.row(1).head(ws.nact_);
           } else {
             // θ̇ (-R s δθ + perp(R δs))
             const double w = ws.thd_[bp.body];
             S.row(0) = (-sign * w * k.rk.x()) * ws.d_th_.row(bp.body);
             S.row(1) = (-sign * w * k.rk.y()) * ws.d_th_.row(bp.body);
             add_local(bp.point, sign * w * PerpOf(k.r), S.row(0), S.row(1));
-            rhs.row(2 * e) += S.row(0).head(ws.np_);
-            rhs.row(2 * e + 1) += S.row(1).head(ws.np_);
+            rhs.row(2 * e) += S.row(0).head(ws.nact_);
+            rhs.row(2 * e + 1) += S.row(1).head(ws.nact_);
           }
         };
         for (int pass = 0; pass < 2; ++pass) {
@@ -861,13 +905,13 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
           for (int i = 0; i < nb; ++i) {
             const int b = step.bodies[i];
             if (velocity) {
-              ws.d_od_.row(2 * b).head(ws.np_) = out.row(3 * i);
-              ws.d_od_.row(2 * b + 1).head(ws.np_) = out.row(3 * i + 1);
-              ws.d_thd_.row(b).head(ws.np_) = out.row(3 * i + 2);
+              ws.d_od_.row(2 * b).head(ws.nact_) = out.row(3 * i);
+              ws.d_od_.row(2 * b + 1).head(ws.nact_) = out.row(3 * i + 1);
+              ws.d_thd_.row(b).head(ws.nact_) = out.row(3 * i + 2);
             } else {
-              ws.d_o_.row(2 * b).head(ws.np_) = out.row(3 * i);
-              ws.d_o_.row(2 * b + 1).head(ws.np_) = out.row(3 * i + 1);
-              ws.d_th_.row(b).head(ws.np_) = out.row(3 * i + 2);
+              ws.d_o_.row(2 * b).head(ws.nact_) = out.row(3 * i);
+              ws.d_o_.row(2 * b + 1).head(ws.nact_) = out.row(3 * i + 1);
+              ws.d_th_.row(b).head(ws.nact_) = out.row(3 * i + 2);
             }
           }
         }
@@ -900,8 +944,8 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     ws.out_rate_[i] = ws.thd_[i + 1];
     ws.out_acceleration_[i] = ws.thdd_[i + 1];
     if (with_derivatives) {
-      ws.out_d_angle_.row(i) = ws.d_th_.row(i + 1).head(ws.np_);
-      ws.out_d_rate_.row(i) = ws.d_thd_.row(i + 1).head(ws.np_);
+      ws.ScatterColumns(ws.d_th_.row(i + 1).data(), ws.out_d_angle_.row(i).data());
+      ws.ScatterColumns(ws.d_thd_.row(i + 1).data(), ws.out_d_rate_.row(i).data());
     }
   }
   for (std::size_t r = 0; r < L.mechanism_.relative_angles.size(); ++r) {
@@ -926,12 +970,13 @@ void LinkageWorkspace::PointPositionDerivative(std::string_view body, std::strin
   const Linkage::BodyPoint bp = Find(body, point);
   const Linkage& L = *linkage_;
   const int b = bp.body;
-  // d(origin)/dp of the body: kept by the solver if a later group needs it, else rebuilt here
-  // from the dyad that placed the body, o = K - R k (K the dyad's known joint on its parent).
-  Matrix2X d_origin(2, np_);
+  // In the differentiated columns first. d(origin)/dp of the body: kept by the solver if a
+  // later group needs it, else rebuilt here from the dyad that placed the body, o = K - R k
+  // (K the dyad's known joint on its parent).
+  Eigen::Matrix<double, 2, Eigen::Dynamic> d_origin(2, ncols_);
   if (b == 0 || L.needs_tangent_[b] || L.dyad_of_body_[b] < 0) {
-    d_origin.row(0) = d_o_.row(2 * b).head(np_);
-    d_origin.row(1) = d_o_.row(2 * b + 1).head(np_);
+    d_origin.row(0) = d_o_.row(2 * b);
+    d_origin.row(1) = d_o_.row(2 * b + 1);
   } else {
     const Linkage::DyadStep& d = L.dyads_[L.dyad_of_body_[b]];
     const bool side_a = L.side_of_body_[b] == 0;
@@ -939,31 +984,45 @@ void LinkageWorkspace::PointPositionDerivative(std::string_view body, std::strin
     const int anchor = side_a ? d.a1 : d.b2;
     const int parent = known.body;
     const Vector2d rk_parent = r_[parent] * local_[known.point];
-    d_origin.row(0) = (d_o_.row(2 * parent) + -rk_parent.y() * d_th_.row(parent)).head(np_);
-    d_origin.row(1) = (d_o_.row(2 * parent + 1) + rk_parent.x() * d_th_.row(parent)).head(np_);
+    d_origin.row(0) = d_o_.row(2 * parent) + -rk_parent.y() * d_th_.row(parent);
+    d_origin.row(1) = d_o_.row(2 * parent + 1) + rk_parent.x() * d_th_.row(parent);
     AddLocalDerivative(known.point, r_[parent], &d_origin);
     const Vector2d rk = r_[b] * local_[anchor];
-    d_origin.row(0) -= -rk.y() * d_th_.row(b).head(np_);
-    d_origin.row(1) -= rk.x() * d_th_.row(b).head(np_);
+    d_origin.row(0) -= -rk.y() * d_th_.row(b);
+    d_origin.row(1) -= rk.x() * d_th_.row(b);
     AddLocalDerivative(anchor, -r_[b], &d_origin);
   }
   const Vector2d prk = Perp(r_[b] * local_[bp.point]);
-  derivative->resize(2, np_);
-  derivative->row(0) = d_origin.row(0) + prk.x() * d_th_.row(b).head(np_);
-  derivative->row(1) = d_origin.row(1) + prk.y() * d_th_.row(b).head(np_);
-  AddLocalDerivative(bp.point, r_[b], derivative);
+  Eigen::Matrix<double, 2, Eigen::Dynamic> compact(2, ncols_);
+  compact.row(0) = d_origin.row(0) + prk.x() * d_th_.row(b);
+  compact.row(1) = d_origin.row(1) + prk.y() * d_th_.row(b);
+  AddLocalDerivative(bp.point, r_[b], &compact);
+  derivative->setZero(2, np_);
+  for (int c = 0; c < nact_; ++c) derivative->col(parameter_of_column_[c]) = compact.col(c);
 }
 
-void LinkageWorkspace::AddLocalDerivative(int point, const Matrix2d& m, Matrix2X* d) const {
+void LinkageWorkspace::AddLocalDerivative(int point, const Matrix2d& m,
+                                          Eigen::Matrix<double, 2, Eigen::Dynamic>* d) const {
   const PointDefinition& def = *linkage_->points_[point];
   const double* gx = gradient_x_.data() + gradient_offset_x_[point];
+  const int* cx = columns_x_.data() + gradient_offset_x_[point];
   for (std::size_t k = 0; k < def.x.dependencies().size(); ++k) {
-    d->col(def.x.dependencies()[k]) += m.col(0) * gx[k];
+    if (cx[k] >= 0) d->col(cx[k]) += m.col(0) * gx[k];
   }
   const double* gy = gradient_y_.data() + gradient_offset_y_[point];
+  const int* cy = columns_y_.data() + gradient_offset_y_[point];
   for (std::size_t k = 0; k < def.y.dependencies().size(); ++k) {
-    d->col(def.y.dependencies()[k]) += m.col(1) * gy[k];
+    if (cy[k] >= 0) d->col(cy[k]) += m.col(1) * gy[k];
   }
+}
+
+void LinkageWorkspace::ScatterColumns(const double* compact, double* full) const {
+  if (all_active_) {
+    std::copy_n(compact, np_, full);
+    return;
+  }
+  std::fill_n(full, np_, 0.0);
+  for (int c = 0; c < nact_; ++c) full[parameter_of_column_[c]] = compact[c];
 }
 
 }  // namespace primer::linkage

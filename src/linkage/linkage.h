@@ -192,17 +192,34 @@ class LinkageWorkspace {
   void PointPositionDerivative(std::string_view body, std::string_view point,
                                Matrix2X* derivative) const;
 
+  /// Restricts the parameter derivatives of later Solves to these parameter indices (e.g. only
+  /// the primer sites, which is all a plant needs): the work scales with their number. The
+  /// derivative rows keep one column per parameter; the others read 0. All parameters by
+  /// default. Allocates (call it once, not per solve).
+  /// @throws primer::Error for an index out of range or listed twice.
+  void SetDerivativeParameters(const std::vector<int>& parameters);
+
  private:
   friend Termination Solve(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
                            double, bool, LinkageWorkspace*);
   friend class Linkage;
   Linkage::BodyPoint Find(std::string_view body, std::string_view point) const;
-  // d += m * d(local point)/dp (2 x np).
-  void AddLocalDerivative(int point, const Matrix2d& m, Matrix2X* d) const;
+  // d += m * d(local point)/dp, in the differentiated columns (2 x ncols_).
+  void AddLocalDerivative(int point, const Matrix2d& m,
+                          Eigen::Matrix<double, 2, Eigen::Dynamic>* d) const;
+  // full (np_) = compact (differentiated columns) scattered to parameter positions, zeros
+  // elsewhere.
+  void ScatterColumns(const double* compact, double* full) const;
 
   const Linkage* linkage_ = nullptr;  // only for name lookups in the accessors above
   int np_ = 0;
-  int ncols_ = 0;  // np_ padded to a multiple of 4 for the row kernels
+  // Differentiated parameters: nact_ of them, in columns 0..nact_-1 of the derivative rows,
+  // padded to ncols_ (a multiple of 4) for the row kernels.
+  int nact_ = 0;
+  int ncols_ = 0;
+  bool all_active_ = true;  // every parameter, in order (the output needs no scatter)
+  std::vector<int> column_of_parameter_, parameter_of_column_;
+  std::vector<int> columns_x_, columns_y_;  // per point dependency, its column or -1
   // Local points (SI) and the parameters they were evaluated at.
   VectorX evaluated_at_;
   bool evaluated_ = false;

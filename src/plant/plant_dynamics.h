@@ -210,6 +210,11 @@ class DynamicsWorkspace {
         aero_state(model.aero().num_states()) {
     params[0] = model.linkage().nominal_parameters();
     params[1] = model.linkage().nominal_parameters();
+    // The plant reads parameter derivatives only at the primer sites: differentiate only those.
+    std::vector<int> sites;
+    for (int k = 0; k < model.num_sites(); ++k) sites.push_back(model.site_parameter(k));
+    linkage_left.SetDerivativeParameters(sites);
+    linkage_right.SetDerivativeParameters(sites);
     v_S.setZero();
     strip_force_B.setZero();
     strip_p.setZero();

@@ -371,3 +371,65 @@ TEST(Linkage, AllocationCounterSeesAnAllocation) {
 
 }  // namespace
 }  // namespace primer::linkage
+
+namespace primer::linkage {
+namespace {
+
+class LinkageSubsetDerivatives : public ::testing::TestWithParam<const char*> {};
+
+TEST_P(LinkageSubsetDerivatives, RestrictedColumnsEqualTheFullOnesAndTheRestAreZero) {
+  const Linkage linkage(TestMechanism(GetParam()));
+  const VectorX p = linkage.nominal_parameters();
+  // Every other parameter, in reverse order (a non-trivial permutation).
+  std::vector<int> subset;
+  for (int i = linkage.num_parameters() - 1; i >= 0; i -= 2) subset.push_back(i);
+  LinkageWorkspace full(linkage), part(linkage);
+  part.SetDerivativeParameters(subset);
+  std::vector<bool> in_subset(linkage.num_parameters(), false);
+  for (int i : subset) in_subset[i] = true;
+  const double phi0 = linkage.mechanism().reference_crank_angle;
+  for (int step = 0; step < 40; ++step) {
+    const double phi = phi0 + 0.05 * step;
+    ASSERT_EQ(Solve(linkage, p, phi, 50.0, 3.0, true, &full), Termination::kConverged);
+    ASSERT_EQ(Solve(linkage, p, phi, 50.0, 3.0, true, &part), Termination::kConverged);
+    for (int a = 0; a < linkage.num_angles(); ++a) {
+      ASSERT_EQ(part.angle(a), full.angle(a));
+      for (int j = 0; j < linkage.num_parameters(); ++j) {
+        const double want_angle = in_subset[j] ? full.d_angle(a)[j] : 0.0;
+        const double want_rate = in_subset[j] ? full.d_rate(a)[j] : 0.0;
+        ASSERT_NEAR(part.d_angle(a)[j], want_angle, 1e-12 * (1 + std::abs(want_angle)))
+            << GetParam() << " angle " << a << " parameter " << j;
+        ASSERT_NEAR(part.d_rate(a)[j], want_rate, 1e-10 * (1 + std::abs(want_rate)));
+      }
+    }
+  }
+  Matrix2X d_full, d_part;
+  const std::string body = linkage.mechanism().links.back().name;
+  const std::string point = linkage.mechanism().links.back().points.back().name;
+  full.PointPositionDerivative(body, point, &d_full);
+  part.PointPositionDerivative(body, point, &d_part);
+  for (int j = 0; j < linkage.num_parameters(); ++j) {
+    const Vector2d want = in_subset[j] ? Vector2d(d_full.col(j)) : Vector2d::Zero();
+    EXPECT_NEAR((Vector2d(d_part.col(j)) - want).norm(), 0.0,
+                1e-13);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Mechanisms, LinkageSubsetDerivatives,
+                         ::testing::Values("aerobat", "fourbar", "triad"));
+
+TEST(Linkage, DerivativeSubsetRejectsBadIndices) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  LinkageWorkspace ws(linkage);
+  EXPECT_THROW(ws.SetDerivativeParameters({0, 99}), Error);
+  try {
+    ws.SetDerivativeParameters({3, 3});
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("parameter 'P5y' is listed twice"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace primer::linkage
