@@ -1,8 +1,7 @@
 # The built-in mechanisms are compiled in, so `--mechanism aerobat` works from any directory.
-set(primer_aerobat_file "${PROJECT_SOURCE_DIR}/studies/mechanisms/aerobat.yaml")
-file(READ "${primer_aerobat_file}" PRIMER_AEROBAT_YAML)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${primer_aerobat_file}")
-configure_file(builtin_mechanisms.cc.in "${CMAKE_CURRENT_BINARY_DIR}/builtin_mechanisms.cc" @ONLY)
+primer_embed_builtins("${CMAKE_CURRENT_BINARY_DIR}/builtin_mechanisms.cc"
+                      primer::linkage::internal BuiltinMechanisms
+                      aerobat studies/mechanisms/aerobat.yaml)
 
 primer_add_library(linkage
   SOURCES

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cmath>
 
+#include "common/builtin_files.h"
 #include "common/units.h"
 #include "common/yaml_reader.h"
 
@@ -11,13 +12,7 @@ namespace primer::linkage {
 
 // Defined in the generated builtin_mechanisms.cc (the text of studies/mechanisms/*.yaml).
 namespace internal {
-struct BuiltinMechanism {
-  const char* name;
-  const char* source_path;
-  const char* text;
-};
-extern const BuiltinMechanism kBuiltinMechanisms[];
-extern const int kNumBuiltinMechanisms;
+std::span<const BuiltinFile> BuiltinMechanisms();
 }  // namespace internal
 
 namespace {
@@ -307,26 +302,18 @@ Mechanism ParseMechanism(std::string_view yaml_text, std::string_view file_name)
 }
 
 std::vector<std::string> BuiltinMechanismNames() {
-  std::vector<std::string> names;
-  for (int i = 0; i < internal::kNumBuiltinMechanisms; ++i) {
-    names.emplace_back(internal::kBuiltinMechanisms[i].name);
-  }
-  return names;
+  return BuiltinNames(internal::BuiltinMechanisms());
 }
 
 std::string_view BuiltinMechanismText(std::string_view name) {
-  for (int i = 0; i < internal::kNumBuiltinMechanisms; ++i) {
-    if (name == internal::kBuiltinMechanisms[i].name) return internal::kBuiltinMechanisms[i].text;
-  }
-  PRIMER_THROW("unknown built-in mechanism '", name, "'");
+  const BuiltinFile* builtin = FindBuiltin(internal::BuiltinMechanisms(), name);
+  PRIMER_THROW_UNLESS(builtin != nullptr, "unknown built-in mechanism '", name, "'");
+  return builtin->text;
 }
 
 Mechanism LoadMechanism(std::string_view path_or_builtin) {
-  for (int i = 0; i < internal::kNumBuiltinMechanisms; ++i) {
-    const auto& builtin = internal::kBuiltinMechanisms[i];
-    if (path_or_builtin == builtin.name) {
-      return ParseMechanism(builtin.text, builtin.source_path);
-    }
+  if (const BuiltinFile* builtin = FindBuiltin(internal::BuiltinMechanisms(), path_or_builtin)) {
+    return ParseMechanism(builtin->text, builtin->source_path);
   }
   const std::string text = ReadTextFile(path_or_builtin, "mechanism file");
   return ParseMechanism(text, path_or_builtin);

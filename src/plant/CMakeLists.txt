@@ -1,11 +1,8 @@
 # The built-in plants are compiled in, so `--plant aerobat` works from any directory.
-set(primer_plant_aerobat_file "${PROJECT_SOURCE_DIR}/studies/plants/aerobat.yaml")
-set(primer_plant_aerobat_cad_file "${PROJECT_SOURCE_DIR}/studies/plants/aerobat_cad.yaml")
-file(READ "${primer_plant_aerobat_file}" PRIMER_PLANT_AEROBAT_YAML)
-file(READ "${primer_plant_aerobat_cad_file}" PRIMER_PLANT_AEROBAT_CAD_YAML)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS "${primer_plant_aerobat_file}"
-             "${primer_plant_aerobat_cad_file}")
-configure_file(builtin_plants.cc.in "${CMAKE_CURRENT_BINARY_DIR}/builtin_plants.cc" @ONLY)
+primer_embed_builtins("${CMAKE_CURRENT_BINARY_DIR}/builtin_plants.cc"
+                      primer::plant::internal BuiltinPlants
+                      aerobat studies/plants/aerobat.yaml
+                      aerobat_cad studies/plants/aerobat_cad.yaml)
 
 primer_add_library(plant
   SOURCES

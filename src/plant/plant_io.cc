@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "common/units.h"
+#include "common/builtin_files.h"
 #include "common/yaml_reader.h"
 #include "linkage/mechanism_io.h"
 
@@ -12,13 +13,7 @@ namespace primer::plant {
 
 // Defined in the generated builtin_plants.cc (the text of studies/plants/*.yaml).
 namespace internal {
-struct BuiltinPlant {
-  const char* name;
-  const char* source_path;
-  const char* text;
-};
-extern const BuiltinPlant kBuiltinPlants[];
-extern const int kNumBuiltinPlants;
+std::span<const BuiltinFile> BuiltinPlants();
 }  // namespace internal
 
 namespace {
@@ -198,22 +193,13 @@ PlantParameters ParsePlant(std::string_view yaml_text, std::string_view file_nam
 }
 
 PlantParameters LoadPlant(std::string_view path_or_builtin) {
-  for (int i = 0; i < internal::kNumBuiltinPlants; ++i) {
-    const auto& builtin = internal::kBuiltinPlants[i];
-    if (path_or_builtin == builtin.name) {
-      return PlantParser(builtin.source_path, true).Parse(builtin.text);
-    }
+  if (const BuiltinFile* builtin = FindBuiltin(internal::BuiltinPlants(), path_or_builtin)) {
+    return PlantParser(builtin->source_path, true).Parse(builtin->text);
   }
   const std::string text = ReadTextFile(path_or_builtin, "plant file");
   return ParsePlant(text, path_or_builtin);
 }
 
-std::vector<std::string> BuiltinPlantNames() {
-  std::vector<std::string> names;
-  for (int i = 0; i < internal::kNumBuiltinPlants; ++i) {
-    names.push_back(internal::kBuiltinPlants[i].name);
-  }
-  return names;
-}
+std::vector<std::string> BuiltinPlantNames() { return BuiltinNames(internal::BuiltinPlants()); }
 
 }  // namespace primer::plant
