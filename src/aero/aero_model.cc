@@ -52,24 +52,13 @@ CirculationDemand CirculationDemandFromString(std::string_view text) {
 }
 
 bool AeroOptions::IsValid(std::string* why) const {
-  if (!(std::isfinite(air_density_kgpm3) && air_density_kgpm3 > 0.0)) {
-    return Fail(why, "AeroOptions: air_density_kgpm3 = ", air_density_kgpm3,
-                ", must be finite and > 0");
-  }
-  if (!(std::isfinite(lift_slope_per_rad) && lift_slope_per_rad > 0.0)) {
-    return Fail(why, "AeroOptions: lift_slope_per_rad = ", lift_slope_per_rad,
-                ", must be finite and > 0");
-  }
-  if (!(std::isfinite(root_chord_m) && root_chord_m > 0.0)) {
-    return Fail(why, "AeroOptions: root_chord_m = ", root_chord_m, ", must be finite and > 0");
-  }
   if (!(std::isfinite(regularization_speed_mps) && regularization_speed_mps > 0.0)) {
     return Fail(why, "AeroOptions: regularization_speed_mps = ", regularization_speed_mps,
                 ", must be finite and > 0");
   }
   std::string inner;
   if (!UnsteadyOptionsOf(*this).IsValid(&inner)) {
-    // Same field names (wagner.*) as in AeroOptions.
+    // Density, lift slope, root chord and wagner.* are checked there, under the same names.
     return Fail(why, "AeroOptions: ", inner.substr(inner.find(": ") + 2));
   }
   return true;
