@@ -28,7 +28,8 @@ constexpr Command kCommands[] = {
 void Usage(std::ostream& out) {
   out << "usage: primer <command> [options]\n\ncommands:\n";
   for (const Command& c : kCommands) out << "  " << c.name << "\t" << c.summary << "\n";
-  out << "\n'primer <command> --help' describes a command's options.\n";
+  out << "\n'primer <command> --help' describes a command's options; 'primer --version' "
+         "prints the version.\n";
 }
 
 }  // namespace
@@ -41,6 +42,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   const std::string& name = args[0];
   if (name == "--help" || name == "-h" || name == "help") {
     Usage(out);
+    return kExitSuccess;
+  }
+  if (name == "--version" || name == "version") {
+    out << "primer " << kVersion << "\n";
     return kExitSuccess;
   }
   const Command* command = nullptr;

@@ -14,7 +14,10 @@ inline constexpr int kExitSuccess = 0;
 inline constexpr int kExitFailedRun = 1;
 inline constexpr int kExitBadInput = 2;
 
-/// Runs `primer <args...>` (args excludes the program name), printing to out/err.
+/// The project version (CMake's PROJECT_VERSION), printed by `primer --version`.
+inline constexpr const char* kVersion = PRIMER_VERSION;
+
+/// Runs `primer <args...>`, or `primer --version` (args excludes the program name), printing to out/err.
 /// Never throws: every error becomes a message on `err` and an exit code.
 int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 

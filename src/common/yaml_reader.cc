@@ -1,11 +1,15 @@
 #include "common/yaml_reader.h"
 
+#include "common/output.h"
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <unordered_map>
 #include <sstream>
 
 namespace primer {
@@ -43,12 +47,41 @@ YAML::Node ParseYaml(std::string_view text, std::string_view file_name) {
 }
 
 std::string ReadTextFile(std::string_view path, std::string_view what) {
-  std::ifstream in{std::string(path), std::ios::binary};
+  const std::string name(path);
+  std::error_code ec;
+  PRIMER_THROW_UNLESS(!std::filesystem::is_directory(name, ec), "cannot read ", what, " '",
+                      path, "': it is a directory, not a file");
+  std::ifstream in{name, std::ios::binary};
   PRIMER_THROW_UNLESS(in.good(), "cannot open ", what, " '", path, "': ", std::strerror(errno));
-  std::ostringstream text;
-  text << in.rdbuf();
+  // Read at most one byte more than the cap, so that /dev/zero or a huge file stops here.
+  std::string text;
+  char buffer[1 << 16];
+  while (in.read(buffer, sizeof buffer) || in.gcount() > 0) {
+    text.append(buffer, static_cast<std::size_t>(in.gcount()));
+    PRIMER_THROW_UNLESS(text.size() <= kMaxInputFileBytes, "cannot read ", what, " '", path,
+                        "': it is larger than ", kMaxInputFileBytes >> 20,
+                        " MiB, the limit for an input file");
+  }
   PRIMER_THROW_UNLESS(!in.bad(), "cannot read ", what, " '", path, "'");
-  return text.str();
+  return text;
+}
+
+std::string QuoteForMessage(std::string_view text) {
+  constexpr std::size_t kMax = 60;
+  const std::size_t newline = text.find_first_of("\r\n");
+  std::string_view first = text.substr(0, newline);
+  const bool cut = newline != std::string_view::npos || first.size() > kMax;
+  if (first.size() > kMax) first = first.substr(0, kMax);
+  std::string quoted(1, '\'');
+  quoted += first;
+  if (cut) {
+    quoted += "...' (";
+    quoted += std::to_string(text.size());
+    quoted += " characters)";
+  } else {
+    quoted += '\'';
+  }
+  return quoted;
 }
 
 std::string ScalarText(const YAML::Node& node, std::string_view file_name,
@@ -79,7 +112,7 @@ std::optional<double> ParseNumber(std::string_view text) {
 double ScalarNumber(const YAML::Node& node, std::string_view file_name, std::string_view field) {
   const std::string text = ScalarText(node, file_name, field);
   const std::optional<double> value = ParseNumber(text);
-  if (!value) FailAt(node, file_name, field, "expected a finite number, got '" + text + "'");
+  if (!value) FailAt(node, file_name, field, "expected a finite number, got " + QuoteForMessage(text));
   return *value;
 }
 
@@ -88,20 +121,19 @@ MapReader::MapReader(const YAML::Node& node, std::string file_name, std::string 
   if (!node_.IsMap()) {
     FailAt(node_, file_name_, path_.empty() ? "<root>" : path_,
            node_.IsSequence() ? "expected a map of keys, got a list"
-                              : "expected a map of keys, got '" +
-                                    (node_.IsScalar() ? node_.Scalar() : std::string()) + "'");
+                              : "expected a map of keys, got " +
+                                    QuoteForMessage(node_.IsScalar() ? node_.Scalar()
+                                                                     : std::string()));
   }
-  std::vector<std::string> seen;
   for (const auto& entry : node_) {
     if (!entry.first.IsScalar()) {
       FailAt(entry.first, file_name_, path_.empty() ? "<root>" : path_,
              "a key must be a plain name");
     }
     const std::string& key = entry.first.Scalar();
-    if (std::find(seen.begin(), seen.end(), key) != seen.end()) {
+    if (!index_.emplace(key, entry.second).second) {
       FailAt(entry.first, file_name_, Field(key), "duplicate key");
     }
-    seen.push_back(key);
   }
 }
 
@@ -110,11 +142,11 @@ std::string MapReader::Field(std::string_view key) const {
 }
 
 std::optional<YAML::Node> MapReader::Optional(std::string_view key) {
-  asked_.emplace_back(key);
-  for (const auto& entry : node_) {
-    if (entry.first.IsScalar() && entry.first.Scalar() == key) return entry.second;
-  }
-  return std::nullopt;
+  const std::string name(key);
+  asked_.insert(name);
+  const auto found = index_.find(name);
+  if (found == index_.end()) return std::nullopt;
+  return found->second;
 }
 
 namespace {
@@ -197,12 +229,9 @@ int MapReader::Integer(std::string_view key, int default_value) {
 void MapReader::Finish() const {
   for (const auto& entry : node_) {
     const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : std::string("?");
-    if (std::find(asked_.begin(), asked_.end(), key) != asked_.end()) continue;
+    if (asked_.count(key) != 0) continue;
     std::string allowed;
-    std::vector<std::string> sorted = asked_;
-    std::sort(sorted.begin(), sorted.end());
-    sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
-    for (const auto& k : sorted) allowed += (allowed.empty() ? "" : ", ") + k;
+    for (const auto& k : asked_) allowed += (allowed.empty() ? "" : ", ") + k;
     FailAt(entry.first, file_name_, Field(key), "unknown key (allowed here: " + allowed + ")");
   }
 }

@@ -3,13 +3,14 @@
 /// @file
 /// Field-by-field reading of YAML input files (mechanisms, plants, studies). Every problem
 /// throws primer::Error with a message "file:line:column: field 'a.b.c': <problem>"; maps are
-/// read against a fixed field list and an unknown key is an error that lists the allowed ones.
+/// read against a fixed field list (keys are indexed once: lookups take constant time) and an unknown key is an error that lists the allowed ones.
 
 #include <initializer_list>
 #include <optional>
 #include <set>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 #include <vector>
 
 #include <yaml-cpp/yaml.h>
@@ -22,8 +23,13 @@ namespace primer {
 /// malformed text, and for an empty document.
 YAML::Node ParseYaml(std::string_view text, std::string_view file_name);
 
-/// Reads a whole text file. @throws primer::Error naming the file if it cannot be read.
+/// Reads a whole text file of at most kMaxInputFileBytes (16 MiB, common/output.h).
+/// @throws primer::Error naming the file if it cannot be read, is a directory or is larger.
 std::string ReadTextFile(std::string_view path, std::string_view what);
+
+/// `text` quoted for an error message: its first line, at most 60 characters, with "..." and
+/// the full length when cut (a whole file given by mistake is not echoed back).
+std::string QuoteForMessage(std::string_view text);
 
 /// Where a node sits in its file (1-based line and column).
 SourceLocation Where(const YAML::Node& node, std::string_view file_name);
@@ -73,7 +79,8 @@ class MapReader {
   YAML::Node node_;
   std::string file_name_;
   std::string path_;
-  std::vector<std::string> asked_;
+  std::unordered_map<std::string, YAML::Node> index_;  // key -> value: linear-time lookups
+  std::set<std::string> asked_;                        // keys a getter asked for (sorted)
 };
 
 }  // namespace primer

@@ -1,16 +1,14 @@
 #pragma once
 
 /// @file
-/// Writing result files so that a reader never sees half a file: write to a temporary file
-/// in the same directory, flush, then rename over the target (atomic on POSIX).
+/// Forwarder: the output layer lives in common/output.h (so that the design-study runner,
+/// which sits below `report`, can use it too). New code should include common/output.h.
 
-#include <string>
-#include <string_view>
+#include "common/output.h"
 
 namespace primer::report {
 
-/// Writes `content` to `path` atomically, creating missing parent directories.
-/// @throws primer::Error naming the path and the system's reason if it cannot be written.
-void WriteFileAtomically(const std::string& path, std::string_view content);
+/// primer::WriteFileAtomically (common/output.h): checked atomic write of one regular file.
+using ::primer::WriteFileAtomically;
 
 }  // namespace primer::report

@@ -121,7 +121,7 @@ TEST_F(GaitCommand, BadOptionsExit2) {
   EXPECT_NE(r.err.find("samples-per-cycle"), std::string::npos) << r.err;
   r = Primer({"gait", "--samples", "1"});
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.err.find("--samples = 1, must be >= 2"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--samples = 1, must be in [2, 1000000]"), std::string::npos) << r.err;
   r = Primer({"gait", "--samples", "many"});
   EXPECT_EQ(r.code, 2);
   r = Primer({"gait", "--frequency", "-1"});
