@@ -89,7 +89,8 @@ int RunGait(const std::vector<std::string>& args, std::ostream& out, std::ostrea
                       "--frequency = ", frequency_hz, ", must be in (0, ", kMaxFrequencyHz,
                       "] (Hz)");
   // The one NAME=VALUE grammar; a name given twice is an error.
-  ParseAssignments(overrides, "--set", "L3b=10.5", "the file's unit: mm or deg");
+  ParseAssignments(overrides, {"--set", "NAME=VALUE", "L3b=10.5",
+                               "a finite number in the file's unit (mm or deg)"});
 
   linkage::Mechanism mechanism = linkage::LoadMechanism(mechanism_source);
   for (const std::string& assignment : overrides) linkage::ApplyOverride(assignment, &mechanism);

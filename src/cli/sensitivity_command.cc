@@ -7,12 +7,13 @@
 #include <boost/program_options.hpp>
 
 #include "cli/commands.h"
+#include "cli/options.h"
 #include "common/error.h"
+#include "common/output.h"
 #include "common/units.h"
 #include "linkage/mechanism_io.h"
 #include "plant/plant_io.h"
 #include "plant/plant_model.h"
-#include "report/file_output.h"
 #include "report/html_report.h"
 #include "report/sensitivity_report.h"
 #include "sensitivity/sensitivity.h"
@@ -20,6 +21,13 @@
 namespace primer::cli {
 
 namespace po = boost::program_options;
+
+namespace {
+
+// Bounds that keep a run's memory and time bounded (per site, a few vectors of this size).
+constexpr int kMaxSensitivitySamples = 100000;
+
+}  // namespace
 
 int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
   std::string plant_source = "aerobat", mechanism_source, sites_arg = "all", side_arg = "left",
@@ -44,7 +52,7 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
       "out", po::value(&out_dir), "output directory (required): sensitivity.json, "
                                   "sensitivity.csv, report.html")(
       "samples", po::value(&options.num_samples)->default_value(options.num_samples),
-      "samples per crank cycle, >= 16")(
+      "samples per crank cycle, in [16, 100000]")(
       "control-period", po::value(&control_period_ms)->default_value(control_period_ms),
       "control period in ms (> 0): v_ref = full stroke / control period")(
       "default-stroke", po::value(&default_stroke_mm)->default_value(default_stroke_mm),
@@ -52,11 +60,7 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
       "no-linear-range", po::bool_switch(&no_linear_range),
       "skip the linear-range search (faster)");
   po::variables_map vm;
-  po::store(po::command_line_parser(args)
-                .options(desc)
-                .positional(po::positional_options_description())
-                .run(),
-            vm);
+  po::store(ParseCommandLine(args, desc), vm);
   if (vm.count("help")) {
     out << desc
         << "\nExit codes: 0 ok, 2 bad input (unknown site names are listed with the valid "
@@ -69,8 +73,9 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
                       "--control-period = ", control_period_ms, ", must be > 0 (ms)");
   PRIMER_THROW_UNLESS(std::isfinite(default_stroke_mm) && default_stroke_mm > 0,
                       "--default-stroke = ", default_stroke_mm, ", must be > 0 (mm)");
-  PRIMER_THROW_UNLESS(options.num_samples >= 16, "--samples = ", options.num_samples,
-                      ", must be >= 16");
+  PRIMER_THROW_UNLESS(
+      options.num_samples >= 16 && options.num_samples <= kMaxSensitivitySamples, "--samples = ",
+      options.num_samples, ", must be in [16, ", kMaxSensitivitySamples, "]");
   std::vector<sensitivity::Side> sides;
   if (side_arg == "both") {
     sides = {sensitivity::Side::kLeft, sensitivity::Side::kRight};
@@ -102,6 +107,15 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
     }
     parameters.primer_sites = kept;
   }
+  // Outputs are checked before the work: the run directory is staged now and appears whole
+  // at the end, or not at all (common/output.h); inputs may not lie inside it.
+  OutputPlan plan;
+  plan.AddInput(plant_source);
+  plan.AddInput(mechanism_source);
+  plan.AddInput(parameters.file);
+  plan.AddInput(parameters.mechanism.file);
+  RunDirectory run_dir(out_dir, "sensitivity",
+                       {"sensitivity.json", "sensitivity.csv", "report.html"}, &plan);
   const plant::PlantModel plant(std::move(parameters));
   const sensitivity::SensitivityModel model(plant);
   std::string site_list = sites_arg;
@@ -118,16 +132,33 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
     return summary.termination == Termination::kInfeasible ? kExitBadInput : kExitFailedRun;
   }
   const report::SensitivityRunInfo info{plant_source, mechanism_source, sites_arg, side_arg};
+  // Every number that reaches the ranking must be finite: a NaN is a failed run (exit 1),
+  // never a score of 0 at rank 1.
+  for (const sensitivity::SiteSensitivity& site : result.sites) {
+    for (const auto& [quantity, value] :
+         {std::pair<const char*, double>{"score_roll_per_w", site.score_roll_per_w},
+          {"score_gait_per_w", site.score_gait_per_w},
+          {"power_w", site.power_w},
+          {"roll wrench per unit", site.wrench_per_unit[sensitivity::kRoll]}}) {
+      if (!std::isfinite(value)) {
+        err << "error: sensitivity of site " << site.name << ": " << quantity << " = " << value
+            << " is not finite (check the plant's reference speed, mass and gravity); nothing "
+               "written\n";
+        return kExitFailedRun;
+      }
+    }
+  }
   const std::filesystem::path dir(out_dir);
-  report::WriteFileAtomically(
-      (dir / "sensitivity.json").string(),
-      report::SensitivityJson(model, result, summary, options, info).dump(2) + "\n");
-  report::WriteFileAtomically((dir / "sensitivity.csv").string(),
-                              report::SensitivityCsv(result));
+  run_dir.Write("sensitivity.json",
+                report::SensitivityJson(model, result, summary, options, info).dump(2) + "\n");
+  run_dir.Write("sensitivity.csv", report::SensitivityCsv(result));
   const report::HtmlReport page =
       report::SensitivityHtmlReport(model, result, summary, options, info);
-  const report::HtmlReportSummary html =
-      page.Write((dir / "report.html").string(), report::HtmlReportOptions{});
+  report::HtmlReportOptions report_options;
+  report_options.plot.work_directory = run_dir.path();
+  report::HtmlReportSummary html;
+  run_dir.Write("report.html", page.Render(report_options, &html));
+  run_dir.Commit();
 
   out << summary.BriefReport() << "\n";
   out << "top sites by roll score (N*m per mm per W):\n";

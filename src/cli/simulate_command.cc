@@ -5,17 +5,20 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <sstream>
 
 #include "cli/commands.h"
+#include "cli/options.h"
+#include "common/assignment.h"
 #include "common/error.h"
+#include "common/output.h"
 #include "common/units.h"
 #include "plant/plant_io.h"
 #include "plant/plant_model.h"
 #include "plant/simulate.h"
-#include "report/file_output.h"
 #include "report/html_report.h"
 #include "report/simulation_report.h"
 
@@ -38,14 +41,17 @@ void RequireFinite(double value, const char* option, const char* unit) {
                       ", must be a finite number (", unit, ")");
 }
 
+// How --left-primer/--right-primer settings are spelled (common/assignment.h).
+AssignmentForm PrimerForm(std::string_view option) {
+  return {option, "SITE=MM", "L3b=10.5", "a finite number of millimetres"};
+}
+
 // "SITE=MM" of --left-primer/--right-primer: sets u for that side, in metres.
 void ApplyPrimerSetting(const plant::PlantModel& model, const std::string& option, int side,
                         const std::string& assignment, VectorX* u) {
-  const auto eq = assignment.find('=');
-  PRIMER_THROW_UNLESS(eq != std::string::npos && eq > 0, "--", option, " '", assignment,
-                      "': expected SITE=MM, e.g. L3b=10.5");
-  const std::string site = assignment.substr(0, eq);
-  const std::string text = assignment.substr(eq + 1);
+  const std::string flag = "--" + option;
+  const Assignment a = ParseAssignment(assignment, PrimerForm(flag));
+  const std::string& site = a.name;
   int k = -1;
   std::string known;
   for (int i = 0; i < model.num_sites(); ++i) {
@@ -55,15 +61,7 @@ void ApplyPrimerSetting(const plant::PlantModel& model, const std::string& optio
   PRIMER_THROW_UNLESS(
       k >= 0, "--", option, " '", assignment, "': '", site,
       "' is not a primer site of this plant (known: ", known.empty() ? "none" : known, ")");
-  double mm = 0.0;
-  std::size_t used = 0;
-  try {
-    mm = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  PRIMER_THROW_UNLESS(used == text.size() && !text.empty() && std::isfinite(mm), "--", option, " '",
-                      assignment, "': '", text, "' is not a finite number of millimetres");
+  const double mm = a.value;
   const double lo = 1e3 * model.site_min(k), hi = 1e3 * model.site_max(k);
   PRIMER_THROW_UNLESS(mm >= lo - 1e-9 && mm <= hi + 1e-9, "--", option, " '", assignment,
                       "': ", site, " = ", mm, " mm is outside its stroke range [", lo, ", ", hi,
@@ -141,7 +139,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   po::positional_options_description positions;
   positions.add("positional", -1);
   po::variables_map vm;
-  po::store(po::command_line_parser(args).options(all).positional(positions).run(), vm);
+  po::store(ParseCommandLine(args, all, positions), vm);
   if (vm.count("help")) {
     out << options
         << "\nOutputs (with --out DIR):\n"
@@ -220,6 +218,20 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
       RequireFinite(*a.value, a.name, "deg");
     }
   }
+  // Outputs are checked before the work: the run directory is staged now and appears whole
+  // at the end (common/output.h); inputs may not lie inside it.
+  OutputPlan plan;
+  plan.AddInput(plant_source);
+  plan.AddInput(parameters.file);
+  plan.AddInput(parameters.mechanism.file);
+  std::optional<RunDirectory> run_dir;
+  if (!out_dir.empty()) {
+    run_dir.emplace(out_dir, "simulate",
+                    std::vector<std::string>{"summary.json", "trajectory.csv", "report.html"},
+                    &plan);
+  }
+  ParseAssignments(left_settings, PrimerForm("--left-primer"));
+  ParseAssignments(right_settings, PrimerForm("--right-primer"));
   const plant::PlantModel model(std::move(parameters));
   const plant::PlantParameters& par = model.parameters();
 
@@ -312,16 +324,28 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   s["primer_commands_mm"] =
       controller_name == "none" ? primers : nlohmann::json("set by the PD controller");
 
-  if (!out_dir.empty()) {
-    const std::string dir = out_dir.back() == '/' ? out_dir : out_dir + "/";
-    report::WriteFileAtomically(dir + "summary.json",
-                                report::SimulationSummaryJson(summary, info).dump(2) + "\n");
-    report::WriteFileAtomically(dir + "trajectory.csv", report::TrajectoryCsv(trajectory));
+  // Every number that reaches the summary must be finite (a NaN is a failed run, exit 1).
+  for (const auto& [name, value] :
+       {std::pair<const char*, double>{"mean_lift_over_weight", summary.mean_lift_over_weight},
+        {"max_abs_roll_deg", summary.max_abs_roll_deg},
+        {"pitch_oscillation_amplitude_deg", summary.pitch_oscillation_amplitude_deg},
+        {"roll_rate_settle_cycles", summary.roll_rate_settle_cycles.value_or(0.0)}}) {
+    if (summary.IsUsable() && !std::isfinite(value)) {
+      err << "error: simulation result " << name << " = " << value
+          << " is not finite (check the plant's gravity, mass and speeds); nothing written\n";
+      return kExitFailedRun;
+    }
+  }
+  if (run_dir) {
+    run_dir->Write("summary.json", report::SimulationSummaryJson(summary, info).dump(2) + "\n");
+    run_dir->Write("trajectory.csv", report::TrajectoryCsv(trajectory));
     report::HtmlReportOptions report_options;
     report_options.plot.gnuplot = gnuplot;
-    const report::HtmlReportSummary written =
-        report::SimulationReport(model, trajectory, summary, info)
-            .Write(dir + "report.html", report_options);
+    report_options.plot.work_directory = run_dir->path();
+    const report::HtmlReport page = report::SimulationReport(model, trajectory, summary, info);
+    report::HtmlReportSummary written;
+    run_dir->Write("report.html", page.Render(report_options, &written));
+    run_dir->Commit();
     if (!written.AllPlotsDrawn()) {
       err << "warning: " << written.BriefReport() << "; the report says why\n";
     }

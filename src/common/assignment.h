@@ -19,16 +19,21 @@ struct Assignment {
   std::string text;  ///< the whole setting as the user wrote it, for messages
 };
 
-/// Parses "NAME=VALUE". `option` (e.g. "--set") and `example` (e.g. "L3b=10.5") go into the
-/// messages; `unit` names the value's unit in them (e.g. "mm").
-/// @throws primer::Error "--set 'x': expected NAME=VALUE, e.g. L3b=10.5" or "... value '0x10'
-///         is not a finite number (mm)".
-Assignment ParseAssignment(std::string_view text, std::string_view option,
-                           std::string_view example, std::string_view unit);
+/// How one option's settings are spelled, for messages.
+struct AssignmentForm {
+  std::string_view option;   ///< e.g. "--left-primer"
+  std::string_view form;     ///< e.g. "SITE=MM" or "NAME=VALUE"
+  std::string_view example;  ///< e.g. "L3b=10.5"
+  std::string_view number;   ///< what the value must be, e.g. "a finite number of millimetres"
+};
+
+/// Parses "NAME=VALUE" (the name is everything before the first '=').
+/// @throws primer::Error "--left-primer 'L3b': expected SITE=MM, e.g. L3b=10.5" or
+///         "--left-primer 'L3b=0x10': '0x10' is not a finite number of millimetres (...)".
+Assignment ParseAssignment(std::string_view text, const AssignmentForm& form);
 
 /// Parses every setting of one option, in order, rejecting a name given twice (naming both).
 std::vector<Assignment> ParseAssignments(const std::vector<std::string>& texts,
-                                         std::string_view option, std::string_view example,
-                                         std::string_view unit);
+                                         const AssignmentForm& form);
 
 }  // namespace primer

@@ -107,9 +107,9 @@ bool WriteText(const fs::path& path, const std::string& text) {
 // The private working directory of one RenderSvg call, removed with everything in it.
 class TemporaryDirectory {
  public:
-  TemporaryDirectory() {
+  explicit TemporaryDirectory(const std::string& work_directory) {
     std::error_code ec;
-    fs::path base = fs::temp_directory_path(ec);
+    fs::path base = work_directory.empty() ? fs::temp_directory_path(ec) : fs::path(work_directory);
     if (ec) base = "/tmp";
     std::string pattern = (base / "primer-plot-XXXXXX").string();
     if (::mkdtemp(pattern.data()) != nullptr) {
@@ -465,7 +465,7 @@ RenderedPlot RenderSvg(const Plot& plot, const PlotOptions& options) {
   }
   result.gnuplot_used = *program;
 
-  TemporaryDirectory dir;
+  TemporaryDirectory dir(options.work_directory);
   if (dir.path().empty()) {
     return finish(PlotStatus::kGnuplotFailed,
                   "cannot create a temporary directory for gnuplot: " + dir.error());

@@ -84,6 +84,10 @@ struct PlotOptions {
   /// Wall-clock limit for one gnuplot run, seconds, > 0. gnuplot (and anything it started)
   /// is killed when it is reached. Large plots take well under a second.
   double timeout_s = 30.0;
+  /// Where gnuplot's private working directories are made: empty for the system's temporary
+  /// directory. Commands point it into their run directory's staging area (common/output.h),
+  /// so that a run killed while plotting leaves nothing in /tmp.
+  std::string work_directory;
 
   /// True if the options are usable; otherwise false with the reason in `*why`.
   bool IsValid(std::string* why) const;
