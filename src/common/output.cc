@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -24,6 +25,20 @@ namespace {
 namespace fs = std::filesystem;
 
 std::string Errno() { return std::strerror(errno); }
+
+// Test hook (README "Outputs"): with PRIMER_TEST_KILL_AT=<phase> in the environment the
+// process kills itself with SIGKILL at that phase, exactly like `kill -9` there. The tests of
+// tests/cli/primer_binary_test.cc use it to prove that every phase leaves the output whole or
+// absent. Phases: "file:<name>" (half of a single file's temporary written), "staged" (run
+// directory staged), "write:<name>" (half of a run-directory file written), "commit" (marker
+// written, before the rename), "swapped" (after the rename, before the old copy is removed).
+void KillPoint(std::string_view phase) {
+  const char* at = std::getenv("PRIMER_TEST_KILL_AT");
+  if (at != nullptr && phase == at) ::raise(SIGKILL);
+}
+
+// KillPoint in the middle of a write: half of `content` is written first.
+bool WriteAllWithKillPoint(int fd, std::string_view content, std::string_view phase);
 
 // What a non-regular file is, in words.
 std::string KindOf(const fs::file_status& status) {
@@ -67,6 +82,15 @@ bool WriteAll(int fd, std::string_view content) {
     left -= static_cast<std::size_t>(n);
   }
   return ::fsync(fd) == 0;
+}
+
+bool WriteAllWithKillPoint(int fd, std::string_view content, std::string_view phase) {
+  const char* at = std::getenv("PRIMER_TEST_KILL_AT");
+  if (at != nullptr && phase == at) {
+    if (!WriteAll(fd, content.substr(0, content.size() / 2))) return false;
+    ::raise(SIGKILL);
+  }
+  return WriteAll(fd, content);
 }
 
 void SyncDirectory(const std::string& dir) {
@@ -184,7 +208,7 @@ void WriteFileAtomically(const std::string& path, std::string_view content) {
   PRIMER_THROW_UNLESS(fd >= 0, what, ": cannot create a temporary file in '", dir.string(),
                       "': ", Errno());
   ::fchmod(fd, 0666 & ~CurrentUmask());
-  const bool written = WriteAll(fd, content);
+  const bool written = WriteAllWithKillPoint(fd, content, "file:" + real.filename().string());
   const std::string write_error = written ? std::string() : Errno();
   const bool closed = ::close(fd) == 0;
   if (!written || !closed) {
@@ -354,6 +378,7 @@ RunDirectory::RunDirectory(const std::string& target, std::string command,
                       Errno());
   staging_ = staging;
   ::chmod(staging_.c_str(), 0777 & ~CurrentUmask());
+  KillPoint("staged");
 }
 
 RunDirectory::~RunDirectory() {
@@ -376,7 +401,7 @@ void RunDirectory::Write(std::string_view name, std::string_view content) {
                         0666);
   PRIMER_THROW_UNLESS(fd >= 0, "cannot write '", (fs::path(target_) / name).string(), "': ",
                       Errno());
-  const bool written = WriteAll(fd, content);
+  const bool written = WriteAllWithKillPoint(fd, content, "write:" + std::string(name));
   const std::string reason = written ? std::string() : Errno();
   const bool closed = ::close(fd) == 0;
   PRIMER_THROW_UNLESS(written && closed, "cannot write '", (fs::path(target_) / name).string(),
@@ -397,6 +422,7 @@ void RunDirectory::Commit() {
   for (const std::string& name : present) marker << name << "\n";
   Write(kMarkerName, marker.str());
   SyncDirectory(staging_);
+  KillPoint("commit");
 
   const fs::path real(target_);
   const std::string what = "cannot write '" + target_ + "'";
@@ -422,6 +448,7 @@ void RunDirectory::Commit() {
       fs::remove_all(old, ec);
     } else {
       committed_ = true;
+      KillPoint("swapped");
       fs::remove_all(staging_, ec);  // the previous result
     }
   } else {

@@ -2,6 +2,9 @@
 
 // Shared by the CLI tests: run `primer` in-process and give each test a scratch directory.
 
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -38,16 +41,25 @@ inline std::string Read(const std::filesystem::path& path) {
   return s.str();
 }
 
+/// A fresh private directory (mkdtemp) named after the running test: two test runs at once
+/// never share one.
+inline std::filesystem::path MakeScratchDirectory() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string pattern = (std::filesystem::temp_directory_path() /
+                         ("primer_" + std::string(info->test_suite_name()) + "_" + info->name() +
+                          "_XXXXXX"))
+                            .string();
+  if (::mkdtemp(pattern.data()) == nullptr) {
+    ADD_FAILURE() << "mkdtemp " << pattern << ": " << std::strerror(errno);
+    return {};
+  }
+  return pattern;
+}
+
 /// A fixture with a fresh, empty scratch directory per test, removed afterwards.
 class CommandTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-    dir_ = std::filesystem::temp_directory_path() /
-           ("primer_cli_" + std::string(info->test_suite_name()) + "_" + info->name());
-    std::filesystem::remove_all(dir_);
-    std::filesystem::create_directories(dir_);
-  }
+  void SetUp() override { dir_ = MakeScratchDirectory(); }
   void TearDown() override { std::filesystem::remove_all(dir_); }
   std::string Path(const std::string& name) const { return (dir_ / name).string(); }
   /// Writes `text` to a file in the scratch directory and returns its path.

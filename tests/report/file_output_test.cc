@@ -4,6 +4,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <stdlib.h>
+
 #include <gtest/gtest.h>
 
 #include "common/error.h"
@@ -19,8 +21,10 @@ std::string Slurp(const std::filesystem::path& p) {
 }
 
 TEST(WriteFileAtomically, CreatesDirectoriesAndReplacesWholeFiles) {
-  const auto dir = std::filesystem::temp_directory_path() / "primer_file_output_test";
-  std::filesystem::remove_all(dir);
+  std::string pattern =
+      (std::filesystem::temp_directory_path() / "primer_file_output_test_XXXXXX").string();
+  ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
+  const std::filesystem::path dir = pattern;
   const auto file = dir / "a" / "b.txt";
   WriteFileAtomically(file.string(), "first");
   EXPECT_EQ(Slurp(file), "first");
