@@ -2,3 +2,6 @@ primer_add_test(cli_gait_command_test SOURCES gait_command_test.cc DEPS primer::
 primer_add_test(cli_simulate_command_test SOURCES simulate_command_test.cc DEPS primer::cli_commands)
 primer_add_test(cli_sensitivity_command_test SOURCES sensitivity_command_test.cc
                 DEPS primer::cli_commands)
+# The real binary, run as a subprocess (PRIMER_BINARY_DIR/src/cli/primer).
+primer_add_test(cli_primer_binary_test SOURCES primer_binary_test.cc DEPS primer::cli_commands)
+add_dependencies(cli_primer_binary_test primer)
