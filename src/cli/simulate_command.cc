@@ -35,6 +35,9 @@ constexpr double kProgressEveryS = 0.25;
 // trajectory one sample per recorded step): 120 s of flight is 1.2 million default steps.
 constexpr double kMaxDurationS = 120.0;
 constexpr double kMaxSteps = 2e7;
+// Recorded trajectory rows (each a few hundred bytes in memory and as CSV text): 1e6 rows are
+// about 1 GB; 120 s at the defaults is 120,000.
+constexpr double kMaxRecordedRows = 1e6;
 
 void RequireFinite(double value, const char* option, const char* unit) {
   PRIMER_THROW_UNLESS(std::isfinite(value), "--", option, " = ", value,
@@ -121,9 +124,9 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
       ("pd-target-roll-rate", po::value(&pd.target_roll_rate_radps)->default_value(0.0),
        "PD roll-rate target, rad/s")
       ("time-step", po::value(&plant_options.time_step_s)->default_value(1e-4),
-       "RK4 step in s, in (0, 0.01]")
+       "RK4 step in s, in (0, 0.005] (at most the 5 ms control period)")
       ("decimation", po::value(&plant_options.decimation)->default_value(10),
-       "record every N-th step in trajectory.csv (10: 1 kHz at the default step)")
+       "record every N-th step in trajectory.csv, >= 1 (10: 1 kHz at the default step)")
       ("out", po::value(&out_dir),
        "write DIR/trajectory.csv, DIR/summary.json and DIR/report.html")
       ("gnuplot", po::value(&gnuplot)->default_value("gnuplot"),
@@ -168,10 +171,22 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
       controller_name == "none" || controller_name == "pd" || controller_name == "mpc",
       "--controller = '", controller_name, "', must be one of: none, pd, mpc");
   std::string why;
+  const double max_step_s = plant_options.controller_period_s;
+  PRIMER_THROW_UNLESS(std::isfinite(plant_options.time_step_s) && plant_options.time_step_s > 0 &&
+                          plant_options.time_step_s <= max_step_s,
+                      "--time-step = ", plant_options.time_step_s, ", must be in (0, ", max_step_s,
+                      "] (s; at most the control period)");
+  PRIMER_THROW_UNLESS(plant_options.decimation >= 1, "--decimation = ", plant_options.decimation,
+                      ", must be >= 1");
   PRIMER_THROW_UNLESS(plant_options.IsValid(&why), why, " (--time-step, --decimation)");
   PRIMER_THROW_UNLESS(duration_s / plant_options.time_step_s <= kMaxSteps, "--duration ",
                       duration_s, " s at --time-step ", plant_options.time_step_s, " s is ",
                       duration_s / plant_options.time_step_s, " steps, more than ", kMaxSteps);
+  const double rows = duration_s / plant_options.time_step_s / plant_options.decimation;
+  PRIMER_THROW_UNLESS(rows <= kMaxRecordedRows, "--duration ", duration_s, " s at --time-step ",
+                      plant_options.time_step_s, " s and --decimation ", plant_options.decimation,
+                      " records ", rows, " trajectory rows, more than ", kMaxRecordedRows,
+                      " (about 1 GB); raise --decimation or shorten --duration");
   PRIMER_THROW_UNLESS(
       controller_name == "none" || (left_settings.empty() && right_settings.empty()),
       "--left-primer/--right-primer fix the primers and apply only to --controller none (got "
@@ -247,6 +262,14 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   }
   plant::Controller controller;
   if (controller_name == "pd") {
+    std::string known;
+    bool found = false;
+    for (int i = 0; i < model.num_sites(); ++i) {
+      found = found || model.site_name(i) == pd.site;
+      known += (known.empty() ? "" : ", ") + model.site_name(i);
+    }
+    PRIMER_THROW_UNLESS(found, "--pd-site = '", pd.site,
+                        "' is not a primer site of this plant (known: ", known, ")");
     controller = plant::MakeRollRatePd(model, pd);
   } else {
     controller = [u](double, const Eigen::Ref<const VectorX>&, Eigen::Ref<VectorX> command) {

@@ -83,6 +83,71 @@ TEST_F(GaitCommand, MechanismThatCannotCloseExits2NamingDyadAndAngle) {
   EXPECT_EQ(s["status"], "infeasible");
 }
 
+TEST_F(GaitCommand, InfeasibleRunRemovesAnEarlierGaitTableBesideItsSummary) {
+  ASSERT_EQ(Primer({"gait", "--out", Path("g.csv")}).code, 0);
+  ASSERT_TRUE(fs::exists(Path("g.csv")));
+  std::string text = FourBar();
+  text.replace(text.find("a: {value: 20"), 13, "a: {value: 40");
+  text.replace(text.find("c: {value: 45"), 13, "c: {value: 35");
+  text.replace(text.find("reference_crank_deg: 0"), 22, "reference_crank_deg: 180");
+  const Result r = Primer({"gait", "--mechanism", Write("m.yaml", text), "--out", Path("g.csv"),
+                           "--summary", Path("s.json")});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_FALSE(fs::exists(Path("g.csv"))) << "the previous run's table sits beside 'infeasible'";
+  EXPECT_NE(r.err.find("removed the earlier gait table"), std::string::npos) << r.err;
+}
+
+TEST_F(GaitCommand, HelpRangesAreTrue) {
+  const std::string help = Primer({"gait", "--help"}).out;
+  EXPECT_NE(help.find("samples per cycle, in [2, 1000000]"), std::string::npos) << help;
+  EXPECT_NE(help.find("in (0, 1000]"), std::string::npos) << help;
+  // Each bound passes validation (the run then stops at the unknown parameter, after it)...
+  for (const std::vector<std::string>& ok :
+       {std::vector<std::string>{"--samples", "2"}, {"--samples", "1000000"},
+        {"--frequency", "1000"}, {"--frequency", "1e-300"}}) {
+    std::vector<std::string> args = {"gait", "--set", "L9=1"};
+    args.insert(args.end(), ok.begin(), ok.end());
+    const Result r = Primer(args);
+    EXPECT_NE(r.err.find("has no parameter 'L9'"), std::string::npos) << ok[1] << ": " << r.err;
+  }
+  // ...and just past it is rejected, naming the option.
+  for (const std::vector<std::string>& bad :
+       {std::vector<std::string>{"--samples", "1"}, {"--samples", "1000001"},
+        {"--frequency", "1000.001"}, {"--frequency", "0"}, {"--frequency", "1e160"}}) {
+    std::vector<std::string> args = {"gait"};
+    args.insert(args.end(), bad.begin(), bad.end());
+    const Result r = Primer(args);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find(bad[0] + " = "), std::string::npos) << bad[1] << ": " << r.err;
+  }
+}
+
+TEST_F(GaitCommand, SetUsesTheOneNumberGrammarAndRejectsDuplicates) {
+  Result r = Primer({"gait", "--set", "L3b=0x10"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("'0x10' is not a finite number"), std::string::npos) << r.err;
+  r = Primer({"gait", "--set", "L3b=12", "--set", "L3b=13"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("--set sets 'L3b' twice"), std::string::npos) << r.err;
+}
+
+TEST_F(GaitCommand, InputMessagesNameDirectoriesAndDoNotEchoWholeFiles) {
+  fs::create_directories(Path("d"));
+  Result r = Primer({"gait", "--mechanism", Path("d")});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("is a directory, not a file"), std::string::npos) << r.err;
+  std::string csv = "crank_deg,a,b,c\n";
+  for (int i = 0; i < 20000; ++i) csv += "1,2,3,4\n";
+  r = Primer({"gait", "--mechanism", Write("g.csv", csv)});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_LT(r.err.size(), 600u) << r.err.substr(0, 600);
+  EXPECT_NE(r.err.find("...' (160015 characters)"), std::string::npos) << r.err.substr(0, 600);
+  EXPECT_NE(r.err.find("got 'crank_deg,a,b,c 1,2,3,4"), std::string::npos) << r.err.substr(0, 600);
+  r = Primer({"gait", "--mechanism", "/dev/zero"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("larger than 16 MiB"), std::string::npos) << r.err;
+}
+
 TEST_F(GaitCommand, BadInputsExit2WithFileLineAndKey) {
   struct Case {
     std::string edit_from, edit_to, expect;

@@ -108,6 +108,28 @@ TEST_F(SensitivityCommand, BadOptionsExit2) {
   EXPECT_NE(side.err.find("--side = 'up'"), std::string::npos) << side.err;
 }
 
+TEST_F(SensitivityCommand, HelpRangesAreTrue) {
+  const std::string help = Primer({"sensitivity", "--help"}).out;
+  EXPECT_NE(help.find("samples per crank cycle, in [16, 100000]"), std::string::npos) << help;
+  // Each bound passes validation (the run then stops at the unknown site, after it)...
+  for (const char* ok : {"16", "100000"}) {
+    const Result r =
+        Primer({"sensitivity", "--samples", ok, "--sites", "L99", "--out", Path("o")});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("L99"), std::string::npos) << ok << ": " << r.err;
+    EXPECT_EQ(r.err.find("--samples"), std::string::npos) << ok << ": " << r.err;
+  }
+  // ...and just past it is rejected.
+  for (const char* bad : {"15", "100001", "10000000"}) {
+    const Result r = Primer({"sensitivity", "--samples", bad, "--out", Path("o")});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find(std::string("--samples = ") + bad + ", must be in [16, 100000]"),
+              std::string::npos)
+        << r.err;
+  }
+  EXPECT_FALSE(fs::exists(Path("o")));
+}
+
 TEST_F(SensitivityCommand, HelpExits0) {
   const Result r = Primer({"sensitivity", "--help"});
   EXPECT_EQ(r.code, 0);

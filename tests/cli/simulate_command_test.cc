@@ -265,8 +265,13 @@ TEST_F(SimulateCommand, BadOptionsExit2NamingThem) {
       {{"--pd-kp", "3"}, "--pd-kp applies only to --controller pd"},
       {{"--controller", "pd", "--pd-site", "L7a"}, "site = 'L7a' is not a primer site"},
       {{"--controller", "pd", "--pd-kd", "-1"}, "--pd-kd = -1, must be >= 0"},
-      {{"--time-step", "0"}, "time_step_s = 0"},
-      {{"--decimation", "0"}, "decimation = 0"},
+      {{"--time-step", "0"}, "--time-step = 0, must be in (0, 0.005]"},
+      {{"--time-step", "0.0051"}, "--time-step = 0.0051, must be in (0, 0.005]"},
+      {{"--decimation", "0"}, "--decimation = 0, must be >= 1"},
+      {{"--duration", "120", "--decimation", "1"}, "more than 1000000"},
+      {{"--left-primer", "L3b=0x10"}, "'0x10' is not a finite number of millimetres"},
+      {{"--left-primer", "L3b=10", "--left-primer", "L3b=11"}, "sets 'L3b' twice"},
+      {{"--dur", "0.1"}, "unrecognised option '--dur'"},
       {{"--plant", "/nonexistent/plant.yaml"}, "/nonexistent/plant.yaml"},
       {{"extra"}, "unexpected argument 'extra'"},
   };
@@ -280,6 +285,31 @@ TEST_F(SimulateCommand, BadOptionsExit2NamingThem) {
     EXPECT_NE(r.err.find("(see 'primer simulate --help')"), std::string::npos) << r.err;
   }
   EXPECT_FALSE(fs::exists(dir_ / "o"));  // nothing written for bad input
+}
+
+TEST_F(SimulateCommand, HelpRangesAreTrue) {
+  const std::string help = Primer({"simulate", "--help"}).out;
+  EXPECT_NE(help.find("in (0, 120]"), std::string::npos) << help;
+  EXPECT_NE(help.find("in (0, 0.005]"), std::string::npos) << help;
+  // Each bound passes validation (the run then stops at the unknown site, after it)...
+  for (const std::vector<std::string>& ok :
+       {std::vector<std::string>{"--duration", "120"}, {"--time-step", "0.005"},
+        {"--decimation", "1"}}) {
+    std::vector<std::string> args = {"simulate", "--left-primer", "L9=1"};
+    args.insert(args.end(), ok.begin(), ok.end());
+    const Result r = Primer(args);
+    EXPECT_NE(r.err.find("'L9' is not a primer site"), std::string::npos) << ok[1] << r.err;
+  }
+  // ...and just past it is rejected, naming the option.
+  for (const std::vector<std::string>& bad :
+       {std::vector<std::string>{"--duration", "120.001"}, {"--time-step", "0.0050001"},
+        {"--decimation", "0"}}) {
+    std::vector<std::string> args = {"simulate"};
+    args.insert(args.end(), bad.begin(), bad.end());
+    const Result r = Primer(args);
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find(bad[0] + " = "), std::string::npos) << bad[1] << ": " << r.err;
+  }
 }
 
 TEST_F(SimulateCommand, BadPlantFileExits2WithFileLineAndKey) {
