@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <optional>
 
 #include "common/units.h"
@@ -51,8 +52,8 @@ class PlantParser {
     p.body = Mass(r.Required("body"), "body");
     p.humerus = Mass(r.Required("humerus"), "humerus");
     p.radius = Mass(r.Required("radius"), "radius");
-    p.shoulder_offset_x_m = MillimetresToMetres(Num(r, "shoulder_offset_x_mm", Rule::kAny));
-    p.gravity_mps2 = Num(r, "gravity_mps2", Rule::kNonNegative);
+    p.shoulder_offset_x_m = MillimetresToMetres(Num(r, "shoulder_offset_x_mm", Rule::kAny, 1e3));
+    p.gravity_mps2 = Num(r, "gravity_mps2", Rule::kPositive, 100.0);
     {
       MapReader d(r.Required("joint_damping"), file_, "joint_damping");
       p.shoulder_damping_nms = Num(d, "shoulder_nms_per_rad", Rule::kNonNegative);
@@ -90,7 +91,7 @@ class PlantParser {
     {
       MapReader i(r.Required("initial"), file_, "initial");
       InitialConditions& ic = p.initial;
-      ic.forward_speed_mps = Num(i, "forward_speed_mps", Rule::kNonNegative);
+      ic.forward_speed_mps = Num(i, "forward_speed_mps", Rule::kNonNegative, 100.0);
       ic.pitch_deg = Num(i, "pitch_deg", Rule::kAny);
       ic.crank_deg = Num(i, "crank_deg", Rule::kAny);
       if (i.Optional("roll_deg")) ic.roll_deg = Num(i, "roll_deg", Rule::kAny);
@@ -132,9 +133,15 @@ class PlantParser {
     }
   }
 
-  double Num(MapReader& r, std::string_view key, Rule rule) {
+  // `max_abs`: a physical bound (README "Plant files"), the same in every command.
+  double Num(MapReader& r, std::string_view key, Rule rule,
+             double max_abs = std::numeric_limits<double>::infinity()) {
     const YAML::Node node = r.Required(key);
     const double v = ScalarNumber(node, file_, r.Field(key));
+    if (std::abs(v) > max_abs) {
+      FailAt(node, file_, r.Field(key),
+             "must be within +-" + Str(max_abs) + " (a physical bound), got " + Str(v));
+    }
     if (rule == Rule::kPositive && !(v > 0.0)) {
       FailAt(node, file_, r.Field(key), "must be > 0, got " + Str(v));
     }
@@ -158,7 +165,7 @@ class PlantParser {
   MassProperties Mass(const YAML::Node& node, const std::string& name) {
     MapReader r(node, file_, name);
     MassProperties m;
-    m.mass_kg = 1e-3 * Num(r, "mass_g", Rule::kPositive);
+    m.mass_kg = 1e-3 * Num(r, "mass_g", Rule::kPositive, 1e5);
     const YAML::Node inertia = r.Required("inertia_kgm2");
     m.inertia_kgm2 = Vec3(inertia, r.Field("inertia_kgm2"), true);
     r.Finish();

@@ -35,6 +35,10 @@
 
 namespace primer::plant {
 
+/// Physical bounds, checked on load and so the same in every command: gravity_mps2 in (0, 100],
+/// initial.forward_speed_mps in [0, 100], shoulder_offset_x_mm within +-1000, every mass_g in
+/// (0, 1e5].
+///
 /// Parses plant YAML text; `file_name` is used in messages and to resolve a relative
 /// mechanism path. @throws primer::Error naming file, line, column and field.
 PlantParameters ParsePlant(std::string_view yaml_text, std::string_view file_name);

@@ -130,6 +130,28 @@ TEST_F(SensitivityCommand, HelpRangesAreTrue) {
   EXPECT_FALSE(fs::exists(Path("o")));
 }
 
+TEST_F(SensitivityCommand, AbsurdPlantValuesAreRejectedAsInSimulate) {
+  const std::string original =
+      Read(std::string(PRIMER_SOURCE_DIR) + "/studies/plants/aerobat.yaml");
+  struct Case {
+    std::string from, to, expect;
+  };
+  for (const Case& c : {Case{"forward_speed_mps: 2.08", "forward_speed_mps: 1e300",
+                             "initial.forward_speed_mps': must be within +-100"},
+                        Case{"gravity_mps2: 9.81", "gravity_mps2: 0", "gravity_mps2': must be > 0"}}) {
+    std::string text = original;
+    ASSERT_NE(text.find(c.from), std::string::npos) << c.from;
+    text.replace(text.find(c.from), c.from.size(), c.to);
+    const std::string plant = Write("p.yaml", text);
+    for (const std::string command : {"sensitivity", "simulate"}) {
+      const Result r = Primer({command, "--plant", plant, "--out", Path("o")});
+      EXPECT_EQ(r.code, 2) << command << ": " << r.err;
+      EXPECT_NE(r.err.find(c.expect), std::string::npos) << command << ": " << r.err;
+    }
+  }
+  EXPECT_FALSE(fs::exists(Path("o")));
+}
+
 TEST_F(SensitivityCommand, HelpExits0) {
   const Result r = Primer({"sensitivity", "--help"});
   EXPECT_EQ(r.code, 0);
