@@ -77,3 +77,10 @@ primer_add_fuzz_target(plant SOURCES plant_fuzz.cc DEPS primer::plant
 if(PRIMER_FUZZ)
   file(GENERATE OUTPUT "${PROJECT_BINARY_DIR}/fuzz_targets.txt" CONTENT "${primer_fuzz_lines}")
 endif()
+
+# A replay that finds no inputs must fail (a moved corpus would otherwise pass silently).
+file(MAKE_DIRECTORY "${CMAKE_CURRENT_BINARY_DIR}/empty_replay_folder")
+add_test(NAME fuzz_replay.no_inputs_is_a_failure
+         COMMAND fuzz_replay_expression "${CMAKE_CURRENT_BINARY_DIR}/empty_replay_folder")
+set_tests_properties(fuzz_replay.no_inputs_is_a_failure PROPERTIES
+  PASS_REGULAR_EXPRESSION "fuzz replay: no inputs found" WILL_FAIL FALSE)

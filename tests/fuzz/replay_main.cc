@@ -3,7 +3,7 @@
 // Built with any compiler into every build, so committed crash inputs (regressions/<name>/) and
 // the seed corpus run as an ordinary ctest test, under the sanitizers in the ASan build.
 //
-// Exit 0 when every input ran; a crash, sanitizer report, uncaught exception or hang is the
+// Exit 0 when every input ran and there was at least one; exit 2 when none was found; a crash, sanitizer report, uncaught exception or hang is the
 // failure (ctest reports it with the name of the input printed last).
 
 #include <algorithm>
@@ -47,6 +47,11 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "fuzz replay: %s is neither a file nor a folder\n", argv[i]);
       return 2;
     }
+  }
+  // A replay that ran nothing proves nothing (a moved corpus, a wrong path): fail.
+  if (inputs.empty()) {
+    std::fprintf(stderr, "fuzz replay: no inputs found in the %d argument(s) given\n", argc - 1);
+    return 2;
   }
   for (const fs::path& path : inputs) {
     std::ifstream in(path, std::ios::binary);
