@@ -3,11 +3,15 @@
 # Until the design-study runner exists (studies/default.yaml), that is the Aerobat's gait, its
 # primer-site sensitivity ranking and a one-second open-loop flight of the full plant; once
 # studies/default.yaml exists it is the default design study. Outputs go to reports/default/.
+#
+# Knobs (for CI, scripts/ci-run.sh): PRIMER_BUILD_DIR (the built tree, default build/),
+# PRIMER_SKIP_SETUP=1 (use the built tree as it is: no packages, no build),
+# PRIMER_REPORTS_DIR (where the outputs go instead of reports/default/).
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${PRIMER_BUILD_DIR:-$here/build}"
-"$here/scripts/setup.sh"
-out="$here/reports/default"
+if [ "${PRIMER_SKIP_SETUP:-0}" != 1 ]; then "$here/scripts/setup.sh"; fi
+out="${PRIMER_REPORTS_DIR:-$here/reports/default}"
 mkdir -p "$out"
 primer="$build_dir/src/cli/primer"
 if [ -f "$here/studies/default.yaml" ]; then
