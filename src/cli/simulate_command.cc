@@ -44,6 +44,16 @@ void RequireFinite(double value, const char* option, const char* unit) {
                       ", must be a finite number (", unit, ")");
 }
 
+// Initial conditions within physical bounds (the plant file's, README "Plant files"): speeds
+// to 100 m/s, angles to one turn, rates to 1e5 rad/s (ten times the plant's divergence guard).
+constexpr double kMaxSpeedMps = 100.0, kMaxAngleDeg = 360.0, kMaxRateRadps = 1e5;
+
+void RequireWithin(double value, const char* option, const char* unit, double max_abs) {
+  RequireFinite(value, option, unit);
+  PRIMER_THROW_UNLESS(std::abs(value) <= max_abs, "--", option, " = ", value, ", must be in [-",
+                      max_abs, ", ", max_abs, "] (", unit, ")");
+}
+
 // How --left-primer/--right-primer settings are spelled (common/assignment.h).
 AssignmentForm PrimerForm(std::string_view option) {
   return {option, "SITE=MM", "L3b=10.5", "a finite number of millimetres"};
@@ -100,13 +110,14 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
       ("plant", po::value(&plant_source)->default_value("aerobat"),
        "plant file (YAML), or a built-in name: aerobat, aerobat_cad")
       ("duration", po::value(&duration_s)->default_value(1.0), "simulated time in s, in (0, 120]")
-      ("roll-rate", po::value<double>(), "initial roll rate p, rad/s about body x")
-      ("pitch-rate", po::value<double>(), "initial pitch rate q, rad/s about body y")
-      ("yaw-rate", po::value<double>(), "initial yaw rate r, rad/s about body z")
-      ("forward-speed", po::value<double>(), "initial forward speed along world x, m/s")
-      ("roll", po::value<double>(), "initial roll in deg (positive: left wing up)")
-      ("pitch", po::value<double>(), "initial pitch in deg (nose-up positive)")
-      ("yaw", po::value<double>(), "initial yaw in deg (nose-left positive)")
+      ("roll-rate", po::value<double>(), "initial roll rate p, rad/s about body x, in [-1e5, 1e5]")
+      ("pitch-rate", po::value<double>(), "initial pitch rate q, rad/s about body y, in [-1e5, 1e5]")
+      ("yaw-rate", po::value<double>(), "initial yaw rate r, rad/s about body z, in [-1e5, 1e5]")
+      ("forward-speed", po::value<double>(),
+       "initial forward speed along world x, m/s, in [0, 100]")
+      ("roll", po::value<double>(), "initial roll in deg (positive: left wing up), in [-360, 360]")
+      ("pitch", po::value<double>(), "initial pitch in deg (nose-up positive), in [-360, 360]")
+      ("yaw", po::value<double>(), "initial yaw in deg (nose-left positive), in [-360, 360]")
       ("controller", po::value(&controller_name)->default_value("none"),
        "none (primers fixed), pd (roll-rate PD on the left/right primer difference), "
        "mpc (not implemented yet)")
@@ -215,12 +226,14 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   for (int k = 0; k < 3; ++k) {
     if (vm.count(rate_options[k])) {
       initial.body_rates_radps[k] = vm[rate_options[k]].as<double>();
-      RequireFinite(initial.body_rates_radps[k], rate_options[k], "rad/s");
+      RequireWithin(initial.body_rates_radps[k], rate_options[k], "rad/s", kMaxRateRadps);
     }
   }
   if (vm.count("forward-speed")) {
     initial.forward_speed_mps = vm["forward-speed"].as<double>();
-    RequireFinite(initial.forward_speed_mps, "forward-speed", "m/s");
+    RequireWithin(initial.forward_speed_mps, "forward-speed", "m/s", kMaxSpeedMps);
+    PRIMER_THROW_UNLESS(initial.forward_speed_mps >= 0, "--forward-speed = ",
+                        initial.forward_speed_mps, ", must be in [0, ", kMaxSpeedMps, "] (m/s)");
   }
   const struct {
     const char* name;
@@ -230,7 +243,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   for (const auto& a : attitude) {
     if (vm.count(a.name)) {
       *a.value = vm[a.name].as<double>();
-      RequireFinite(*a.value, a.name, "deg");
+      RequireWithin(*a.value, a.name, "deg", kMaxAngleDeg);
     }
   }
   // Outputs are checked before the work: the run directory is staged now and appears whole

@@ -294,7 +294,9 @@ TEST_F(SimulateCommand, HelpRangesAreTrue) {
   // Each bound passes validation (the run then stops at the unknown site, after it)...
   for (const std::vector<std::string>& ok :
        {std::vector<std::string>{"--duration", "120"}, {"--time-step", "0.005"},
-        {"--decimation", "1"}}) {
+        {"--decimation", "1"}, {"--forward-speed", "0"}, {"--forward-speed", "100"},
+        {"--roll", "360"}, {"--pitch", "-360"}, {"--yaw", "360"}, {"--roll-rate", "1e5"},
+        {"--pitch-rate", "-1e5"}, {"--yaw-rate", "1e5"}}) {
     std::vector<std::string> args = {"simulate", "--left-primer", "L9=1"};
     args.insert(args.end(), ok.begin(), ok.end());
     const Result r = Primer(args);
@@ -303,7 +305,10 @@ TEST_F(SimulateCommand, HelpRangesAreTrue) {
   // ...and just past it is rejected, naming the option.
   for (const std::vector<std::string>& bad :
        {std::vector<std::string>{"--duration", "120.001"}, {"--time-step", "0.0050001"},
-        {"--decimation", "0"}}) {
+        {"--decimation", "0"}, {"--forward-speed", "100.001"}, {"--forward-speed", "1e300"},
+        {"--forward-speed", "-0.001"},
+        {"--roll", "360.001"}, {"--pitch", "-361"}, {"--yaw", "1e300"}, {"--roll-rate", "1.0001e5"},
+        {"--pitch-rate", "-1e300"}, {"--yaw-rate", "2e5"}}) {
     std::vector<std::string> args = {"simulate"};
     args.insert(args.end(), bad.begin(), bad.end());
     const Result r = Primer(args);
