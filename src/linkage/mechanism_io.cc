@@ -123,6 +123,17 @@ class MechanismParser {
              "a coordinate must be a length (an expression over mm parameters, or 0); '" + text +
                  "' is " + std::string(ToString(e.dimension())));
     }
+    // Blame a non-finite expression on the line that wrote it, not on a dyad downstream.
+    VectorX nominal(static_cast<Eigen::Index>(mechanism_.parameters.size()));
+    for (std::size_t i = 0; i < mechanism_.parameters.size(); ++i) {
+      nominal[static_cast<Eigen::Index>(i)] = mechanism_.parameters[i].value;
+    }
+    const double value = e.Evaluate(nominal);
+    if (!std::isfinite(value)) {
+      FailAt(node, file_, field,
+             "expression '" + text + "' is not finite (" + Format(value) +
+                 ") at the parameters' nominal values");
+    }
     return e;
   }
 

@@ -148,6 +148,23 @@ TEST_F(GaitCommand, InputMessagesNameDirectoriesAndDoNotEchoWholeFiles) {
   EXPECT_NE(r.err.find("larger than 16 MiB"), std::string::npos) << r.err;
 }
 
+TEST_F(GaitCommand, ANonFiniteExpressionIsBlamedOnItsLineAndColumn) {
+  std::string text = Read(std::string(PRIMER_SOURCE_DIR) + "/studies/mechanisms/aerobat.yaml");
+  const std::string from = "lever_pin: [L2a, 0]";
+  ASSERT_NE(text.find(from), std::string::npos);
+  for (const std::string expression : {"L2a * sqrt(0 - 1)", "L2a * (L1 / (L1 - L1))"}) {
+    std::string edited = text;
+    edited.replace(edited.find(from), from.size(), "lever_pin: [L2a, \"" + expression + "\"]");
+    const Result r = Primer({"gait", "--mechanism", Write("m.yaml", edited)});
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.err.find("m.yaml:64:50: field 'links.coupler.points.lever_pin[1]': expression '" +
+                         expression + "' is not finite"),
+              std::string::npos)
+        << r.err;
+    EXPECT_EQ(r.err.find("dyad"), std::string::npos) << r.err;
+  }
+}
+
 TEST_F(GaitCommand, BadInputsExit2WithFileLineAndKey) {
   struct Case {
     std::string edit_from, edit_to, expect;
