@@ -40,11 +40,15 @@ int Count(const std::string& text, const std::string& what) {
 class PlotTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("primer_plot_test_" +
-            std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
+    // mkdtemp: a private directory, so that two test runs at once never share one.
+    std::string pattern =
+        (fs::temp_directory_path() /
+         ("primer_plot_test_" +
+          std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+          "_XXXXXX"))
+            .string();
+    ASSERT_NE(::mkdtemp(pattern.data()), nullptr);
+    dir_ = pattern;
   }
   void TearDown() override { fs::remove_all(dir_); }
 
