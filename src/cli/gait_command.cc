@@ -88,6 +88,10 @@ int RunGait(const std::vector<std::string>& args, std::ostream& out, std::ostrea
                           frequency_hz <= kMaxFrequencyHz,
                       "--frequency = ", frequency_hz, ", must be in (0, ", kMaxFrequencyHz,
                       "] (Hz)");
+  for (const char* option : {"out", "summary"}) {
+    PRIMER_THROW_UNLESS(!vm.count(option) || !vm[option].as<std::string>().empty(), "--",
+                        option, " is empty: give a file name, or leave the option out");
+  }
   // The one NAME=VALUE grammar; a name given twice is an error.
   ParseAssignments(overrides, {"--set", "NAME=VALUE", "L3b=10.5",
                                "a finite number in the file's unit (mm or deg)"});

@@ -175,6 +175,8 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
                       positional.empty() ? "" : positional.front(),
                       "': primer simulate takes options only");
 
+  PRIMER_THROW_UNLESS(!vm.count("out") || !out_dir.empty(),
+                      "--out is empty: give a directory, or leave the option out");
   // Options first (exit 2), then what cannot run (exit 1).
   PRIMER_THROW_UNLESS(std::isfinite(duration_s) && duration_s > 0 && duration_s <= kMaxDurationS,
                       "--duration = ", duration_s, ", must be in (0, ", kMaxDurationS, "] (s)");

@@ -189,6 +189,20 @@ TEST_F(PrimerBinary, AnOutputIsNeverAnInputOrAnotherOutput) {
   EXPECT_EQ(Read(Path("o/summary.json")), plant);
 }
 
+TEST_F(PrimerBinary, AnEmptyOutputPathIsAnError) {
+  for (const std::vector<std::string>& args :
+       {std::vector<std::string>{"gait", "--out", ""}, {"gait", "--summary", ""},
+        {"simulate", "--duration", "0.01", "--out", ""}, {"sensitivity", "--out", ""}}) {
+    const Outcome o = Run(args);
+    EXPECT_EQ(o.code, 2) << args[0] << o.err;
+    const std::string& option = args[args.size() - 2];
+    EXPECT_NE(o.err.find("error: " + option), std::string::npos) << o.err;
+    EXPECT_TRUE(o.err.find("is empty") != std::string::npos ||
+                o.err.find("is required") != std::string::npos)
+        << o.err;
+  }
+}
+
 TEST_F(PrimerBinary, OutputsAreCheckedBeforeTheWork) {
   const Outcome o = Run({"sensitivity", "--samples", "16", "--no-linear-range", "--out",
                          "/proc/primer_cannot/s"});
