@@ -73,6 +73,8 @@ primer_add_fuzz_target(expression SOURCES expression_fuzz.cc DEPS primer::linkag
                        DICT dicts/expression.dict)
 primer_add_fuzz_target(plant SOURCES plant_fuzz.cc DEPS primer::plant
                        SEEDS studies/plants DICT dicts/plant.dict)
+# Not a loader: the output layer (common/output.h) on real paths in a private scratch folder.
+primer_add_fuzz_target(output SOURCES output_fuzz.cc DEPS primer::common)
 
 if(PRIMER_FUZZ)
   file(GENERATE OUTPUT "${PROJECT_BINARY_DIR}/fuzz_targets.txt" CONTENT "${primer_fuzz_lines}")
