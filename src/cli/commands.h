@@ -17,7 +17,8 @@ inline constexpr int kExitBadInput = 2;
 /// The project version (CMake's PROJECT_VERSION), printed by `primer --version`.
 inline constexpr const char* kVersion = PRIMER_VERSION;
 
-/// Runs `primer <args...>`, or `primer --version` (args excludes the program name), printing to out/err.
+/// Runs `primer <args...>`, or `primer --version` (args excludes the program name), printing
+/// to out/err.
 /// Never throws: every error becomes a message on `err` and an exit code.
 int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 

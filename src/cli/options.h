@@ -4,10 +4,9 @@
 /// What every `primer` command parses its options with, so that they all read a command line
 /// the same way.
 
+#include <boost/program_options.hpp>
 #include <string>
 #include <vector>
-
-#include <boost/program_options.hpp>
 
 namespace primer::cli {
 

@@ -111,7 +111,8 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
        "plant file (YAML), or a built-in name: aerobat, aerobat_cad")
       ("duration", po::value(&duration_s)->default_value(1.0), "simulated time in s, in (0, 120]")
       ("roll-rate", po::value<double>(), "initial roll rate p, rad/s about body x, in [-1e5, 1e5]")
-      ("pitch-rate", po::value<double>(), "initial pitch rate q, rad/s about body y, in [-1e5, 1e5]")
+      ("pitch-rate", po::value<double>(),
+       "initial pitch rate q, rad/s about body y, in [-1e5, 1e5]")
       ("yaw-rate", po::value<double>(), "initial yaw rate r, rad/s about body z, in [-1e5, 1e5]")
       ("forward-speed", po::value<double>(),
        "initial forward speed along world x, m/s, in [0, 100]")

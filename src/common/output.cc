@@ -1,5 +1,11 @@
 #include "common/output.h"
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cstdio>
@@ -10,12 +16,6 @@
 #include <set>
 #include <sstream>
 #include <system_error>
-
-#include <fcntl.h>
-#include <signal.h>
-#include <sys/file.h>
-#include <sys/stat.h>
-#include <unistd.h>
 
 #include "common/error.h"
 
@@ -43,13 +43,20 @@ bool WriteAllWithKillPoint(int fd, std::string_view content, std::string_view ph
 // What a non-regular file is, in words.
 std::string KindOf(const fs::file_status& status) {
   switch (status.type()) {
-    case fs::file_type::directory: return "a directory";
-    case fs::file_type::character: return "a character device";
-    case fs::file_type::block: return "a block device";
-    case fs::file_type::fifo: return "a FIFO (named pipe)";
-    case fs::file_type::socket: return "a socket";
-    case fs::file_type::symlink: return "a symlink";
-    default: return "not a regular file";
+    case fs::file_type::directory:
+      return "a directory";
+    case fs::file_type::character:
+      return "a character device";
+    case fs::file_type::block:
+      return "a block device";
+    case fs::file_type::fifo:
+      return "a FIFO (named pipe)";
+    case fs::file_type::socket:
+      return "a socket";
+    case fs::file_type::symlink:
+      return "a symlink";
+    default:
+      return "not a regular file";
   }
 }
 
@@ -59,8 +66,17 @@ std::string StripTrailingSlashes(std::string path) {
   return path;
 }
 
+// The process's umask, read without changing it (Linux /proc/self/status) so that a thread
+// creating a file meanwhile is not affected; umask() round trip only where /proc lacks it.
 mode_t CurrentUmask() {
   static const mode_t mask = [] {
+    std::ifstream status("/proc/self/status");
+    std::string line;
+    while (std::getline(status, line)) {
+      if (line.rfind("Umask:", 0) == 0) {
+        return static_cast<mode_t>(std::stoul(line.substr(6), nullptr, 8));
+      }
+    }
     const mode_t m = ::umask(022);
     ::umask(m);
     return m;
@@ -110,7 +126,9 @@ std::string HiddenBase(const fs::path& path) {
 }
 
 // True if the process `pid` no longer exists.
-bool ProcessGone(long pid) { return pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH; }
+bool ProcessGone(long pid) {
+  return pid > 0 && ::kill(static_cast<pid_t>(pid), 0) != 0 && errno == ESRCH;
+}
 
 // Removes entries of `dir` named `<prefix><pid>-...` whose process is gone, or all of them
 // when `any_pid` (the caller holds the lock that their writers held).
@@ -136,8 +154,7 @@ void CheckFileTarget(const std::string& what, const fs::path& real) {
   std::error_code ec;
   const fs::file_status status = fs::status(real, ec);
   if (fs::exists(status)) {
-    PRIMER_THROW_UNLESS(fs::is_regular_file(status), what, ": it exists and is ",
-                        KindOf(status),
+    PRIMER_THROW_UNLESS(fs::is_regular_file(status), what, ": it exists and is ", KindOf(status),
                         "; primer writes only regular files (to discard an output, leave "
                         "its option out)");
   }
@@ -149,8 +166,8 @@ void CheckFileTarget(const std::string& what, const fs::path& real) {
   }
   PRIMER_THROW_UNLESS(fs::is_directory(parent, ec), what, ": '", parent.string(),
                       "' is not a directory");
-  PRIMER_THROW_UNLESS(::access(parent.c_str(), W_OK | X_OK) == 0, what,
-                      ": its directory '", parent.string(), "' is not writable: ", Errno());
+  PRIMER_THROW_UNLESS(::access(parent.c_str(), W_OK | X_OK) == 0, what, ": its directory '",
+                      parent.string(), "' is not writable: ", Errno());
 }
 
 bool Inside(const std::string& path, const std::string& dir) {
@@ -164,8 +181,7 @@ bool Inside(const std::string& path, const std::string& dir) {
 std::optional<FileIdentity> IdentityOf(const std::string& path) {
   struct stat st {};
   if (path.empty() || ::stat(path.c_str(), &st) != 0) return std::nullopt;
-  return FileIdentity{static_cast<std::uint64_t>(st.st_dev),
-                      static_cast<std::uint64_t>(st.st_ino)};
+  return FileIdentity{static_cast<std::uint64_t>(st.st_dev), static_cast<std::uint64_t>(st.st_ino)};
 }
 
 std::string ResolveOutputPath(const std::string& path) {
@@ -177,8 +193,7 @@ std::string ResolveOutputPath(const std::string& path) {
   if (fs::is_symlink(link)) {
     const fs::path real = fs::canonical(given, ec);
     PRIMER_THROW_UNLESS(!ec, "cannot use output '", path,
-                        "': it is a symlink to a missing or unreachable file (", ec.message(),
-                        ")");
+                        "': it is a symlink to a missing or unreachable file (", ec.message(), ")");
     return real.string();
   }
   const fs::path normal = fs::weakly_canonical(given, ec);
@@ -269,8 +284,8 @@ void OutputPlan::AddOutputDirectory(const std::string& path, std::string_view op
   PRIMER_THROW_UNLESS(real != "/", what, ": cannot replace the root directory");
   std::error_code ec;
   const fs::file_status status = fs::status(real, ec);
-  PRIMER_THROW_UNLESS(!fs::exists(status) || fs::is_directory(status), what,
-                      ": it exists and is ", KindOf(status), ", not a directory");
+  PRIMER_THROW_UNLESS(!fs::exists(status) || fs::is_directory(status), what, ": it exists and is ",
+                      KindOf(status), ", not a directory");
   for (std::size_t i = 0; i < input_ids_.size(); ++i) {
     PRIMER_THROW_UNLESS(!Inside(input_resolved_[i], real) && input_resolved_[i] != real, what,
                         " holds the input '", input_paths_[i],
@@ -285,9 +300,9 @@ void OutputPlan::AddOutputDirectory(const std::string& path, std::string_view op
       if (!it->is_regular_file(ec)) continue;
       const std::optional<FileIdentity> id = IdentityOf(it->path().string());
       for (std::size_t i = 0; i < input_ids_.size(); ++i) {
-        PRIMER_THROW_UNLESS(!(id && *id == input_ids_[i]), what, " holds '",
-                            it->path().string(), "', the same file as the input '",
-                            input_paths_[i], "'; keep inputs outside the output directory");
+        PRIMER_THROW_UNLESS(!(id && *id == input_ids_[i]), what, " holds '", it->path().string(),
+                            "', the same file as the input '", input_paths_[i],
+                            "'; keep inputs outside the output directory");
       }
     }
   }
@@ -314,8 +329,8 @@ RunDirectory::RunDirectory(const std::string& target, std::string command,
                       ": not a directory name that can be replaced");
   std::error_code ec;
   const fs::file_status status = fs::status(real, ec);
-  PRIMER_THROW_UNLESS(!fs::exists(status) || fs::is_directory(status), what,
-                      ": it exists and is ", KindOf(status), ", not a directory");
+  PRIMER_THROW_UNLESS(!fs::exists(status) || fs::is_directory(status), what, ": it exists and is ",
+                      KindOf(status), ", not a directory");
   const fs::path parent = real.parent_path();
   fs::create_directories(parent, ec);
   PRIMER_THROW_UNLESS(!ec, what, ": cannot create '", parent.string(), "': ", ec.message());
@@ -330,8 +345,8 @@ RunDirectory::RunDirectory(const std::string& target, std::string command,
   if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
     ::close(lock_fd_);
     lock_fd_ = -1;
-    PRIMER_THROW(what, ": another primer run is writing this directory now (it holds '",
-                 lock_path, "'); wait for it to finish or choose another ", option);
+    PRIMER_THROW(what, ": another primer run is writing this directory now (it holds '", lock_path,
+                 "'); wait for it to finish or choose another ", option);
   }
   // We hold the lock: whatever staging or swapped-out directory exists for this target was
   // left by a run that was killed. A target missing beside a swapped-out copy (a kill in the
@@ -369,13 +384,11 @@ RunDirectory::RunDirectory(const std::string& target, std::string command,
     PRIMER_THROW_UNLESS(!ec, what, ": cannot list it: ", ec.message());
   }
 
-  std::string staging =
-      (parent / (base + ".primer-staging-" + std::to_string(static_cast<long>(::getpid())) +
-                 "-XXXXXX"))
-          .string();
+  std::string staging = (parent / (base + ".primer-staging-" +
+                                   std::to_string(static_cast<long>(::getpid())) + "-XXXXXX"))
+                            .string();
   PRIMER_THROW_UNLESS(::mkdtemp(staging.data()) != nullptr, what,
-                      ": cannot create a staging directory in '", parent.string(), "': ",
-                      Errno());
+                      ": cannot create a staging directory in '", parent.string(), "': ", Errno());
   staging_ = staging;
   ::chmod(staging_.c_str(), 0777 & ~CurrentUmask());
   KillPoint("staged");
@@ -397,10 +410,9 @@ void RunDirectory::Write(std::string_view name, std::string_view content) {
   PRIMER_DEMAND(!committed_);
   PRIMER_DEMAND(!name.empty() && name.find('/') == std::string_view::npos);
   const std::string path = PathOf(name);
-  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW,
-                        0666);
-  PRIMER_THROW_UNLESS(fd >= 0, "cannot write '", (fs::path(target_) / name).string(), "': ",
-                      Errno());
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC | O_NOFOLLOW, 0666);
+  PRIMER_THROW_UNLESS(fd >= 0, "cannot write '", (fs::path(target_) / name).string(),
+                      "': ", Errno());
   const bool written = WriteAllWithKillPoint(fd, content, "write:" + std::string(name));
   const std::string reason = written ? std::string() : Errno();
   const bool closed = ::close(fd) == 0;
@@ -428,16 +440,14 @@ void RunDirectory::Commit() {
   const std::string what = "cannot write '" + target_ + "'";
   if (fs::exists(real, ec)) {
     // Linux: swap the two directories in one step; the old one then sits at staging_.
-    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) !=
-        0) {
+    if (::renameat2(AT_FDCWD, staging_.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) != 0) {
       PRIMER_THROW_UNLESS(errno == EINVAL || errno == ENOSYS, what, ": ", Errno());
       // No atomic exchange on this file system: move the old one aside (a kill now is
       // repaired by the next run, which puts it back), then move the new one in.
-      const std::string old = (real.parent_path() / (HiddenBase(real) + ".primer-old-" +
-                                                     std::to_string(static_cast<long>(
-                                                         ::getpid())) +
-                                                     "-0"))
-                                  .string();
+      const std::string old =
+          (real.parent_path() / (HiddenBase(real) + ".primer-old-" +
+                                 std::to_string(static_cast<long>(::getpid())) + "-0"))
+              .string();
       PRIMER_THROW_UNLESS(::rename(target_.c_str(), old.c_str()) == 0, what, ": ", Errno());
       if (::rename(staging_.c_str(), target_.c_str()) != 0) {
         const std::string reason = Errno();

@@ -112,7 +112,9 @@ std::optional<double> ParseNumber(std::string_view text) {
 double ScalarNumber(const YAML::Node& node, std::string_view file_name, std::string_view field) {
   const std::string text = ScalarText(node, file_name, field);
   const std::optional<double> value = ParseNumber(text);
-  if (!value) FailAt(node, file_name, field, "expected a finite number, got " + QuoteForMessage(text));
+  if (!value) {
+    FailAt(node, file_name, field, "expected a finite number, got " + QuoteForMessage(text));
+  }
   return *value;
 }
 

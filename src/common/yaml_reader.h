@@ -3,7 +3,8 @@
 /// @file
 /// Field-by-field reading of YAML input files (mechanisms, plants, studies). Every problem
 /// throws primer::Error with a message "file:line:column: field 'a.b.c': <problem>"; maps are
-/// read against a fixed field list (keys are indexed once: lookups take constant time) and an unknown key is an error that lists the allowed ones.
+/// read against a fixed field list and an unknown key is an error that lists the allowed ones.
+/// A map's keys are indexed once, so reading a map of n keys takes O(n log n), not O(n^2).
 
 #include <initializer_list>
 #include <optional>

@@ -3,6 +3,7 @@
 // at every write phase, through PRIMER_TEST_KILL_AT, see common/output.cc) or when runs
 // race into one --out. The in-process tests (cli_*_command_test) cover the options in detail.
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/stat.h>
@@ -18,8 +19,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "cli/cli_test_util.h"
 
@@ -39,8 +38,8 @@ struct Process {
 };
 
 struct Outcome {
-  int code = -1;    // exit code, or -1 if killed
-  int signal = 0;   // the signal that ended it, or 0
+  int code = -1;   // exit code, or -1 if killed
+  int signal = 0;  // the signal that ended it, or 0
   std::string out, err;
 };
 
@@ -104,8 +103,8 @@ class PrimerBinary : public test_util::CommandTest {
   }
   // Checks that `run` is a whole simulate run directory and returns its duration_s.
   double WholeSimulateRun(const fs::path& run) {
-    EXPECT_EQ(Entries(run), (std::vector<std::string>{".primer-run", "report.html",
-                                                      "summary.json", "trajectory.csv"}));
+    EXPECT_EQ(Entries(run), (std::vector<std::string>{".primer-run", "report.html", "summary.json",
+                                                      "trajectory.csv"}));
     const nlohmann::json s = nlohmann::json::parse(Read(run / "summary.json"), nullptr, false);
     EXPECT_FALSE(s.is_discarded()) << "summary.json does not parse";
     const std::string html = Read(run / "report.html");
@@ -166,8 +165,8 @@ TEST_F(PrimerBinary, SpecialFilesAsOutputsAreRefusedAndLeftAlone) {
 }
 
 TEST_F(PrimerBinary, AnOutputIsNeverAnInputOrAnotherOutput) {
-  const std::string mechanism = Read(std::string(PRIMER_SOURCE_DIR) +
-                                     "/studies/mechanisms/aerobat.yaml");
+  const std::string mechanism =
+      Read(std::string(PRIMER_SOURCE_DIR) + "/studies/mechanisms/aerobat.yaml");
   const std::string m = Write("m.yaml", mechanism);
   Outcome o = Run({"gait", "--mechanism", m, "--out", m});
   EXPECT_EQ(o.code, 2);
@@ -179,20 +178,20 @@ TEST_F(PrimerBinary, AnOutputIsNeverAnInputOrAnotherOutput) {
   EXPECT_FALSE(fs::exists(Path("g.csv")));
   // A plant file inside simulate's --out.
   fs::create_directories(Path("o"));
-  const std::string plant =
-      Read(std::string(PRIMER_SOURCE_DIR) + "/studies/plants/aerobat.yaml");
+  const std::string plant = Read(std::string(PRIMER_SOURCE_DIR) + "/studies/plants/aerobat.yaml");
   Write("o/summary.json", plant);
-  o = Run({"simulate", "--plant", Path("o/summary.json"), "--duration", "0.01", "--out",
-           Path("o")});
+  o = Run(
+      {"simulate", "--plant", Path("o/summary.json"), "--duration", "0.01", "--out", Path("o")});
   EXPECT_EQ(o.code, 2);
   EXPECT_NE(o.err.find("holds the input"), std::string::npos) << o.err;
   EXPECT_EQ(Read(Path("o/summary.json")), plant);
 }
 
 TEST_F(PrimerBinary, AnEmptyOutputPathIsAnError) {
-  for (const std::vector<std::string>& args :
-       {std::vector<std::string>{"gait", "--out", ""}, {"gait", "--summary", ""},
-        {"simulate", "--duration", "0.01", "--out", ""}, {"sensitivity", "--out", ""}}) {
+  for (const std::vector<std::string>& args : {std::vector<std::string>{"gait", "--out", ""},
+                                               {"gait", "--summary", ""},
+                                               {"simulate", "--duration", "0.01", "--out", ""},
+                                               {"sensitivity", "--out", ""}}) {
     const Outcome o = Run(args);
     EXPECT_EQ(o.code, 2) << args[0] << o.err;
     const std::string& option = args[args.size() - 2];
@@ -204,8 +203,8 @@ TEST_F(PrimerBinary, AnEmptyOutputPathIsAnError) {
 }
 
 TEST_F(PrimerBinary, OutputsAreCheckedBeforeTheWork) {
-  const Outcome o = Run({"sensitivity", "--samples", "16", "--no-linear-range", "--out",
-                         "/proc/primer_cannot/s"});
+  const Outcome o = Run(
+      {"sensitivity", "--samples", "16", "--no-linear-range", "--out", "/proc/primer_cannot/s"});
   EXPECT_EQ(o.code, 2);
   EXPECT_NE(o.err.find("/proc/primer_cannot"), std::string::npos) << o.err;
   EXPECT_EQ(o.out, "");  // no ranking printed: nothing was computed
@@ -232,8 +231,8 @@ TEST_F(PrimerBinary, SimulateKilledAtEveryWritePhaseLeavesTheRunDirectoryWhole) 
 
 TEST_F(PrimerBinary, SensitivityKilledOrFailingLeavesThePreviousResult) {
   const std::string out = Path("s");
-  const std::vector<std::string> args = {"sensitivity", "--samples", "16", "--no-linear-range",
-                                         "--out", out};
+  const std::vector<std::string> args = {"sensitivity",       "--samples", "16",
+                                         "--no-linear-range", "--out",     out};
   ASSERT_EQ(Run(args).code, 0);
   const std::string json = Read(out + "/sensitivity.json");
   ASSERT_FALSE(json.empty());
@@ -254,7 +253,8 @@ TEST_F(PrimerBinary, GaitKilledWhileWritingKeepsTheOldFileAndTheNextRunCleansUp)
   const std::string g = Path("g.csv");
   ASSERT_EQ(Run({"gait", "--out", g}).code, 0);
   const std::string whole = Read(g);
-  const Outcome o = Run({"gait", "--samples", "720", "--out", g}, {"PRIMER_TEST_KILL_AT=file:g.csv"});
+  const Outcome o =
+      Run({"gait", "--samples", "720", "--out", g}, {"PRIMER_TEST_KILL_AT=file:g.csv"});
   EXPECT_EQ(o.signal, SIGKILL);
   EXPECT_EQ(Read(g), whole);
   EXPECT_EQ(Entries(dir_).size(), 2u);  // g.csv and the killed run's temporary
@@ -267,10 +267,9 @@ TEST_F(PrimerBinary, KilledWhilePlottingLeavesNothingInTmp) {
   const std::string gnuplot = Write("slow-gnuplot", "#!/bin/sh\nexec sleep 3\n");
   ::chmod(gnuplot.c_str(), 0755);
   fs::create_directories(Path("tmp"));
-  const Process p = Start(dir_, "slow",
-                          {"simulate", "--duration", "0.01", "--gnuplot", gnuplot, "--out",
-                           Path("o")},
-                          {"TMPDIR=" + Path("tmp")});
+  const Process p = Start(
+      dir_, "slow", {"simulate", "--duration", "0.01", "--gnuplot", gnuplot, "--out", Path("o")},
+      {"TMPDIR=" + Path("tmp")});
   // Wait (up to 20 s) for gnuplot's working directory to appear, then kill -9.
   bool plotting = false;
   for (int i = 0; i < 2000 && !plotting; ++i) {
@@ -288,7 +287,8 @@ TEST_F(PrimerBinary, KilledWhilePlottingLeavesNothingInTmp) {
   EXPECT_TRUE(fs::is_empty(Path("tmp")));
   EXPECT_FALSE(fs::exists(Path("o")));
   ASSERT_EQ(Run(Simulate(Path("o"), "0.01")).code, 0);
-  EXPECT_EQ(Entries(dir_), (std::vector<std::string>{".o.primer-lock", "o", "slow-gnuplot", "tmp"}));
+  EXPECT_EQ(Entries(dir_),
+            (std::vector<std::string>{".o.primer-lock", "o", "slow-gnuplot", "tmp"}));
 }
 
 TEST_F(PrimerBinary, ConcurrentRunsIntoOneDirectoryNeverMix) {
@@ -297,8 +297,9 @@ TEST_F(PrimerBinary, ConcurrentRunsIntoOneDirectoryNeverMix) {
   for (int round = 0; round < 3; ++round) {
     std::vector<Process> running;
     for (int k = 0; k < 4; ++k) {
-      running.push_back(Start(dir_, "c" + std::to_string(round) + std::to_string(k),
-                              Simulate(out, durations[k])));
+      std::string tag = std::to_string(round * 10 + k);  // (GCC 12: no "c" + string here)
+      tag.insert(tag.begin(), 'c');
+      running.push_back(Start(dir_, tag, Simulate(out, durations[k])));
     }
     std::vector<double> finished;
     std::vector<pid_t> winners;
@@ -309,8 +310,7 @@ TEST_F(PrimerBinary, ConcurrentRunsIntoOneDirectoryNeverMix) {
         winners.push_back(running[k].pid);
       } else {
         EXPECT_EQ(o.code, 2) << o.err;
-        EXPECT_NE(o.err.find("another primer run is writing this directory now"),
-                  std::string::npos)
+        EXPECT_NE(o.err.find("another primer run is writing this directory now"), std::string::npos)
             << o.err;
       }
     }
@@ -320,13 +320,11 @@ TEST_F(PrimerBinary, ConcurrentRunsIntoOneDirectoryNeverMix) {
     EXPECT_NE(std::find_if(finished.begin(), finished.end(), same), finished.end()) << duration;
     // The marker names the one run that wrote every file.
     const std::string marker = Read(fs::path(out) / ".primer-run");
-    const pid_t writer = running[std::distance(
-                                     std::begin(durations),
-                                     std::find_if(std::begin(durations), std::end(durations),
-                                                  [&](const char* d) {
-                                                    return same(std::stod(d));
-                                                  }))]
-                             .pid;
+    const pid_t writer =
+        running[std::distance(std::begin(durations),
+                              std::find_if(std::begin(durations), std::end(durations),
+                                           [&](const char* d) { return same(std::stod(d)); }))]
+            .pid;
     EXPECT_NE(marker.find("pid: " + std::to_string(writer) + "\n"), std::string::npos) << marker;
   }
 }

@@ -138,7 +138,8 @@ TEST_F(SensitivityCommand, AbsurdPlantValuesAreRejectedAsInSimulate) {
   };
   for (const Case& c : {Case{"forward_speed_mps: 2.08", "forward_speed_mps: 1e300",
                              "initial.forward_speed_mps': must be within +-100"},
-                        Case{"gravity_mps2: 9.81", "gravity_mps2: 0", "gravity_mps2': must be > 0"}}) {
+                        Case{"gravity_mps2: 9.81", "gravity_mps2: 0",
+                             "gravity_mps2': must be > 0"}}) {
     std::string text = original;
     ASSERT_NE(text.find(c.from), std::string::npos) << c.from;
     text.replace(text.find(c.from), c.from.size(), c.to);

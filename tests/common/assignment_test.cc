@@ -29,8 +29,8 @@ TEST(ParseAssignment, DecimalAndExponentNumbers) {
 }
 
 TEST(ParseAssignment, HexInfNanAndJunkAreRejectedNamingTheOption) {
-  for (const char* bad : {"L3b=0x10", "L3b=0X1p4", "L3b=inf", "L3b=nan", "L3b=1e999", "L3b=",
-                          "L3b= 1", "L3b=1mm", "L3b=ten"}) {
+  for (const char* bad : {"L3b=0x10", "L3b=0X1p4", "L3b=inf", "L3b=nan", "L3b=1e999",
+                          "L3b=", "L3b= 1", "L3b=1mm", "L3b=ten"}) {
     const std::string e = ErrorOf({bad});
     EXPECT_NE(e.find(std::string("--left-primer '") + bad + "'"), std::string::npos) << e;
     EXPECT_NE(e.find("is not a finite number of millimetres"), std::string::npos) << e;
@@ -41,8 +41,7 @@ TEST(ParseAssignment, HexInfNanAndJunkAreRejectedNamingTheOption) {
 
 TEST(ParseAssignment, ANameGivenTwiceIsAnError) {
   const std::string e = ErrorOf({"L3b=1", "L5a=2", "L3b=3"});
-  EXPECT_NE(e.find("--left-primer sets 'L3b' twice ('L3b=1' and 'L3b=3')"), std::string::npos)
-      << e;
+  EXPECT_NE(e.find("--left-primer sets 'L3b' twice ('L3b=1' and 'L3b=3')"), std::string::npos) << e;
   EXPECT_EQ(ErrorOf({"L3b=1", "L5a=2"}), "");
 }
 

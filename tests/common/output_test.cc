@@ -2,6 +2,13 @@
 // directory is replaced whole or not at all, leftovers of killed runs are cleaned up.
 #include "common/output.h"
 
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -10,12 +17,6 @@
 #include <optional>
 #include <sstream>
 #include <string>
-
-#include <gtest/gtest.h>
-#include <sys/stat.h>
-#include <sys/sysmacros.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include "common/error.h"
 
@@ -106,7 +107,8 @@ TEST_F(OutputTest, RefusesAFifoADirectoryAndADeviceNamingThem) {
     EXPECT_EQ(errno, EPERM) << std::strerror(errno);
   }
   // Nothing was left beside them.
-  for (const std::string& name : Entries(dir_)) EXPECT_EQ(name.find("primer-tmp"), std::string::npos);
+  for (const std::string& name : Entries(dir_))
+    EXPECT_EQ(name.find("primer-tmp"), std::string::npos);
 }
 
 TEST_F(OutputTest, ASymlinkIsResolvedAndItsRealFileWritten) {
@@ -121,9 +123,9 @@ TEST_F(OutputTest, ASymlinkIsResolvedAndItsRealFileWritten) {
   EXPECT_NE(ErrorOf([&] { WriteFileAtomically(Path("to_fifo"), "x"); }).find("FIFO"),
             std::string::npos);
   fs::create_symlink(Path("missing/x"), Path("dangling"));
-  EXPECT_NE(ErrorOf([&] { WriteFileAtomically(Path("dangling"), "x"); })
-                .find("symlink to a missing"),
-            std::string::npos);
+  EXPECT_NE(
+      ErrorOf([&] { WriteFileAtomically(Path("dangling"), "x"); }).find("symlink to a missing"),
+      std::string::npos);
   EXPECT_TRUE(fs::is_symlink(Path("dangling")));
 }
 
@@ -183,8 +185,9 @@ TEST_F(OutputTest, PlanRefusesAnOutputDirectoryHoldingAnInput) {
   fs::create_hard_link(outside, Path("run2/summary.json"));
   OutputPlan plan2;
   plan2.AddInput(outside);
-  EXPECT_NE(ErrorOf([&] { plan2.AddOutputDirectory(Path("run2"), "--out"); })
-                .find("the same file as the input"),
+  EXPECT_NE(ErrorOf([&] {
+              plan2.AddOutputDirectory(Path("run2"), "--out");
+            }).find("the same file as the input"),
             std::string::npos);
 }
 
