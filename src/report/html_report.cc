@@ -330,6 +330,14 @@ void HtmlReport::AddPlot(Plot plot, std::string caption) {
   blocks_.emplace_back(PlotBlock{std::move(plot), std::move(caption)});
 }
 
+void HtmlReport::AddSvgFigure(std::string svg, std::string caption) {
+  constexpr std::string_view kEnd = "</svg>";
+  PRIMER_THROW_UNLESS(svg.rfind("<svg", 0) == 0 && svg.size() >= kEnd.size() &&
+                          svg.compare(svg.size() - kEnd.size(), kEnd.size(), kEnd) == 0,
+                      "HtmlReport::AddSvgFigure: the figure must be one <svg>...</svg> element");
+  blocks_.emplace_back(SvgFigure{std::move(svg), std::move(caption)});
+}
+
 int HtmlReport::num_plots() const {
   return static_cast<int>(std::count_if(blocks_.begin(), blocks_.end(), [](const Block& b) {
     return std::holds_alternative<PlotBlock>(b);
@@ -369,6 +377,10 @@ std::string HtmlReport::Render(const HtmlReportOptions& options, HtmlReportSumma
       html << "<pre>" << HtmlEscape(pre->text) << "</pre>\n";
     } else if (const auto* t = std::get_if<Table>(&block)) {
       RenderTable(*t, nullptr, html);
+    } else if (const auto* f = std::get_if<SvgFigure>(&block)) {
+      html << "<figure>\n" << f->svg << "\n";
+      if (!f->caption.empty()) html << "<figcaption>" << HtmlEscape(f->caption) << "</figcaption>\n";
+      html << "</figure>\n";
     } else if (const auto* pb = std::get_if<PlotBlock>(&block)) {
       const Plot& plot = pb->plot;
       const int index = ++local.plots_requested;

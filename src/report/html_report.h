@@ -90,6 +90,11 @@ class HtmlReport {
   /// A plot, drawn when the report is rendered, with its data table and optional caption.
   /// @throws primer::Error if `plot.IsValid()` fails, with that text.
   void AddPlot(Plot plot, std::string caption = {});
+  /// A figure drawn by the caller as one self-contained SVG element (e.g. a mechanism drawing
+  /// with one arrow per primer site), embedded as given, with an optional caption. The caller
+  /// escapes any text inside it.
+  /// @throws primer::Error if `svg` does not start with "<svg" and end with "</svg>".
+  void AddSvgFigure(std::string svg, std::string caption = {});
 
   /// The page title given at construction.
   const std::string& title() const { return title_; }
@@ -126,7 +131,11 @@ class HtmlReport {
     Plot plot;
     std::string caption;
   };
-  using Block = std::variant<Section, Paragraph, Note, Preformatted, Table, PlotBlock>;
+  struct SvgFigure {
+    std::string svg;
+    std::string caption;
+  };
+  using Block = std::variant<Section, Paragraph, Note, Preformatted, Table, PlotBlock, SvgFigure>;
 
   std::string title_;
   std::vector<std::pair<std::string, std::string>> metadata_;

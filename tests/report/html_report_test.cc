@@ -149,6 +149,18 @@ TEST(FormatNumber, ShortestWithinTheDigitsAndNamesNonFinite) {
   EXPECT_EQ(FormatNumber(-INFINITY), "-inf");
 }
 
+TEST(HtmlReportSvgFigure, IsEmbeddedAsGivenWithItsCaptionAndMustBeOneSvgElement) {
+  HtmlReport page("figures");
+  page.AddSvgFigure("<svg xmlns=\"http://www.w3.org/2000/svg\"><line class=\"a\"/></svg>",
+                    "one <line>");
+  const std::string html = page.Render(HtmlReportOptions{}, nullptr);
+  EXPECT_NE(html.find("<figure>\n<svg xmlns=\"http://www.w3.org/2000/svg\"><line class=\"a\"/></svg>"),
+            std::string::npos);
+  EXPECT_NE(html.find("<figcaption>one &lt;line&gt;</figcaption>"), std::string::npos);
+  EXPECT_THROW(page.AddSvgFigure("<p>no</p>"), Error);
+  EXPECT_THROW(page.AddSvgFigure("<svg>"), Error);
+}
+
 TEST_F(HtmlReportTest, TablesRoundTripThroughEscaping) {
   Table table;
   table.caption = "tricky <cells> & \"quotes\"";
