@@ -1,8 +1,12 @@
-// Screening one candidate design: every score (gait sensitivity, wrench derivatives, primer
-// load, power, both scores and the ranking) for the paper's three sites on one wing
-// (Args({0, ...})) and for every mechanism parameter on one wing (Args({1, ...})); the second
-// argument switches the linear-range search on (1) or off (0). DESIGN.md target: <= 1 ms for
-// the three sites; <= 10 ms for all sites.
+// Screening one candidate design through the optimizer's entry point ScreenDesign: gait
+// sensitivity, wrench derivatives, primer load, closure margins, requirement, authority, stroke
+// needed, F̂, work per correction, feasibility and the ranking, for the paper's three sites on
+// one wing (Args({0, ...})) and for every mechanism parameter on one wing (Args({1, ...})). The
+// second argument ("linear_range", the name the tracker's filter uses) switches the
+// large-signal and linearity parts on (1: the two re-solved cycles at p0 ± s_k per site and an
+// 11-point large-signal curve) or off (0). BM_ScreenDesignAtStroke: the p0 ± s_k cycles
+// without the large-signal curve. DESIGN.md target: <= 1 ms for the three sites with the
+// large-signal and linearity parts.
 
 #include <memory>
 #include <string>
@@ -24,8 +28,10 @@ class ScreenFixture : public benchmark::Fixture {
     std::string list;
     for (const std::string& n : PaperSiteNames()) list += (list.empty() ? "" : ",") + n;
     sites_ = ParseSites(model_->linkage(), state.range(0) == 0 ? list : "all", {Side::kLeft});
-    options_.linear_range = state.range(1) != 0;
+    options_.at_stroke = state.range(1) != 0;
+    options_.large_signal_points = state.range(1) != 0 ? 11 : 0;
     options_.keep_series = false;
+    p_ = model_->linkage().nominal_parameters();
   }
   void TearDown(const benchmark::State&) override {
     model_.reset();
@@ -37,14 +43,14 @@ class ScreenFixture : public benchmark::Fixture {
   std::unique_ptr<SensitivityModel> model_;
   std::vector<PrimerSite> sites_;
   SensitivityOptions options_;
+  VectorX p_;
 };
 
 BENCHMARK_DEFINE_F(ScreenFixture, BM_ScreenDesign)(benchmark::State& state) {
-  SensitivityResult result;
   for (auto _ : state) {
-    const SensitivitySummary summary = ScreenSites(*model_, sites_, options_, &result);
-    benchmark::DoNotOptimize(summary.termination);
-    benchmark::DoNotOptimize(result.sites.data());
+    const DesignFigures figures = ScreenDesign(*model_, p_, sites_, options_);
+    benchmark::DoNotOptimize(figures.summary.termination);
+    benchmark::DoNotOptimize(figures.sites.data());
     benchmark::ClobberMemory();
   }
   state.counters["sites"] = static_cast<double>(sites_.size());
@@ -56,6 +62,20 @@ BENCHMARK_REGISTER_F(ScreenFixture, BM_ScreenDesign)
     ->Args({1, 0})
     ->Args({0, 1})
     ->Args({1, 1})
+    ->Unit(benchmark::kMicrosecond);
+
+BENCHMARK_DEFINE_F(ScreenFixture, BM_ScreenDesignAtStroke)(benchmark::State& state) {
+  options_.at_stroke = true;
+  options_.large_signal_points = 0;
+  for (auto _ : state) {
+    const DesignFigures figures = ScreenDesign(*model_, p_, sites_, options_);
+    benchmark::DoNotOptimize(figures.sites.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK_REGISTER_F(ScreenFixture, BM_ScreenDesignAtStroke)
+    ->ArgNames({"all_sites", "unused"})
+    ->Args({0, 0})
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -21,68 +21,11 @@ namespace primer::cli {
 
 namespace po = boost::program_options;
 
-int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
-  std::string plant_source = "aerobat", mechanism_source, sites_arg = "all", side_arg = "left",
-              out_dir;
-  sensitivity::SensitivityOptions options;
-  double control_period_ms = 1e3 * options.control_period_s;
-  double default_stroke_mm = MetresToMillimetres(options.default_stroke_m);
-  bool no_linear_range = false;
-  po::options_description desc(
-      "primer sensitivity: rank primer sites (mechanism parameters on one wing) by control\n"
-      "authority per actuation power, at the plant's reference flight condition (body held,\n"
-      "quasi-steady aerodynamics, one crank cycle). Definitions: DIR/report.html.\n\n"
-      "options");
-  desc.add_options()("help,h", "show this help")(
-      "plant", po::value(&plant_source)->default_value("aerobat"),
-      "plant file (YAML), or a built-in name: aerobat, aerobat_cad")(
-      "mechanism", po::value(&mechanism_source),
-      "mechanism file (YAML) or built-in name (aerobat) replacing the plant's own")(
-      "sites", po::value(&sites_arg)->default_value("all"),
-      "all, or a comma-separated list of mechanism parameter names, e.g. L3b,L5a,L5b")(
-      "side", po::value(&side_arg)->default_value("left"), "left, right or both")(
-      "out", po::value(&out_dir), "output directory (required): sensitivity.json, "
-                                  "sensitivity.csv, report.html")(
-      "samples", po::value(&options.num_samples)->default_value(options.num_samples),
-      "samples per crank cycle, >= 16")(
-      "control-period", po::value(&control_period_ms)->default_value(control_period_ms),
-      "control period in ms (> 0): v_ref = full stroke / control period")(
-      "default-stroke", po::value(&default_stroke_mm)->default_value(default_stroke_mm),
-      "stroke in mm (> 0) of a length parameter without a primer range")(
-      "no-linear-range", po::bool_switch(&no_linear_range),
-      "skip the linear-range search (faster)");
-  po::variables_map vm;
-  po::store(po::command_line_parser(args)
-                .options(desc)
-                .positional(po::positional_options_description())
-                .run(),
-            vm);
-  if (vm.count("help")) {
-    out << desc
-        << "\nExit codes: 0 ok, 2 bad input (unknown site names are listed with the valid "
-           "ones), 1 failed run.\n";
-    return kExitSuccess;
-  }
-  po::notify(vm);
-  PRIMER_THROW_UNLESS(!out_dir.empty(), "--out DIR is required");
-  PRIMER_THROW_UNLESS(std::isfinite(control_period_ms) && control_period_ms > 0,
-                      "--control-period = ", control_period_ms, ", must be > 0 (ms)");
-  PRIMER_THROW_UNLESS(std::isfinite(default_stroke_mm) && default_stroke_mm > 0,
-                      "--default-stroke = ", default_stroke_mm, ", must be > 0 (mm)");
-  PRIMER_THROW_UNLESS(options.num_samples >= 16, "--samples = ", options.num_samples,
-                      ", must be >= 16");
-  std::vector<sensitivity::Side> sides;
-  if (side_arg == "both") {
-    sides = {sensitivity::Side::kLeft, sensitivity::Side::kRight};
-  } else {
-    PRIMER_THROW_UNLESS(side_arg == "left" || side_arg == "right", "--side = '", side_arg,
-                        "', must be left, right or both");
-    sides = {sensitivity::SideFromString(side_arg)};
-  }
-  options.control_period_s = 1e-3 * control_period_ms;
-  options.default_stroke_m = MillimetresToMetres(default_stroke_mm);
-  options.linear_range = !no_linear_range;
+namespace {
 
+// The plant (with the --mechanism override, if any) from a plant source.
+plant::PlantParameters LoadPlantWith(const std::string& plant_source,
+                                     const std::string& mechanism_source) {
   plant::PlantParameters parameters = plant::LoadPlant(plant_source);
   if (!mechanism_source.empty()) {
     parameters.mechanism = linkage::LoadMechanism(mechanism_source);
@@ -102,7 +45,113 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
     }
     parameters.primer_sites = kept;
   }
+  return parameters;
+}
+
+// Ranks of the same sites under a plant variant (no series, no large signal).
+report::RankVariant ScreenVariant(const std::string& name, const std::string& description,
+                                  plant::PlantParameters parameters,
+                                  const std::string& site_list,
+                                  const std::vector<sensitivity::Side>& sides,
+                                  sensitivity::SensitivityOptions options) {
+  report::RankVariant v{name, description, {}};
   const plant::PlantModel plant(std::move(parameters));
+  const sensitivity::SensitivityModel model(plant);
+  options.keep_series = false;
+  options.large_signal_points = 0;
+  sensitivity::SensitivityResult result;
+  const sensitivity::SensitivitySummary summary = sensitivity::ScreenSites(
+      model, sensitivity::ParseSites(model.linkage(), site_list, sides), options, &result);
+  if (!summary.IsUsable()) {
+    v.description += " (screening failed: " + summary.BriefReport() + ")";
+    return v;
+  }
+  for (const sensitivity::SiteSensitivity& s : result.sites) {
+    v.ranks.push_back({report::SiteKey(s), {s.rank, s.work_j}});
+  }
+  return v;
+}
+
+}  // namespace
+
+int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  std::string plant_source = "aerobat", mechanism_source, sites_arg = "all", side_arg = "left",
+              out_dir, actuator_source = "micro_servo";
+  sensitivity::SensitivityOptions options;
+  double default_stroke_mm = MetresToMillimetres(options.default_stroke_m);
+  bool no_robustness = false;
+  po::options_description desc(
+      "primer sensitivity: rank primer sites (mechanism parameters on one wing) by the work per\n"
+      "correction W_k = s_k * F_hat_k among the sites feasible for an actuator class, at the\n"
+      "plant's reference condition (wind tunnel, body held; quasi-steady aerodynamics; one\n"
+      "crank cycle). Definitions: DIR/report.html.\n\n"
+      "options");
+  desc.add_options()("help,h", "show this help")(
+      "plant", po::value(&plant_source)->default_value("aerobat"),
+      "plant file (YAML), or a built-in name: aerobat, aerobat_cad")(
+      "mechanism", po::value(&mechanism_source),
+      "mechanism file (YAML) or built-in name (aerobat) replacing the plant's own")(
+      "sites", po::value(&sites_arg)->default_value("all"),
+      "all, or a comma-separated list of mechanism parameter names, e.g. L3b,L5a,L5b")(
+      "side", po::value(&side_arg)->default_value("left"), "left, right or both")(
+      "actuator", po::value(&actuator_source)->default_value("micro_servo"),
+      "actuator class file (YAML) or built-in name: micro_servo, voice_coil")(
+      "requirement", po::value(&options.requirement_nm)->default_value(options.requirement_nm),
+      "required cycle-mean roll moment M_req in N*m (> 0), or 0: stop --roll-rate within one "
+      "wingbeat, from the plant's roll inertia")(
+      "roll-rate", po::value(&options.roll_rate_to_stop_radps)
+                       ->default_value(options.roll_rate_to_stop_radps),
+      "roll rate (rad/s, > 0) the default requirement stops within one wingbeat")(
+      "out", po::value(&out_dir), "output directory (required): sensitivity.json, "
+                                  "sensitivity.csv, report.html")(
+      "samples", po::value(&options.num_samples)->default_value(options.num_samples),
+      "samples per crank cycle, >= 16")(
+      "default-stroke", po::value(&default_stroke_mm)->default_value(default_stroke_mm),
+      "stroke in mm (> 0) a length parameter without a primer range may move either way")(
+      "large-signal-points",
+      po::value(&options.large_signal_points)->default_value(options.large_signal_points),
+      "re-solved cycles over each site's range for the large-signal curves (0 off, else >= 2)")(
+      "no-robustness", po::bool_switch(&no_robustness),
+      "skip the robustness screenings (other mass set, reference speed -+20 %)");
+  po::variables_map vm;
+  po::store(po::command_line_parser(args)
+                .options(desc)
+                .positional(po::positional_options_description())
+                .run(),
+            vm);
+  if (vm.count("help")) {
+    out << desc
+        << "\nExit codes: 0 ok, 2 bad input (unknown site names are listed with the valid "
+           "ones), 1 failed run.\n";
+    return kExitSuccess;
+  }
+  po::notify(vm);
+  PRIMER_THROW_UNLESS(!out_dir.empty(), "--out DIR is required");
+  PRIMER_THROW_UNLESS(std::isfinite(default_stroke_mm) && default_stroke_mm > 0,
+                      "--default-stroke = ", default_stroke_mm, ", must be > 0 (mm)");
+  PRIMER_THROW_UNLESS(options.num_samples >= 16, "--samples = ", options.num_samples,
+                      ", must be >= 16");
+  PRIMER_THROW_UNLESS(std::isfinite(options.requirement_nm) && options.requirement_nm >= 0,
+                      "--requirement = ", options.requirement_nm, ", must be >= 0 (N*m)");
+  PRIMER_THROW_UNLESS(std::isfinite(options.roll_rate_to_stop_radps) &&
+                          options.roll_rate_to_stop_radps > 0,
+                      "--roll-rate = ", options.roll_rate_to_stop_radps, ", must be > 0 (rad/s)");
+  PRIMER_THROW_UNLESS(options.large_signal_points == 0 ||
+                          (options.large_signal_points >= 2 && options.large_signal_points <= 1000),
+                      "--large-signal-points = ", options.large_signal_points,
+                      ", must be 0 or in [2, 1000]");
+  std::vector<sensitivity::Side> sides;
+  if (side_arg == "both") {
+    sides = {sensitivity::Side::kLeft, sensitivity::Side::kRight};
+  } else {
+    PRIMER_THROW_UNLESS(side_arg == "left" || side_arg == "right", "--side = '", side_arg,
+                        "', must be left, right or both");
+    sides = {sensitivity::SideFromString(side_arg)};
+  }
+  options.default_stroke_m = MillimetresToMetres(default_stroke_mm);
+  options.actuator = sensitivity::LoadActuator(actuator_source);
+
+  const plant::PlantModel plant(LoadPlantWith(plant_source, mechanism_source));
   const sensitivity::SensitivityModel model(plant);
   std::string site_list = sites_arg;
   site_list.erase(std::remove(site_list.begin(), site_list.end(), ' '), site_list.end());
@@ -117,7 +166,29 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
     // A linkage that cannot close over the cycle is a bad design input (as in `primer gait`).
     return summary.termination == Termination::kInfeasible ? kExitBadInput : kExitFailedRun;
   }
-  const report::SensitivityRunInfo info{plant_source, mechanism_source, sites_arg, side_arg};
+  report::SensitivityRunInfo info{plant_source, mechanism_source, sites_arg, side_arg, {}};
+  if (!no_robustness) {
+    const std::string other = plant_source == "aerobat"       ? "aerobat_cad"
+                              : plant_source == "aerobat_cad" ? "aerobat"
+                                                              : "";
+    if (!other.empty()) {
+      info.variants.push_back(ScreenVariant(
+          other + " mass set", "the built-in plant '" + other + "' (other masses and inertias)",
+          LoadPlantWith(other, mechanism_source), site_list, sides, options));
+    }
+    for (double factor : {0.8, 1.2}) {
+      plant::PlantParameters p = LoadPlantWith(plant_source, mechanism_source);
+      p.initial.forward_speed_mps *= factor;
+      std::ostringstream name, what;
+      name << "speed x" << factor;
+      what << "reference forward speed " << p.initial.forward_speed_mps << " m/s";
+      info.variants.push_back(ScreenVariant(name.str(), what.str(), std::move(p), site_list,
+                                            sides, options));
+    }
+    info.variants.push_back(report::RankVariant{
+        "demand law", "the unsteady lift's circulation demand law has no effect here: the "
+                      "screening is quasi-steady (not re-run)", {}});
+  }
   const std::filesystem::path dir(out_dir);
   report::WriteFileAtomically(
       (dir / "sensitivity.json").string(),
@@ -130,13 +201,22 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
       page.Write((dir / "report.html").string(), report::HtmlReportOptions{});
 
   out << summary.BriefReport() << "\n";
-  out << "top sites by roll score (N*m per mm per W):\n";
-  const std::vector<int> order = report::SitesByRank(result);
-  for (std::size_t i = 0; i < std::min<std::size_t>(5, order.size()); ++i) {
-    const sensitivity::SiteSensitivity& s = result.sites[order[i]];
-    out << "  " << s.rank_roll << ". " << s.name << " (" << sensitivity::ToString(s.site.side)
-        << "): " << s.score_roll_per_w << " = " << std::abs(s.wrench_per_unit[sensitivity::kRoll])
-        << " N*m/mm / " << s.power_w << " W\n";
+  out << result.requirement.formula << "\n";
+  out << "feasible sites for the " << options.actuator.name << " by work per correction:\n";
+  const std::vector<int> order = report::SitesInOrder(result);
+  int shown = 0;
+  for (int k : order) {
+    const sensitivity::SiteSensitivity& s = result.sites[k];
+    if (s.rank < 1 || shown++ >= 5) continue;
+    out << "  " << s.rank << ". " << report::SiteKey(s) << ": W = " << s.work_j
+        << " J = " << s.stroke_needed << " " << s.unit << " x " << s.peak_force_n << " N\n";
+  }
+  if (shown == 0) out << "  (none)\n";
+  for (const sensitivity::SiteSensitivity& s : result.sites) {
+    if (std::find(sensitivity::PaperSiteNames().begin(), sensitivity::PaperSiteNames().end(),
+                  s.name) != sensitivity::PaperSiteNames().end()) {
+      out << "  paper site " << s.verdict << "\n";
+    }
   }
   out << html.BriefReport() << "\n";
   out << "wrote " << (dir / "sensitivity.json").string() << ", sensitivity.csv, report.html\n";

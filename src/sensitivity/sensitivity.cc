@@ -8,6 +8,7 @@
 #include <limits>
 #include <numeric>
 #include <sstream>
+#include <utility>
 
 #include <ceres/jet.h>
 
@@ -150,6 +151,147 @@ std::string ValidNames(const linkage::Linkage& linkage) {
   return names;
 }
 
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kNaNv = std::numeric_limits<double>::quiet_NaN();
+
+// Joint points of one body: point indices that some joint pins.
+std::vector<int> JointPoints(const linkage::Mechanism& m, int body) {
+  std::vector<int> out;
+  for (const linkage::JointDefinition& j : m.joints) {
+    for (const linkage::PointReference& r : {j.a, j.b}) {
+      if (r.body == body && std::find(out.begin(), out.end(), r.point) == out.end()) {
+        out.push_back(r.point);
+      }
+    }
+  }
+  return out;
+}
+
+const linkage::PointDefinition& PointOf(const linkage::Mechanism& m,
+                                        const linkage::PointReference& r) {
+  return r.body == 0 ? m.ground[r.point] : m.links[r.body - 1].points[r.point];
+}
+
+bool Reads(const linkage::PointDefinition& d, int parameter) {
+  for (const linkage::Expression* e : {&d.x, &d.y}) {
+    const std::vector<int>& dep = e->dependencies();
+    if (std::binary_search(dep.begin(), dep.end(), parameter)) return true;
+  }
+  return false;
+}
+
+Vector2d Local(const linkage::PointDefinition& d, const Eigen::Ref<const VectorX>& p) {
+  return Vector2d(d.x.Evaluate(p), d.y.Evaluate(p));
+}
+
+// Closure margins accumulated sample by sample (see ClosureMargins).
+class ClosureAccumulator {
+ public:
+  ClosureAccumulator(const SensitivityModel& model, const Eigen::Ref<const VectorX>& p)
+      : model_(model) {
+    const auto& dyads = model.dyads();
+    r1_.resize(dyads.size());
+    r2_.resize(dyads.size());
+    for (std::size_t d = 0; d < dyads.size(); ++d) {
+      r1_[d] = (Local(*dyads[d].aj, p) - Local(*dyads[d].a1, p)).norm();
+      r2_[d] = (Local(*dyads[d].bj, p) - Local(*dyads[d].b2, p)).norm();
+    }
+    out_.margin = kInf;
+    out_.dyad_margin.assign(dyads.size(), kInf);
+    out_.dyad_min_transmission_deg.assign(dyads.size(), kInf);
+  }
+
+  // After a Solve at crank angle phi that returned t.
+  void Add(const linkage::LinkageWorkspace& ws, Termination t, double phi) {
+    const auto& dyads = model_.dyads();
+    const int failed = t == Termination::kConverged ? -1 : ws.failed_group();
+    if (t != Termination::kConverged) {
+      ++out_.samples_failed;
+      bool failed_in_dyad = false;
+      for (const DyadGeometry& d : dyads) failed_in_dyad |= d.group == failed;
+      if (!failed_in_dyad) {
+        // A Newton group (or a residual check) failed: no discriminant to give.
+        out_.margin = -kInf;
+        return;
+      }
+    }
+    for (std::size_t d = 0; d < dyads.size(); ++d) {
+      const DyadGeometry& g = dyads[d];
+      if (failed >= 0 && g.group > failed) break;
+      const Vector2d k1 = ws.PointPosition(g.k1_body, g.k1_point);
+      const Vector2d k2 = ws.PointPosition(g.k2_body, g.k2_point);
+      const double dd = (k2 - k1).squaredNorm();
+      const double a = r1_[d] + r2_[d], b = r1_[d] - r2_[d];
+      const double c = (a * a - dd) * (dd - b * b) / (4.0 * r1_[d] * r1_[d] * r2_[d] * r2_[d]);
+      if (c < out_.dyad_margin[d]) out_.dyad_margin[d] = c;
+      if (c < out_.margin) {
+        out_.margin = c;
+        out_.worst_dyad = static_cast<int>(d);
+        out_.worst_crank_rad = phi;
+      }
+      if (g.group != failed) {
+        out_.dyad_min_transmission_deg[d] =
+            std::min(out_.dyad_min_transmission_deg[d], ws.transmission_deg(g.dyad));
+      }
+    }
+  }
+
+  ClosureMargins Finish() {
+    for (double& t : out_.dyad_min_transmission_deg) {
+      if (!std::isfinite(t)) t = 0.0;
+    }
+    return std::move(out_);
+  }
+
+ private:
+  const SensitivityModel& model_;
+  std::vector<double> r1_, r2_;
+  ClosureMargins out_;
+};
+
+// One wing's cycle at p: wrench, and the primer load of parameter pk (>= 0) per sample.
+WingCycle WingCycleImpl(const SensitivityModel& model, Side side,
+                        const Eigen::Ref<const VectorX>& p, int num_samples, int pk,
+                        linkage::LinkageWorkspace* lw) {
+  const linkage::Linkage& L = model.linkage();
+  const ReferenceCondition& ref = model.reference();
+  const double omega = 2.0 * kPi * ref.frequency_hz;
+  const int i5 = model.plant().shoulder_angle(), i6 = model.plant().distal_angle();
+  const double sigma = SideSign(side);
+  WingCycle out;
+  if (pk >= 0) out.load.resize(num_samples);
+  for (int i = 0; i < num_samples; ++i) {
+    const double phi = ref.start_crank_rad + 2.0 * kPi * i / num_samples;
+    const Termination t = linkage::Solve(L, p, phi, omega, 0.0, pk >= 0, lw);
+    if (t != Termination::kConverged) {
+      out.termination = t;
+      out.message = lw->failure();
+      return out;
+    }
+    const double th[2] = {lw->angle(i5), lw->angle(i6)};
+    const double thd[2] = {lw->rate(i5), lw->rate(i6)};
+    double w[6], q[2];
+    WingAero<double>(model.plant(), ref, sigma, th, thd, w, q);
+    for (int k = 0; k < 6; ++k) out.wrench[k] += w[k];
+    if (pk >= 0) {
+      const double thdd[2] = {lw->acceleration(i5), lw->acceleration(i6)};
+      InertiaGravityLoad(model.plant(), ref, sigma, th, thd, thdd, q);
+      out.load[i] = -(lw->d_angle(i5)[pk] * q[0] + lw->d_angle(i6)[pk] * q[1]);
+    }
+  }
+  out.wrench /= num_samples;
+  out.termination = Termination::kConverged;
+  return out;
+}
+
+std::string Fmt(double v, int digits = 3) {
+  std::ostringstream s;
+  s.precision(digits);
+  s << v;
+  return s.str();
+}
+
 }  // namespace
 
 std::string_view WrenchComponentName(int component) {
@@ -215,21 +357,80 @@ std::vector<PrimerSite> ParseSites(const linkage::Linkage& linkage, std::string_
   return sites;
 }
 
+
+double SmoothPeak(const Eigen::Ref<const VectorX>& x, double sharpness, VectorX* gradient) {
+  PRIMER_THROW_UNLESS(x.size() > 0, "SmoothPeak: no values");
+  PRIMER_THROW_UNLESS(sharpness > 0 && std::isfinite(sharpness), "SmoothPeak: sharpness = ",
+                      sharpness, ", must be > 0");
+  const double n = static_cast<double>(x.size());
+  const double rms = std::sqrt(x.squaredNorm() / n);
+  if (gradient != nullptr) gradient->setZero(x.size());
+  if (!(rms > 0.0)) return 0.0;
+  const double rho = sharpness / rms;
+  const double m = x.cwiseAbs().maxCoeff();
+  // S = Σ e^{ρ(x-m)} + e^{ρ(-x-m)}; F̂ = m + ln(S)/ρ.
+  double sum = 0.0, weighted = 0.0;
+  for (int i = 0; i < x.size(); ++i) {
+    const double ep = std::exp(rho * (x[i] - m)), em = std::exp(rho * (-x[i] - m));
+    sum += ep + em;
+    weighted += x[i] * (ep - em);
+  }
+  const double peak = m + std::log(sum) / rho;
+  if (gradient != nullptr) {
+    // ∂F̂/∂x_i = (w⁺_i - w⁻_i) + ∂F̂/∂ρ · ∂ρ/∂x_i, ∂F̂/∂ρ = (ȳ - F̂)/ρ with ȳ the softmax mean
+    // of (x, -x), ∂ρ/∂x_i = -ρ x_i / (N rms²).
+    const double ybar = weighted / sum;
+    const double c = -(ybar - peak) / (n * rms * rms);
+    for (int i = 0; i < x.size(); ++i) {
+      const double ep = std::exp(rho * (x[i] - m)), em = std::exp(rho * (-x[i] - m));
+      (*gradient)[i] = (ep - em) / sum + c * x[i];
+    }
+  }
+  return peak;
+}
+
+std::string_view ToString(SiteClass c) {
+  switch (c) {
+    case SiteClass::kRodLength: return "rod length";
+    case SiteClass::kPinSlider: return "pin slider";
+    case SiteClass::kGroundPivot: return "ground pivot";
+    case SiteClass::kCrankRadius: return "crank radius";
+    case SiteClass::kPlantGeometry: return "plant geometry";
+    case SiteClass::kNotAJoint: return "not a joint";
+  }
+  return "?";
+}
+
+const ActuatorClass& SensitivityOptions::DefaultActuator() {
+  static const ActuatorClass kServo = LoadActuator("micro_servo");
+  return kServo;
+}
+
 bool SensitivityOptions::IsValid(std::string* why) const {
   std::ostringstream m;
   m << "SensitivityOptions: ";
   if (num_samples < 16) {
     m << "num_samples = " << num_samples << ", must be >= 16";
-  } else if (!(std::isfinite(control_period_s) && control_period_s > 0)) {
-    m << "control_period_s = " << control_period_s << ", must be > 0";
   } else if (!(std::isfinite(default_stroke_m) && default_stroke_m > 0)) {
     m << "default_stroke_m = " << default_stroke_m << ", must be > 0";
   } else if (!(std::isfinite(default_stroke_rad) && default_stroke_rad > 0)) {
     m << "default_stroke_rad = " << default_stroke_rad << ", must be > 0";
-  } else if (!(linear_range_tolerance > 0 && linear_range_tolerance < 1)) {
-    m << "linear_range_tolerance = " << linear_range_tolerance << ", must be in (0, 1)";
-  } else if (linear_range_bisections < 0 || linear_range_bisections > 30) {
-    m << "linear_range_bisections = " << linear_range_bisections << ", must be in [0, 30]";
+  } else if (!(std::isfinite(roll_rate_to_stop_radps) && roll_rate_to_stop_radps > 0)) {
+    m << "roll_rate_to_stop_radps = " << roll_rate_to_stop_radps << ", must be > 0";
+  } else if (!(std::isfinite(requirement_nm) && requirement_nm >= 0)) {
+    m << "requirement_nm = " << requirement_nm << ", must be >= 0 (0: from the roll inertia)";
+  } else if (!(std::isfinite(peak_sharpness) && peak_sharpness > 0)) {
+    m << "peak_sharpness = " << peak_sharpness << ", must be > 0";
+  } else if (!(std::isfinite(linearity_tolerance) && linearity_tolerance > 0)) {
+    m << "linearity_tolerance = " << linearity_tolerance << ", must be > 0";
+  } else if (!(stiffness_tolerance > 0 && stiffness_tolerance <= 1)) {
+    m << "stiffness_tolerance = " << stiffness_tolerance << ", must be in (0, 1]";
+  } else if (large_signal_points == 1 || large_signal_points < 0 || large_signal_points > 1000) {
+    m << "large_signal_points = " << large_signal_points << ", must be 0 or in [2, 1000]";
+  } else if (!(actuator.rated_force_n > 0 && actuator.max_speed_mps > 0 &&
+               actuator.efficiency > 0 && actuator.stroke_m > 0)) {
+    m << "actuator = '" << actuator.name << "', must have rated force, speed, efficiency and "
+      << "stroke > 0 (load it with LoadActuator)";
   } else {
     return true;
   }
@@ -260,18 +461,99 @@ SensitivityModel::SensitivityModel(const plant::PlantModel& plant) : plant_(plan
   for (const linkage::PointDefinition& p : mech.links[distal].points) has_elbow |= p.name == "elbow";
   PRIMER_THROW_UNLESS(has_elbow, "SensitivityModel: link '", distal_link_,
                       "' (distal) has no point named 'elbow' (needed for the wingtip path)");
-  plant_geometry_.assign(mech.parameters.size(), false);
+  const int np = static_cast<int>(mech.parameters.size());
+  plant_geometry_.assign(np, false);
   for (const char* name : {"P5x", "P5y", "L3a", "L3c", "alpha3", "L7a"}) {
     const int i = mech.ParameterIndex(name);
     if (i >= 0) plant_geometry_[i] = true;
   }
+  // Site classes (file comment): plant geometry, ground pivot, crank radius, rod length, pin
+  // slider, in that order of precedence; only joint points count.
+  site_class_.assign(np, SiteClass::kNotAJoint);
+  const int crank_body = mech.input_link + 1;
+  for (int k = 0; k < np; ++k) {
+    if (plant_geometry_[k]) {
+      site_class_[k] = SiteClass::kPlantGeometry;
+      continue;
+    }
+    bool ground = false, crank = false, rod = false, pin = false;
+    const int num_bodies = static_cast<int>(mech.links.size()) + 1;
+    for (int b = 0; b < num_bodies; ++b) {
+      const std::vector<int> joints = JointPoints(mech, b);
+      for (int pt : joints) {
+        if (!Reads(PointOf(mech, {b, pt}), k)) continue;
+        if (b == 0) {
+          ground = true;
+        } else if (b == crank_body) {
+          crank = true;
+        } else if (joints.size() <= 2) {
+          rod = true;
+        } else {
+          pin = true;
+        }
+      }
+    }
+    site_class_[k] = ground  ? SiteClass::kGroundPivot
+                     : crank ? SiteClass::kCrankRadius
+                     : rod   ? SiteClass::kRodLength
+                     : pin   ? SiteClass::kPinSlider
+                             : SiteClass::kNotAJoint;
+  }
+  // Dyads: for each dyad group, its known joints K1 (on A), K2 (on B) and the points of A, B.
+  const linkage::Linkage& L = plant.linkage();
+  for (int d = 0; d < L.num_dyads(); ++d) {
+    DyadGeometry g;
+    g.name = L.dyad_name(d);
+    g.dyad = d;
+    for (std::size_t gi = 0; gi < L.groups().size(); ++gi) {
+      if (L.groups()[gi].kind == linkage::SolveGroup::Kind::kDyad && L.groups()[gi].name == g.name) {
+        g.group = static_cast<int>(gi);
+      }
+    }
+    PRIMER_DEMAND(g.group >= 0);
+    const linkage::SolveGroup& grp = L.groups()[g.group];
+    PRIMER_DEMAND(grp.links.size() == 2 && grp.joints.size() == 3);
+    const int A = grp.links[0] + 1, B = grp.links[1] + 1;
+    for (int ji : grp.joints) {
+      linkage::PointReference a = mech.joints[ji].a, b = mech.joints[ji].b;
+      const bool has_a = a.body == A || b.body == A, has_b = a.body == B || b.body == B;
+      if (has_a && has_b) {
+        if (a.body != A) std::swap(a, b);
+        g.aj = &PointOf(mech, a);
+        g.bj = &PointOf(mech, b);
+      } else if (has_a) {
+        if (a.body != A) std::swap(a, b);
+        g.a1 = &PointOf(mech, a);
+        g.k1_body = mech.BodyName(b.body);
+        g.k1_point = PointOf(mech, b).name;
+      } else {
+        if (a.body != B) std::swap(a, b);
+        g.b2 = &PointOf(mech, a);
+        g.k2_body = mech.BodyName(b.body);
+        g.k2_point = PointOf(mech, b).name;
+      }
+    }
+    PRIMER_DEMAND(g.aj && g.bj && g.a1 && g.b2);
+    dyads_.push_back(std::move(g));
+  }
 }
 
-double SensitivityModel::Stroke(int parameter, const SensitivityOptions& options) const {
-  const linkage::Parameter& p = linkage().mechanism().parameters.at(parameter);
-  if (p.has_primer()) return *p.primer_max - *p.primer_min;
-  return p.dimension == linkage::Dimension::kAngle ? options.default_stroke_rad
-                                                   : options.default_stroke_m;
+double SensitivityModel::StrokeAvailable(int parameter, double p,
+                                         const SensitivityOptions& options) const {
+  const linkage::Parameter& par = linkage().mechanism().parameters.at(parameter);
+  if (par.has_primer()) return std::max(0.0, std::max(*par.primer_max - p, p - *par.primer_min));
+  // No primer range: the actuator's own stroke limits a length site (the re-solved cycles at
+  // p0 ± s_k check that the linkage still closes); an angle site has no actuator stroke.
+  return par.dimension == linkage::Dimension::kAngle ? kInf : options.actuator.stroke_m;
+}
+
+std::pair<double, double> SensitivityModel::Range(int parameter,
+                                                  const SensitivityOptions& options) const {
+  const linkage::Parameter& par = linkage().mechanism().parameters.at(parameter);
+  if (par.has_primer()) return {*par.primer_min, *par.primer_max};
+  const double s = par.dimension == linkage::Dimension::kAngle ? options.default_stroke_rad
+                                                               : options.default_stroke_m;
+  return {par.value - s, par.value + s};
 }
 
 bool SensitivityModel::ChangesPlantGeometry(int parameter) const {
@@ -279,34 +561,34 @@ bool SensitivityModel::ChangesPlantGeometry(int parameter) const {
 }
 
 WingCycle EvaluateWingCycle(const SensitivityModel& model, Side side,
-                            const Eigen::Ref<const VectorX>& p, int num_samples) {
+                            const Eigen::Ref<const VectorX>& p, int num_samples,
+                            int load_parameter) {
   const linkage::Linkage& L = model.linkage();
   PRIMER_THROW_UNLESS(p.size() == L.num_parameters(), "EvaluateWingCycle: p has size ",
                       p.size(), ", must be ", L.num_parameters());
   PRIMER_THROW_UNLESS(num_samples >= 2, "EvaluateWingCycle: num_samples = ", num_samples,
                       ", must be >= 2");
-  const ReferenceCondition& ref = model.reference();
-  const double omega = 2.0 * kPi * ref.frequency_hz;
-  const int i5 = model.plant().shoulder_angle(), i6 = model.plant().distal_angle();
+  PRIMER_THROW_UNLESS(load_parameter < L.num_parameters(),
+                      "EvaluateWingCycle: load_parameter = ", load_parameter, " out of range");
   linkage::LinkageWorkspace lw(L);
-  WingCycle out;
+  if (load_parameter >= 0) lw.SetDerivativeParameters({load_parameter});
+  return WingCycleImpl(model, side, p, num_samples, load_parameter, &lw);
+}
+
+ClosureMargins EvaluateClosure(const SensitivityModel& model, const Eigen::Ref<const VectorX>& p,
+                               int num_samples) {
+  const linkage::Linkage& L = model.linkage();
+  PRIMER_THROW_UNLESS(p.size() == L.num_parameters() && num_samples >= 2,
+                      "EvaluateClosure: p has size ", p.size(), " (must be ", L.num_parameters(),
+                      "), num_samples = ", num_samples, " (must be >= 2)");
+  linkage::LinkageWorkspace lw(L);
+  ClosureAccumulator acc(model, p);
+  const ReferenceCondition& ref = model.reference();
   for (int i = 0; i < num_samples; ++i) {
     const double phi = ref.start_crank_rad + 2.0 * kPi * i / num_samples;
-    const Termination t = linkage::Solve(L, p, phi, omega, 0.0, false, &lw);
-    if (t != Termination::kConverged) {
-      out.termination = t;
-      out.message = lw.failure();
-      return out;
-    }
-    const double th[2] = {lw.angle(i5), lw.angle(i6)};
-    const double thd[2] = {lw.rate(i5), lw.rate(i6)};
-    double w[6], q[2];
-    WingAero<double>(model.plant(), ref, SideSign(side), th, thd, w, q);
-    for (int k = 0; k < 6; ++k) out.wrench[k] += w[k];
+    acc.Add(lw, linkage::Solve(L, p, phi, 1.0, 0.0, false, &lw), phi);
   }
-  out.wrench /= num_samples;
-  out.termination = Termination::kConverged;
-  return out;
+  return acc.Finish();
 }
 
 bool WingtipPath(const SensitivityModel& model, const Eigen::Ref<const VectorX>& p,
@@ -335,7 +617,8 @@ bool WingtipPath(const SensitivityModel& model, const Eigen::Ref<const VectorX>&
 std::string SensitivitySummary::BriefReport() const {
   std::ostringstream s;
   s << "sensitivity: " << ToString(termination) << ", " << num_sites << " sites, "
-    << num_samples << " samples per cycle, " << total_time_s << " s";
+    << num_samples << " samples per cycle, " << num_feasible << " feasible, " << total_time_s
+    << " s";
   if (!message.empty()) s << " (" << message << ")";
   return s.str();
 }
@@ -344,12 +627,183 @@ std::string SensitivitySummary::FullReport() const {
   std::ostringstream s;
   s << BriefReport() << "\n  gait (linkage with derivatives): " << gait_time_s
     << " s\n  wrench, loads, chain rule: " << aero_time_s
-    << " s\n  linear range (re-solved gaits): " << linear_range_time_s << " s\n";
+    << " s\n  at the stroke and large signal (re-solved cycles): " << at_stroke_time_s << " s\n";
   return s.str();
+}
+
+
+namespace {
+
+// The requirement from the nominal cycle (file comment).
+Requirement MakeRequirement(const SensitivityModel& model, const SensitivityResult& r,
+                            const SensitivityOptions& o) {
+  const plant::PlantModel& pm = model.plant();
+  const plant::PlantParameters& par = pm.parameters();
+  Requirement q;
+  q.roll_rate_radps = o.roll_rate_to_stop_radps;
+  q.frequency_hz = model.reference().frequency_hz;
+  // I_xx about the body CoM: body + per wing, per segment, I_xx,seg + m (y² + z²) (segments
+  // rotate about body x, so their own x inertia is about a parallel axis); cycle mean.
+  const Vector3d& s0 = pm.shoulder_B();
+  double sum = 0.0;
+  const int n = static_cast<int>(r.shoulder.size());
+  for (int i = 0; i < n; ++i) {
+    const double c5 = std::cos(r.shoulder[i]), s5 = std::sin(r.shoulder[i]);
+    const double c6 = std::cos(r.distal[i]), s6 = std::sin(r.distal[i]);
+    const Vector3d hum = s0 + Rot(c5, s5, pm.humerus_com_H());
+    const Vector3d rad = s0 + Rot(c5, s5, pm.elbow_H()) + Rot(c6, s6, pm.radius_com_R());
+    const double one_wing =
+        par.humerus.inertia_kgm2[0] + par.humerus.mass_kg * (hum[1] * hum[1] + hum[2] * hum[2]) +
+        par.radius.inertia_kgm2[0] + par.radius.mass_kg * (rad[1] * rad[1] + rad[2] * rad[2]);
+    sum += 2.0 * one_wing;  // the mirror wing has the same y², z²
+  }
+  q.roll_inertia_kgm2 = par.body.inertia_kgm2[0] + (n > 0 ? sum / n : 0.0);
+  std::ostringstream f;
+  if (o.requirement_nm > 0) {
+    q.from_inertia = false;
+    q.roll_moment_nm = o.requirement_nm;
+    f << "M_req = " << Fmt(q.roll_moment_nm) << " N*m, set by the study (for scale: stopping "
+      << Fmt(q.roll_rate_radps) << " rad/s within one wingbeat would need I_xx * w0 * f = "
+      << Fmt(q.roll_inertia_kgm2 * q.roll_rate_radps * q.frequency_hz) << " N*m)";
+  } else {
+    q.roll_moment_nm = q.roll_inertia_kgm2 * q.roll_rate_radps * q.frequency_hz;
+    f << "M_req = I_xx * w0 * f = " << Fmt(q.roll_inertia_kgm2) << " kg*m^2 * "
+      << Fmt(q.roll_rate_radps) << " rad/s * " << Fmt(q.frequency_hz) << " Hz = "
+      << Fmt(q.roll_moment_nm)
+      << " N*m: the cycle-mean roll moment that stops a roll rate w0 within one wingbeat "
+         "(I_xx * w0 of angular momentum over 1/f), I_xx the robot's roll inertia about the body "
+         "centre of mass (body plus both wings' humerus and radius segments, mean over the "
+         "nominal cycle)";
+  }
+  q.formula = f.str();
+  return q;
+}
+
+// The site's verdict in words.
+std::string Verdict(const SiteSensitivity& s, const Requirement& q, const ActuatorClass& a) {
+  std::ostringstream t;
+  t << s.name << " (" << ToString(s.site_class) << "): ";
+  if (!s.moves) {
+    t << "moves nothing (gait change exactly zero); dropped.";
+    return t.str();
+  }
+  if (s.site_class == SiteClass::kPlantGeometry) {
+    t << "plant geometry (the plant holds it fixed); reported apart, not ranked. ";
+  } else if (s.site_class == SiteClass::kNotAJoint) {
+    t << "not a joint; not ranked. ";
+  }
+  if (!(s.authority_nm_per_unit > 0)) {
+    t << "no roll authority; it cannot give the required " << Fmt(q.roll_moment_nm) << " N*m.";
+    return t.str();
+  }
+  t << Fmt(s.stroke_needed, 2) << " " << s.unit << " of left-right difference gives the required "
+    << Fmt(q.roll_moment_nm, 2) << " N*m";
+  if (std::isfinite(s.linearity)) {
+    t << " (re-solved at +-" << Fmt(s.stroke_needed, 2) << " " << s.unit << ": "
+      << Fmt(s.moment_plus_nm, 2) << " / " << Fmt(s.moment_minus_nm, 2) << " N*m, linearity "
+      << Fmt(s.linearity, 2) << ")";
+  }
+  t << "; peak holding force " << Fmt(s.peak_force_n, 2) << (s.is_angle ? " N*m" : " N")
+    << "; work per correction " << Fmt(s.work_j, 2) << " J";
+  std::vector<std::string> fails;
+  if (!s.fits_stroke) {
+    fails.push_back("needs " + Fmt(s.stroke_needed, 2) + " " + s.unit + " but its range allows " +
+                    Fmt(s.stroke_available, 2) + " " + s.unit);
+  }
+  if (s.fits_stroke && !s.closes_at_stroke && std::isfinite(s.stroke_needed)) {
+    fails.push_back("the linkage cannot close at p0 +- s_k");
+  }
+  if (s.closes_at_stroke && !s.fits_linear) {
+    fails.push_back("not linear over the correction (linearity " + Fmt(s.linearity, 2) + ")");
+  }
+  if (!s.fits_force) {
+    fails.push_back("peak force " + Fmt(s.peak_force_n, 2) + " N is over the " + a.name +
+                    "'s rated " + Fmt(a.rated_force_n, 2) + " N" +
+                    (s.stroke_needed / s.per_si > a.stroke_m ? " or s_k over its stroke" : ""));
+  }
+  if (fails.empty()) {
+    t << "; fits the " << a.name << " (" << Fmt(s.correction_time_s * 1e3, 2)
+      << " ms per correction at its speed limit, " << Fmt(s.move_power_w, 2) << " W moving, "
+      << Fmt(s.hold_power_w, 2) << " W holding).";
+  } else {
+    t << "; infeasible: ";
+    for (std::size_t i = 0; i < fails.size(); ++i) t << (i ? "; " : "") << fails[i];
+    t << ".";
+  }
+  if (std::isfinite(s.large_signal_stroke) &&
+      !(std::abs(s.large_signal_stroke - s.stroke_needed) < 0.2 * s.stroke_needed)) {
+    t << " Along its large-signal curve |dMx| first reaches M_req at " << Fmt(s.large_signal_stroke, 2)
+      << " " << s.unit << " from nominal.";
+  }
+  return t.str();
+}
+
+bool Rankable(const SiteSensitivity& s) {
+  return s.moves && s.site_class != SiteClass::kPlantGeometry &&
+         s.site_class != SiteClass::kNotAJoint;
+}
+
+// The smallest |p - p0| where |ΔM̄x| reaches m along the large-signal curve, or NaN.
+double LargeSignalStroke(const SiteSensitivity& s, double nominal_side_mx_both, double m) {
+  double best = kNaNv;
+  for (int dir : {1, -1}) {
+    double prev_d = 0.0, prev_m = 0.0;
+    std::vector<const LargeSignalPoint*> pts;
+    for (const LargeSignalPoint& lp : s.large_signal) {
+      if ((lp.value - s.value) * dir > 0) pts.push_back(&lp);
+    }
+    std::sort(pts.begin(), pts.end(), [&](auto* a, auto* b) {
+      return std::abs(a->value - s.value) < std::abs(b->value - s.value);
+    });
+    for (const LargeSignalPoint* lp : pts) {
+      if (!lp->closes) break;
+      const double d = std::abs(lp->value - s.value);
+      const double dm = std::abs(lp->wrench[kRoll] - nominal_side_mx_both);
+      if (dm >= m) {
+        const double at = prev_d + (d - prev_d) * (m - prev_m) / (dm - prev_m);
+        if (!(at >= best)) best = at;
+        break;
+      }
+      prev_d = d;
+      prev_m = dm;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+void RankSites(std::vector<SiteSensitivity>* sites) {
+  PRIMER_THROW_UNLESS(sites != nullptr, "RankSites: sites is null");
+  std::vector<SiteSensitivity>& v = *sites;
+  for (bool angle : {false, true}) {
+    std::vector<int> order;
+    for (int i = 0; i < static_cast<int>(v.size()); ++i) {
+      v[i].rank = angle ? v[i].rank : -1;
+      if (angle) v[i].rank_angle = -1;
+      if (Rankable(v[i]) && v[i].feasible && v[i].is_angle == angle) order.push_back(i);
+    }
+    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+      const SiteSensitivity& x = v[a];
+      const SiteSensitivity& y = v[b];
+      if (x.work_j != y.work_j) return x.work_j < y.work_j;
+      if (x.name != y.name) return x.name < y.name;
+      return SideIndex(x.site.side) < SideIndex(y.site.side);
+    });
+    for (std::size_t i = 0; i < order.size(); ++i) {
+      (angle ? v[order[i]].rank_angle : v[order[i]].rank) = static_cast<int>(i) + 1;
+    }
+  }
 }
 
 SensitivitySummary ScreenSites(const SensitivityModel& model, const std::vector<PrimerSite>& sites,
                                const SensitivityOptions& options, SensitivityResult* result) {
+  return ScreenSitesAt(model, model.linkage().nominal_parameters(), sites, options, result);
+}
+
+SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref<const VectorX>& p_in,
+                                 const std::vector<PrimerSite>& sites,
+                                 const SensitivityOptions& options, SensitivityResult* result) {
   const auto t_start = std::chrono::steady_clock::now();
   std::string why;
   PRIMER_THROW_UNLESS(options.IsValid(&why), why);
@@ -357,18 +811,20 @@ SensitivitySummary ScreenSites(const SensitivityModel& model, const std::vector<
   const linkage::Linkage& L = model.linkage();
   const linkage::Mechanism& mech = L.mechanism();
   const int np = L.num_parameters();
+  PRIMER_THROW_UNLESS(p_in.size() == np, "ScreenSites: p has size ", p_in.size(), ", must be ", np);
   for (const PrimerSite& s : sites) {
     PRIMER_THROW_UNLESS(s.parameter >= 0 && s.parameter < np, "ScreenSites: site parameter ",
                         s.parameter, " out of range [0, ", np, ")");
   }
+  const VectorX p0 = p_in;
   const plant::PlantModel& pm = model.plant();
   const ReferenceCondition& ref = model.reference();
+  const ActuatorClass& act = options.actuator;
   const int n = options.num_samples;
   const int ns = static_cast<int>(sites.size());
   const double omega = 2.0 * kPi * ref.frequency_hz;
   const int i5 = pm.shoulder_angle(), i6 = pm.distal_angle();
   const double tip = pm.tip_length_m();
-  const VectorX& p0 = L.nominal_parameters();
 
   SensitivitySummary summary;
   summary.num_samples = n;
@@ -379,6 +835,7 @@ SensitivitySummary ScreenSites(const SensitivityModel& model, const std::vector<
   r.distal.resize(n);
   for (MatrixX& q : r.joint_load) q.setZero(n, 2);
   r.nominal_wrench.setZero();
+  r.drawing = LinkageDrawing{};
   r.sites.assign(ns, SiteSensitivity{});
   for (int k = 0; k < ns; ++k) {
     SiteSensitivity& s = r.sites[k];
@@ -388,33 +845,57 @@ SensitivitySummary ScreenSites(const SensitivityModel& model, const std::vector<
     s.unit = std::string(par.file_unit());
     s.per_si = par.ToFileUnit(1.0);
     s.has_range = par.has_primer();
-    s.stroke = par.ToFileUnit(model.Stroke(sites[k].parameter, options));
+    s.value = par.ToFileUnit(p0[sites[k].parameter]);
+    const auto [lo, hi] = model.Range(sites[k].parameter, options);
+    s.range_min = par.ToFileUnit(lo);
+    s.range_max = par.ToFileUnit(hi);
+    s.stroke_available =
+        par.ToFileUnit(model.StrokeAvailable(sites[k].parameter, p0[sites[k].parameter], options));
     s.changes_plant_geometry = model.ChangesPlantGeometry(sites[k].parameter);
+    s.site_class = model.site_class(sites[k].parameter);
+    s.is_angle = par.dimension == linkage::Dimension::kAngle;
     if (options.keep_series) {
       s.d_shoulder.setZero(n);
       s.d_distal.setZero(n);
-      s.load.setZero(n);
       s.d_roll.setZero(n);
     }
+    s.load.setZero(n);  // always: F̂ and the stiffness need it
   }
-  // Accumulators (SI): Σ|J|², Σ|∂tip|², Σ ∂w, Σ F², Σ |F|.
-  std::vector<double> sum_j2(ns, 0.0), sum_tip2(ns, 0.0), sum_f2(ns, 0.0), sum_abs_f(ns, 0.0);
+  std::vector<double> sum_j2(ns, 0.0), sum_tip2(ns, 0.0), sum_f2(ns, 0.0);
   std::vector<Wrench> sum_dw(ns, Wrench::Zero());
   Wrench side_wrench[2] = {Wrench::Zero(), Wrench::Zero()};
   bool side_used[2] = {false, false};
   for (const PrimerSite& s : sites) side_used[SideIndex(s.side)] = true;
 
   linkage::LinkageWorkspace lw(L);
+  {
+    std::vector<int> active;
+    for (const PrimerSite& s : sites) {
+      if (std::find(active.begin(), active.end(), s.parameter) == active.end()) {
+        active.push_back(s.parameter);
+      }
+    }
+    std::sort(active.begin(), active.end());
+    if (!active.empty()) lw.SetDerivativeParameters(active);
+  }
   Matrix2X d_elbow(2, np);
+  ClosureAccumulator closure(model, p0);
   double gait_time = 0.0;
   const auto t_loop = std::chrono::steady_clock::now();
   for (int i = 0; i < n; ++i) {
     const double phi = ref.start_crank_rad + 2.0 * kPi * i / n;
     const auto t_solve = std::chrono::steady_clock::now();
     const Termination t = linkage::Solve(L, p0, phi, omega, 0.0, true, &lw);
+    closure.Add(lw, t, phi);
     if (t != Termination::kConverged) {
       summary.termination = t;
       summary.message = "nominal linkage: " + lw.failure();
+      // The rest of the cycle for the closure margins only.
+      for (int j = i + 1; j < n; ++j) {
+        const double phj = ref.start_crank_rad + 2.0 * kPi * j / n;
+        closure.Add(lw, linkage::Solve(L, p0, phj, omega, 0.0, false, &lw), phj);
+      }
+      r.closure = closure.Finish();
       summary.total_time_s = Seconds(t_start);
       return summary;
     }
@@ -459,117 +940,196 @@ SensitivitySummary ScreenSites(const SensitivityModel& model, const std::vector<
         // F_k = -J_kᵀ Q (virtual work).
         const double f = -(d5[pk] * q[0] + d6[pk] * q[1]);
         sum_f2[k] += f * f;
-        sum_abs_f[k] += std::abs(f);
         sum_j2[k] += d5[pk] * d5[pk] + d6[pk] * d6[pk];
         const Vector2d dtip = d_elbow.col(pk) + perp6 * d6[pk];
         sum_tip2[k] += dtip.squaredNorm();
+        SiteSensitivity& s = r.sites[k];
+        s.load[i] = f;
         if (options.keep_series) {
-          SiteSensitivity& s = r.sites[k];
           s.d_shoulder[i] = d5[pk] / s.per_si;
           s.d_distal[i] = d6[pk] / s.per_si;
-          s.load[i] = f;
           s.d_roll[i] = dw[kRoll] / s.per_si;
         }
       }
     }
   }
+  r.closure = closure.Finish();
   for (Wrench& w : side_wrench) w /= n;
   r.nominal_wrench = side_wrench[0] + side_wrench[1];
+  r.requirement = MakeRequirement(model, r, options);
+  const double m_req = r.requirement.roll_moment_nm;
   for (int k = 0; k < ns; ++k) {
     SiteSensitivity& s = r.sites[k];
     s.gait_rms_rad_per_unit = std::sqrt(sum_j2[k] / n) / s.per_si;
+    s.moves = s.gait_rms_rad_per_unit > 0.0;
     s.tip_path_rms_mm_per_unit = MetresToMillimetres(std::sqrt(sum_tip2[k] / n)) / s.per_si;
     s.wrench_per_unit = sum_dw[k] / n / s.per_si;
     s.load_rms = std::sqrt(sum_f2[k] / n);
-    s.v_ref = model.Stroke(s.site.parameter, options) / options.control_period_s;
-    s.power_w = sum_abs_f[k] / n * s.v_ref;
-    const bool moves = s.power_w > 0.0;
-    s.score_roll_per_w = moves ? std::abs(s.wrench_per_unit[kRoll]) / s.power_w : 0.0;
-    s.score_gait_per_w = moves ? s.gait_rms_rad_per_unit / s.power_w : 0.0;
+    s.authority_nm_per_unit = std::abs(s.wrench_per_unit[kRoll]);
+    s.stroke_needed = s.authority_nm_per_unit > 0 ? m_req / s.authority_nm_per_unit : kInf;
   }
   summary.gait_time_s = gait_time;
   summary.aero_time_s = Seconds(t_loop) - gait_time;
 
-  // Linear range: doubling then bisection on s (SI) against the re-solved wing.
-  const auto t_linear = std::chrono::steady_clock::now();
-  if (options.linear_range) {
-    Wrench nominal_side[2];
-    bool have_nominal[2] = {false, false};
-    VectorX p = p0;
-    for (int k = 0; k < ns; ++k) {
-      SiteSensitivity& s = r.sites[k];
-      const double slope = s.wrench_per_unit[kRoll] * s.per_si;  // N·m per SI unit
-      if (slope == 0.0) {
-        s.linear_range = std::numeric_limits<double>::quiet_NaN();
-        continue;
+  // At the stroke: the wing re-solved at p0 ± s_k with its load; then F̂, W, stiffness, power,
+  // feasibility. The large-signal curve.
+  const auto t_stroke = std::chrono::steady_clock::now();
+  VectorX p = p0;
+  for (int k = 0; k < ns; ++k) {
+    SiteSensitivity& s = r.sites[k];
+    const int pk = s.site.parameter;
+    const int side = SideIndex(s.site.side);
+    const double s_si = s.stroke_needed / s.per_si;
+    linkage::LinkageWorkspace sw(L);
+    sw.SetDerivativeParameters({pk});
+    std::vector<double> all(s.load.data(), s.load.data() + n);
+    s.closes_at_stroke = false;
+    if (options.at_stroke && s.moves && std::isfinite(s_si)) {
+      WingCycle c[2];
+      bool ok = true;
+      for (int j = 0; j < 2; ++j) {
+        p[pk] = p0[pk] + (j == 0 ? s_si : -s_si);
+        c[j] = WingCycleImpl(model, s.site.side, p, n, pk, &sw);
+        ok &= c[j].termination == Termination::kConverged;
       }
-      const int side = SideIndex(s.site.side);
-      if (!have_nominal[side]) {
-        nominal_side[side] = EvaluateWingCycle(model, s.site.side, p0, n).wrench;
-        have_nominal[side] = true;
+      p[pk] = p0[pk];
+      s.closes_at_stroke = ok;
+      if (ok) {
+        for (const WingCycle& cj : c) all.insert(all.end(), cj.load.data(), cj.load.data() + n);
+        const double a = s.wrench_per_unit[kRoll] * s.per_si;  // signed, per SI
+        s.moment_plus_nm = c[0].wrench[kRoll] - side_wrench[side][kRoll];
+        s.moment_minus_nm = c[1].wrench[kRoll] - side_wrench[side][kRoll];
+        const double e1 = s.moment_plus_nm - a * s_si, e2 = s.moment_minus_nm + a * s_si;
+        s.linearity = std::sqrt(0.5 * (e1 * e1 + e2 * e2)) / m_req;
       }
-      const int pk = s.site.parameter;
-      auto within = [&](double stroke) {
-        for (double sign : {1.0, -1.0}) {
-          p[pk] = p0[pk] + sign * stroke;
-          const WingCycle wc = EvaluateWingCycle(model, s.site.side, p, n);
-          p[pk] = p0[pk];
-          if (wc.termination != Termination::kConverged) return false;
-          const double change = wc.wrench[kRoll] - nominal_side[side][kRoll];
-          const double predicted = sign * stroke * slope;
-          if (!(std::abs(change - predicted) <= options.linear_range_tolerance *
-                                                    std::abs(predicted))) {
-            return false;
-          }
+    }
+    const Eigen::Map<const VectorX> loads(all.data(), static_cast<Eigen::Index>(all.size()));
+    s.peak_force_n = SmoothPeak(loads, options.peak_sharpness);
+    s.sampled_peak_force_n = loads.cwiseAbs().maxCoeff();
+    s.work_j = s.authority_nm_per_unit > 0 ? s_si * s.peak_force_n : kInf;
+    {
+      // Half peak-to-peak of the nominal load by the smooth peaks of +F and -F: KS over the
+      // one-signed values equals SmoothPeak of the symmetric set minus ln 2/ρ... computed
+      // directly as the log-sum-exp of each sign.
+      const double rms = s.load_rms;
+      double swing = 0.0;
+      if (rms > 0) {
+        const double rho = options.peak_sharpness / rms;
+        const double m = s.load.cwiseAbs().maxCoeff();
+        double sp = 0.0, sm = 0.0;
+        for (int i = 0; i < n; ++i) {
+          sp += std::exp(rho * (s.load[i] - m));
+          sm += std::exp(rho * (-s.load[i] - m));
         }
-        return true;
-      };
-      const double s_max = model.Stroke(pk, options);
-      double lo = 0.0, hi = s_max / 64.0;
-      if (within(hi)) {
-        lo = hi;
-        hi = s_max;
-        while (lo < s_max) {
-          const double next = std::min(2.0 * lo, s_max);
-          if (!within(next)) {
-            hi = next;
-            break;
-          }
-          lo = next;
+        swing = 0.5 * ((m + std::log(sp) / rho) + (m + std::log(sm) / rho));
+      }
+      s.stiffness_needed_npmm =
+          std::isfinite(s_si) && s_si > 0 ? swing / (options.stiffness_tolerance * s_si) / s.per_si
+                                          : kNaNv;
+    }
+    s.hold_power_w = act.HoldingPower(s.load_rms);
+    s.move_power_w = act.MovingPower(s.peak_force_n);
+    s.correction_time_s = s_si / act.max_speed_mps;
+    s.fits_stroke = s_si <= model.StrokeAvailable(pk, p0[pk], options);
+    s.fits_linear = s.closes_at_stroke && s.linearity <= options.linearity_tolerance;
+    s.fits_force = s.peak_force_n <= act.rated_force_n && (s.is_angle || s_si <= act.stroke_m);
+    s.feasible = s.moves && s.fits_stroke && s.closes_at_stroke && s.fits_linear && s.fits_force;
+    // Large signal.
+    if (options.large_signal_points >= 2 && s.moves) {
+      const auto [lo, hi] = model.Range(pk, options);
+      s.large_signal.resize(options.large_signal_points);
+      const Wrench other = side_wrench[1 - side];
+      for (int j = 0; j < options.large_signal_points; ++j) {
+        LargeSignalPoint& lp = s.large_signal[j];
+        p[pk] = lo + (hi - lo) * j / (options.large_signal_points - 1);
+        lp.value = p[pk] * s.per_si;
+        const WingCycle c = WingCycleImpl(model, s.site.side, p, n, pk, &sw);
+        lp.closes = c.termination == Termination::kConverged;
+        if (lp.closes) {
+          lp.wrench = c.wrench + other;
+          lp.peak_force_n = SmoothPeak(c.load, options.peak_sharpness);
         }
       }
-      if (lo < s_max) {
-        for (int b = 0; b < options.linear_range_bisections; ++b) {
-          const double mid = 0.5 * (lo + hi);
-          (within(mid) ? lo : hi) = mid;
-        }
-      }
-      s.linear_range = lo * s.per_si;
+      p[pk] = p0[pk];
+      s.large_signal_stroke =
+          LargeSignalStroke(s, r.nominal_wrench[kRoll], m_req) ;
     }
   }
-  summary.linear_range_time_s = Seconds(t_linear);
-
-  // Ranks: best score first; ties by name, then left before right.
-  auto assign_ranks = [&](auto score, auto rank) {
-    std::vector<int> order(ns);
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-      const SiteSensitivity& x = r.sites[a];
-      const SiteSensitivity& y = r.sites[b];
-      if (score(x) != score(y)) return score(x) > score(y);
-      if (x.name != y.name) return x.name < y.name;
-      return SideIndex(x.site.side) < SideIndex(y.site.side);
-    });
-    for (int i = 0; i < ns; ++i) rank(r.sites[order[i]]) = i + 1;
-  };
-  assign_ranks([](const SiteSensitivity& s) { return s.score_roll_per_w; },
-               [](SiteSensitivity& s) -> int& { return s.rank_roll; });
-  assign_ranks([](const SiteSensitivity& s) { return s.score_gait_per_w; },
-               [](SiteSensitivity& s) -> int& { return s.rank_gait; });
-
+  RankSites(&r.sites);
+  summary.num_feasible = 0;
+  for (SiteSensitivity& s : r.sites) {
+    s.verdict = Verdict(s, r.requirement, act);
+    summary.num_feasible += s.feasible && s.rank > 0 ? 1 : 0;
+  }
+  // Series for the report: tip paths at the range ends and nominal, the linkage drawing.
+  if (options.keep_series) {
+    for (SiteSensitivity& s : r.sites) {
+      const linkage::Parameter& par = mech.parameters[s.site.parameter];
+      const double values[3] = {par.FromFileUnit(s.range_min), p0[s.site.parameter],
+                                par.FromFileUnit(s.range_max)};
+      for (int j = 0; j < 3; ++j) {
+        p[s.site.parameter] = values[j];
+        if (!WingtipPath(model, p, n, &s.tip_path[j])) s.tip_path[j].resize(2, 0);
+      }
+      p[s.site.parameter] = p0[s.site.parameter];
+    }
+    LinkageDrawing& dr = r.drawing;
+    dr.crank_rad = ref.start_crank_rad;
+    if (linkage::Solve(L, p0, dr.crank_rad, 1.0, 0.0, false, &lw) == Termination::kConverged) {
+      for (std::size_t g = 0; g < mech.ground.size(); ++g) {
+        dr.ground.push_back(lw.PointPosition("ground", mech.ground[g].name));
+      }
+      for (std::size_t li = 0; li < mech.links.size(); ++li) {
+        std::vector<Vector2d> poly;
+        for (int pt : JointPoints(mech, static_cast<int>(li) + 1)) {
+          poly.push_back(lw.PointPosition(mech.links[li].name, mech.links[li].points[pt].name));
+        }
+        dr.links.push_back(std::move(poly));
+        dr.link_names.push_back(mech.links[li].name);
+      }
+      for (int k = 0; k < ns; ++k) {
+        const int pk = r.sites[k].site.parameter;
+        const int num_bodies = static_cast<int>(mech.links.size()) + 1;
+        bool done = false;
+        for (int b = 0; b < num_bodies && !done; ++b) {
+          for (int pt : JointPoints(mech, b)) {
+            const linkage::PointDefinition& d = PointOf(mech, {b, pt});
+            if (!Reads(d, pk)) continue;
+            const double h = 1e-7;
+            VectorX pp = p0, pm2 = p0;
+            pp[pk] += h;
+            pm2[pk] -= h;
+            Vector2d dl = (Local(d, pp) - Local(d, pm2)) / (2 * h) / r.sites[k].per_si;
+            const std::string body = mech.BodyName(b);
+            if (b > 0) {
+              const double th = lw.angle(b - 1);
+              dl = Eigen::Rotation2Dd(th).toRotationMatrix() * dl;
+            }
+            dr.arrows.push_back({k, lw.PointPosition(body, d.name), dl});
+            done = true;
+            break;
+          }
+        }
+      }
+    }
+  }
+  summary.at_stroke_time_s = Seconds(t_stroke);
   summary.termination = Termination::kConverged;
   summary.total_time_s = Seconds(t_start);
   return summary;
+}
+
+DesignFigures ScreenDesign(const SensitivityModel& model, const Eigen::Ref<const VectorX>& p,
+                           const std::vector<PrimerSite>& sites, const SensitivityOptions& options) {
+  DesignFigures f;
+  SensitivityResult r;
+  f.summary = ScreenSitesAt(model, p, sites, options, &r);
+  f.closure = std::move(r.closure);
+  if (f.summary.IsUsable()) {
+    f.requirement = std::move(r.requirement);
+    f.sites = std::move(r.sites);
+  }
+  return f;
 }
 
 }  // namespace primer::sensitivity

@@ -3,10 +3,10 @@
 /// @file
 /// Primer sites and their screening numbers (DESIGN.md "Key definitions"): how much a primer
 /// that shifts one named mechanism parameter on one wing changes the gait and the cycle-mean
-/// aerodynamic wrench, what load it must hold, what power it needs, and the scores that rank
-/// the sites.
+/// aerodynamic wrench, what load it must hold, the work per correction that ranks the sites,
+/// their feasibility for an actuator class, and the optimizer's entry point ScreenDesign.
 ///
-/// Reference condition (what is held). The body is held at the plant file's flight condition
+/// Reference condition (what is held): "wind tunnel, body held". The body is held at the plant file's flight condition
 /// over one crank cycle: velocity (forward_speed, 0, 0) in the world frame W (x forward,
 /// y left, z up), attitude pitch `pitch_deg` nose-up with roll = yaw = 0, body rates zero,
 /// body acceleration zero, air at rest. The crank is held by its motor at the constant rate
@@ -22,7 +22,8 @@
 /// planform, masses) is the plant's and is held fixed: a site acts through the joint angles
 /// θ5, θ6 and their rates only. Sites that the plant itself takes as fixed geometry (P5x,
 /// P5y, L3a, L3c, alpha3, L7a) are flagged `changes_plant_geometry`: their numbers count the
-/// gait change only.
+/// gait change only. The trimmed periodic orbit as the reference (the plant-flight-condition
+/// issue) is a later option: ReferenceCondition is where it goes.
 ///
 /// Definitions, as implemented (p_k a site's parameter, SI inside; "per unit" = per mm for
 /// lengths, per degree for angles, the parameter's file unit):
@@ -44,31 +45,79 @@
 /// - Primer load F_k(φ) = -J_k(φ)ᵀ Q(φ): the force (N; N·m for an angle site) the primer must
 ///   exert along +p_k to hold the wing, by virtual work (F_k δp + Qᵀ J_k δp = 0); load RMS =
 ///   sqrt(mean over φ of F_k²).
-/// - Actuation power P_k = mean over φ of |F_k(φ)| · v_ref (W), v_ref = stroke / control
-///   period: the site's full stroke (primer range max - min, or the default stroke for a
-///   parameter without a range) in one control period (5 ms by default).
-/// - Scores: score_roll = |∂(cycle-mean roll moment)/∂p_k| / P_k (N·m per unit per W);
-///   score_gait = gait RMS / P_k (rad per unit per W). A site with P_k = 0 (it moves nothing)
-///   scores 0.
-/// - Linear range: the largest stroke s (file unit, up to the full stroke) such that the
-///   change of the cycle-mean roll moment at both p_k + s and p_k - s (the wing re-solved)
-///   stays within `linear_range_tolerance` (10 %) of its linear prediction ±s·∂M̄x/∂p_k;
-///   found by doubling s from stroke/64 and bisecting. A linkage that cannot close counts as
-///   outside the range. Undefined (NaN) for a site with no roll sensitivity.
+/// - Requirement M_req (N·m): the cycle-mean roll moment a correction must produce. Default:
+///   the moment that stops a roll rate ω0 (6 rad/s, the seed's disturbance) within one
+///   wingbeat, M_req = I_xx · ω0 · f, I_xx the roll inertia of the whole robot about the body
+///   centre of mass (body + both wings' humerus and radius segments, their own I_xx plus
+///   m (y² + z²), averaged over the nominal cycle), f the flapping frequency. A study may set
+///   M_req directly (SensitivityOptions::requirement_nm).
+/// - Authority A_k = |∂M̄x/∂p_k| per unit of left–right difference: the derivative of the
+///   cycle-mean roll moment of the site's own wing (the mirror wing moved the other way adds
+///   the same moment, so a left–right difference δ gives A_k·δ whichever way it is split).
+/// - Stroke needed s_k = M_req / A_k (unit of the site): the left–right difference that
+///   produces M_req in the linear estimate. A correction is one wing's primer moving by s_k
+///   (either sign, the mirror wing's primer giving the opposite roll); its work is the same,
+///   to first order, as two primers moving ±s_k/2.
+/// - Peak holding force F̂_k: a Kreisselmeier–Steinhauser smooth maximum of |F_k(φ, p)| over
+///   the cycle samples at p0, p0 + s_k and p0 - s_k (SmoothPeak: F̂ = (1/ρ) ln Σ_i (e^{ρF_i} +
+///   e^{-ρF_i}), ρ = κ / RMS(F), κ = peak_sharpness). It bounds the sampled maximum from above
+///   by at most RMS(F)·ln(2N)/κ, converges to it as κ grows and is differentiable. Without the
+///   p0 ± s_k cycles (at_stroke off, or a linkage that cannot close there) only the p0 cycle.
+/// - Work per correction W_k = s_k · F̂_k = M_req · F̂_k / A_k (J): what sizes a primer that
+///   mostly holds a length and moves now and then; independent of any stroke setting; lower
+///   is better.
+/// - Stiffness needed k_k = ΔF_k / (ε s_k) (N/mm): the primer stiffness that keeps the length
+///   change from the load swing over the cycle within ε (stiffness_tolerance, 10 %) of the
+///   correction; ΔF_k = (F̂⁺ + F̂⁻)/2, the smooth peaks of +F_k and of -F_k at p0 (the load's
+///   half peak-to-peak).
+/// - Electrical power, for the chosen actuator class (actuator.h): holding, P_hold at the load
+///   RMS; moving at the actuator's own speed limit against F̂_k, P_move; correction time
+///   s_k / v_max.
+/// - Linearity λ_k: sqrt(((ΔM̄x(p0+s_k) - a s_k)² + (ΔM̄x(p0-s_k) + a s_k)²) / 2) / M_req, a
+///   the signed slope ∂M̄x/∂p_k, the wing re-solved at p0 ± s_k (two cycles): 0 for a linear
+///   site, smooth in p. Replaces the former bisected "linear range".
+/// - Site classes (SiteClass), derived from the mechanism: a parameter the plant holds fixed
+///   (P5x, P5y, L3a, L3c, alpha3, L7a) is plant geometry; else one in a ground point's
+///   coordinates is a ground pivot; else one in the crank's points is the crank radius; else
+///   one in a joint point of a two-joint link is a rod length; else one in a joint point of a
+///   link with three or more joints is a pin slider; a parameter in no joint point (e.g. Ltip)
+///   is "not a joint".
+/// - Feasible site: s_k within the stroke available (max of p_max - p0 and p0 - p_min for a
+///   primer range; for a length parameter without one, the actuator class's stroke; no limit
+///   for an angle without one), the linkage closes over the cycle at p0 ± s_k,
+///   λ_k ≤ linearity_tolerance, and F̂_k ≤ the actuator class's rated force (and s_k within its
+///   stroke).
+/// - Ranking: sites that move nothing (gait RMS 0) are dropped; plant-geometry sites and
+///   sites that are not joints are never ranked; angle sites are ranked in their own list
+///   (rank_angle, W_k in J as well), never against length sites; the length sites that are
+///   feasible are ranked by W_k, lowest first (rank).
+/// - Large signal: for each site, the cycle-mean wrench (both wings) and F̂ at
+///   large_signal_points parameter values evenly over its whole range (the primer range, or
+///   p0 ± the default stroke), each a re-solved cycle; large_signal_stroke = the smallest
+///   |p - p0| along that curve where |ΔM̄x| reaches M_req (linear interpolation), NaN if never.
+/// - Closure margin of a dyad at a sample: c = ((r1+r2)² - d²)(d² - (r1-r2)²) / (4 r1² r2²),
+///   d the distance of its two known joints, r1, r2 its link lengths: the circle-intersection
+///   discriminant, = sin² of the transmission angle where the dyad closes, < 0 where it cannot.
+///   The closure margin of a design is its minimum over dyads and samples: signed, continuous
+///   through the loss of assembly, and < 0 exactly where the solver fails.
 /// Right wing: the mirror image (body y -> -y, linkage angles the same): its sensitivities of
 /// side force, roll and yaw moment are those of the left site with the opposite sign; it is
 /// computed on its own mirrored geometry, not copied.
 
+#include <limits>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "common/eigen_types.h"
 #include "common/termination.h"
 #include "linkage/linkage.h"
 #include "plant/plant_model.h"
+#include "sensitivity/actuator.h"
 
 namespace primer::sensitivity {
 
@@ -88,6 +137,11 @@ std::string_view ToString(Side side);
 /// @throws primer::Error naming the text and the valid values.
 Side SideFromString(std::string_view text);
 
+/// The hardware class of a site (file comment, "Site classes").
+enum class SiteClass { kRodLength, kPinSlider, kGroundPivot, kCrankRadius, kPlantGeometry, kNotAJoint };
+/// "rod length", "pin slider", "ground pivot", "crank radius", "plant geometry", "not a joint".
+std::string_view ToString(SiteClass site_class);
+
 /// A primer site: one mechanism parameter on one wing.
 struct PrimerSite {
   int parameter = -1;  ///< index into the mechanism's parameters
@@ -104,34 +158,59 @@ std::vector<PrimerSite> ParseSites(const linkage::Linkage& linkage, std::string_
 /// the seed paper's "L3a"), L5a, L5b.
 const std::vector<std::string>& PaperSiteNames();
 
+/// The Kreisselmeier–Steinhauser smooth maximum of |x_i| (file comment, "Peak holding force"):
+/// (1/ρ) ln Σ_i (e^{ρ x_i} + e^{-ρ x_i}), ρ = sharpness / RMS(x), evaluated stably. Bounds
+/// max|x_i| from above by at most RMS(x) ln(2N) / sharpness. 0 for an all-zero x. `gradient`
+/// (optional) receives ∂/∂x_i, including the dependence of ρ on x.
+/// @throws primer::Error for an empty x or sharpness <= 0.
+double SmoothPeak(const Eigen::Ref<const VectorX>& x, double sharpness,
+                  VectorX* gradient = nullptr);
+
 /// Options of the screening (STYLE §3).
 struct SensitivityOptions {
-  /// Samples per crank cycle, >= 16. The scores change by < 1 % from 90 samples on (tested);
+  /// Samples per crank cycle, >= 16. The figures change by < 1 % from 90 samples on (tested);
   /// cost is linear in it.
   int num_samples = 120;
-  /// Control period (s), > 0: v_ref = stroke / control_period_s (DESIGN.md: 5 ms).
-  double control_period_s = 5e-3;
-  /// Stroke (m), > 0, of a length parameter without a primer range.
+  /// Stroke (m), > 0, of a length parameter without a primer range: its large-signal range is
+  /// p0 ± it. (Its stroke available for feasibility is the actuator class's stroke.)
   double default_stroke_m = 2e-3;
-  /// Stroke (rad), > 0, of an angle parameter without a primer range.
+  /// The same (rad), > 0, for an angle parameter without a primer range.
   double default_stroke_rad = 2.0 * 3.14159265358979323846 / 180.0;
-  /// Compute the linear range (about 2 extra gait solves without derivatives per search
-  /// step, ~10 steps per site).
-  bool linear_range = true;
-  /// Relative deviation from the linear prediction that ends the linear range, in (0, 1).
-  double linear_range_tolerance = 0.1;
-  /// Bisection steps after the doubling search, in [0, 30]; each halves the bracket.
-  int linear_range_bisections = 4;
-  /// Keep the per-sample series of each site (gait change, load, roll moment density) for
-  /// plots; off saves the copies.
+  /// Roll rate (rad/s), > 0, the default requirement stops within one wingbeat (the seed's 6).
+  double roll_rate_to_stop_radps = 6.0;
+  /// The requirement M_req (N·m) if > 0; 0 derives it from the roll inertia (file comment).
+  double requirement_nm = 0.0;
+  /// Sharpness κ of the smooth peak F̂, > 0 (100: F̂ within ~7 % of RMS(F) above the sampled
+  /// maximum at 360 samples).
+  double peak_sharpness = 100.0;
+  /// Largest linearity λ_k of a feasible site, > 0.
+  double linearity_tolerance = 0.1;
+  /// ε of the stiffness needed, in (0, 1].
+  double stiffness_tolerance = 0.1;
+  /// Re-solve each site's wing at p0 ± s_k (two cycles with its load): linearity, F̂ over the
+  /// correction, assembly at the stroke. Off: F̂ over the nominal cycle only, and no site is
+  /// feasible (its reach is unknown).
+  bool at_stroke = true;
+  /// Points of the large-signal curve over each site's range, 0 (off) or >= 2 (each one
+  /// re-solved cycle).
+  int large_signal_points = 11;
+  /// The actuator class feasibility and power refer to (default: the built-in micro_servo).
+  ActuatorClass actuator = DefaultActuator();
+  /// Keep the per-sample series of each site (gait change, load, roll moment density), the
+  /// wingtip paths at its range ends and the linkage drawing, for plots; off saves the copies
+  /// and the extra solves.
   bool keep_series = true;
 
+  /// The built-in micro_servo class (cached).
+  static const ActuatorClass& DefaultActuator();
   /// True if usable; else false with "SensitivityOptions: <field> = <value>, must be <rule>".
   bool IsValid(std::string* why) const;
 };
 
 /// The held flight condition (file comment), taken from the plant's initial conditions.
 struct ReferenceCondition {
+  /// How the body is held, in words ("wind tunnel, body held").
+  std::string label = "wind tunnel, body held";
   double forward_speed_mps = 0.0;  ///< world x
   double pitch_rad = 0.0;          ///< nose-up positive
   double frequency_hz = 0.0;       ///< crank rate 2π f
@@ -139,6 +218,18 @@ struct ReferenceCondition {
   Matrix3d R_WB = Matrix3d::Identity();  ///< body attitude
   Vector3d v_B_mps = Vector3d::Zero();   ///< body velocity in body axes
   Vector3d g_B_mps2 = Vector3d::Zero();  ///< gravity in body axes
+};
+
+/// One dyad's geometry as the closure margin reads it (from the mechanism's points and joints).
+struct DyadGeometry {
+  std::string name;      ///< Linkage::dyad_name
+  int dyad = -1;         ///< index into Linkage's dyads (transmission_deg)
+  int group = -1;        ///< index into Linkage::groups()
+  std::string k1_body, k1_point, k2_body, k2_point;  ///< the known joints (names)
+  const linkage::PointDefinition* a1 = nullptr;  ///< link A's points at K1 and at J
+  const linkage::PointDefinition* aj = nullptr;
+  const linkage::PointDefinition* bj = nullptr;  ///< link B's points at J and at K2
+  const linkage::PointDefinition* b2 = nullptr;
 };
 
 /// An immutable screening model over a plant: its linkage, aero strips, masses and geometry,
@@ -155,16 +246,26 @@ class SensitivityModel {
   int num_parameters() const { return linkage().num_parameters(); }
   /// Name of the link carrying the distal angle and of its elbow point (for the tip path).
   const std::string& distal_link() const { return distal_link_; }
-  /// Stroke (SI) of parameter i: its primer range, or the default stroke of `options`.
-  double Stroke(int parameter, const SensitivityOptions& options) const;
+  /// Stroke available (SI) of parameter i, either way from p: its primer range (max of
+  /// p_max - p and p - p_min), else the actuator's stroke for a length (inf for an angle).
+  double StrokeAvailable(int parameter, double p, const SensitivityOptions& options) const;
+  /// The large-signal range [lo, hi] (SI) of parameter i: its primer range, or nominal ± the
+  /// default stroke.
+  std::pair<double, double> Range(int parameter, const SensitivityOptions& options) const;
   /// True if parameter i is geometry the plant holds fixed (P5x, P5y, L3a, L3c, alpha3, L7a).
   bool ChangesPlantGeometry(int parameter) const;
+  /// The hardware class of parameter i (file comment).
+  SiteClass site_class(int parameter) const { return site_class_.at(parameter); }
+  /// The dyads in solve order, for the closure margin.
+  const std::vector<DyadGeometry>& dyads() const { return dyads_; }
 
  private:
   const plant::PlantModel& plant_;
   ReferenceCondition reference_;
   std::string distal_link_;
   std::vector<bool> plant_geometry_;
+  std::vector<SiteClass> site_class_;
+  std::vector<DyadGeometry> dyads_;
 };
 
 /// One wing over one cycle at parameter values p: the wing's own share of the cycle-mean
@@ -173,18 +274,60 @@ struct WingCycle {
   Termination termination = Termination::kNotRun;  ///< kConverged, or kInfeasible
   std::string message;  ///< why the linkage failed, if it did
   Wrench wrench = Wrench::Zero();  ///< this wing's cycle-mean wrench
+  /// Primer load F_k(φ_i) (N) of the parameter asked for, if one was (EvaluateWingCycle).
+  VectorX load;
 };
 
 /// The cycle-mean wrench of one wing (`side`) at parameters p (SI, size num_parameters),
-/// num_samples >= 2 samples. Allocates (a linkage workspace).
-/// @throws primer::Error for a wrong size of p or num_samples < 2.
+/// num_samples >= 2 samples; with `load_parameter` >= 0 also that parameter's primer load
+/// per sample. Allocates (a linkage workspace).
+/// @throws primer::Error for a wrong size of p, num_samples < 2 or a parameter out of range.
 WingCycle EvaluateWingCycle(const SensitivityModel& model, Side side,
-                            const Eigen::Ref<const VectorX>& p, int num_samples);
+                            const Eigen::Ref<const VectorX>& p, int num_samples,
+                            int load_parameter = -1);
 
 /// The wingtip path over one cycle in the linkage plane (m): column i = tip at sample i
 /// (x outboard, y up), 2 × num_samples; false (path unset) if the linkage cannot close.
 bool WingtipPath(const SensitivityModel& model, const Eigen::Ref<const VectorX>& p,
                  int num_samples, Eigen::Matrix2Xd* path);
+
+/// The closure constraints of a design (file comment, "Closure margin").
+struct ClosureMargins {
+  /// min over dyads and samples of c; -inf if a non-dyad (Newton) group failed.
+  double margin = 0.0;
+  int worst_dyad = -1;          ///< index into SensitivityModel::dyads()
+  double worst_crank_rad = 0.0;  ///< the sample where it is reached
+  std::vector<double> dyad_margin;  ///< per dyad, min over samples of c
+  /// Per dyad, min over the samples where it closes of the solver's transmission angle
+  /// (deg); asin(sqrt(c)) of the same sample; 0 if it never closes.
+  std::vector<double> dyad_min_transmission_deg;
+  int samples_failed = 0;  ///< samples at which the linkage could not close
+  bool closes() const { return samples_failed == 0; }
+};
+
+/// The closure margins of parameters p over num_samples >= 2 crank samples (no derivatives).
+/// Never throws for a geometry that cannot close. @throws primer::Error for a wrong size of p.
+ClosureMargins EvaluateClosure(const SensitivityModel& model, const Eigen::Ref<const VectorX>& p,
+                               int num_samples);
+
+/// The requirement (file comment) and how it was obtained.
+struct Requirement {
+  double roll_moment_nm = 0.0;      ///< M_req
+  double roll_inertia_kgm2 = 0.0;   ///< I_xx of the robot about the body CoM, cycle mean
+  double roll_rate_radps = 0.0;     ///< ω0
+  double frequency_hz = 0.0;        ///< f
+  bool from_inertia = true;         ///< false: set by the study (requirement_nm)
+  /// The formula with its numbers, in words.
+  std::string formula;
+};
+
+/// One point of a site's large-signal curve.
+struct LargeSignalPoint {
+  double value = 0.0;     ///< parameter value (file unit)
+  bool closes = false;    ///< the linkage closes over the cycle there
+  Wrench wrench = Wrench::Zero();  ///< both wings' cycle-mean wrench (the other at nominal)
+  double peak_force_n = 0.0;  ///< F̂ over that cycle
+};
 
 /// Everything screened for one site. Per-unit values are per file unit of the parameter
 /// (mm or deg, `unit`). Sentinels: -1 (or NaN where a value may be undefined).
@@ -194,22 +337,63 @@ struct SiteSensitivity {
   std::string unit;         ///< "mm" or "deg"
   double per_si = 1.0;      ///< file units per SI unit (1000 for mm, 180/π for deg)
   bool has_range = false;   ///< a primer range is given in the mechanism
-  double stroke = -1.0;     ///< full stroke (file unit)
+  double value = 0.0;       ///< p0 (file unit)
+  double range_min = 0.0, range_max = 0.0;  ///< large-signal range (file unit)
   bool changes_plant_geometry = false;
+  SiteClass site_class = SiteClass::kNotAJoint;
+  bool moves = false;       ///< gait RMS > 0
+  bool is_angle = false;
   double gait_rms_rad_per_unit = -1.0;
   double tip_path_rms_mm_per_unit = -1.0;
   Wrench wrench_per_unit = Wrench::Zero();  ///< ∂W/∂p (N or N·m per unit)
-  double load_rms = -1.0;   ///< N (N·m for an angle site)
-  double v_ref = -1.0;      ///< SI per s (m/s or rad/s)
-  double power_w = -1.0;
-  double score_roll_per_w = -1.0;  ///< N·m per unit per W
-  double score_gait_per_w = -1.0;  ///< rad per unit per W
-  double linear_range = -1.0;      ///< file unit; NaN if undefined; -1 if not computed
-  int rank_roll = -1;  ///< 1 = best score_roll among the screened sites
-  int rank_gait = -1;  ///< 1 = best score_gait
+  double load_rms = -1.0;   ///< N (N·m for an angle site), nominal cycle
+  double authority_nm_per_unit = -1.0;  ///< A_k
+  double stroke_needed = kNaN;          ///< s_k (file unit); inf if A_k = 0
+  double stroke_available = -1.0;       ///< file unit
+  double peak_force_n = -1.0;           ///< F̂_k
+  double sampled_peak_force_n = -1.0;   ///< max |F| over the same samples
+  double work_j = kNaN;                 ///< W_k; inf if A_k = 0
+  double stiffness_needed_npmm = kNaN;  ///< N/mm (N·m/deg for an angle site)
+  double hold_power_w = -1.0;           ///< actuator holding the load RMS
+  double move_power_w = -1.0;           ///< actuator moving at v_max against F̂_k
+  double correction_time_s = kNaN;      ///< s_k / v_max
+  double linearity = kNaN;              ///< λ_k
+  double moment_plus_nm = kNaN, moment_minus_nm = kNaN;  ///< ΔM̄x at p0 ± s_k
+  bool closes_at_stroke = false;
+  bool fits_stroke = false, fits_linear = false, fits_force = false;
+  bool feasible = false;
+  int rank = -1;        ///< by W_k among feasible length sites (1 = best); -1 unranked
+  int rank_angle = -1;  ///< the same among angle sites
+  std::string verdict;  ///< the site's verdict in words
+  std::vector<LargeSignalPoint> large_signal;
+  double large_signal_stroke = kNaN;  ///< file unit
   /// Per sample (size num_samples, if options.keep_series): ∂θ5/∂p, ∂θ6/∂p (rad per unit),
   /// primer load F_k (N), ∂(roll moment)(φ)/∂p (N·m per unit, before the mean).
   VectorX d_shoulder, d_distal, load, d_roll;
+  /// Wingtip paths (m, linkage plane) at range_min, p0, range_max (keep_series); empty where
+  /// the linkage cannot close.
+  Eigen::Matrix2Xd tip_path[3];
+
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// The linkage at one crank angle with every site as an arrow along +p, for the report.
+struct LinkageDrawing {
+  double crank_rad = 0.0;
+  /// One polyline per moving link through its joint points (m, linkage plane), and the ground
+  /// points.
+  std::vector<std::vector<Vector2d>> links;
+  std::vector<std::string> link_names;
+  std::vector<Vector2d> ground;
+  /// Per site (index into SensitivityResult::sites) whose parameter moves a point: where the
+  /// arrow starts (that point) and the point's motion per file unit of +p in the link's own
+  /// frame rotated to the plane (m per unit).
+  struct Arrow {
+    int site = -1;
+    Vector2d base = Vector2d::Zero();
+    Vector2d direction = Vector2d::Zero();
+  };
+  std::vector<Arrow> arrows;
 };
 
 /// The results: per-cycle nominal quantities and one entry per site, in the order given.
@@ -220,6 +404,9 @@ struct SensitivityResult {
   VectorX shoulder, distal;
   MatrixX joint_load[2];  ///< N × 2
   Wrench nominal_wrench = Wrench::Zero();  ///< both wings, nominal
+  Requirement requirement;
+  ClosureMargins closure;
+  LinkageDrawing drawing;  ///< if keep_series
   std::vector<SiteSensitivity> sites;
 };
 
@@ -230,9 +417,10 @@ struct SensitivitySummary {
   std::string message;
   int num_samples = -1;
   int num_sites = -1;
-  double gait_time_s = -1.0;          ///< linkage solves with derivatives
-  double aero_time_s = -1.0;          ///< wrench, loads, chain rule
-  double linear_range_time_s = -1.0;  ///< re-solved gaits for the linear range
+  int num_feasible = -1;
+  double gait_time_s = -1.0;       ///< linkage solves with derivatives
+  double aero_time_s = -1.0;       ///< wrench, loads, chain rule
+  double at_stroke_time_s = -1.0;  ///< re-solved cycles at p0 ± s_k and the large signal
   double total_time_s = -1.0;
 
   bool IsUsable() const { return termination == Termination::kConverged; }
@@ -240,10 +428,35 @@ struct SensitivitySummary {
   std::string FullReport() const;
 };
 
-/// Screens `sites` (each parameter and side) at the reference condition; fills `result`
-/// (ranks over the screened sites, ties broken by name then side). Allocates.
+/// Screens `sites` (each parameter and side) at the reference condition with the mechanism's
+/// nominal parameters; fills `result` (ranks over the screened sites, ties broken by name
+/// then side). Allocates.
 /// @throws primer::Error for invalid options (IsValid text) or a site index out of range.
 SensitivitySummary ScreenSites(const SensitivityModel& model, const std::vector<PrimerSite>& sites,
                                const SensitivityOptions& options, SensitivityResult* result);
+
+/// The same at parameters p (SI, size num_parameters) instead of the nominal ones; the
+/// linkage keeps the assembly branches it chose at its nominal parameters.
+SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref<const VectorX>& p,
+                                 const std::vector<PrimerSite>& sites,
+                                 const SensitivityOptions& options, SensitivityResult* result);
+
+/// Orders sites by the ranking rule (file comment) and writes rank and rank_angle; exposed so
+/// the rule can be tested on constructed figures.
+void RankSites(std::vector<SiteSensitivity>* sites);
+
+/// The optimizer's figures of one design: constraint values and per-site objectives.
+struct DesignFigures {
+  SensitivitySummary summary;  ///< kInfeasible (no site figures) if the linkage cannot close
+  ClosureMargins closure;      ///< always filled
+  Requirement requirement;
+  std::vector<SiteSensitivity> sites;  ///< empty unless the linkage closes
+};
+
+/// The optimizer's entry point: screens `sites` at parameters p. Never throws for a geometry
+/// that cannot close: the closure margins are then negative and the summary kInfeasible.
+/// @throws primer::Error only for invalid options, a wrong size of p or a site out of range.
+DesignFigures ScreenDesign(const SensitivityModel& model, const Eigen::Ref<const VectorX>& p,
+                           const std::vector<PrimerSite>& sites, const SensitivityOptions& options);
 
 }  // namespace primer::sensitivity

@@ -27,29 +27,37 @@ class SensitivityCommand : public test_util::CommandTest {
 
 TEST_F(SensitivityCommand, WritesJsonCsvAndReportForThePaperSitesOnBothSides) {
   const Result r = Primer({"sensitivity", "--mechanism", "aerobat", "--plant", "aerobat",
-                           "--sites", "L3b,L5a,L5b", "--side", "both", "--out", Path("o")});
+                           "--sites", "L3b,L5a,L5b,L6", "--side", "both", "--out", Path("o")});
   ASSERT_EQ(r.code, 0) << r.err;
   const auto j = nlohmann::json::parse(Read(Path("o/sensitivity.json")));
-  ASSERT_EQ(j["sites"].size(), 6u);
-  std::set<int> ranks;
+  ASSERT_EQ(j["sites"].size(), 8u);
+  std::vector<int> ranks;
+  double previous_work = 0.0;
   for (const auto& s : j["sites"]) {
     for (const char* key :
-         {"site", "side", "gait_rms_rad_per_mm", "tip_path_rms_mm_per_mm", "lift_per_mm",
-          "thrust_per_mm", "roll_moment_per_mm", "pitch_moment_per_mm", "yaw_moment_per_mm",
-          "load_rms_n", "power_w", "score_roll_per_w", "score_gait_per_w", "linear_range_mm",
-          "rank"}) {
+         {"site", "side", "class", "authority_nm_per_mm", "stroke_needed_mm", "peak_force_n",
+          "work_j", "stiffness_needed_npmm", "hold_power_w", "move_power_w", "linearity",
+          "feasible", "rank", "verdict", "large_signal", "gait_rms_rad_per_mm",
+          "roll_moment_per_mm", "load_rms_n", "paper_site"}) {
       EXPECT_TRUE(s.contains(key)) << key;
     }
-    ranks.insert(s["rank"].get<int>());
-    EXPECT_GT(s["power_w"].get<double>(), 0.0);
-    EXPECT_TRUE(s["paper_site"].get<bool>());
+    EXPECT_FALSE(s.contains("power_w")) << "the v_ref power is gone";
+    if (!s["rank"].is_null()) {
+      EXPECT_TRUE(s["feasible"].get<bool>());
+      EXPECT_GE(s["work_j"].get<double>(), previous_work) << "ranked by work, lowest first";
+      previous_work = s["work_j"].get<double>();
+      ranks.push_back(s["rank"].get<int>());
+    }
+    EXPECT_EQ(s["large_signal"].size(), 11u);
   }
-  EXPECT_EQ(ranks, (std::set<int>{1, 2, 3, 4, 5, 6}));
-  EXPECT_EQ(j["sites"][0]["rank"], 1);
+  // Ranked sites come first, numbered 1, 2, ...
+  for (std::size_t i = 0; i < ranks.size(); ++i) EXPECT_EQ(ranks[i], static_cast<int>(i) + 1);
   EXPECT_DOUBLE_EQ(j["reference_condition"]["forward_speed_mps"].get<double>(), 2.08);
-  EXPECT_NEAR(j["reference_condition"]["pitch_deg"].get<double>(), 16.0, 1e-12);
-  EXPECT_TRUE(j.contains("units"));
-  EXPECT_TRUE(j["definitions"].contains("primer_load"));
+  EXPECT_EQ(j["reference_condition"]["label"], "wind tunnel, body held");
+  EXPECT_GT(j["requirement"]["roll_moment_nm"].get<double>(), 0.0);
+  EXPECT_EQ(j["actuator"]["name"], "micro_servo");
+  EXPECT_TRUE(j["definitions"].contains("work_per_correction"));
+  EXPECT_GE(j["robustness"].size(), 3u);
   // Mirror: a site's left and right roll sensitivities have opposite signs.
   double roll_left = 0, roll_right = 0;
   for (const auto& s : j["sites"]) {
@@ -63,18 +71,40 @@ TEST_F(SensitivityCommand, WritesJsonCsvAndReportForThePaperSitesOnBothSides) {
   std::istringstream lines(csv);
   std::string header, row;
   std::getline(lines, header);
-  EXPECT_EQ(header.rfind("site,side,unit,gait_rms_rad_per_mm,tip_path_rms_mm_per_mm,", 0), 0u)
+  EXPECT_EQ(header.rfind("site,side,unit,class,moves,feasible,rank,rank_angle,authority_nm_per_mm,",
+                         0),
+            0u)
       << header;
   int rows = 0;
   while (std::getline(lines, row)) ++rows;
-  EXPECT_EQ(rows, 6);
+  EXPECT_EQ(rows, 8);
 
   const std::string html = Read(Path("o/report.html"));
-  for (const char* text : {"Primer load F_k(phi) = -J_k(phi)^T Q(phi)", "Ranking",
-                           "Where the paper&#39;s sites stand", "Sensitivity map",
-                           "Wingtip path", "L5a (left) ranks"}) {
+  for (const char* text : {"Work per correction W_k = s_k * F_hat_k", "What to build",
+                           "class=\"linkage-drawing\"", "data-site=\"L5b\"", "Every site&#39;s verdict",
+                           "Large signal", "Wingtip path, L5a (left)", "Robustness",
+                           "class=\"site-phase-map\"", "wind tunnel, body held"}) {
     EXPECT_NE(html.find(text), std::string::npos) << text;
   }
+  EXPECT_NE(r.out.find("paper site L5b"), std::string::npos) << r.out;
+}
+
+TEST_F(SensitivityCommand, ActuatorClassAndRequirementAreOptions) {
+  const Result r = Primer({"sensitivity", "--sites", "L5b,L6", "--actuator", "voice_coil",
+                           "--requirement", "0.002", "--no-robustness",
+                           "--large-signal-points", "0", "--out", Path("o")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(Read(Path("o/sensitivity.json")));
+  EXPECT_EQ(j["actuator"]["name"], "voice_coil");
+  EXPECT_DOUBLE_EQ(j["requirement"]["roll_moment_nm"].get<double>(), 0.002);
+  EXPECT_EQ(j["robustness"].size(), 0u);
+  for (const auto& s : j["sites"]) {
+    EXPECT_EQ(s["large_signal"].size(), 0u);
+    // The voice coil's 5 N rated force is below both sites' peak force.
+    EXPECT_FALSE(s["feasible"].get<bool>()) << s["site"];
+  }
+  const Result bad = Primer({"sensitivity", "--actuator", Path("missing.yaml"), "--out", Path("p")});
+  EXPECT_EQ(bad.code, 2);
 }
 
 TEST_F(SensitivityCommand, BadSiteNamesExit2NamingThemAndTheValidOnes) {
@@ -92,7 +122,9 @@ TEST_F(SensitivityCommand, BadOptionsExit2) {
   const std::vector<std::vector<std::string>> cases = {
       {"sensitivity", "--side", "up", "--out", Path("o")},
       {"sensitivity", "--samples", "4", "--out", Path("o")},
-      {"sensitivity", "--control-period", "0", "--out", Path("o")},
+      {"sensitivity", "--requirement", "-1", "--out", Path("o")},
+      {"sensitivity", "--large-signal-points", "1", "--out", Path("o")},
+      {"sensitivity", "--roll-rate", "0", "--out", Path("o")},
       {"sensitivity", "--bogus", "--out", Path("o")},
       {"sensitivity", "positional", "--out", Path("o")},
       {"sensitivity", "--sites", "L3b"},

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 #include <string>
 #include <vector>
@@ -138,7 +139,8 @@ TEST(ScreenSites, PrimerLoadEqualsVirtualWorkAgainstJointLoads) {
 TEST(ScreenSites, WrenchDerivativesMatchFiniteDifferencesOfTheCycleMean) {
   for (Side side : {Side::kLeft, Side::kRight}) {
     SensitivityOptions options;
-    options.linear_range = false;
+    options.at_stroke = false;
+    options.large_signal_points = 0;
     const SensitivityResult r = Screen(Sites(CheckedSites(), side), options);
     for (const SiteSensitivity& s : r.sites) {
       // x in the parameter's file unit (mm or deg), where the checker's step
@@ -158,15 +160,16 @@ TEST(ScreenSites, WrenchDerivativesMatchFiniteDifferencesOfTheCycleMean) {
   }
 }
 
-// Scores settle with the samples per cycle: from 90 samples on they stay within 1 % of a
-// 720-sample reference, for every site that moves the wing.
-TEST(ScreenSites, ScoresAreInvariantToSamplesPerCycleFrom90) {
-  constexpr double kRelative = 0.01;
+// The figures settle with the samples per cycle: from 90 samples on the authority stays within
+// 1 % of a 720-sample reference, and F̂ and W within 2 % (the smooth peak's gap above the
+// sampled maximum, at most RMS·ln(2N)/κ, itself changes with N by ~1 % of the peak at κ = 100),
+// for every site with roll authority.
+TEST(ScreenSites, FiguresSettleWithSamplesPerCycleFrom90) {
   SensitivityOptions options;
-  options.linear_range = false;
+  options.large_signal_points = 0;
+  options.keep_series = false;
   options.num_samples = 720;
-  const std::vector<PrimerSite> sites =
-      ParseSites(Model().linkage(), "all", {Side::kLeft});
+  const std::vector<PrimerSite> sites = Sites({"L3b", "L5a", "L5b", "L6", "L2a", "P8y"}, Side::kLeft);
   const SensitivityResult reference = Screen(sites, options);
   for (int n : {90, 120, 180, 360}) {
     options.num_samples = n;
@@ -174,12 +177,11 @@ TEST(ScreenSites, ScoresAreInvariantToSamplesPerCycleFrom90) {
     for (std::size_t k = 0; k < sites.size(); ++k) {
       const SiteSensitivity& a = r.sites[k];
       const SiteSensitivity& b = reference.sites[k];
-      if (b.power_w == 0.0) continue;
-      EXPECT_NEAR(a.score_roll_per_w, b.score_roll_per_w, kRelative * b.score_roll_per_w)
-          << a.name << " at " << n << " samples";
-      EXPECT_NEAR(a.score_gait_per_w, b.score_gait_per_w, kRelative * b.score_gait_per_w)
-          << a.name << " at " << n << " samples";
-      EXPECT_NEAR(a.power_w, b.power_w, kRelative * b.power_w) << a.name << " at " << n;
+      ASSERT_GT(b.authority_nm_per_unit, 0.0) << b.name;
+      EXPECT_NEAR(a.authority_nm_per_unit, b.authority_nm_per_unit,
+                  0.01 * b.authority_nm_per_unit) << a.name << " at " << n << " samples";
+      EXPECT_NEAR(a.peak_force_n, b.peak_force_n, 0.02 * b.peak_force_n) << a.name << " at " << n;
+      EXPECT_NEAR(a.work_j, b.work_j, 0.02 * b.work_j) << a.name << " at " << n;
     }
   }
 }
@@ -238,10 +240,12 @@ TEST(ScreenSites, StructuralZerosFollowTheLoops) {
       EXPECT_EQ(s.gait_rms_rad_per_unit, 0.0) << s.name;
       EXPECT_EQ(s.tip_path_rms_mm_per_unit, 0.0) << s.name;
       EXPECT_EQ(s.load_rms, 0.0) << s.name;
-      EXPECT_EQ(s.power_w, 0.0) << s.name;
       EXPECT_EQ(s.wrench_per_unit.cwiseAbs().maxCoeff(), 0.0) << s.name;
-      EXPECT_EQ(s.score_roll_per_w, 0.0) << s.name;
-      EXPECT_EQ(s.score_gait_per_w, 0.0) << s.name;
+      EXPECT_EQ(s.authority_nm_per_unit, 0.0) << s.name;
+      EXPECT_FALSE(s.moves) << s.name;
+      EXPECT_FALSE(s.feasible) << s.name;
+      EXPECT_EQ(s.rank, -1) << s.name << ": a site that moves nothing is dropped";
+      EXPECT_EQ(s.rank_angle, -1) << s.name;
     } else if (!reach.shoulder.count(p)) {
       ++distal_only;
       EXPECT_EQ(s.d_shoulder.cwiseAbs().maxCoeff(), 0.0) << s.name << ": dθ5/dp must be 0";
@@ -277,9 +281,12 @@ TEST(ScreenSites, RightWingIsTheMirror) {
     }
     EXPECT_GT(std::abs(a.wrench_per_unit[kRoll]), 0.0) << a.name;
     EXPECT_NEAR(b.load_rms, a.load_rms, kRoundOff * a.load_rms) << a.name;
-    EXPECT_NEAR(b.power_w, a.power_w, kRoundOff * a.power_w) << a.name;
     EXPECT_EQ(b.gait_rms_rad_per_unit, a.gait_rms_rad_per_unit) << a.name;
-    EXPECT_NEAR(b.score_roll_per_w, a.score_roll_per_w, kRoundOff * a.score_roll_per_w);
+    EXPECT_NEAR(b.authority_nm_per_unit, a.authority_nm_per_unit,
+                kRoundOff * a.authority_nm_per_unit) << a.name;
+    EXPECT_NEAR(b.peak_force_n, a.peak_force_n, 1e-9 * a.peak_force_n) << a.name;
+    if (std::isfinite(a.work_j)) EXPECT_NEAR(b.work_j, a.work_j, 1e-9 * a.work_j) << a.name;
+    EXPECT_EQ(b.feasible, a.feasible) << a.name;
   }
   // The symmetric nominal flight has no side force, roll or yaw moment.
   const double lift = std::abs(r.nominal_wrench[kLift]);
@@ -287,42 +294,254 @@ TEST(ScreenSites, RightWingIsTheMirror) {
   for (int c : {kSideForce, kRoll, kYaw}) EXPECT_NEAR(r.nominal_wrench[c], 0.0, 1e-12 * lift);
 }
 
-TEST(ScreenSites, RanksOrderTheScores) {
+TEST(ScreenSites, RanksOrderFeasibleLengthSitesByWorkAndKeepOthersApart) {
   const SensitivityResult r = Screen(ParseSites(Model().linkage(), "all", {Side::kLeft}));
-  std::vector<int> roll(r.sites.size()), gait(r.sites.size());
+  std::vector<const SiteSensitivity*> ranked(r.sites.size(), nullptr);
+  int num_ranked = 0, num_plant = 0;
   for (const SiteSensitivity& s : r.sites) {
-    ASSERT_GE(s.rank_roll, 1);
-    roll[s.rank_roll - 1] = static_cast<int>(&s - r.sites.data());
-    gait[s.rank_gait - 1] = static_cast<int>(&s - r.sites.data());
+    if (s.site_class == SiteClass::kPlantGeometry) {
+      ++num_plant;
+      EXPECT_EQ(s.rank, -1) << s.name << ": plant geometry is never ranked";
+      EXPECT_EQ(s.rank_angle, -1) << s.name;
+    }
+    if (s.is_angle) EXPECT_EQ(s.rank, -1) << s.name << ": angles are not ranked with lengths";
+    if (s.rank > 0) {
+      ++num_ranked;
+      EXPECT_TRUE(s.feasible && s.moves && !s.is_angle) << s.name;
+      EXPECT_TRUE(s.fits_stroke && s.closes_at_stroke && s.fits_linear && s.fits_force) << s.name;
+      ASSERT_LE(s.rank, static_cast<int>(r.sites.size()));
+      ASSERT_EQ(ranked[s.rank - 1], nullptr) << "rank " << s.rank << " given twice";
+      ranked[s.rank - 1] = &s;
+    } else if (s.feasible && !s.is_angle) {
+      EXPECT_EQ(s.site_class, SiteClass::kPlantGeometry) << s.name << " feasible but unranked";
+    }
   }
-  for (std::size_t i = 1; i < roll.size(); ++i) {
-    EXPECT_GE(r.sites[roll[i - 1]].score_roll_per_w, r.sites[roll[i]].score_roll_per_w);
-    EXPECT_GE(r.sites[gait[i - 1]].score_gait_per_w, r.sites[gait[i]].score_gait_per_w);
+  EXPECT_EQ(num_plant, 6);  // P5x, P5y, L3a, L3c, alpha3, L7a
+  ASSERT_GT(num_ranked, 0) << "the Aerobat has feasible length sites for the micro servo";
+  for (int i = 1; i < num_ranked; ++i) {
+    ASSERT_NE(ranked[i], nullptr);
+    EXPECT_LE(ranked[i - 1]->work_j, ranked[i]->work_j);
   }
 }
 
-TEST(ScreenSites, LinearRangeBracketsTheTolerance) {
+// The rule on constructed figures: the site built to need the least work ranks first; a site
+// that moves nothing, a plant-geometry site with a smaller W, an infeasible site with the
+// smallest W and an angle site stay out of the length ranking.
+TEST(RankSites, ASyntheticBestSiteRanksFirstAndTheOthersStayApart) {
+  auto site = [](const std::string& name, SiteClass c, double w, bool feasible) {
+    SiteSensitivity s;
+    s.name = name;
+    s.site_class = c;
+    s.work_j = w;
+    s.feasible = feasible;
+    s.moves = true;
+    return s;
+  };
+  std::vector<SiteSensitivity> v = {
+      site("rodA", SiteClass::kRodLength, 0.30, true),
+      site("best", SiteClass::kPinSlider, 0.05, true),
+      site("fixed", SiteClass::kPlantGeometry, 0.01, true),
+      site("cheap_but_infeasible", SiteClass::kGroundPivot, 0.001, false),
+      site("still", SiteClass::kRodLength, 0.0, true),
+      site("angle", SiteClass::kPinSlider, 0.02, true),
+      site("crank", SiteClass::kCrankRadius, 0.10, true),
+  };
+  v[4].moves = false;
+  v[5].is_angle = true;
+  RankSites(&v);
+  EXPECT_EQ(v[1].rank, 1);
+  EXPECT_EQ(v[6].rank, 2);
+  EXPECT_EQ(v[0].rank, 3);
+  EXPECT_EQ(v[2].rank, -1);
+  EXPECT_EQ(v[3].rank, -1);
+  EXPECT_EQ(v[4].rank, -1);
+  EXPECT_EQ(v[5].rank, -1);
+  EXPECT_EQ(v[5].rank_angle, 1);
+}
+
+TEST(ScreenSites, WorkPerCorrectionIsInvariantToTheStrokeSetting) {
   SensitivityOptions options;
-  const SensitivityResult r = Screen(Sites({"L3b", "L5a", "L5b", "L6"}, Side::kLeft), options);
-  const VectorX& p0 = Model().linkage().nominal_parameters();
-  const Wrench nominal = EvaluateWingCycle(Model(), Side::kLeft, p0, options.num_samples).wrench;
+  options.keep_series = false;
+  const std::vector<PrimerSite> sites = ParseSites(Model().linkage(), "all", {Side::kLeft});
+  const SensitivityResult a = Screen(sites, options);
+  options.default_stroke_m = 8e-3;
+  const SensitivityResult b = Screen(sites, options);
+  int compared = 0;
+  for (std::size_t k = 0; k < sites.size(); ++k) {
+    const SiteSensitivity& x = a.sites[k];
+    const SiteSensitivity& y = b.sites[k];
+    if (!x.has_range && x.moves && !x.is_angle) {
+      // The setting did change what it sets (the large-signal range of an unranged site).
+      EXPECT_NE(x.range_max, y.range_max) << x.name;
+    }
+    if (!std::isfinite(x.work_j)) continue;
+    ++compared;
+    EXPECT_EQ(x.work_j, y.work_j) << x.name;
+    EXPECT_EQ(x.stroke_needed, y.stroke_needed) << x.name;
+    EXPECT_EQ(x.peak_force_n, y.peak_force_n) << x.name;
+  }
+  EXPECT_GT(compared, 15);
+}
+
+TEST(ScreenSites, WorkIsStrokeNeededTimesPeakForceAndTheRequirementIsStated) {
+  const SensitivityResult r = Screen(Sites({"L5a", "L5b", "L6"}, Side::kLeft));
+  const Requirement& q = r.requirement;
+  EXPECT_TRUE(q.from_inertia);
+  EXPECT_GT(q.roll_inertia_kgm2, Aerobat().parameters().body.inertia_kgm2[0]);
+  EXPECT_DOUBLE_EQ(q.roll_moment_nm, q.roll_inertia_kgm2 * 6.0 * 10.0);
+  EXPECT_NE(q.formula.find("I_xx * w0 * f"), std::string::npos);
   for (const SiteSensitivity& s : r.sites) {
-    ASSERT_TRUE(std::isfinite(s.linear_range)) << s.name;
-    ASSERT_GT(s.linear_range, 0.0) << s.name;
-    ASSERT_LE(s.linear_range, s.stroke) << s.name;
-    // Inside the range the roll moment is within 10 % of the linear prediction.
-    const double stroke = s.linear_range / s.per_si;
-    for (double sign : {1.0, -1.0}) {
-      VectorX p = p0;
-      p[s.site.parameter] += sign * stroke;
-      const WingCycle wc = EvaluateWingCycle(Model(), Side::kLeft, p, options.num_samples);
-      ASSERT_EQ(wc.termination, Termination::kConverged) << s.name;
-      const double predicted = sign * stroke * s.wrench_per_unit[kRoll] * s.per_si;
-      EXPECT_LE(std::abs(wc.wrench[kRoll] - nominal[kRoll] - predicted),
-                options.linear_range_tolerance * std::abs(predicted))
-          << s.name;
+    EXPECT_NEAR(s.authority_nm_per_unit, std::abs(s.wrench_per_unit[kRoll]), 0.0);
+    EXPECT_NEAR(s.stroke_needed * s.authority_nm_per_unit, q.roll_moment_nm, 1e-15);
+    EXPECT_NEAR(s.work_j, s.stroke_needed / s.per_si * s.peak_force_n, 1e-15);
+    EXPECT_GE(s.peak_force_n, s.sampled_peak_force_n);
+    EXPECT_GE(s.sampled_peak_force_n, s.load.cwiseAbs().maxCoeff());
+    EXPECT_NE(s.verdict.find(s.name), std::string::npos);
+  }
+  SensitivityOptions set;
+  set.requirement_nm = 2e-3;
+  const SensitivityResult r2 = Screen(Sites({"L5a"}, Side::kLeft), set);
+  EXPECT_FALSE(r2.requirement.from_inertia);
+  EXPECT_EQ(r2.requirement.roll_moment_nm, 2e-3);
+  EXPECT_NEAR(r2.sites[0].stroke_needed, r.sites[0].stroke_needed * 2e-3 / q.roll_moment_nm,
+              1e-12 * r.sites[0].stroke_needed);
+}
+
+// Re-solved at p0 ± a tiny s_k (a tiny requirement), the cycle-mean roll moment changes by
+// ±A_k s_k: the symmetric part of the large-signal moments matches the linear authority to
+// 1e-4 relative, and the linearity measure (the quadratic part) shrinks in proportion to s_k.
+TEST(ScreenSites, LargeSignalMomentAtASmallStepMatchesTheLinearAuthority) {
+  SensitivityOptions options;
+  const std::vector<PrimerSite> sites = Sites({"L3b", "L5a", "L5b", "L6", "L2a", "P1x"}, Side::kLeft);
+  options.requirement_nm = 1e-7;
+  const SensitivityResult r = Screen(sites, options);
+  options.requirement_nm = 1e-8;
+  const SensitivityResult r10 = Screen(sites, options);
+  for (std::size_t k = 0; k < sites.size(); ++k) {
+    const SiteSensitivity& s = r.sites[k];
+    ASSERT_TRUE(s.closes_at_stroke) << s.name;
+    const double a = s.wrench_per_unit[kRoll] * s.per_si;  // signed, per SI
+    const double step = s.stroke_needed / s.per_si;
+    const double symmetric = 0.5 * (s.moment_plus_nm - s.moment_minus_nm);
+    EXPECT_NEAR(symmetric, a * step, 1e-4 * std::abs(a * step)) << s.name;
+    EXPECT_LT(s.linearity, 1e-2) << s.name;
+    EXPECT_NEAR(r10.sites[k].linearity / s.linearity, 0.1, 0.01) << s.name;
+    // A large-signal point is a re-solved cycle (both wings): check one against
+    // EvaluateWingCycle.
+    ASSERT_FALSE(s.large_signal.empty());
+    const LargeSignalPoint& lp = s.large_signal.back();
+    VectorX p = Model().linkage().nominal_parameters();
+    p[s.site.parameter] = lp.value / s.per_si;
+    const WingCycle w = EvaluateWingCycle(Model(), Side::kLeft, p, options.num_samples);
+    const WingCycle right = EvaluateWingCycle(Model(), Side::kRight,
+                                              Model().linkage().nominal_parameters(),
+                                              options.num_samples);
+    ASSERT_EQ(lp.closes, w.termination == Termination::kConverged) << s.name;
+    if (lp.closes) {
+      EXPECT_NEAR(lp.wrench[kRoll], w.wrench[kRoll] + right.wrench[kRoll], 1e-12) << s.name;
     }
   }
+}
+
+TEST(SmoothPeak, BoundsTheSampledMaximumAndConvergesAsSharpnessGrows) {
+  VectorX x(50);
+  for (int i = 0; i < x.size(); ++i) x[i] = std::sin(0.37 * i) * (1.0 + 0.1 * i) - 0.3;
+  const double max_abs = x.cwiseAbs().maxCoeff();
+  const double rms = std::sqrt(x.squaredNorm() / x.size());
+  double previous = std::numeric_limits<double>::infinity();
+  for (double kappa : {1.0, 10.0, 100.0, 1000.0, 1e4}) {
+    const double peak = SmoothPeak(x, kappa);
+    EXPECT_GE(peak, max_abs) << kappa;
+    EXPECT_LE(peak - max_abs, rms * std::log(2.0 * x.size()) / kappa * (1 + 1e-12)) << kappa;
+    EXPECT_LE(peak, previous) << kappa;  // equal once the others underflow
+    previous = peak;
+  }
+  EXPECT_NEAR(SmoothPeak(x, 1e4), max_abs, 1e-3 * max_abs);
+  EXPECT_EQ(SmoothPeak(VectorX::Zero(4), 100.0), 0.0);
+  EXPECT_THROW(SmoothPeak(VectorX(), 100.0), Error);
+  EXPECT_THROW(SmoothPeak(x, 0.0), Error);
+}
+
+TEST(SmoothPeak, GradientMatchesFiniteDifferences) {
+  VectorX x(12);
+  for (int i = 0; i < x.size(); ++i) x[i] = 3.0 * std::cos(0.9 * i + 0.2) + 0.5;
+  for (double kappa : {2.0, 20.0, 100.0}) {
+    VectorX g;
+    SmoothPeak(x, kappa, &g);
+    auto f = [&](const VectorX& y) { return VectorX::Constant(1, SmoothPeak(y, kappa)); };
+    EXPECT_TRUE(JacobianMatches(f, x, MatrixX(g.transpose()))) << kappa;
+  }
+}
+
+TEST(SensitivityModel, SiteClassesComeFromTheMechanism) {
+  const SensitivityModel& m = Model();
+  EXPECT_EQ(m.site_class(Param("L4")), SiteClass::kRodLength);
+  EXPECT_EQ(m.site_class(Param("L6")), SiteClass::kRodLength);
+  EXPECT_EQ(m.site_class(Param("L5a")), SiteClass::kPinSlider);
+  EXPECT_EQ(m.site_class(Param("L3b")), SiteClass::kPinSlider);
+  EXPECT_EQ(m.site_class(Param("P8x")), SiteClass::kGroundPivot);
+  EXPECT_EQ(m.site_class(Param("P1y")), SiteClass::kGroundPivot);
+  EXPECT_EQ(m.site_class(Param("L1")), SiteClass::kCrankRadius);
+  EXPECT_EQ(m.site_class(Param("L3c")), SiteClass::kPlantGeometry);
+  EXPECT_EQ(m.site_class(Param("alpha3")), SiteClass::kPlantGeometry);
+  EXPECT_EQ(m.site_class(Param("Ltip")), SiteClass::kNotAJoint);
+}
+
+// The closure margin at the nominal design is sin² of the solver's smallest transmission angle
+// per dyad.
+TEST(EvaluateClosure, IsTheSquaredSineOfTheSmallestTransmissionAngle) {
+  const ClosureMargins c = EvaluateClosure(Model(), Model().linkage().nominal_parameters(), 120);
+  ASSERT_EQ(c.dyad_margin.size(), 3u);
+  EXPECT_TRUE(c.closes());
+  for (std::size_t d = 0; d < 3; ++d) {
+    EXPECT_NEAR(RadiansToDegrees(std::asin(std::sqrt(c.dyad_margin[d]))),
+                c.dyad_min_transmission_deg[d], 1e-8);
+  }
+  EXPECT_EQ(c.margin, *std::min_element(c.dyad_margin.begin(), c.dyad_margin.end()));
+}
+
+// Lengthening rod 4 until loop B cannot close: the margin is continuous through the loss of
+// assembly, changes sign exactly where the solver starts to fail, and ScreenDesign returns it
+// without throwing on the far side.
+TEST(EvaluateClosure, IsContinuousThroughTheLossOfAssemblyAndMatchesTheSolver) {
+  const int l4 = Param("L4");
+  const VectorX p0 = Model().linkage().nominal_parameters();
+  auto at = [&](double value) {
+    VectorX p = p0;
+    p[l4] = value;
+    return EvaluateClosure(Model(), p, 120);
+  };
+  double lo = p0[l4], hi = p0[l4] + 0.04;
+  ASSERT_TRUE(at(lo).closes());
+  ASSERT_FALSE(at(hi).closes());
+  // Sweep: the sign of the margin is the solver's verdict everywhere.
+  for (int i = 0; i <= 40; ++i) {
+    const ClosureMargins c = at(lo + (hi - lo) * i / 40.0);
+    EXPECT_EQ(c.margin > 0, c.closes()) << i << ": margin " << c.margin;
+  }
+  for (int it = 0; it < 40; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (at(mid).closes() ? lo : hi) = mid;
+  }
+  const ClosureMargins inside = at(lo), outside = at(hi);
+  EXPECT_GT(inside.margin, 0.0);
+  EXPECT_LT(outside.margin, 0.0);
+  EXPECT_LT(inside.margin - outside.margin, 1e-6) << "continuous at the boundary";
+  // Farther out it keeps falling (a usable constraint value, not a flag).
+  EXPECT_LT(at(hi + 0.01).margin, outside.margin);
+  VectorX p = p0;
+  p[l4] = hi + 0.01;
+  DesignFigures f;
+  ASSERT_NO_THROW(f = ScreenDesign(Model(), p, Sites({"L5a"}, Side::kLeft), SensitivityOptions{}));
+  EXPECT_EQ(f.summary.termination, Termination::kInfeasible);
+  EXPECT_LT(f.closure.margin, 0.0);
+  EXPECT_TRUE(f.sites.empty());
+  EXPECT_EQ(f.closure.dyad_margin.size(), 3u);
+  const DesignFigures g = ScreenDesign(Model(), p0, Sites({"L5a", "L5b"}, Side::kLeft), {});
+  EXPECT_TRUE(g.summary.IsUsable());
+  EXPECT_GT(g.closure.margin, 0.0);
+  ASSERT_EQ(g.sites.size(), 2u);
+  EXPECT_GT(g.sites[1].work_j, 0.0);
 }
 
 TEST(ParseSites, AllListsEveryParameterPerSide) {
@@ -360,9 +579,13 @@ TEST(SensitivityOptions, IsValidNamesFieldValueAndRule) {
   EXPECT_FALSE(o.IsValid(&why));
   EXPECT_EQ(why, "SensitivityOptions: num_samples = 4, must be >= 16");
   o = {};
-  o.control_period_s = 0.0;
+  o.peak_sharpness = 0.0;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_EQ(why, "SensitivityOptions: control_period_s = 0, must be > 0");
+  EXPECT_EQ(why, "SensitivityOptions: peak_sharpness = 0, must be > 0");
+  o = {};
+  o.large_signal_points = 1;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "SensitivityOptions: large_signal_points = 1, must be 0 or in [2, 1000]");
   SensitivityResult r;
   EXPECT_THROW(ScreenSites(Model(), {}, o, &r), Error);
 }
