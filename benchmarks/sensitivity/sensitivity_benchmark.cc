@@ -78,6 +78,28 @@ BENCHMARK_REGISTER_F(ScreenFixture, BM_ScreenDesignAtStroke)
     ->Args({0, 0})
     ->Unit(benchmark::kMicrosecond);
 
+// The optimizer's settings (sensitivity_test "OptimizerSettings..." bounds their error against
+// the defaults): 60 samples per cycle, 36 per re-solved cycle. Second argument: 0 neither part,
+// 1 the linearity part (the p0 ± s_k cycles: linearity, F̂ over the correction, feasibility),
+// 2 that and a 5-point large-signal curve.
+BENCHMARK_DEFINE_F(ScreenFixture, BM_ScreenDesignOptimizer)(benchmark::State& state) {
+  options_.num_samples = 60;
+  options_.stroke_samples = 36;
+  options_.at_stroke = state.range(1) >= 1;
+  options_.large_signal_points = state.range(1) >= 2 ? 5 : 0;
+  for (auto _ : state) {
+    const DesignFigures figures = ScreenDesign(*model_, p_, sites_, options_);
+    benchmark::DoNotOptimize(figures.sites.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK_REGISTER_F(ScreenFixture, BM_ScreenDesignOptimizer)
+    ->ArgNames({"all_sites", "parts"})
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Args({0, 2})
+    ->Unit(benchmark::kMicrosecond);
+
 }  // namespace
 }  // namespace primer::sensitivity
 

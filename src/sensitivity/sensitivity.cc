@@ -425,6 +425,8 @@ bool SensitivityOptions::IsValid(std::string* why) const {
     m << "linearity_tolerance = " << linearity_tolerance << ", must be > 0";
   } else if (!(stiffness_tolerance > 0 && stiffness_tolerance <= 1)) {
     m << "stiffness_tolerance = " << stiffness_tolerance << ", must be in (0, 1]";
+  } else if (stroke_samples != 0 && stroke_samples < 16) {
+    m << "stroke_samples = " << stroke_samples << ", must be 0 (num_samples) or >= 16";
   } else if (large_signal_points == 1 || large_signal_points < 0 || large_signal_points > 1000) {
     m << "large_signal_points = " << large_signal_points << ", must be 0 or in [2, 1000]";
   } else if (!(actuator.rated_force_n > 0 && actuator.max_speed_mps > 0 &&
@@ -914,6 +916,9 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
     // ∂tip/∂p = ∂elbow/∂p + L_tip perp(e(θ6)) ∂θ6/∂p (tip length held).
     const Vector2d perp6(-tip * std::sin(th[1]), tip * std::cos(th[1]));
     for (int side = 0; side < 2; ++side) {
+      // A side with no site contributes only its share of the nominal wrench: the mirror of
+      // the other side's (added after the loop).
+      if (!side_used[side] && side_used[1 - side]) continue;
       const double sigma = side == 0 ? 1.0 : -1.0;
       Jet4 th_j[2], thd_j[2], w_j[6], q_j[2];
       th_j[0] = Jet4(th[0], 0);
@@ -954,6 +959,13 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
     }
   }
   r.closure = closure.Finish();
+  for (int side = 0; side < 2; ++side) {
+    if (!side_used[side] && side_used[1 - side]) {
+      // Mirror (body y -> -y): lift, thrust, pitch the same; side force, roll, yaw negated.
+      side_wrench[side] = side_wrench[1 - side];
+      for (int c : {kSideForce, kRoll, kYaw}) side_wrench[side][c] = -side_wrench[side][c];
+    }
+  }
   for (Wrench& w : side_wrench) w /= n;
   r.nominal_wrench = side_wrench[0] + side_wrench[1];
   r.requirement = MakeRequirement(model, r, options);
@@ -975,6 +987,19 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
   // feasibility. The large-signal curve.
   const auto t_stroke = std::chrono::steady_clock::now();
   VectorX p = p0;
+  // Samples of the re-solved cycles; differences are taken against the nominal wing at the same
+  // samples.
+  const int ns_stroke = options.stroke_samples > 0 ? options.stroke_samples : n;
+  Wrench stroke_nominal[2] = {side_wrench[0], side_wrench[1]};
+  if (ns_stroke != n) {
+    linkage::LinkageWorkspace nw(L);
+    for (int side = 0; side < 2; ++side) {
+      if (!side_used[side]) continue;
+      const WingCycle c = WingCycleImpl(model, side == 0 ? Side::kLeft : Side::kRight, p0,
+                                        ns_stroke, -1, &nw);
+      if (c.termination == Termination::kConverged) stroke_nominal[side] = c.wrench;
+    }
+  }
   for (int k = 0; k < ns; ++k) {
     SiteSensitivity& s = r.sites[k];
     const int pk = s.site.parameter;
@@ -989,16 +1014,18 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
       bool ok = true;
       for (int j = 0; j < 2; ++j) {
         p[pk] = p0[pk] + (j == 0 ? s_si : -s_si);
-        c[j] = WingCycleImpl(model, s.site.side, p, n, pk, &sw);
+        c[j] = WingCycleImpl(model, s.site.side, p, ns_stroke, pk, &sw);
         ok &= c[j].termination == Termination::kConverged;
       }
       p[pk] = p0[pk];
       s.closes_at_stroke = ok;
       if (ok) {
-        for (const WingCycle& cj : c) all.insert(all.end(), cj.load.data(), cj.load.data() + n);
+        for (const WingCycle& cj : c) {
+          all.insert(all.end(), cj.load.data(), cj.load.data() + cj.load.size());
+        }
         const double a = s.wrench_per_unit[kRoll] * s.per_si;  // signed, per SI
-        s.moment_plus_nm = c[0].wrench[kRoll] - side_wrench[side][kRoll];
-        s.moment_minus_nm = c[1].wrench[kRoll] - side_wrench[side][kRoll];
+        s.moment_plus_nm = c[0].wrench[kRoll] - stroke_nominal[side][kRoll];
+        s.moment_minus_nm = c[1].wrench[kRoll] - stroke_nominal[side][kRoll];
         const double e1 = s.moment_plus_nm - a * s_si, e2 = s.moment_minus_nm + a * s_si;
         s.linearity = std::sqrt(0.5 * (e1 * e1 + e2 * e2)) / m_req;
       }
@@ -1038,15 +1065,17 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
     if (options.large_signal_points >= 2 && s.moves) {
       const auto [lo, hi] = model.Range(pk, options);
       s.large_signal.resize(options.large_signal_points);
-      const Wrench other = side_wrench[1 - side];
+      // The other wing at nominal; this wing's nominal at the same samples as the curve, so
+      // that the curve passes through the nominal wrench at p0.
+      const Wrench offset = side_wrench[side] + side_wrench[1 - side] - stroke_nominal[side];
       for (int j = 0; j < options.large_signal_points; ++j) {
         LargeSignalPoint& lp = s.large_signal[j];
         p[pk] = lo + (hi - lo) * j / (options.large_signal_points - 1);
         lp.value = p[pk] * s.per_si;
-        const WingCycle c = WingCycleImpl(model, s.site.side, p, n, pk, &sw);
+        const WingCycle c = WingCycleImpl(model, s.site.side, p, ns_stroke, pk, &sw);
         lp.closes = c.termination == Termination::kConverged;
         if (lp.closes) {
-          lp.wrench = c.wrench + other;
+          lp.wrench = c.wrench + offset;
           lp.peak_force_n = SmoothPeak(c.load, options.peak_sharpness);
         }
       }

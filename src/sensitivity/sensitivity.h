@@ -194,6 +194,11 @@ struct SensitivityOptions {
   /// Points of the large-signal curve over each site's range, 0 (off) or >= 2 (each one
   /// re-solved cycle).
   int large_signal_points = 11;
+  /// Samples per crank cycle of the re-solved cycles (p0 ± s_k and the large signal), >= 16,
+  /// or 0: num_samples. Their moment changes are taken against the nominal wing at the same
+  /// samples (one more cycle if it differs); the large-signal curve is shifted to pass through
+  /// the nominal wrench at p0. Fewer samples make an optimizer's screening cheaper.
+  int stroke_samples = 0;
   /// The actuator class feasibility and power refer to (default: the built-in micro_servo).
   ActuatorClass actuator = DefaultActuator();
   /// Keep the per-sample series of each site (gait change, load, roll moment density), the

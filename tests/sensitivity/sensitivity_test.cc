@@ -285,7 +285,9 @@ TEST(ScreenSites, RightWingIsTheMirror) {
     EXPECT_NEAR(b.authority_nm_per_unit, a.authority_nm_per_unit,
                 kRoundOff * a.authority_nm_per_unit) << a.name;
     EXPECT_NEAR(b.peak_force_n, a.peak_force_n, 1e-9 * a.peak_force_n) << a.name;
-    if (std::isfinite(a.work_j)) EXPECT_NEAR(b.work_j, a.work_j, 1e-9 * a.work_j) << a.name;
+    if (std::isfinite(a.work_j)) {
+      EXPECT_NEAR(b.work_j, a.work_j, 1e-9 * a.work_j) << a.name;
+    }
     EXPECT_EQ(b.feasible, a.feasible) << a.name;
   }
   // The symmetric nominal flight has no side force, roll or yaw moment.
@@ -304,7 +306,9 @@ TEST(ScreenSites, RanksOrderFeasibleLengthSitesByWorkAndKeepOthersApart) {
       EXPECT_EQ(s.rank, -1) << s.name << ": plant geometry is never ranked";
       EXPECT_EQ(s.rank_angle, -1) << s.name;
     }
-    if (s.is_angle) EXPECT_EQ(s.rank, -1) << s.name << ": angles are not ranked with lengths";
+    if (s.is_angle) {
+      EXPECT_EQ(s.rank, -1) << s.name << ": angles are not ranked with lengths";
+    }
     if (s.rank > 0) {
       ++num_ranked;
       EXPECT_TRUE(s.feasible && s.moves && !s.is_angle) << s.name;
@@ -440,6 +444,32 @@ TEST(ScreenSites, LargeSignalMomentAtASmallStepMatchesTheLinearAuthority) {
     if (lp.closes) {
       EXPECT_NEAR(lp.wrench[kRoll], w.wrench[kRoll] + right.wrench[kRoll], 1e-12) << s.name;
     }
+  }
+}
+
+// The optimizer's cheaper settings (the benchmark's BM_ScreenDesignOptimizer: 60 samples,
+// 36 per re-solved cycle) keep the paper's sites' figures close to the defaults': A_k within
+// 1 %, F̂ and W within 5 %, the linearity within 0.02 and the same feasibility verdicts.
+TEST(ScreenSites, OptimizerSettingsStayCloseToTheDefaults) {
+  SensitivityOptions fine, cheap;
+  fine.keep_series = cheap.keep_series = false;
+  fine.large_signal_points = 0;
+  cheap.large_signal_points = 0;
+  cheap.num_samples = 60;
+  cheap.stroke_samples = 36;
+  const std::vector<PrimerSite> sites = Sites({"L3b", "L5a", "L5b", "L6", "L5d"}, Side::kLeft);
+  const SensitivityResult a = Screen(sites, fine), b = Screen(sites, cheap);
+  for (std::size_t k = 0; k < sites.size(); ++k) {
+    const SiteSensitivity& x = a.sites[k];
+    const SiteSensitivity& y = b.sites[k];
+    EXPECT_NEAR(y.authority_nm_per_unit, x.authority_nm_per_unit, 0.01 * x.authority_nm_per_unit)
+        << x.name;
+    EXPECT_NEAR(y.peak_force_n, x.peak_force_n, 0.05 * x.peak_force_n) << x.name;
+    EXPECT_NEAR(y.work_j, x.work_j, 0.05 * x.work_j) << x.name;
+    if (std::isfinite(x.linearity)) {
+      EXPECT_NEAR(y.linearity, x.linearity, 0.02) << x.name;
+    }
+    EXPECT_EQ(y.feasible, x.feasible) << x.name;
   }
 }
 
