@@ -70,14 +70,16 @@ std::vector<std::pair<std::string, std::string>> Definitions(const SensitivityRe
          << " mm stroke (the re-solved cycles at p0 +- s_k check that the linkage closes).";
   std::ostringstream peak;
   peak << "Peak holding force F_hat_k (N): the Kreisselmeier-Steinhauser smooth maximum of "
-          "|F_k| over the cycle samples at p0, p0 + s_k and p0 - s_k (the wing re-solved): "
+          "|F_k| over the cycle samples at p0 and at the states a correction reaches, p0 + s_k "
+          "and p0 - s_k where they lie within the primer range (both without a range; the wing "
+          "re-solved): "
           "F_hat = (1/rho) ln sum_i (exp(rho F_i) + exp(-rho F_i)), rho = "
        << o.peak_sharpness
        << " / RMS(F). It bounds the sampled maximum from above (by at most RMS(F) ln(2N) / "
        << o.peak_sharpness << ") and converges to it as the sharpness grows; differentiable.";
   std::ostringstream feasible;
   feasible << "Feasible site: s_k within its stroke available; the linkage closes over the cycle "
-              "at p0 +- s_k; linearity lambda_k <= "
+              "at the states reached; linearity lambda_k <= "
            << o.linearity_tolerance << "; F_hat_k <= the " << o.actuator.name
            << "'s rated force (" << o.actuator.rated_force_n << " N) and s_k within its "
            << MetresToMillimetres(o.actuator.stroke_m) << " mm stroke.";
@@ -124,8 +126,8 @@ std::vector<std::pair<std::string, std::string>> Definitions(const SensitivityRe
            " mm/s against F_hat, P_move = F_hat * v_max / efficiency + P_hold; correction time "
            "s_k / v_max."},
       {"linearity",
-       "Linearity lambda_k = sqrt(((dMx(p0+s_k) - a s_k)^2 + (dMx(p0-s_k) + a s_k)^2) / 2) / "
-       "M_req, a the signed slope, the wing re-solved at p0 +- s_k: 0 for a linear site."},
+       "Linearity lambda_k = RMS over the states reached of (dMx(p0 +- s_k) -+ a s_k), divided "
+       "by M_req, a the signed slope, the wing re-solved there: 0 for a linear site."},
       {"feasible", feasible.str()},
       {"site_classes",
        "Site classes, derived from the mechanism: plant geometry (P5x, P5y, L3a, L3c, alpha3, "

@@ -682,7 +682,8 @@ Requirement MakeRequirement(const SensitivityModel& model, const SensitivityResu
 }
 
 // The site's verdict in words.
-std::string Verdict(const SiteSensitivity& s, const Requirement& q, const ActuatorClass& a) {
+std::string Verdict(const SiteSensitivity& s, const Requirement& q, const ActuatorClass& a,
+                    double linearity_tolerance) {
   std::ostringstream t;
   t << s.name << " (" << ToString(s.site_class) << "): ";
   if (!s.moves) {
@@ -701,9 +702,15 @@ std::string Verdict(const SiteSensitivity& s, const Requirement& q, const Actuat
   t << Fmt(s.stroke_needed, 2) << " " << s.unit << " of left-right difference gives the required "
     << Fmt(q.roll_moment_nm, 2) << " N*m";
   if (std::isfinite(s.linearity)) {
-    t << " (re-solved at +-" << Fmt(s.stroke_needed, 2) << " " << s.unit << ": "
-      << Fmt(s.moment_plus_nm, 2) << " / " << Fmt(s.moment_minus_nm, 2) << " N*m, linearity "
-      << Fmt(s.linearity, 2) << ")";
+    t << " (re-solved:";
+    if (std::isfinite(s.moment_plus_nm)) {
+      t << " " << Fmt(s.moment_plus_nm, 2) << " N*m at +" << Fmt(s.stroke_needed, 2) << " " << s.unit;
+    }
+    if (std::isfinite(s.moment_minus_nm)) {
+      t << (std::isfinite(s.moment_plus_nm) ? "," : "") << " " << Fmt(s.moment_minus_nm, 2)
+        << " N*m at -" << Fmt(s.stroke_needed, 2) << " " << s.unit;
+    }
+    t << "; linearity " << Fmt(s.linearity, 2) << ")";
   }
   t << "; peak holding force " << Fmt(s.peak_force_n, 2) << (s.is_angle ? " N*m" : " N")
     << "; work per correction " << Fmt(s.work_j, 2) << " J";
@@ -713,20 +720,24 @@ std::string Verdict(const SiteSensitivity& s, const Requirement& q, const Actuat
                     Fmt(s.stroke_available, 2) + " " + s.unit);
   }
   if (s.fits_stroke && !s.closes_at_stroke && std::isfinite(s.stroke_needed)) {
-    fails.push_back("the linkage cannot close at p0 +- s_k");
+    fails.push_back("the linkage cannot close over the cycle at p0 +- s_k");
   }
   if (s.closes_at_stroke && !s.fits_linear) {
-    fails.push_back("not linear over the correction (linearity " + Fmt(s.linearity, 2) + ")");
+    fails.push_back("not linear over the correction (linearity " + Fmt(s.linearity, 2) + " > " +
+                    Fmt(linearity_tolerance, 2) + ")");
   }
-  if (!s.fits_force) {
+  if (!s.is_angle && s.peak_force_n > a.rated_force_n) {
     fails.push_back("peak force " + Fmt(s.peak_force_n, 2) + " N is over the " + a.name +
-                    "'s rated " + Fmt(a.rated_force_n, 2) + " N" +
-                    (s.stroke_needed / s.per_si > a.stroke_m ? " or s_k over its stroke" : ""));
+                    "'s rated " + Fmt(a.rated_force_n, 2) + " N");
+  }
+  if (!s.is_angle && s.stroke_needed / s.per_si > a.stroke_m) {
+    fails.push_back("s_k is over the " + a.name + "'s " + Fmt(a.stroke_m * 1e3, 2) + " mm stroke");
   }
   if (fails.empty()) {
     t << "; fits the " << a.name << " (" << Fmt(s.correction_time_s * 1e3, 2)
-      << " ms per correction at its speed limit, " << Fmt(s.move_power_w, 2) << " W moving, "
-      << Fmt(s.hold_power_w, 2) << " W holding).";
+      << " ms per correction at its speed limit, " << Fmt(s.correction_time_s * q.frequency_hz, 2)
+      << " wingbeats; " << Fmt(s.move_power_w, 2) << " W moving, " << Fmt(s.hold_power_w, 2)
+      << " W holding).";
   } else {
     t << "; infeasible: ";
     for (std::size_t i = 0; i < fails.size(); ++i) t << (i ? "; " : "") << fails[i];
@@ -1010,9 +1021,19 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
     std::vector<double> all(s.load.data(), s.load.data() + n);
     s.closes_at_stroke = false;
     if (options.at_stroke && s.moves && std::isfinite(s_si)) {
+      // The states a correction reaches: p0 ± s_k within the primer range (both without a
+      // range); both, for information, if s_k exceeds the range either way.
+      const linkage::Parameter& par = mech.parameters[pk];
+      bool reach[2];
+      for (int j = 0; j < 2; ++j) {
+        const double v = p0[pk] + (j == 0 ? s_si : -s_si);
+        reach[j] = !par.has_primer() || (v >= *par.primer_min && v <= *par.primer_max);
+      }
+      if (!reach[0] && !reach[1]) reach[0] = reach[1] = true;
       WingCycle c[2];
       bool ok = true;
       for (int j = 0; j < 2; ++j) {
+        if (!reach[j]) continue;
         p[pk] = p0[pk] + (j == 0 ? s_si : -s_si);
         c[j] = WingCycleImpl(model, s.site.side, p, ns_stroke, pk, &sw);
         ok &= c[j].termination == Termination::kConverged;
@@ -1020,14 +1041,19 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
       p[pk] = p0[pk];
       s.closes_at_stroke = ok;
       if (ok) {
-        for (const WingCycle& cj : c) {
-          all.insert(all.end(), cj.load.data(), cj.load.data() + cj.load.size());
-        }
         const double a = s.wrench_per_unit[kRoll] * s.per_si;  // signed, per SI
-        s.moment_plus_nm = c[0].wrench[kRoll] - stroke_nominal[side][kRoll];
-        s.moment_minus_nm = c[1].wrench[kRoll] - stroke_nominal[side][kRoll];
-        const double e1 = s.moment_plus_nm - a * s_si, e2 = s.moment_minus_nm + a * s_si;
-        s.linearity = std::sqrt(0.5 * (e1 * e1 + e2 * e2)) / m_req;
+        double e2 = 0.0;
+        int used = 0;
+        for (int j = 0; j < 2; ++j) {
+          if (!reach[j]) continue;
+          all.insert(all.end(), c[j].load.data(), c[j].load.data() + c[j].load.size());
+          const double change = c[j].wrench[kRoll] - stroke_nominal[side][kRoll];
+          (j == 0 ? s.moment_plus_nm : s.moment_minus_nm) = change;
+          const double e = change - (j == 0 ? 1.0 : -1.0) * a * s_si;
+          e2 += e * e;
+          ++used;
+        }
+        s.linearity = std::sqrt(e2 / used) / m_req;
       }
     }
     const Eigen::Map<const VectorX> loads(all.data(), static_cast<Eigen::Index>(all.size()));
@@ -1087,7 +1113,7 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
   RankSites(&r.sites);
   summary.num_feasible = 0;
   for (SiteSensitivity& s : r.sites) {
-    s.verdict = Verdict(s, r.requirement, act);
+    s.verdict = Verdict(s, r.requirement, act, options.linearity_tolerance);
     summary.num_feasible += s.feasible && s.rank > 0 ? 1 : 0;
   }
   // Series for the report: tip paths at the range ends and nominal, the linkage drawing.

@@ -58,11 +58,14 @@
 ///   produces M_req in the linear estimate. A correction is one wing's primer moving by s_k
 ///   (either sign, the mirror wing's primer giving the opposite roll); its work is the same,
 ///   to first order, as two primers moving ±s_k/2.
+/// - States a correction reaches: p0 + s_k and p0 - s_k where they lie within the site's
+///   primer range (both for a site without a range; both, for information, if s_k exceeds
+///   the range either way). Each is one re-solved cycle of the site's wing with its load.
 /// - Peak holding force F̂_k: a Kreisselmeier–Steinhauser smooth maximum of |F_k(φ, p)| over
-///   the cycle samples at p0, p0 + s_k and p0 - s_k (SmoothPeak: F̂ = (1/ρ) ln Σ_i (e^{ρF_i} +
+///   the cycle samples at p0 and at the states reached (SmoothPeak: F̂ = (1/ρ) ln Σ_i (e^{ρF_i} +
 ///   e^{-ρF_i}), ρ = κ / RMS(F), κ = peak_sharpness). It bounds the sampled maximum from above
 ///   by at most RMS(F)·ln(2N)/κ, converges to it as κ grows and is differentiable. Without the
-///   p0 ± s_k cycles (at_stroke off, or a linkage that cannot close there) only the p0 cycle.
+///   reached cycles (at_stroke off, or a linkage that cannot close there) only the p0 cycle.
 /// - Work per correction W_k = s_k · F̂_k = M_req · F̂_k / A_k (J): what sizes a primer that
 ///   mostly holds a length and moves now and then; independent of any stroke setting; lower
 ///   is better.
@@ -73,9 +76,10 @@
 /// - Electrical power, for the chosen actuator class (actuator.h): holding, P_hold at the load
 ///   RMS; moving at the actuator's own speed limit against F̂_k, P_move; correction time
 ///   s_k / v_max.
-/// - Linearity λ_k: sqrt(((ΔM̄x(p0+s_k) - a s_k)² + (ΔM̄x(p0-s_k) + a s_k)²) / 2) / M_req, a
-///   the signed slope ∂M̄x/∂p_k, the wing re-solved at p0 ± s_k (two cycles): 0 for a linear
-///   site, smooth in p. Replaces the former bisected "linear range".
+/// - Linearity λ_k: the RMS over the states reached of ΔM̄x(p0 ± s_k) ∓ a s_k, divided by
+///   M_req, a the signed slope ∂M̄x/∂p_k (sqrt(((ΔM̄x(p0+s_k) - a s_k)² + (ΔM̄x(p0-s_k) +
+///   a s_k)²) / 2) / M_req when both are reached): 0 for a linear site, smooth in p. Replaces
+///   the former bisected "linear range".
 /// - Site classes (SiteClass), derived from the mechanism: a parameter the plant holds fixed
 ///   (P5x, P5y, L3a, L3c, alpha3, L7a) is plant geometry; else one in a ground point's
 ///   coordinates is a ground pivot; else one in the crank's points is the crank radius; else
@@ -84,7 +88,7 @@
 ///   is "not a joint".
 /// - Feasible site: s_k within the stroke available (max of p_max - p0 and p0 - p_min for a
 ///   primer range; for a length parameter without one, the actuator class's stroke; no limit
-///   for an angle without one), the linkage closes over the cycle at p0 ± s_k,
+///   for an angle without one), the linkage closes over the cycle at the states reached,
 ///   λ_k ≤ linearity_tolerance, and F̂_k ≤ the actuator class's rated force (and s_k within its
 ///   stroke).
 /// - Ranking: sites that move nothing (gait RMS 0) are dropped; plant-geometry sites and
@@ -363,7 +367,8 @@ struct SiteSensitivity {
   double move_power_w = -1.0;           ///< actuator moving at v_max against F̂_k
   double correction_time_s = kNaN;      ///< s_k / v_max
   double linearity = kNaN;              ///< λ_k
-  double moment_plus_nm = kNaN, moment_minus_nm = kNaN;  ///< ΔM̄x at p0 ± s_k
+  /// ΔM̄x at p0 + s_k and p0 - s_k (NaN for a state not reached or not evaluated).
+  double moment_plus_nm = kNaN, moment_minus_nm = kNaN;
   bool closes_at_stroke = false;
   bool fits_stroke = false, fits_linear = false, fits_force = false;
   bool feasible = false;
