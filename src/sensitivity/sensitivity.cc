@@ -223,7 +223,10 @@ class ClosureAccumulator {
       const Vector2d k2 = ws.PointPosition(g.k2_body, g.k2_point);
       const double dd = (k2 - k1).squaredNorm();
       const double a = r1_[d] + r2_[d], b = r1_[d] - r2_[d];
-      const double c = (a * a - dd) * (dd - b * b) / (4.0 * r1_[d] * r1_[d] * r2_[d] * r2_[d]);
+      // A zero-length (or non-finite) link cannot close: -1, not a division by zero.
+      const double den = 4.0 * r1_[d] * r1_[d] * r2_[d] * r2_[d];
+      double c = den > 0.0 ? (a * a - dd) * (dd - b * b) / den : -1.0;
+      if (!std::isfinite(c)) c = -1.0;
       if (c < out_.dyad_margin[d]) out_.dyad_margin[d] = c;
       if (c < out_.margin) {
         out_.margin = c;

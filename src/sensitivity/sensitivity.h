@@ -302,7 +302,9 @@ bool WingtipPath(const SensitivityModel& model, const Eigen::Ref<const VectorX>&
 
 /// The closure constraints of a design (file comment, "Closure margin").
 struct ClosureMargins {
-  /// min over dyads and samples of c; -inf if a non-dyad (Newton) group failed.
+  /// min over dyads and samples of c; -inf if a non-dyad (Newton) group or the residual
+  /// check failed; +inf for a mechanism without dyads that closes; -1 for a dyad with a
+  /// zero-length or non-finite link.
   double margin = 0.0;
   int worst_dyad = -1;          ///< index into SensitivityModel::dyads()
   double worst_crank_rad = 0.0;  ///< the sample where it is reached
