@@ -737,10 +737,11 @@ std::string Verdict(const SiteSensitivity& s, const Requirement& q, const Actuat
     fails.push_back("s_k is over the " + a.name + "'s " + Fmt(a.stroke_m * 1e3, 2) + " mm stroke");
   }
   if (fails.empty()) {
-    t << "; fits the " << a.name << " (" << Fmt(s.correction_time_s * 1e3, 2)
-      << " ms per correction at its speed limit, " << Fmt(s.correction_time_s * q.frequency_hz, 2)
-      << " wingbeats; " << Fmt(s.move_power_w, 2) << " W moving, " << Fmt(s.hold_power_w, 2)
-      << " W holding).";
+    const double beats = s.correction_time_s * q.frequency_hz;
+    t << "; fits the " << a.name << " (" << Fmt(s.correction_time_s * 1e3, 3)
+      << " ms per correction at its speed limit, " << Fmt(beats, 2) << " wingbeats"
+      << (beats > 1.0 ? ", slower than the one wingbeat the requirement assumes" : "") << "; "
+      << Fmt(s.move_power_w, 2) << " W moving, " << Fmt(s.hold_power_w, 2) << " W holding).";
   } else {
     t << "; infeasible: ";
     for (std::size_t i = 0; i < fails.size(); ++i) t << (i ? "; " : "") << fails[i];
