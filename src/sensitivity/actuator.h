@@ -30,18 +30,18 @@ namespace primer::sensitivity {
 
 /// One actuator class (SI inside).
 struct ActuatorClass {
-  std::string name;
-  std::string description;
+  std::string name;         ///< what --actuator takes, e.g. "micro_servo"
+  std::string description;  ///< one line, for reports
   std::string file;  ///< where it came from, for messages
-  double stroke_m = 0.0;
-  double rated_force_n = 0.0;
-  double peak_force_n = 0.0;
-  double max_speed_mps = 0.0;
-  double stiffness_npm = 0.0;
-  double efficiency = 1.0;
-  double holding_power_w = 0.0;  ///< at the rated force
-  bool self_locking = false;
-  double mass_kg = 0.0;
+  double stroke_m = 0.0;         ///< usable travel (m)
+  double rated_force_n = 0.0;    ///< continuous force (N): the feasibility limit on F̂
+  double peak_force_n = 0.0;     ///< short-time force (N), >= rated
+  double max_speed_mps = 0.0;    ///< speed limit when moving (m/s)
+  double stiffness_npm = 0.0;    ///< axial stiffness when holding (N/m)
+  double efficiency = 1.0;       ///< electrical -> mechanical when moving, (0, 1]
+  double holding_power_w = 0.0;  ///< electrical power holding the rated force (W)
+  bool self_locking = false;     ///< holds with no power (holding_power_w = 0)
+  double mass_kg = 0.0;          ///< kg
 
   /// Electrical power (W) holding force |f| (file comment).
   double HoldingPower(double f) const;

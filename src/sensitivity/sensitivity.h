@@ -391,21 +391,21 @@ struct SiteSensitivity {
 
 /// The linkage at one crank angle with every site as an arrow along +p, for the report.
 struct LinkageDrawing {
-  double crank_rad = 0.0;
+  double crank_rad = 0.0;  ///< the crank angle drawn (the reference start angle)
   /// One polyline per moving link through its joint points (m, linkage plane), and the ground
   /// points.
   std::vector<std::vector<Vector2d>> links;
-  std::vector<std::string> link_names;
+  std::vector<std::string> link_names;  ///< per entry of links
   std::vector<Vector2d> ground;
   /// Per site (index into SensitivityResult::sites) whose parameter moves a point: where the
   /// arrow starts (that point) and the point's motion per file unit of +p in the link's own
   /// frame rotated to the plane (m per unit).
   struct Arrow {
-    int site = -1;
-    Vector2d base = Vector2d::Zero();
-    Vector2d direction = Vector2d::Zero();
+    int site = -1;                          ///< index into SensitivityResult::sites
+    Vector2d base = Vector2d::Zero();       ///< the point it moves (m)
+    Vector2d direction = Vector2d::Zero();  ///< its motion per file unit of +p (m per unit)
   };
-  std::vector<Arrow> arrows;
+  std::vector<Arrow> arrows;  ///< one per site whose parameter moves a joint point
 };
 
 /// The results: per-cycle nominal quantities and one entry per site, in the order given.
