@@ -40,7 +40,7 @@ mech = open(SRC + "/studies/mechanisms/aerobat.yaml").read()
 plant = open(SRC + "/studies/plants/aerobat.yaml").read()
 S = ["simulate", "--gnuplot", "none", "--duration", "0.02"]
 def SD(d): return ["simulate", "--gnuplot", "none", "--duration", d]
-SEN = ["sensitivity", "--samples", "16", "--no-linear-range"]
+SEN = ["sensitivity", "--samples", "16", "--no-robustness"]
 # ---- 1 outputs: special files, inputs, other outputs
 G = "1 output layer"
 for cmd in (["gait", "--out"], ["gait", "--summary"]):
@@ -102,7 +102,7 @@ for cmd, files, phases in ((S, SIMF, ["staged", "write:summary.json", "write:tra
     d = fresh(); run(cmd + ["--out", "o"], d)
     before = open(d + "/o/" + files[0]).read()
     for ph in phases:
-        rc, out, err = run((SD("0.03") if cmd is S else SEN[:1] + ["--samples", "17", "--no-linear-range"]) + ["--out", "o"], d, {"PRIMER_TEST_KILL_AT": ph})
+        rc, out, err = run((SD("0.03") if cmd is S else SEN[:1] + ["--samples", "17", "--no-robustness"]) + ["--out", "o"], d, {"PRIMER_TEST_KILL_AT": ph})
         ok = rc == -9 and whole(d + "/o", files)
         after = open(d + "/o/" + files[0]).read()
         ok = ok and ((after == before) if ph != "swapped" else (after != before))

@@ -204,7 +204,7 @@ TEST_F(PrimerBinary, AnEmptyOutputPathIsAnError) {
 
 TEST_F(PrimerBinary, OutputsAreCheckedBeforeTheWork) {
   const Outcome o = Run(
-      {"sensitivity", "--samples", "16", "--no-linear-range", "--out", "/proc/primer_cannot/s"});
+      {"sensitivity", "--samples", "16", "--no-robustness", "--out", "/proc/primer_cannot/s"});
   EXPECT_EQ(o.code, 2);
   EXPECT_NE(o.err.find("/proc/primer_cannot"), std::string::npos) << o.err;
   EXPECT_EQ(o.out, "");  // no ranking printed: nothing was computed
@@ -232,7 +232,7 @@ TEST_F(PrimerBinary, SimulateKilledAtEveryWritePhaseLeavesTheRunDirectoryWhole) 
 TEST_F(PrimerBinary, SensitivityKilledOrFailingLeavesThePreviousResult) {
   const std::string out = Path("s");
   const std::vector<std::string> args = {"sensitivity",       "--samples", "16",
-                                         "--no-linear-range", "--out",     out};
+                                         "--no-robustness", "--out",     out};
   ASSERT_EQ(Run(args).code, 0);
   const std::string json = Read(out + "/sensitivity.json");
   ASSERT_FALSE(json.empty());
