@@ -434,6 +434,21 @@ void HermiteSimpsonTranscription::ShiftByOneNode(Eigen::Ref<VectorX> z) const {
   for (int k = 0; k + 1 < num_nodes_; ++k) {
     z.segment(k * nz, nz) = z.segment((k + 1) * nz, nz);
   }
+  // The new last node: one explicit Euler step of the dynamics from the node before it, holding
+  // its control (a guess the next solve corrects; duplicating the node would leave a defect of
+  // h·f in the last interval).
+  const int last = num_nodes_ - 1;
+  VectorX f(nx_);
+  problem_->Dynamics(NodeTime(z, last - 1) + Duration(z) / (num_nodes_ - 1),
+                     z.segment(state_offset(last - 1), nx_), z.segment(control_offset(last - 1), nu_),
+                     f, nullptr, nullptr);
+  if (f.allFinite()) {
+    z.segment(state_offset(last), nx_) =
+        z.segment(state_offset(last - 1), nx_) + (Duration(z) / (num_nodes_ - 1)) * f;
+  }
+  z.segment(state_offset(last), nx_) = z.segment(state_offset(last), nx_)
+                                           .cwiseMax(variable_lower_.segment(state_offset(last), nx_))
+                                           .cwiseMin(variable_upper_.segment(state_offset(last), nx_));
 }
 
 void HermiteSimpsonTranscription::SetInitialState(const Eigen::Ref<const VectorX>& x_initial) {

@@ -169,9 +169,11 @@ class HermiteSimpsonTranscription {
   /// A starting point: states linear from x_initial to x_final (free components 0, missing
   /// ends copied from the other), controls 0 clipped to their bounds, T = duration.
   VectorX InitialGuess() const;
-  /// z shifted by one node for the next MPC update: node k takes node k+1's values, the last
-  /// node repeats. z: size num_variables(), in place.
-  void ShiftByOneNode(Eigen::Ref<VectorX> z) const;
+  /// z shifted by one node for the next MPC update: node k takes node k+1's values; the last
+  /// node holds the control before it and takes one explicit Euler step of the dynamics (clipped
+  /// to the state bounds). Node times are those of the current initial_time (call before
+  /// SetInitialTime). z: size num_variables(), in place.
+  void ShiftByOneNode(Eigen::Ref<VectorX> z) const;  // calls the problem's Dynamics
   /// Sets x_initial (size nx, NaN = free) without changing the layout; the set of fixed
   /// components must be the same as at construction. @throws primer::Error otherwise.
   void SetInitialState(const Eigen::Ref<const VectorX>& x_initial);

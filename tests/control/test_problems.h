@@ -81,4 +81,38 @@ class ScalarRiccati : public OptimalControlProblem {
   }
 };
 
+// ẍ = u with r = (u, 1): J = ∫ (½u² + ½) dt, a time penalty for free-horizon tests.
+class TimedDoubleIntegrator : public DoubleIntegrator {
+ public:
+  int nr() const override { return 2; }
+  void StageResidual(double, const Eigen::Ref<const VectorX>&, const Eigen::Ref<const VectorX>& u,
+                     Eigen::Ref<VectorX> r, MatrixX* r_x, MatrixX* r_u) override {
+    r << u[0], 1.0;
+    if (r_x) r_x->setZero();
+    if (r_u) *r_u << 1.0, 0.0;
+  }
+};
+
+// Inverted pendulum θ̈ = sin θ - 0.2 θ̇ + u, x = (θ, θ̇); r = (3θ, θ̇, 0.3u) at the nodes.
+class InvertedPendulum : public OptimalControlProblem {
+ public:
+  int nx() const override { return 2; }
+  int nu() const override { return 1; }
+  int nr() const override { return 3; }
+  bool IsTimeInvariant() const override { return true; }
+  void Dynamics(double, const Eigen::Ref<const VectorX>& x, const Eigen::Ref<const VectorX>& u,
+                Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u) override {
+    f << x[1], std::sin(x[0]) - 0.2 * x[1] + u[0];
+    if (f_x) *f_x << 0, 1, std::cos(x[0]), -0.2;
+    if (f_u) *f_u << 0, 1;
+  }
+  void StageResidual(double, const Eigen::Ref<const VectorX>& x,
+                     const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> r, MatrixX* r_x,
+                     MatrixX* r_u) override {
+    r << 3.0 * x[0], x[1], 0.3 * u[0];
+    if (r_x) *r_x << 3, 0, 0, 1, 0, 0;
+    if (r_u) *r_u << 0, 0, 0.3;
+  }
+};
+
 }  // namespace primer::control::testing

@@ -1,0 +1,89 @@
+#pragma once
+
+/// @file
+/// The real-time solver of a HermiteSimpsonTranscription: sequential quadratic programming
+/// with a Gauss–Newton Hessian and exact linearized defects.
+///
+/// ## Step
+/// At z, with R, J_R (cost residuals), c, J_c (defects and boundary conditions), G, g (rate
+/// limits) from the transcription, the step d solves the sparse QP (interior_point_qp.h)
+///     minimize ½ dᵀ (J_Rᵀ J_R + ρ I) d + (J_Rᵀ R)ᵀ d
+///     subject to J_c d = -c,  z_lower - z ≤ d ≤ z_upper - z,  G d ≤ g - G z.
+/// The defects are linearized exactly, so at convergence they are satisfied (not penalized);
+/// the Gauss–Newton Hessian drops the residuals' and the constraints' curvature, which changes
+/// the path, not the fixed point. ρ (hessian_regularization) keeps it positive definite on
+/// states the cost does not see.
+///
+/// ## Modes
+/// - kConverge: ℓ1-merit backtracking line search (φ = ½‖R‖² + ν‖c‖₁, ν above the largest
+///   multiplier), iterate until |c|∞ ≤ constraint_tolerance and |d|∞ ≤ step_tolerance(1+|z|∞).
+/// - kRealTimeIteration: max_iterations full steps per call (1 is the classic real-time
+///   iteration: the solution improves across MPC updates, warm-started by ShiftByOneNode()).
+/// Both stop at max_iterations or max_time_s (kIterationLimit, time_limit_reached).
+
+#include <string>
+#include <string_view>
+
+#include <Eigen/Core>
+
+#include "common/eigen_types.h"
+#include "control/hermite_simpson.h"
+#include "control/interior_point_qp.h"
+#include "control/solve_summary.h"
+
+namespace primer::control {
+
+/// How many SQP steps a call takes.
+enum class SqpMode {
+  kConverge,           ///< Line search, until the tolerances hold.
+  kRealTimeIteration,  ///< max_iterations full steps (no line search).
+};
+
+/// "converge" / "real_time_iteration".
+std::string_view ToString(SqpMode mode);
+/// Inverse of ToString. @throws primer::Error naming the text and the valid values.
+SqpMode SqpModeFromString(std::string_view text);
+
+/// Options of SqpSolver::Solve.
+struct SqpOptions {
+  SqpMode mode = SqpMode::kConverge;
+  /// SQP steps at most (>= 1). In kRealTimeIteration the number of steps per call (1-3).
+  int max_iterations = 50;
+  /// Wall-time limit (s, > 0): no new step starts after it (the MPC update is 5 ms).
+  double max_time_s = 10.0;
+  /// |c|∞ at convergence (state units, > 0).
+  double constraint_tolerance = 1e-10;
+  /// |d|∞ at convergence, relative to 1 + |z|∞ (> 0).
+  double step_tolerance = 1e-9;
+  /// ρ >= 0 added to the Gauss–Newton Hessian's diagonal.
+  double hessian_regularization = 1e-9;
+  /// Armijo constant (0, 0.5) and the number of halvings (>= 0) of the line search.
+  double armijo = 1e-4;
+  int max_line_search_steps = 20;
+  /// The interior-point QP's options.
+  QpOptions qp;
+
+  bool IsValid(std::string* why) const;
+};
+
+/// Sparse SQP over a transcription. Keeps the QP solver (its symbolic factorization) and the
+/// constant rate-limit matrix across calls. Holds a pointer to `transcription`, which must
+/// outlive it.
+class SqpSolver {
+ public:
+  explicit SqpSolver(HermiteSimpsonTranscription* transcription);
+
+  /// Improves z (size num_variables(); the start point, e.g. the previous solution shifted) in
+  /// place. Never throws for numerical outcomes. @throws primer::Error for invalid options or a
+  /// wrongly sized z.
+  SolveSummary Solve(const SqpOptions& options, Eigen::Ref<VectorX> z);
+
+ private:
+  HermiteSimpsonTranscription* transcription_;
+  InteriorPointQpSolver qp_solver_;
+  SparseQp qp_;
+  QpResult qp_result_;
+  Eigen::SparseMatrix<double> rate_matrix_;
+};
+
+}  // namespace primer::control
