@@ -16,6 +16,8 @@ packages=(
   nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev gnuplot-nox
   # The independent-engine cross-check of the plant (tests/plant/mujoco_crosscheck_test.cc).
   libmujoco-dev
+  # The IPOPT peer of the MPC solver (src/control/ipopt_solver.h; optional at configure time).
+  coinor-libipopt-dev
 )
 
 "$here/scripts/install-packages.sh" setup "${packages[@]}"

@@ -10,6 +10,18 @@ target_link_libraries(primer_suitesparse_ldl INTERFACE "${PRIMER_LDL_LIBRARY}"
                       "${PRIMER_AMD_LIBRARY}" "${PRIMER_SUITESPARSECONFIG_LIBRARY}")
 
 primer_add_library(control
-  SOURCES hermite_simpson.cc interior_point_qp.cc solve_summary.cc sqp_solver.cc
+  SOURCES ceres_reference.cc hermite_simpson.cc interior_point_qp.cc ipopt_solver.cc
+          solve_summary.cc sqp_solver.cc
   PUBLIC_DEPS primer::common Eigen3::Eigen
-  PRIVATE_DEPS primer_suitesparse_ldl)
+  PRIVATE_DEPS primer_suitesparse_ldl Ceres::ceres)
+
+# The IPOPT peer (ipopt_solver.cc) is compiled in when pkg-config finds ipopt.
+find_package(PkgConfig QUIET)
+if(PkgConfig_FOUND)
+  pkg_check_modules(IPOPT QUIET IMPORTED_TARGET ipopt)
+endif()
+add_feature_info(ipopt IPOPT_FOUND "IPOPT peer of the MPC solver (coinor-libipopt-dev, pkg-config ipopt)")
+if(IPOPT_FOUND)
+  target_link_libraries(primer_control PRIVATE PkgConfig::IPOPT)
+  target_compile_definitions(primer_control PRIVATE PRIMER_HAVE_IPOPT)
+endif()
