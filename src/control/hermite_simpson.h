@@ -159,6 +159,14 @@ class HermiteSimpsonTranscription {
   const VectorX& residuals() const { return residuals_; }
   const BlockSparseMatrix& constraint_jacobian() const { return constraint_jacobian_; }
   const BlockSparseMatrix& residual_jacobian() const { return residual_jacobian_; }
+  /// Interval k's defect Jacobian block of the last Evaluate(with jacobians): nx x 2(nx+nu)
+  /// over [x_k u_k x_{k+1} u_{k+1}].
+  const MatrixX& defect_jacobian(int k) const {
+    return constraint_jacobian_.blocks[defect_block_[k]].value;
+  }
+  /// State components fixed by x_initial / x_final, ascending (their rows come in this order).
+  const std::vector<int>& initial_components() const { return initial_components_; }
+  const std::vector<int>& final_components() const { return final_components_; }
   /// ½‖R‖² of the last Evaluate().
   double Cost() const { return 0.5 * residuals_.squaredNorm(); }
   /// Largest |defect| or boundary-condition violation of the last Evaluate().

@@ -170,10 +170,14 @@ void InteriorPointQpSolver::Solve(const SparseQp& qp, const QpOptions& options, 
     if (mg) out->noalias() += g_rows.transpose() * v.tail(mg);
   };
 
-  // KKT pattern: H, δ_p I, the pattern of GᵀG (zeros), A and Aᵀ, -δ_d I.
-  const int nk = n + me;
+  // KKT pattern, unknowns (Δd, Δλ_G, Δy): H + δ_p I (+ W on the bounded diagonal), G and Gᵀ
+  // with -W_G⁻¹ on its diagonal, A and Aᵀ with -δ_d I. The rows of G stay in the system
+  // instead of adding Gᵀ W G to H: as W spans 1e±20 near the solution, Gᵀ W G loses H to
+  // cancellation (measured on a condensed Bryson–Denham QP: the dual residual stalled at 1e-7).
+  const int nk = n + mg + me;
   std::vector<Eigen::Triplet<double>> triplets;
-  triplets.reserve(qp.hessian.nonZeros() + 2 * qp.equality_matrix.nonZeros() + nk);
+  triplets.reserve(qp.hessian.nonZeros() + 2 * qp.inequality_matrix.nonZeros() +
+                   2 * qp.equality_matrix.nonZeros() + nk);
   for (int j = 0; j < n; ++j) {
     for (Eigen::SparseMatrix<double>::InnerIterator it(qp.hessian, j); it; ++it) {
       triplets.emplace_back(static_cast<int>(it.row()), j, it.value());
@@ -181,19 +185,21 @@ void InteriorPointQpSolver::Solve(const SparseQp& qp, const QpOptions& options, 
     triplets.emplace_back(j, j, options.primal_regularization);
   }
   for (int r = 0; r < mg; ++r) {
-    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator a(g_rows, r); a; ++a) {
-      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator b(g_rows, r); b; ++b) {
-        triplets.emplace_back(static_cast<int>(a.col()), static_cast<int>(b.col()), 0.0);
-      }
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(g_rows, r); it; ++it) {
+      triplets.emplace_back(n + r, static_cast<int>(it.col()), it.value());
+      triplets.emplace_back(static_cast<int>(it.col()), n + r, it.value());
     }
+    triplets.emplace_back(n + r, n + r, 0.0);  // -1/W_G, set per iteration
   }
   for (int j = 0; j < (me ? n : 0); ++j) {
     for (Eigen::SparseMatrix<double>::InnerIterator it(qp.equality_matrix, j); it; ++it) {
-      triplets.emplace_back(n + static_cast<int>(it.row()), j, it.value());
-      triplets.emplace_back(j, n + static_cast<int>(it.row()), it.value());
+      triplets.emplace_back(n + mg + static_cast<int>(it.row()), j, it.value());
+      triplets.emplace_back(j, n + mg + static_cast<int>(it.row()), it.value());
     }
   }
-  for (int i = 0; i < me; ++i) triplets.emplace_back(n + i, n + i, -options.dual_regularization);
+  for (int i = 0; i < me; ++i) {
+    triplets.emplace_back(n + mg + i, n + mg + i, -options.dual_regularization);
+  }
   kkt_.resize(nk, nk);
   kkt_.setFromTriplets(triplets.begin(), triplets.end());
   kkt_.makeCompressed();
@@ -207,29 +213,17 @@ void InteriorPointQpSolver::Solve(const SparseQp& qp, const QpOptions& options, 
     result->symbolic_factorizations = 1;
   }
   kkt_base_values_.assign(kkt_.valuePtr(), kkt_.valuePtr() + kkt_.nonZeros());
-  std::vector<int> diag_pos(n);
-  for (int j = 0; j < n; ++j) diag_pos[j] = Position(kkt_, j, j);
-  struct Update {
-    int pos, row;
-    double coefficient;
-  };
-  std::vector<Update> g_updates;
-  for (int r = 0; r < mg; ++r) {
-    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator a(g_rows, r); a; ++a) {
-      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator b(g_rows, r); b; ++b) {
-        g_updates.push_back({Position(kkt_, static_cast<int>(a.col()), static_cast<int>(b.col())),
-                             r, a.value() * b.value()});
-      }
-    }
-  }
+  std::vector<int> diag_pos(n + mg);
+  for (int j = 0; j < n + mg; ++j) diag_pos[j] = Position(kkt_, j, j);
   // The unregularized matrix times v, for iterative refinement.
   auto kkt_times = [&](const VectorX& v, const VectorX& w_diag, VectorX* out) {
     out->head(n).noalias() = qp.hessian * v.head(n);
-    VectorX cv(m), ctwcv(n);
-    apply_c(v.head(n), &cv);
-    cv.array() *= w_diag.array();
-    apply_ct(cv, &ctwcv);
-    out->head(n) += ctwcv;
+    for (int i = 0; i < mb; ++i) (*out)[box_var[i]] += w_diag[i] * v[box_var[i]];
+    if (mg) {
+      out->head(n).noalias() += g_rows.transpose() * v.segment(n, mg);
+      out->segment(n, mg).noalias() = g_rows * v.head(n);
+      out->segment(n, mg) -= v.segment(n, mg).cwiseQuotient(w_diag.tail(mg));
+    }
     if (me) {
       out->head(n).noalias() += qp.equality_matrix.transpose() * v.tail(me);
       out->tail(me).noalias() = qp.equality_matrix * v.head(n);
@@ -240,7 +234,7 @@ void InteriorPointQpSolver::Solve(const SparseQp& qp, const QpOptions& options, 
     double* values = kkt_.valuePtr();
     std::copy(kkt_base_values_.begin(), kkt_base_values_.end(), values);
     for (int i = 0; i < mb; ++i) values[diag_pos[box_var[i]]] += w_diag[i];
-    for (const Update& u : g_updates) values[u.pos] += w_diag[mb + u.row] * u.coefficient;
+    for (int r = 0; r < mg; ++r) values[diag_pos[n + r]] = -1.0 / w_diag[mb + r];
     const bool ok = Factor(nk);
     result->factor_time_s += Seconds(factor_start);
     return ok;
@@ -256,6 +250,11 @@ void InteriorPointQpSolver::Solve(const SparseQp& qp, const QpOptions& options, 
       *x += correction;
     }
   };
+  // C_boxᵀ v_box (the bound rows of C only).
+  auto apply_box_t = [&](const VectorX& v, VectorX* out) {
+    out->setZero();
+    for (int i = 0; i < mb; ++i) (*out)[box_var[i]] += box_sign[i] * v[i];
+  };
 
   VectorX d = VectorX::Zero(n), y = VectorX::Zero(me), s(m), lambda(m);
   VectorX w(m), cd(m), rhs(nk), sol(nk), ctv(n);
@@ -266,8 +265,9 @@ void InteriorPointQpSolver::Solve(const SparseQp& qp, const QpOptions& options, 
     result->termination = Termination::kNumericalFailure;
     return;
   }
-  apply_ct(e, &ctv);
+  apply_box_t(e, &ctv);
   rhs.head(n) = -qp.gradient + ctv;
+  if (mg) rhs.segment(n, mg) = e.tail(mg);
   if (me) rhs.tail(me) = qp.equality_rhs;
   solve(rhs, w, &sol);
   d = sol.head(n);
@@ -339,16 +339,18 @@ void InteriorPointQpSolver::Solve(const SparseQp& qp, const QpOptions& options, 
     }
     // Δλ = S⁻¹(Λ r_i - r_c) + W C Δd;  Δs = -r_i - C Δd.
     auto direction = [&](const VectorX& rc) {
-      VectorX t = (lambda.cwiseProduct(r_i) - rc).cwiseQuotient(s);
-      apply_ct(t, &ctv);
+      const VectorX t = (lambda.cwiseProduct(r_i) - rc).cwiseQuotient(s);
+      apply_box_t(t, &ctv);
       rhs.head(n) = -r_d - ctv;
+      if (mg) rhs.segment(n, mg) = -t.tail(mg).cwiseQuotient(w.tail(mg));
       if (me) rhs.tail(me) = -r_e;
       solve(rhs, w, &sol);
       dd = sol.head(n);
       dy = sol.tail(me);
       apply_c(dd, &cd);
       ds = -r_i - cd;
-      dlambda = t + w.cwiseProduct(cd);
+      dlambda.head(mb) = t.head(mb) + w.head(mb).cwiseProduct(cd.head(mb));
+      if (mg) dlambda.tail(mg) = sol.segment(n, mg);
     };
     // Predictor (affine scaling).
     r_c = s.cwiseProduct(lambda);

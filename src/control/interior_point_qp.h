@@ -8,12 +8,16 @@
 ///   minimize ½ dᵀ H d + gᵀ d   subject to   A d = b,   l ≤ d ≤ u,   G d ≤ h.
 ///
 /// ## Method
-/// The finite bounds and the rows of G form C d ≤ e with slacks s = e - C d > 0 and multipliers
-/// λ > 0; y are the multipliers of A d = b. Each iteration solves the reduced KKT system
-///     [ H + Cᵀ W C + δ_p I   Aᵀ     ] [Δd]   [ -r_d - Cᵀ S⁻¹(Λ r_i - r_c) ]
-///     [ A                    -δ_d I ] [Δy] = [ -r_e                         ],   W = Λ S⁻¹,
-/// with r_d = H d + g + Aᵀy + Cᵀλ, r_e = A d - b, r_i = C d + s - e, r_c = S λ - σμ (+ the
-/// corrector's ΔS_aff Δλ_aff). The matrix is quasi-definite, so an LDLᵀ factorization exists
+/// The finite bounds (C_b) and the rows of G form C d ≤ e with slacks s = e - C d > 0 and
+/// multipliers λ > 0; y are the multipliers of A d = b. With W = Λ S⁻¹ and t = S⁻¹(Λ r_i - r_c),
+/// each iteration solves
+///     [ H + C_bᵀ W_b C_b + δ_p I   Gᵀ       Aᵀ     ] [Δd ]   [ -r_d - C_bᵀ t_b ]
+///     [ G                          -W_G⁻¹   0      ] [Δλ_G] = [ -W_G⁻¹ t_G      ]
+///     [ A                          0        -δ_d I ] [Δy ]   [ -r_e            ]
+/// (the bounds eliminated onto the diagonal, the rows of G kept: forming Gᵀ W G loses H to
+/// cancellation once W spans many decades), with r_d = H d + g + Aᵀy + Cᵀλ, r_e = A d - b,
+/// r_i = C d + s - e, r_c = S λ - σμ (+ the corrector's ΔS_aff Δλ_aff); then
+/// Δλ_b = t_b + W_b C_b Δd and Δs = -r_i - C Δd. The matrix is quasi-definite, so an LDLᵀ factorization exists
 /// for every symmetric permutation: SuiteSparse AMD orders it once per sparsity pattern, and
 /// SuiteSparse LDL factors it each iteration. The small regularizations δ_p, δ_d are removed
 /// by iterative refinement against the unregularized matrix.

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 
+#include <Eigen/LU>
+
 #include "common/error.h"
 
 namespace primer::control {
@@ -34,6 +36,26 @@ SqpMode SqpModeFromString(std::string_view text) {
   if (text == "converge") return SqpMode::kConverge;
   if (text == "real_time_iteration") return SqpMode::kRealTimeIteration;
   PRIMER_THROW("SqpMode: '", std::string(text), "' is not one of converge, real_time_iteration");
+}
+
+std::string_view ToString(KktSolver solver) {
+  switch (solver) {
+    case KktSolver::kAuto:
+      return "auto";
+    case KktSolver::kSparseLdl:
+      return "sparse_ldl";
+    case KktSolver::kCondensed:
+      return "condensed";
+  }
+  PRIMER_DEMAND(false);
+  return {};
+}
+
+KktSolver KktSolverFromString(std::string_view text) {
+  if (text == "auto") return KktSolver::kAuto;
+  if (text == "sparse_ldl") return KktSolver::kSparseLdl;
+  if (text == "condensed") return KktSolver::kCondensed;
+  PRIMER_THROW("KktSolver: '", std::string(text), "' is not one of auto, sparse_ldl, condensed");
 }
 
 bool SqpOptions::IsValid(std::string* why) const {
@@ -75,6 +97,100 @@ SqpSolver::SqpSolver(HermiteSimpsonTranscription* transcription)
   rate_matrix_ = transcription->inequality_matrix().ToSparse();
 }
 
+bool SqpSolver::CanCondense() const {
+  const HermiteSimpsonTranscription& t = *transcription_;
+  return static_cast<int>(t.initial_components().size()) == t.nx() && t.duration_index() < 0;
+}
+
+void SqpSolver::BuildCondensedQp(const VectorX& point, double regularization) {
+  const HermiteSimpsonTranscription& t = *transcription_;
+  const int N = t.num_nodes(), nx = t.nx(), nu = t.nu(), nz = nx + nu;
+  const int n = t.num_variables(), m = N * nu;
+  MatrixX& T = condensed_map_;
+  VectorX& offset = condensed_offset_;
+  T.setZero(n, m);
+  offset.setZero(n);
+  for (int k = 0; k < N; ++k) T.block(t.control_offset(k), k * nu, nu, nu).setIdentity();
+  // Δx_0 = -(x_0 - x_initial): the first nx constraint rows.
+  offset.segment(t.state_offset(0), nx) = -t.constraint_values().head(nx);
+  Eigen::PartialPivLU<MatrixX> lu(nx);
+  MatrixX rhs(nx, m);
+  VectorX rhs_t(nx);
+  for (int k = 0; k + 1 < N; ++k) {
+    const MatrixX& block = t.defect_jacobian(k);
+    rhs.noalias() = block.leftCols(nx) * T.middleRows(t.state_offset(k), nx);
+    rhs.middleCols(k * nu, nu) += block.middleCols(nx, nu);
+    rhs.middleCols((k + 1) * nu, nu) += block.middleCols(nz + nx, nu);
+    rhs_t = t.constraint_values().segment(t.defect_row(k), nx);
+    rhs_t.noalias() += block.leftCols(nx) * offset.segment(t.state_offset(k), nx);
+    lu.compute(block.middleCols(nz, nx));
+    T.middleRows(t.state_offset(k + 1), nx).noalias() = -lu.solve(rhs);
+    offset.segment(t.state_offset(k + 1), nx).noalias() = -lu.solve(rhs_t);
+  }
+  // Cost: ½‖R + J_R (T v + t)‖² + ½ρ‖T v + t‖².
+  const Eigen::SparseMatrix<double> j_r = t.residual_jacobian().ToSparse();
+  const MatrixX jt = j_r * T;
+  const VectorX r0 = t.residuals() + j_r * offset;
+  MatrixX h = jt.transpose() * jt;
+  VectorX g = jt.transpose() * r0;
+  if (regularization > 0.0) {
+    h.noalias() += regularization * T.transpose() * T;
+    g.noalias() += regularization * T.transpose() * offset;
+  }
+  qp_.hessian = h.sparseView(0.0, 0.0);
+  qp_.gradient = g;
+  // Final conditions.
+  const auto& final = t.final_components();
+  MatrixX a(final.size(), m);
+  VectorX b(final.size());
+  for (size_t r = 0; r < final.size(); ++r) {
+    const int row = t.state_offset(N - 1) + final[r];
+    a.row(r) = T.row(row);
+    b[r] = -t.constraint_values()[t.defect_row(N - 1) + static_cast<int>(r)] - offset[row];
+  }
+  qp_.equality_matrix = a.sparseView(0.0, 0.0);
+  qp_.equality_rhs = b;
+  // Control bounds stay bounds on v; state bounds and rate limits become rows.
+  qp_.lower.resize(m);
+  qp_.upper.resize(m);
+  for (int k = 0; k < N; ++k) {
+    const int c = t.control_offset(k);
+    qp_.lower.segment(k * nu, nu) = t.variable_lower().segment(c, nu) - point.segment(c, nu);
+    qp_.upper.segment(k * nu, nu) = t.variable_upper().segment(c, nu) - point.segment(c, nu);
+  }
+  std::vector<int> rows;
+  std::vector<double> signs, limits;
+  for (int k = 0; k < N; ++k) {
+    for (int i = 0; i < nx; ++i) {
+      const int j = t.state_offset(k) + i;
+      if (std::isfinite(t.variable_upper()[j])) {
+        rows.push_back(j);
+        signs.push_back(1.0);
+        limits.push_back(t.variable_upper()[j] - point[j] - offset[j]);
+      }
+      if (std::isfinite(t.variable_lower()[j])) {
+        rows.push_back(j);
+        signs.push_back(-1.0);
+        limits.push_back(-(t.variable_lower()[j] - point[j] - offset[j]));
+      }
+    }
+  }
+  const int ns = static_cast<int>(rows.size());
+  const int nr = static_cast<int>(rate_matrix_.rows());
+  MatrixX gm(ns + nr, m);
+  VectorX gu(ns + nr);
+  for (int r = 0; r < ns; ++r) {
+    gm.row(r) = signs[r] * T.row(rows[r]);
+    gu[r] = limits[r];
+  }
+  if (nr) {
+    gm.bottomRows(nr).noalias() = rate_matrix_ * T;
+    gu.tail(nr) = t.inequality_upper() - rate_matrix_ * (point + offset);
+  }
+  qp_.inequality_matrix = gm.sparseView(0.0, 0.0);
+  qp_.inequality_upper = gu;
+}
+
 SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) {
   std::string why;
   PRIMER_THROW_UNLESS(options.IsValid(&why), why);
@@ -108,7 +224,12 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
   summary.initial_cost = t.Cost();
   double penalty = 0.0;
   double last_step = std::numeric_limits<double>::infinity();
-  VectorX trial(n);
+  VectorX trial(n), step(n);
+  const bool condensed = options.kkt_solver == KktSolver::kCondensed ||
+                         (options.kkt_solver == KktSolver::kAuto && CanCondense());
+  PRIMER_THROW_UNLESS(!condensed || CanCondense(),
+                      "SqpSolver::Solve: kkt_solver = condensed needs every initial state fixed "
+                      "and a fixed horizon");
   qp_.lower.resize(n);
   qp_.upper.resize(n);
   while (summary.termination == Termination::kNotRun) {
@@ -130,25 +251,36 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
       summary.message = "time limit";
       break;
     }
-    // The QP at the current point.
+    // The QP at the current point, over all of z or condensed onto the control steps.
+    const auto qp_start = Clock::now();
     const Eigen::SparseMatrix<double> j_r = t.residual_jacobian().ToSparse();
-    qp_.hessian = Eigen::SparseMatrix<double>(j_r.transpose()) * j_r;
-    if (options.hessian_regularization > 0.0) {
-      Eigen::SparseMatrix<double> identity(n, n);
-      identity.setIdentity();
-      qp_.hessian += options.hessian_regularization * identity;
+    if (condensed) {
+      BuildCondensedQp(point, options.hessian_regularization);
+      condensed_qp_solver_.Solve(qp_, options.qp, &qp_result_);
+      if (qp_result_.d.size() == qp_.gradient.size()) {
+        step.noalias() = condensed_map_ * qp_result_.d;
+        step += condensed_offset_;
+      }
+    } else {
+      qp_.hessian = Eigen::SparseMatrix<double>(j_r.transpose()) * j_r;
+      if (options.hessian_regularization > 0.0) {
+        Eigen::SparseMatrix<double> identity(n, n);
+        identity.setIdentity();
+        qp_.hessian += options.hessian_regularization * identity;
+      }
+      qp_.gradient.noalias() = j_r.transpose() * t.residuals();
+      qp_.equality_matrix = t.constraint_jacobian().ToSparse();
+      qp_.equality_rhs = -t.constraint_values();
+      qp_.lower = t.variable_lower() - point;
+      qp_.upper = t.variable_upper() - point;
+      qp_.inequality_matrix = rate_matrix_;
+      qp_.inequality_upper = t.inequality_upper();
+      if (rate_matrix_.rows()) qp_.inequality_upper.noalias() -= rate_matrix_ * point;
+      qp_solver_.Solve(qp_, options.qp, &qp_result_);
+      step = qp_result_.d;
     }
-    qp_.gradient.noalias() = j_r.transpose() * t.residuals();
-    qp_.equality_matrix = t.constraint_jacobian().ToSparse();
-    qp_.equality_rhs = -t.constraint_values();
-    qp_.lower = t.variable_lower() - point;
-    qp_.upper = t.variable_upper() - point;
-    qp_.inequality_matrix = rate_matrix_;
-    qp_.inequality_upper = t.inequality_upper();
-    if (rate_matrix_.rows()) qp_.inequality_upper.noalias() -= rate_matrix_ * point;
-    qp_solver_.Solve(qp_, options.qp, &qp_result_);
+    summary.linear_solver_time_s += Seconds(qp_start);
     summary.inner_iterations += std::max(0, qp_result_.iterations);
-    summary.linear_solver_time_s += qp_result_.factor_time_s;
     SolveIteration row;
     row.iteration = summary.iterations;
     row.cost = t.Cost();
@@ -167,7 +299,7 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
       summary.log.push_back(row);
       break;
     }
-    const VectorX& d = qp_result_.d;
+    const VectorX& d = step;
     if (violation <= options.constraint_tolerance &&
         InfNorm(d) <= options.step_tolerance * (1.0 + InfNorm(point))) {
       // The point already satisfies the tolerances and the step would not move it.
@@ -179,9 +311,14 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
     double alpha = 1.0;
     bool accepted = false;
     if (line_search) {
-      penalty = std::max(penalty, 1.1 * InfNorm(qp_result_.y) + 1e-6);
-      const double merit = t.Cost() + penalty * l1();
-      const double slope = qp_.gradient.dot(d) - penalty * l1();
+      // Penalty rule of Nocedal & Wright (18.36) with ρ = ½: the step is a descent direction
+      // of the merit function without needing the defects' multipliers.
+      const double gradient_step = (j_r.transpose() * t.residuals()).dot(d);
+      const double curvature = (j_r * d).squaredNorm() + options.hessian_regularization * d.squaredNorm();
+      const double c1 = l1();
+      if (c1 > 0.0) penalty = std::max(penalty, (gradient_step + 0.5 * curvature) / (0.5 * c1) + 1e-8);
+      const double merit = t.Cost() + penalty * c1;
+      const double slope = gradient_step - penalty * c1;
       for (int k = 0; k <= options.max_line_search_steps; ++k) {
         trial = point + alpha * d;
         const bool finite = evaluate(trial, k == 0);

@@ -20,6 +20,21 @@
 /// - kRealTimeIteration: max_iterations full steps per call (1 is the classic real-time
 ///   iteration: the solution improves across MPC updates, warm-started by ShiftByOneNode()).
 /// Both stop at max_iterations or max_time_s (kIterationLimit, time_limit_reached).
+///
+/// ## Linear algebra (KktSolver)
+/// - kSparseLdl: the QP over all of z; its KKT systems factored by SuiteSparse AMD + LDL.
+/// - kCondensed: when every initial state is fixed and the horizon is fixed, the linearized
+///   defects give the state steps as an affine function of the control steps, interval by
+///   interval (Δx_0 = -c_0; Δx_{k+1} = -D_{x,k+1}⁻¹(d_k + D_{x,k} Δx_k + D_{u,k} Δu_k +
+///   D_{u,k+1} Δu_{k+1}), one dense LU of nx x nx per interval), Δz = T v + t with v the
+///   N·nu control steps. The QP over v is small and dense (bounds on states, the final
+///   conditions and the rate limits become rows in v), solved by the same interior point. The
+///   step is the same as kSparseLdl's (the same QP, reparametrized); the cost per iteration
+///   is O(N nx³ + N nx² N nu) instead of a sparse factorization of the whole KKT per
+///   interior-point iteration.
+/// - kAuto: kCondensed when it applies, else kSparseLdl.
+/// The ℓ1-merit penalty uses the multiplier-free rule ν ≥ (gᵀd + ½dᵀHd) / (½‖c‖₁)
+/// (Nocedal & Wright eq. 18.36), so both paths globalize alike.
 
 #include <string>
 #include <string_view>
@@ -44,6 +59,18 @@ std::string_view ToString(SqpMode mode);
 /// Inverse of ToString. @throws primer::Error naming the text and the valid values.
 SqpMode SqpModeFromString(std::string_view text);
 
+/// How the SQP step's QP is solved (see the file comment).
+enum class KktSolver {
+  kAuto,
+  kSparseLdl,
+  kCondensed,
+};
+
+/// "auto" / "sparse_ldl" / "condensed".
+std::string_view ToString(KktSolver solver);
+/// Inverse of ToString. @throws primer::Error naming the text and the valid values.
+KktSolver KktSolverFromString(std::string_view text);
+
 /// Options of SqpSolver::Solve.
 struct SqpOptions {
   SqpMode mode = SqpMode::kConverge;
@@ -60,6 +87,9 @@ struct SqpOptions {
   /// Armijo constant (0, 0.5) and the number of halvings (>= 0) of the line search.
   double armijo = 1e-4;
   int max_line_search_steps = 20;
+  /// The QP's linear algebra; kCondensed needs every initial state fixed and a fixed horizon
+  /// (else Solve throws).
+  KktSolver kkt_solver = KktSolver::kAuto;
   /// The interior-point QP's options.
   QpOptions qp;
 
@@ -73,14 +103,22 @@ class SqpSolver {
  public:
   explicit SqpSolver(HermiteSimpsonTranscription* transcription);
 
+  /// True if kCondensed applies to the transcription.
+  bool CanCondense() const;
+
   /// Improves z (size num_variables(); the start point, e.g. the previous solution shifted) in
   /// place. Never throws for numerical outcomes. @throws primer::Error for invalid options or a
   /// wrongly sized z.
   SolveSummary Solve(const SqpOptions& options, Eigen::Ref<VectorX> z);
 
  private:
+  // The condensed QP at the current point: fills qp_ over v and condensed_t_/t_ (Δz = T v + t).
+  void BuildCondensedQp(const VectorX& point, double regularization);
+
   HermiteSimpsonTranscription* transcription_;
-  InteriorPointQpSolver qp_solver_;
+  InteriorPointQpSolver qp_solver_, condensed_qp_solver_;
+  MatrixX condensed_map_;      // T, n x N nu
+  VectorX condensed_offset_;   // t, size n
   SparseQp qp_;
   QpResult qp_result_;
   Eigen::SparseMatrix<double> rate_matrix_;

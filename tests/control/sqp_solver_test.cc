@@ -176,6 +176,53 @@ TEST(SqpSolver, RealTimeIterationsApproachTheOptimum) {
   EXPECT_NEAR(summary.cost, reference.cost, 1e-9 * (1.0 + reference.cost));
 }
 
+// The condensed QP is the sparse one reparametrized: both KKT solvers reach the same optimum
+// with the same number of SQP steps, and both report infeasibility. (kAuto, used above, picks
+// kCondensed for every fixed-start, fixed-horizon problem.)
+TEST(SqpSolver, CondensedAndSparseKktAgree) {
+  for (KktSolver solver : {KktSolver::kSparseLdl, KktSolver::kCondensed}) {
+    SCOPED_TRACE(ToString(solver));
+    SqpOptions options;
+    options.kkt_solver = solver;
+    PendulumMpc mpc;
+    VectorX z = mpc.transcription.InitialGuess();
+    const SolveSummary pendulum = mpc.solver.Solve(options, z);
+    ASSERT_EQ(pendulum.termination, Termination::kConverged) << pendulum.FullReport();
+    EXPECT_NEAR(pendulum.cost, 17.6328047921652, 1e-8);  // both solvers, to 1e-15
+    DoubleIntegrator problem;
+    OcpConstraints c = Transfer(0.0, 1.0, -1.0);
+    c.x_upper = (VectorX(2) << 1.0 / 9.0, std::numeric_limits<double>::infinity()).finished();
+    CollocationOptions collocation;
+    collocation.num_nodes = 13;
+    HermiteSimpsonTranscription t(&problem, collocation, c);
+    SqpSolver sqp(&t);
+    VectorX zb = t.InitialGuess();
+    const SolveSummary bryson = sqp.Solve(options, zb);
+    ASSERT_EQ(bryson.termination, Termination::kConverged) << bryson.FullReport();
+    EXPECT_NEAR(bryson.cost, 4.0, kCostTolerance * 4.0);
+    OcpConstraints far = Transfer(10.0, 0.0, 0.0);
+    far.u_lower = VectorX::Constant(1, -1.0);
+    far.u_upper = VectorX::Constant(1, 1.0);
+    HermiteSimpsonTranscription tf(&problem, CollocationOptions{}, far);
+    SqpSolver sqp_far(&tf);
+    VectorX zf = tf.InitialGuess();
+    EXPECT_EQ(sqp_far.Solve(options, zf).termination, Termination::kInfeasible);
+  }
+}
+
+TEST(SqpSolver, CondensingNeedsAFixedStart) {
+  TimedDoubleIntegrator problem;
+  OcpConstraints c = Transfer(1.0, 0.0, 0.0);
+  c.free_final_time = true;
+  HermiteSimpsonTranscription t(&problem, CollocationOptions{}, c);
+  SqpSolver solver(&t);
+  EXPECT_FALSE(solver.CanCondense());
+  SqpOptions options;
+  options.kkt_solver = KktSolver::kCondensed;
+  VectorX z = t.InitialGuess();
+  EXPECT_THROW(solver.Solve(options, z), Error);
+}
+
 TEST(SqpSolver, RejectsBadOptions) {
   SqpOptions options;
   options.max_iterations = 0;

@@ -1,0 +1,240 @@
+// MPC solves on identical problems by the three backends, in one run: BM_MpcSolve/RealTime (one
+// real-time SQP iteration per update), /Converge (SQP to tolerance), /Ipopt and /Ceres (to
+// tolerance), with solve-time p50/p99 (ms) from the solvers' own timers and mean iterations as
+// counters.
+//
+// The problem is a documented stand-in of the plant MPC's shape until the plant predictor exists
+// (plant-based MPC needs the plant's flight condition, issue 8): 21 states that enter
+// nonlinearly (the rigid body, crank and primers), 48 that enter linearly with coefficients
+// that depend on the first 21 (the unsteady-aero block, ξ̇ = -Λ(x1) ξ + E x1), 6 controls with
+// stroke bounds and rate limits, 5 nodes over 20 ms (the seed's 5 ms update), cost at the
+// nodes. Its Jacobians are dense blocks like the plant's, so the solver's linear algebra does
+// the same work; its evaluation is cheap, so the figures are the solver's own cost.
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "common/rng.h"
+#include "control/ceres_reference.h"
+#include "control/ipopt_solver.h"
+#include "control/sqp_solver.h"
+
+namespace primer::control {
+namespace {
+
+constexpr int kNonlinear = 21;
+constexpr int kLinear = 48;
+constexpr int kControls = 6;
+constexpr int kUpdates = 20;  // consecutive MPC problems cycled through by every benchmark
+
+class SurrogatePlant : public OptimalControlProblem {
+ public:
+  SurrogatePlant() {
+    auto rng = MakeRng(11);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    auto random = [&](int rows, int cols, double scale) {
+      MatrixX m(rows, cols);
+      for (int j = 0; j < cols; ++j) {
+        for (int i = 0; i < rows; ++i) m(i, j) = scale * normal(rng);
+      }
+      return m;
+    };
+    const MatrixX s = random(kNonlinear, kNonlinear, 10.0);
+    a11_ = 0.5 * (s - s.transpose()) - 10.0 * MatrixX::Identity(kNonlinear, kNonlinear);
+    b1_ = random(kNonlinear, kControls, 50.0);
+    c12_ = random(kNonlinear, kLinear, 2.0);
+    d_ = random(kNonlinear, kNonlinear, 1.0);
+    e_ = random(kLinear, kNonlinear, 20.0);
+  }
+  int nx() const override { return kNonlinear + kLinear; }
+  int nu() const override { return kControls; }
+  int nr() const override { return kNonlinear + kControls; }
+  bool IsTimeInvariant() const override { return true; }
+
+  void Dynamics(double, const Eigen::Ref<const VectorX>& x, const Eigen::Ref<const VectorX>& u,
+                Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u) override {
+    const auto x1 = x.head(kNonlinear);
+    const auto xi = x.tail(kLinear);
+    const VectorX dx = d_ * x1;
+    f.head(kNonlinear) = a11_ * x1 + b1_ * u + c12_ * xi;
+    f.head(kNonlinear).array() += x1.array().sin() * dx.array();
+    for (int i = 0; i < kLinear; ++i) {
+      const double v = x1[i % kNonlinear];
+      f[kNonlinear + i] = -(200.0 + 20.0 * v * v) * xi[i] + e_.row(i).dot(x1);
+    }
+    if (f_x) {
+      f_x->setZero();
+      f_x->topLeftCorner(kNonlinear, kNonlinear) = a11_;
+      for (int i = 0; i < kNonlinear; ++i) {
+        f_x->block(i, 0, 1, kNonlinear) += std::sin(x1[i]) * d_.row(i);
+        (*f_x)(i, i) += std::cos(x1[i]) * dx[i];
+      }
+      f_x->topRightCorner(kNonlinear, kLinear) = c12_;
+      f_x->bottomLeftCorner(kLinear, kNonlinear) = e_;
+      for (int i = 0; i < kLinear; ++i) {
+        const int j = i % kNonlinear;
+        (*f_x)(kNonlinear + i, kNonlinear + i) = -(200.0 + 20.0 * x1[j] * x1[j]);
+        (*f_x)(kNonlinear + i, j) += -40.0 * x1[j] * xi[i];
+      }
+    }
+    if (f_u) {
+      f_u->setZero();
+      f_u->topRows(kNonlinear) = b1_;
+    }
+  }
+
+  void StageResidual(double, const Eigen::Ref<const VectorX>& x,
+                     const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> r, MatrixX* r_x,
+                     MatrixX* r_u) override {
+    r.head(kNonlinear) = x.head(kNonlinear);
+    r.tail(kControls) = 0.05 * u;
+    if (r_x) {
+      r_x->setZero();
+      r_x->topLeftCorner(kNonlinear, kNonlinear).setIdentity();
+    }
+    if (r_u) {
+      r_u->setZero();
+      r_u->bottomRows(kControls) = 0.05 * MatrixX::Identity(kControls, kControls);
+    }
+  }
+
+ private:
+  MatrixX a11_, b1_, c12_, d_, e_;
+};
+
+OcpConstraints Constraints(const VectorX& x0) {
+  OcpConstraints c;
+  c.duration = 0.02;
+  c.x_initial = x0;
+  c.u_lower = VectorX::Constant(kControls, -1.0);
+  c.u_upper = VectorX::Constant(kControls, 1.0);
+  c.u_rate_max = VectorX::Constant(kControls, 150.0);
+  return c;
+}
+
+CollocationOptions Options() {
+  CollocationOptions o;
+  o.num_nodes = 5;
+  o.cost_quadrature = CostQuadrature::kNodes;
+  return o;
+}
+
+// A closed-loop sequence of kUpdates MPC problems (start state, warm start), generated once
+// with the converged SQP: each update starts from the previous solution's node 1.
+struct Sequence {
+  std::vector<VectorX> initial_states, warm_starts;
+};
+
+const Sequence& MpcSequence() {
+  static const Sequence sequence = [] {
+    Sequence s;
+    SurrogatePlant plant;
+    auto rng = MakeRng(12);
+    std::uniform_real_distribution<double> d(-0.4, 0.4);
+    VectorX x0 = VectorX::Zero(kNonlinear + kLinear);
+    for (int i = 0; i < kNonlinear; ++i) x0[i] = d(rng);
+    HermiteSimpsonTranscription t(&plant, Options(), Constraints(x0));
+    SqpSolver solver(&t);
+    VectorX z = t.InitialGuess();
+    solver.Solve(SqpOptions{}, z);
+    for (int k = 0; k < kUpdates; ++k) {
+      const VectorX x_next = z.segment(t.state_offset(1), t.nx());
+      t.ShiftByOneNode(z);
+      s.initial_states.push_back(x_next);
+      s.warm_starts.push_back(z);
+      t.SetInitialState(x_next);
+      solver.Solve(SqpOptions{}, z);
+    }
+    return s;
+  }();
+  return sequence;
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(std::ceil(p * v.size())) - 1);
+  return v[i];
+}
+
+enum class Backend { kRealTime, kConverge, kIpopt, kCeres };
+
+void RunMpc(benchmark::State& state, Backend backend) {
+  if (backend == Backend::kIpopt && !HaveIpopt()) {
+    state.SkipWithError("built without IPOPT");
+    return;
+  }
+  const Sequence& sequence = MpcSequence();
+  SurrogatePlant plant;
+  HermiteSimpsonTranscription t(&plant, Options(), Constraints(sequence.initial_states[0]));
+  SqpSolver solver(&t);
+  SqpOptions rti;
+  rti.mode = SqpMode::kRealTimeIteration;
+  rti.max_iterations = 1;
+  SqpOptions converge;
+  std::vector<double> times_ms;
+  double iterations = 0.0, max_defect = 0.0, failures = 0.0, eval_ms = 0.0, linalg_ms = 0.0;
+  int k = 0;
+  VectorX z;
+  for (auto _ : state) {
+    state.PauseTiming();
+    t.SetInitialState(sequence.initial_states[k]);
+    z = sequence.warm_starts[k];
+    k = (k + 1) % kUpdates;
+    state.ResumeTiming();
+    SolveSummary s;
+    switch (backend) {
+      case Backend::kRealTime:
+        s = solver.Solve(rti, z);
+        break;
+      case Backend::kConverge:
+        s = solver.Solve(converge, z);
+        break;
+      case Backend::kIpopt:
+        s = SolveWithIpopt(IpoptOptions{}, &t, z);
+        break;
+      case Backend::kCeres:
+        s = SolveWithCeres(CeresReferenceOptions{}, &t, z);
+        break;
+    }
+    benchmark::DoNotOptimize(z.data());
+    benchmark::ClobberMemory();
+    times_ms.push_back(1e3 * s.solve_time_s);
+    iterations += s.iterations;
+    eval_ms += 1e3 * s.evaluation_time_s;
+    linalg_ms += 1e3 * std::max(0.0, s.linear_solver_time_s);
+    max_defect = std::max(max_defect, s.max_defect);
+    const bool ok = backend == Backend::kRealTime
+                        ? (s.termination == Termination::kConverged ||
+                           s.termination == Termination::kIterationLimit)
+                        : s.IsUsable();
+    if (!ok) failures += 1.0;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["p50_ms"] = Percentile(times_ms, 0.50);
+  state.counters["p99_ms"] = Percentile(times_ms, 0.99);
+  state.counters["iterations"] = iterations / n;
+  state.counters["max_defect"] = max_defect;
+  state.counters["eval_ms"] = eval_ms / n;
+  state.counters["qp_ms"] = linalg_ms / n;
+  state.counters["failures"] = failures;
+}
+
+void BM_MpcSolve_RealTime(benchmark::State& state) { RunMpc(state, Backend::kRealTime); }
+void BM_MpcSolve_Converge(benchmark::State& state) { RunMpc(state, Backend::kConverge); }
+void BM_MpcSolve_Ipopt(benchmark::State& state) { RunMpc(state, Backend::kIpopt); }
+void BM_MpcSolve_Ceres(benchmark::State& state) { RunMpc(state, Backend::kCeres); }
+BENCHMARK(BM_MpcSolve_RealTime)->Name("BM_MpcSolve/RealTime")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolve_Converge)->Name("BM_MpcSolve/Converge")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolve_Ipopt)->Name("BM_MpcSolve/Ipopt")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolve_Ceres)->Name("BM_MpcSolve/Ceres")->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace primer::control
+
+BENCHMARK_MAIN();
