@@ -213,7 +213,7 @@ void RunMpc(benchmark::State& state, Backend backend) {
                         ? (s.termination == Termination::kConverged ||
                            s.termination == Termination::kIterationLimit)
                         : s.IsUsable();
-    if (!ok) failures += 1.0;
+    if (!ok) { failures += 1.0; if (getenv("MPC_DEBUG")) fprintf(stderr, "%s\n", s.FullReport().c_str()); }
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["p50_ms"] = Percentile(times_ms, 0.50);

@@ -310,6 +310,7 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
     }
     double alpha = 1.0;
     bool accepted = false;
+    double line_search_merit = 0.0, line_search_slope = 0.0;
     if (line_search) {
       // Penalty rule of Nocedal & Wright (18.36) with ρ = ½: the step is a descent direction
       // of the merit function without needing the defects' multipliers.
@@ -319,6 +320,8 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
       if (c1 > 0.0) penalty = std::max(penalty, (gradient_step + 0.5 * curvature) / (0.5 * c1) + 1e-8);
       const double merit = t.Cost() + penalty * c1;
       const double slope = gradient_step - penalty * c1;
+      line_search_merit = merit;
+      line_search_slope = slope;
       for (int k = 0; k <= options.max_line_search_steps; ++k) {
         trial = point + alpha * d;
         const bool finite = evaluate(trial, k == 0);
@@ -338,6 +341,16 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
         evaluate(point, false);
         break;
       }
+    }
+    if (!accepted && violation <= options.constraint_tolerance &&
+        std::abs(line_search_slope) <= 1e-12 * (1.0 + std::abs(line_search_merit))) {
+      // The step's predicted decrease is below what the merit function resolves in double
+      // precision (Gauss–Newton converges linearly; its last steps are round-off for the merit).
+      summary.termination = Termination::kConverged;
+      summary.message = "feasible, and the step's predicted decrease is below round-off";
+      evaluate(point, true);
+      summary.log.push_back(row);
+      break;
     }
     if (!accepted) {
       summary.termination = Termination::kNoProgress;
