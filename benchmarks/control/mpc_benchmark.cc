@@ -1,10 +1,11 @@
 // MPC solves on identical problems by the three backends, in one run: BM_MpcSolve/RealTime (one
 // real-time SQP iteration per update), /Converge (SQP to tolerance), /Ipopt and /Ceres (to
-// tolerance), with solve-time p50/p99 (ms) from the solvers' own timers and mean iterations as
-// counters.
+// tolerance), with solve-time p50/p99 (ms) from the solvers' own timers, mean iterations, time
+// in evaluation and in the QP (ms per solve) and failures as counters. BM_MpcSolvePlant/* and
+// BM_PredictorJacobian: the plant (see below).
 //
-// The problem is a documented stand-in of the plant MPC's shape until the plant predictor exists
-// (plant-based MPC needs the plant's flight condition, issue 8): 21 states that enter
+// BM_MpcSolve's problem is a documented stand-in of the plant MPC's shape (the plant-based MPC
+// does not converge yet, see BM_MpcSolvePlant): 21 states that enter
 // nonlinearly (the rigid body, crank and primers), 48 that enter linearly with coefficients
 // that depend on the first 21 (the unsteady-aero block, ξ̇ = -Λ(x1) ξ + E x1), 6 controls with
 // stroke bounds and rate limits, 5 nodes over 20 ms (the seed's 5 ms update), cost at the
@@ -21,8 +22,11 @@
 
 #include "common/rng.h"
 #include "control/ceres_reference.h"
+#include "control/plant_predictor.h"
 #include "control/ipopt_solver.h"
 #include "control/sqp_solver.h"
+#include "plant/plant_io.h"
+#include "plant/simulate.h"
 
 namespace primer::control {
 namespace {
@@ -124,33 +128,39 @@ CollocationOptions Options() {
   return o;
 }
 
-// A closed-loop sequence of kUpdates MPC problems (start state, warm start), generated once
-// with the converged SQP: each update starts from the previous solution's node 1.
+// A closed-loop sequence of MPC problems (start state, warm start), generated once with the
+// converged SQP: each update starts from the previous solution's node 1, warm-started by the
+// previous solution shifted one node.
 struct Sequence {
   std::vector<VectorX> initial_states, warm_starts;
 };
 
-const Sequence& MpcSequence() {
+Sequence MakeSequence(OptimalControlProblem* problem, const CollocationOptions& options,
+                      const OcpConstraints& constraints, const VectorX& u_hold, int updates) {
+  Sequence s;
+  HermiteSimpsonTranscription t(problem, options, constraints);
+  SqpSolver solver(&t);
+  VectorX z = t.RolloutGuess(u_hold, 10);
+  solver.Solve(SqpOptions{}, z);
+  for (int k = 0; k < updates; ++k) {
+    const VectorX x_next = z.segment(t.state_offset(1), t.nx());
+    t.ShiftByOneNode(z);
+    s.initial_states.push_back(x_next);
+    s.warm_starts.push_back(z);
+    t.SetInitialState(x_next);
+    solver.Solve(SqpOptions{}, z);
+  }
+  return s;
+}
+
+const Sequence& SurrogateSequence() {
   static const Sequence sequence = [] {
-    Sequence s;
     SurrogatePlant plant;
     auto rng = MakeRng(12);
     std::uniform_real_distribution<double> d(-0.4, 0.4);
     VectorX x0 = VectorX::Zero(kNonlinear + kLinear);
     for (int i = 0; i < kNonlinear; ++i) x0[i] = d(rng);
-    HermiteSimpsonTranscription t(&plant, Options(), Constraints(x0));
-    SqpSolver solver(&t);
-    VectorX z = t.InitialGuess();
-    solver.Solve(SqpOptions{}, z);
-    for (int k = 0; k < kUpdates; ++k) {
-      const VectorX x_next = z.segment(t.state_offset(1), t.nx());
-      t.ShiftByOneNode(z);
-      s.initial_states.push_back(x_next);
-      s.warm_starts.push_back(z);
-      t.SetInitialState(x_next);
-      solver.Solve(SqpOptions{}, z);
-    }
-    return s;
+    return MakeSequence(&plant, Options(), Constraints(x0), VectorX::Zero(kControls), kUpdates);
   }();
   return sequence;
 }
@@ -164,14 +174,17 @@ double Percentile(std::vector<double> v, double p) {
 
 enum class Backend { kRealTime, kConverge, kIpopt, kCeres };
 
-void RunMpc(benchmark::State& state, Backend backend) {
+// Solves the sequence's problems in turn (cycling) with one backend; counters from the solvers'
+// own timers.
+void RunMpc(benchmark::State& state, Backend backend, OptimalControlProblem* problem,
+            const CollocationOptions& options, OcpConstraints constraints,
+            const Sequence& sequence) {
   if (backend == Backend::kIpopt && !HaveIpopt()) {
     state.SkipWithError("built without IPOPT");
     return;
   }
-  const Sequence& sequence = MpcSequence();
-  SurrogatePlant plant;
-  HermiteSimpsonTranscription t(&plant, Options(), Constraints(sequence.initial_states[0]));
+  constraints.x_initial = sequence.initial_states[0];
+  HermiteSimpsonTranscription t(problem, options, constraints);
   SqpSolver solver(&t);
   SqpOptions rti;
   rti.mode = SqpMode::kRealTimeIteration;
@@ -179,13 +192,13 @@ void RunMpc(benchmark::State& state, Backend backend) {
   SqpOptions converge;
   std::vector<double> times_ms;
   double iterations = 0.0, max_defect = 0.0, failures = 0.0, eval_ms = 0.0, linalg_ms = 0.0;
-  int k = 0;
+  size_t k = 0;
   VectorX z;
   for (auto _ : state) {
     state.PauseTiming();
     t.SetInitialState(sequence.initial_states[k]);
     z = sequence.warm_starts[k];
-    k = (k + 1) % kUpdates;
+    k = (k + 1) % sequence.initial_states.size();
     state.ResumeTiming();
     SolveSummary s;
     switch (backend) {
@@ -213,7 +226,7 @@ void RunMpc(benchmark::State& state, Backend backend) {
                         ? (s.termination == Termination::kConverged ||
                            s.termination == Termination::kIterationLimit)
                         : s.IsUsable();
-    if (!ok) { failures += 1.0; if (getenv("MPC_DEBUG")) fprintf(stderr, "%s\n", s.FullReport().c_str()); }
+    if (!ok) failures += 1.0;
   }
   const double n = static_cast<double>(state.iterations());
   state.counters["p50_ms"] = Percentile(times_ms, 0.50);
@@ -225,14 +238,88 @@ void RunMpc(benchmark::State& state, Backend backend) {
   state.counters["failures"] = failures;
 }
 
-void BM_MpcSolve_RealTime(benchmark::State& state) { RunMpc(state, Backend::kRealTime); }
-void BM_MpcSolve_Converge(benchmark::State& state) { RunMpc(state, Backend::kConverge); }
-void BM_MpcSolve_Ipopt(benchmark::State& state) { RunMpc(state, Backend::kIpopt); }
-void BM_MpcSolve_Ceres(benchmark::State& state) { RunMpc(state, Backend::kCeres); }
+void RunSurrogate(benchmark::State& state, Backend backend) {
+  SurrogatePlant plant;
+  RunMpc(state, backend, &plant, Options(), Constraints(VectorX()), SurrogateSequence());
+}
+
+void BM_MpcSolve_RealTime(benchmark::State& state) { RunSurrogate(state, Backend::kRealTime); }
+void BM_MpcSolve_Converge(benchmark::State& state) { RunSurrogate(state, Backend::kConverge); }
+void BM_MpcSolve_Ipopt(benchmark::State& state) { RunSurrogate(state, Backend::kIpopt); }
+void BM_MpcSolve_Ceres(benchmark::State& state) { RunSurrogate(state, Backend::kCeres); }
 BENCHMARK(BM_MpcSolve_RealTime)->Name("BM_MpcSolve/RealTime")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSolve_Converge)->Name("BM_MpcSolve/Converge")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSolve_Ipopt)->Name("BM_MpcSolve/Ipopt")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSolve_Ceres)->Name("BM_MpcSolve/Ceres")->Unit(benchmark::kMillisecond);
+
+// The same on the plant itself (PlantPredictor, chunked-Jet Jacobians): the Aerobat after 25 ms
+// of flapping with a 6 rad/s roll kick, primer commands within their stroke ranges, cost of the
+// seed's Eq. 2 (c1 = 1, c2 = 0.01) plus a small effort term, started from an RK4 rollout at
+// nominal commands (defects 3.6e-3). The plant at its current (pre flight-condition) state.
+// KNOWN: the SQP does not converge on it yet — the first Gauss–Newton step (no trust region)
+// takes the defects from 3.6e-3 to ~8 and the line search then stalls near 1 (failures counter);
+// the figures show the cost per iteration on the real Jacobians, not a working controller.
+struct PlantMpc {
+  std::unique_ptr<plant::PlantModel> model;
+  std::unique_ptr<PlantPredictor> predictor;
+  OcpConstraints constraints;
+  Sequence sequence;
+};
+
+PlantMpc& Plant() {
+  static PlantMpc* mpc = [] {
+    auto* m = new PlantMpc;
+    m->model = std::make_unique<plant::PlantModel>(plant::LoadPlant("aerobat"));
+    PredictorCost cost;
+    cost.effort_weight = 10.0;
+    m->predictor = std::make_unique<PlantPredictor>(*m->model, plant::PlantOptions{}, cost);
+    plant::PlantWorkspace ws(*m->model);
+    VectorX x = m->model->InitialState();
+    x[plant::StateLayout::kBodyRate] = 6.0;
+    const VectorX u = m->model->NominalCommands();
+    for (int i = 0; i < 250; ++i) plant::Step(*m->model, plant::PlantOptions{}, u, 1e-4, false, x, &ws);
+    const int nu = m->model->nu(), sites = m->model->num_sites();
+    m->constraints.duration = 0.02;
+    m->constraints.x_initial = x;
+    m->constraints.u_lower.resize(nu);
+    m->constraints.u_upper.resize(nu);
+    for (int i = 0; i < nu; ++i) {
+      m->constraints.u_lower[i] = m->model->site_min(i % sites);
+      m->constraints.u_upper[i] = m->model->site_max(i % sites);
+    }
+    m->sequence = MakeSequence(m->predictor.get(), Options(), m->constraints,
+                               m->model->NominalCommands(), 4);
+    return m;
+  }();
+  return *mpc;
+}
+
+void RunPlant(benchmark::State& state, Backend backend) {
+  PlantMpc& mpc = Plant();
+  RunMpc(state, backend, mpc.predictor.get(), Options(), mpc.constraints, mpc.sequence);
+}
+void BM_MpcSolvePlant_RealTime(benchmark::State& state) { RunPlant(state, Backend::kRealTime); }
+void BM_MpcSolvePlant_Converge(benchmark::State& state) { RunPlant(state, Backend::kConverge); }
+BENCHMARK(BM_MpcSolvePlant_RealTime)->Name("BM_MpcSolvePlant/RealTime")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolvePlant_Converge)->Name("BM_MpcSolvePlant/Converge")->Unit(benchmark::kMillisecond);
+// (IPOPT on the plant problem took 27 s and did not converge either (340 iterations), so it
+// is not registered; see the report of issue 11.)
+
+// One plant right-hand side with its full Jacobian (∂f/∂x, ∂f/∂u) as the predictor forms it.
+void BM_PredictorJacobian(benchmark::State& state) {
+  PlantMpc& mpc = Plant();
+  const int nx = mpc.model->nx(), nu = mpc.model->nu();
+  const VectorX x = mpc.constraints.x_initial;
+  const VectorX u = mpc.model->NominalCommands();
+  VectorX f(nx);
+  MatrixX f_x(nx, nx), f_u(nx, nu);
+  for (auto _ : state) {
+    mpc.predictor->Dynamics(0.0, x, u, f, &f_x, &f_u);
+    benchmark::DoNotOptimize(f_x.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_PredictorJacobian)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace primer::control

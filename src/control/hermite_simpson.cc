@@ -427,6 +427,39 @@ VectorX HermiteSimpsonTranscription::InitialGuess() const {
   return z;
 }
 
+VectorX HermiteSimpsonTranscription::RolloutGuess(const Eigen::Ref<const VectorX>& u,
+                                                  int substeps) const {
+  PRIMER_THROW_UNLESS(u.size() == nu_, "RolloutGuess: u has size ", u.size(), ", expected ", nu_);
+  PRIMER_THROW_UNLESS(substeps >= 1, "RolloutGuess: substeps = ", substeps, ", must be >= 1");
+  VectorX z = InitialGuess();
+  const VectorX u_held = u.cwiseMax(variable_lower_.segment(control_offset(0), nu_))
+                             .cwiseMin(variable_upper_.segment(control_offset(0), nu_));
+  VectorX x = z.segment(state_offset(0), nx_);
+  VectorX k1(nx_), k2(nx_), k3(nx_), k4(nx_);
+  const double h = Duration(z) / (num_nodes_ - 1) / substeps;
+  bool finite = true;
+  for (int k = 0; k < num_nodes_; ++k) {
+    z.segment(control_offset(k), nu_) = u_held;
+    if (k > 0 && finite) {
+      for (int s = 0; s < substeps; ++s) {
+        const double t = NodeTime(z, k - 1) + s * h;
+        problem_->Dynamics(t, x, u_held, k1, nullptr, nullptr);
+        problem_->Dynamics(t + 0.5 * h, x + 0.5 * h * k1, u_held, k2, nullptr, nullptr);
+        problem_->Dynamics(t + 0.5 * h, x + 0.5 * h * k2, u_held, k3, nullptr, nullptr);
+        problem_->Dynamics(t + h, x + h * k3, u_held, k4, nullptr, nullptr);
+        const VectorX next = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+        if (!next.allFinite()) {
+          finite = false;
+          break;
+        }
+        x = next;
+      }
+    }
+    z.segment(state_offset(k), nx_) = x;
+  }
+  return z;
+}
+
 void HermiteSimpsonTranscription::ShiftByOneNode(Eigen::Ref<VectorX> z) const {
   PRIMER_THROW_UNLESS(z.size() == num_variables_, "ShiftByOneNode: z has size ", z.size(),
                       ", expected ", num_variables_);

@@ -177,6 +177,12 @@ class HermiteSimpsonTranscription {
   /// A starting point: states linear from x_initial to x_final (free components 0, missing
   /// ends copied from the other), controls 0 clipped to their bounds, T = duration.
   VectorX InitialGuess() const;
+  /// A starting point on the dynamics: controls held at `u` (size nu, clipped to the bounds) at
+  /// every node, states from x_initial (free components 0) by `substeps` RK4 steps per interval
+  /// (>= 1). Near-feasible where InitialGuess() is far (e.g. a flapping plant, whose crank turns
+  /// by T·φ̇ over the horizon). Calls the problem's Dynamics. A non-finite rollout stops at the
+  /// last finite node, whose state is repeated. @throws primer::Error if sizes are wrong.
+  VectorX RolloutGuess(const Eigen::Ref<const VectorX>& u, int substeps) const;
   /// z shifted by one node for the next MPC update: node k takes node k+1's values; the last
   /// node holds the control before it and takes one explicit Euler step of the dynamics (clipped
   /// to the state bounds). Node times are those of the current initial_time (call before

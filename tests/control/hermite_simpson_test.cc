@@ -153,6 +153,29 @@ TEST(HermiteSimpsonTranscription, ExactOnCubicTrajectories) {
   EXPECT_NEAR(t.ControlAt(z, 0.25)[0], 3.0, 1e-14);
 }
 
+// RolloutGuess integrates the dynamics with held controls: for ẍ = u = 0.5 from rest, x = t²/4
+// exactly (RK4 is exact on this quadratic), so the defects vanish and the controls are held.
+TEST(HermiteSimpsonTranscription, RolloutGuessFollowsTheDynamics) {
+  DoubleIntegrator problem;
+  OcpConstraints c;
+  c.duration = 2.0;
+  c.x_initial = VectorX::Zero(2);
+  c.u_upper = VectorX::Constant(1, 0.4);
+  CollocationOptions options;
+  options.num_nodes = 5;
+  HermiteSimpsonTranscription t(&problem, options, c);
+  const VectorX z = t.RolloutGuess(VectorX::Constant(1, 0.5), 3);
+  for (int k = 0; k < 5; ++k) {
+    const double time = 0.5 * k;
+    EXPECT_DOUBLE_EQ(z[t.control_offset(k)], 0.4);  // clipped to u_upper
+    EXPECT_NEAR(z[t.state_offset(k)], 0.2 * time * time, 1e-14);
+    EXPECT_NEAR(z[t.state_offset(k) + 1], 0.4 * time, 1e-14);
+  }
+  t.Evaluate(z, false);
+  EXPECT_LT(t.MaxConstraintViolation(), 1e-14);
+  EXPECT_THROW(t.RolloutGuess(VectorX::Zero(1), 0), Error);
+}
+
 TEST(HermiteSimpsonTranscription, RejectsBadInput) {
   DoubleIntegrator problem;
   CollocationOptions options;
