@@ -256,9 +256,11 @@ BENCHMARK(BM_MpcSolve_Ceres)->Name("BM_MpcSolve/Ceres")->Unit(benchmark::kMillis
 // of flapping with a 6 rad/s roll kick, primer commands within their stroke ranges, cost of the
 // seed's Eq. 2 (c1 = 1, c2 = 0.01) plus a small effort term, started from an RK4 rollout at
 // nominal commands (defects 3.6e-3). The plant at its current (pre flight-condition) state.
-// KNOWN: the SQP does not converge on it yet — the first Gauss–Newton step (no trust region)
-// takes the defects from 3.6e-3 to ~8 and the line search then stalls near 1 (failures counter);
-// the figures show the cost per iteration on the real Jacobians, not a working controller.
+// The primers are kept in their actuator's linear range by path constraints.
+// KNOWN: the SQP does not converge on it yet (failures counter). The first Gauss–Newton step
+// (no trust region) moves the pitch rate by ~34 rad/s and ω_z by ~5 rad/s for primer steps
+// below 1 mm, taking the defects from 3.6e-3 to ~7 (ω_y), after which the line search stalls
+// near 1; the figures show the cost per iteration on the real Jacobians, not a controller.
 struct PlantMpc {
   std::unique_ptr<plant::PlantModel> model;
   std::unique_ptr<PlantPredictor> predictor;
@@ -286,6 +288,19 @@ PlantMpc& Plant() {
     for (int i = 0; i < nu; ++i) {
       m->constraints.u_lower[i] = m->model->site_min(i % sites);
       m->constraints.u_upper[i] = m->model->site_max(i % sites);
+    }
+    // Keep the primers' rate-limited actuator in its linear range (|u - p| / τ ≤ 90 % of its
+    // rate limit: 10 ms, 100 mm/s in the Aerobat file), where the linearization holds.
+    constexpr double kLinearRange = 0.9 * 0.1 * 0.01;
+    m->constraints.path_state = MatrixX::Zero(2 * nu, m->model->nx());
+    m->constraints.path_control = MatrixX::Zero(2 * nu, nu);
+    m->constraints.path_upper = VectorX::Constant(2 * nu, kLinearRange);
+    for (int i = 0; i < nu; ++i) {
+      for (int sign = 0; sign < 2; ++sign) {
+        const double s = sign ? -1.0 : 1.0;
+        m->constraints.path_control(2 * i + sign, i) = s;
+        m->constraints.path_state(2 * i + sign, plant::StateLayout::kPrimers + i) = -s;
+      }
     }
     m->sequence = MakeSequence(m->predictor.get(), Options(), m->constraints,
                                m->model->NominalCommands(), 4);

@@ -93,6 +93,21 @@ bool OcpConstraints::IsValid(int nx, int nu, std::string* why) const {
                                    ", must be > 0 (infinity for none)"));
     }
   }
+  const Eigen::Index path_rows = path_upper.size();
+  if ((path_state.size() && (path_state.rows() != path_rows || path_state.cols() != nx)) ||
+      (path_control.size() && (path_control.rows() != path_rows || path_control.cols() != nu)) ||
+      (path_rows > 0 && !path_state.size() && !path_control.size())) {
+    return Fail(why, Concatenate("OcpConstraints: path_state is ", path_state.rows(), " x ",
+                                 path_state.cols(), ", path_control ", path_control.rows(), " x ",
+                                 path_control.cols(), ", path_upper has size ", path_rows,
+                                 "; need rows x nx (", nx, "), rows x nu (", nu,
+                                 ") or empty, and rows = path_upper's size"));
+  }
+  for (Eigen::Index i = 0; i < path_rows; ++i) {
+    if (std::isnan(path_upper[i])) {
+      return Fail(why, Concatenate("OcpConstraints: path_upper[", i, "] is NaN"));
+    }
+  }
   for (const VectorX* v : {&x_initial, &x_final}) {
     for (Eigen::Index i = 0; i < v->size(); ++i) {
       if (std::isinf((*v)[i])) {
@@ -247,6 +262,24 @@ HermiteSimpsonTranscription::HermiteSimpsonTranscription(OptimalControlProblem* 
         }
         ++ineq_row;
       }
+    }
+  }
+  // Path constraints: one row per path row and node, 1 x 1 blocks for the nonzero coefficients.
+  for (int k = 0; k < N; ++k) {
+    for (int r = 0; r < constraints.path_upper.size(); ++r) {
+      MatrixX a(1, 1);
+      for (int i = 0; i < constraints.path_state.cols(); ++i) {
+        if (constraints.path_state(r, i) == 0.0) continue;
+        a(0, 0) = constraints.path_state(r, i);
+        inequality_matrix_.blocks.push_back({ineq_row, state_offset(k) + i, a});
+      }
+      for (int i = 0; i < constraints.path_control.cols(); ++i) {
+        if (constraints.path_control(r, i) == 0.0) continue;
+        a(0, 0) = constraints.path_control(r, i);
+        inequality_matrix_.blocks.push_back({ineq_row, control_offset(k) + i, a});
+      }
+      upper.push_back(constraints.path_upper[r]);
+      ++ineq_row;
     }
   }
   inequality_matrix_.rows = ineq_row;

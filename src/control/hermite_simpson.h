@@ -37,7 +37,8 @@
 /// Equality rows, before and after the defects: x_0,i = x_initial,i and x_{N-1,i} = x_final,i
 /// for the components that are not NaN. State and control bounds are bounds on z at the
 /// nodes. Rate limits are linear inequalities G z ≤ g: ±(u_{k+1,i} - u_{k,i}) - r_i T/(N-1) ≤ 0,
-/// exact for piecewise-linear controls (T moves to g when it is fixed).
+/// exact for piecewise-linear controls (T moves to g when it is fixed); the linear path
+/// constraints P_x x_k + P_u u_k ≤ p add one row per node each.
 ///
 /// ## Cost (least squares)
 /// J = ½‖R(z)‖² with R stacked from the stage residuals:
@@ -127,7 +128,7 @@ class HermiteSimpsonTranscription {
   int num_constraints() const { return num_constraints_; }
   /// Rows of R.
   int num_residuals() const { return num_residuals_; }
-  /// Rows of the rate-limit inequalities G z ≤ g.
+  /// Rows of the rate-limit and path inequalities G z ≤ g.
   int num_inequalities() const { return inequality_matrix_.rows; }
   /// First row of interval k's defect.
   int defect_row(int k) const { return num_initial_conditions_ + k * nx_; }
@@ -147,7 +148,8 @@ class HermiteSimpsonTranscription {
   /// Bounds on z (±infinity where none), size num_variables().
   const VectorX& variable_lower() const { return variable_lower_; }
   const VectorX& variable_upper() const { return variable_upper_; }
-  /// The constant rate-limit matrix G and right side g (G z ≤ g).
+  /// The constant matrix G and right side g (G z ≤ g) of the rate limits, then the path
+  /// constraints node by node. Every block is 1 x 1.
   const BlockSparseMatrix& inequality_matrix() const { return inequality_matrix_; }
   const VectorX& inequality_upper() const { return inequality_upper_; }
 

@@ -6,6 +6,7 @@
 ///   minimize    ∫ ½‖r(t, x, u)‖² dt   (or Σ_nodes ½‖r(t_i, x_i, u_i)‖², the seed's Eq. 2)
 ///   subject to  ẋ = f(t, x, u),
 ///               x_lower ≤ x ≤ x_upper, u_lower ≤ u ≤ u_upper,   |u̇| ≤ u_rate_max,
+///               P_x x + P_u u ≤ p at the nodes (linear path constraints),
 ///               x(t0) = x_initial, x(t0 + T) = x_final (component-wise; NaN = free),
 ///               T fixed, or free in [duration_lower, duration_upper].
 ///
@@ -71,6 +72,12 @@ struct OcpConstraints {
   /// Rate limit |u_{k+1} - u_k| / h ≤ u_rate_max (units of u per s, > 0; size nu or empty).
   /// Exact for the piecewise-linear controls of the transcription.
   VectorX u_rate_max;
+  /// Linear path constraints at every node: path_state x_k + path_control u_k ≤ path_upper
+  /// (path_state: rows x nx or empty, path_control: rows x nu or empty, path_upper: size rows;
+  /// all empty for none). E.g. keeping a rate-limited actuator in its linear range,
+  /// |u - p| ≤ τ r, which the linearized dynamics would otherwise mispredict.
+  MatrixX path_state, path_control;
+  VectorX path_upper;
   /// x(t0) component-wise (size nx or empty; NaN = free).
   VectorX x_initial;
   /// x(t0 + T) component-wise (size nx or empty; NaN = free).

@@ -210,6 +210,36 @@ TEST(SqpSolver, CondensedAndSparseKktAgree) {
   }
 }
 
+// A path constraint u ≤ 4 is the same problem as the bound u_upper = 4: same optimum (active on
+// the first part of the transfer, whose unconstrained optimum starts at u = 6).
+TEST(SqpSolver, PathConstraintEqualsTheSameBound) {
+  DoubleIntegrator problem;
+  CollocationOptions options;
+  options.num_nodes = 9;
+  OcpConstraints bound = Transfer(1.0, 0.0, 0.0);
+  bound.u_upper = VectorX::Constant(1, 4.0);
+  OcpConstraints path = Transfer(1.0, 0.0, 0.0);
+  path.path_control = MatrixX::Ones(1, 1);
+  path.path_upper = VectorX::Constant(1, 4.0);
+  double costs[2];
+  int i = 0;
+  for (const OcpConstraints& c : {bound, path}) {
+    HermiteSimpsonTranscription t(&problem, options, c);
+    SqpSolver solver(&t);
+    VectorX z = t.InitialGuess();
+    const SolveSummary s = solver.Solve(SqpOptions{}, z);
+    ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+    EXPECT_LE(s.max_bound_violation, 1e-9);
+    EXPECT_NEAR(z[t.control_offset(0)], 4.0, 1e-8);
+    costs[i++] = s.cost;
+  }
+  EXPECT_GT(costs[0], 6.0);  // the constraint is active
+  EXPECT_NEAR(costs[0], costs[1], 1e-9 * costs[0]);
+  OcpConstraints bad = path;
+  bad.path_state = MatrixX::Ones(2, 2);
+  EXPECT_THROW(HermiteSimpsonTranscription(&problem, options, bad), Error);
+}
+
 TEST(SqpSolver, CondensingNeedsAFixedStart) {
   TimedDoubleIntegrator problem;
   OcpConstraints c = Transfer(1.0, 0.0, 0.0);
