@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <random>
 #include <vector>
@@ -133,6 +134,7 @@ CollocationOptions Options() {
 // previous solution shifted one node.
 struct Sequence {
   std::vector<VectorX> initial_states, warm_starts;
+  std::vector<double> optimal_costs;  ///< the converged SQP's cost of each problem (NaN if not)
 };
 
 Sequence MakeSequence(OptimalControlProblem* problem, const CollocationOptions& options,
@@ -148,7 +150,9 @@ Sequence MakeSequence(OptimalControlProblem* problem, const CollocationOptions& 
     s.initial_states.push_back(x_next);
     s.warm_starts.push_back(z);
     t.SetInitialState(x_next);
-    solver.Solve(SqpOptions{}, z);
+    const SolveSummary converged = solver.Solve(SqpOptions{}, z);
+    s.optimal_costs.push_back(converged.IsUsable() ? converged.cost
+                                                   : std::numeric_limits<double>::quiet_NaN());
   }
   return s;
 }
@@ -192,12 +196,14 @@ void RunMpc(benchmark::State& state, Backend backend, OptimalControlProblem* pro
   SqpOptions converge;
   std::vector<double> times_ms;
   double iterations = 0.0, max_defect = 0.0, failures = 0.0, eval_ms = 0.0, linalg_ms = 0.0;
+  double max_cost_gap = 0.0;
   size_t k = 0;
   VectorX z;
   for (auto _ : state) {
     state.PauseTiming();
     t.SetInitialState(sequence.initial_states[k]);
     z = sequence.warm_starts[k];
+    const double optimum = sequence.optimal_costs[k];
     k = (k + 1) % sequence.initial_states.size();
     state.ResumeTiming();
     SolveSummary s;
@@ -222,6 +228,9 @@ void RunMpc(benchmark::State& state, Backend backend, OptimalControlProblem* pro
     eval_ms += 1e3 * s.evaluation_time_s;
     linalg_ms += 1e3 * std::max(0.0, s.linear_solver_time_s);
     max_defect = std::max(max_defect, s.max_defect);
+    // Relative cost above the converged SQP's optimum of the same problem (RTI: its gap after
+    // one iteration; the others: their agreement with the SQP).
+    if (std::isfinite(optimum)) max_cost_gap = std::max(max_cost_gap, std::abs(s.cost - optimum) / optimum);
     const bool ok = backend == Backend::kRealTime
                         ? (s.termination == Termination::kConverged ||
                            s.termination == Termination::kIterationLimit)
@@ -236,6 +245,7 @@ void RunMpc(benchmark::State& state, Backend backend, OptimalControlProblem* pro
   state.counters["eval_ms"] = eval_ms / n;
   state.counters["qp_ms"] = linalg_ms / n;
   state.counters["failures"] = failures;
+  state.counters["max_rel_cost_gap"] = max_cost_gap;
 }
 
 void RunSurrogate(benchmark::State& state, Backend backend) {
