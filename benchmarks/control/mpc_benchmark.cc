@@ -1,0 +1,352 @@
+// MPC solves on identical problems by the three backends, in one run: BM_MpcSolve/RealTime (one
+// real-time SQP iteration per update), /Converge (SQP to tolerance), /Ipopt and /Ceres (to
+// tolerance), with solve-time p50/p99 (ms) from the solvers' own timers, mean iterations, time
+// in evaluation and in the QP (ms per solve) and failures as counters. BM_MpcSolvePlant/* and
+// BM_PredictorJacobian: the plant (see below).
+//
+// BM_MpcSolve's problem is a documented stand-in of the plant MPC's shape (the plant-based MPC
+// does not converge yet, see BM_MpcSolvePlant): 21 states that enter
+// nonlinearly (the rigid body, crank and primers), 48 that enter linearly with coefficients
+// that depend on the first 21 (the unsteady-aero block, ξ̇ = -Λ(x1) ξ + E x1), 6 controls with
+// stroke bounds and rate limits, 5 nodes over 20 ms (the seed's 5 ms update), cost at the
+// nodes. Its Jacobians are dense blocks like the plant's, so the solver's linear algebra does
+// the same work; its evaluation is cheap, so the figures are the solver's own cost.
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <random>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "common/rng.h"
+#include "control/ceres_reference.h"
+#include "control/plant_predictor.h"
+#include "control/ipopt_solver.h"
+#include "control/sqp_solver.h"
+#include "plant/plant_io.h"
+#include "plant/simulate.h"
+
+namespace primer::control {
+namespace {
+
+constexpr int kNonlinear = 21;
+constexpr int kLinear = 48;
+constexpr int kControls = 6;
+constexpr int kUpdates = 20;  // consecutive MPC problems cycled through by every benchmark
+
+class SurrogatePlant : public OptimalControlProblem {
+ public:
+  SurrogatePlant() {
+    auto rng = MakeRng(11);
+    std::normal_distribution<double> normal(0.0, 1.0);
+    auto random = [&](int rows, int cols, double scale) {
+      MatrixX m(rows, cols);
+      for (int j = 0; j < cols; ++j) {
+        for (int i = 0; i < rows; ++i) m(i, j) = scale * normal(rng);
+      }
+      return m;
+    };
+    const MatrixX s = random(kNonlinear, kNonlinear, 10.0);
+    a11_ = 0.5 * (s - s.transpose()) - 10.0 * MatrixX::Identity(kNonlinear, kNonlinear);
+    b1_ = random(kNonlinear, kControls, 50.0);
+    c12_ = random(kNonlinear, kLinear, 2.0);
+    d_ = random(kNonlinear, kNonlinear, 1.0);
+    e_ = random(kLinear, kNonlinear, 20.0);
+  }
+  int nx() const override { return kNonlinear + kLinear; }
+  int nu() const override { return kControls; }
+  int nr() const override { return kNonlinear + kControls; }
+  bool IsTimeInvariant() const override { return true; }
+
+  void Dynamics(double, const Eigen::Ref<const VectorX>& x, const Eigen::Ref<const VectorX>& u,
+                Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u) override {
+    const auto x1 = x.head(kNonlinear);
+    const auto xi = x.tail(kLinear);
+    const VectorX dx = d_ * x1;
+    f.head(kNonlinear) = a11_ * x1 + b1_ * u + c12_ * xi;
+    f.head(kNonlinear).array() += x1.array().sin() * dx.array();
+    for (int i = 0; i < kLinear; ++i) {
+      const double v = x1[i % kNonlinear];
+      f[kNonlinear + i] = -(200.0 + 20.0 * v * v) * xi[i] + e_.row(i).dot(x1);
+    }
+    if (f_x) {
+      f_x->setZero();
+      f_x->topLeftCorner(kNonlinear, kNonlinear) = a11_;
+      for (int i = 0; i < kNonlinear; ++i) {
+        f_x->block(i, 0, 1, kNonlinear) += std::sin(x1[i]) * d_.row(i);
+        (*f_x)(i, i) += std::cos(x1[i]) * dx[i];
+      }
+      f_x->topRightCorner(kNonlinear, kLinear) = c12_;
+      f_x->bottomLeftCorner(kLinear, kNonlinear) = e_;
+      for (int i = 0; i < kLinear; ++i) {
+        const int j = i % kNonlinear;
+        (*f_x)(kNonlinear + i, kNonlinear + i) = -(200.0 + 20.0 * x1[j] * x1[j]);
+        (*f_x)(kNonlinear + i, j) += -40.0 * x1[j] * xi[i];
+      }
+    }
+    if (f_u) {
+      f_u->setZero();
+      f_u->topRows(kNonlinear) = b1_;
+    }
+  }
+
+  void StageResidual(double, const Eigen::Ref<const VectorX>& x,
+                     const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> r, MatrixX* r_x,
+                     MatrixX* r_u) override {
+    r.head(kNonlinear) = x.head(kNonlinear);
+    r.tail(kControls) = 0.05 * u;
+    if (r_x) {
+      r_x->setZero();
+      r_x->topLeftCorner(kNonlinear, kNonlinear).setIdentity();
+    }
+    if (r_u) {
+      r_u->setZero();
+      r_u->bottomRows(kControls) = 0.05 * MatrixX::Identity(kControls, kControls);
+    }
+  }
+
+ private:
+  MatrixX a11_, b1_, c12_, d_, e_;
+};
+
+OcpConstraints Constraints(const VectorX& x0) {
+  OcpConstraints c;
+  c.duration = 0.02;
+  c.x_initial = x0;
+  c.u_lower = VectorX::Constant(kControls, -1.0);
+  c.u_upper = VectorX::Constant(kControls, 1.0);
+  c.u_rate_max = VectorX::Constant(kControls, 150.0);
+  return c;
+}
+
+CollocationOptions Options() {
+  CollocationOptions o;
+  o.num_nodes = 5;
+  o.cost_quadrature = CostQuadrature::kNodes;
+  return o;
+}
+
+// A closed-loop sequence of MPC problems (start state, warm start), generated once with the
+// converged SQP: each update starts from the previous solution's node 1, warm-started by the
+// previous solution shifted one node.
+struct Sequence {
+  std::vector<VectorX> initial_states, warm_starts;
+  std::vector<double> optimal_costs;  ///< the converged SQP's cost of each problem (NaN if not)
+};
+
+Sequence MakeSequence(OptimalControlProblem* problem, const CollocationOptions& options,
+                      const OcpConstraints& constraints, const VectorX& u_hold, int updates) {
+  Sequence s;
+  HermiteSimpsonTranscription t(problem, options, constraints);
+  SqpSolver solver(&t);
+  VectorX z = t.RolloutGuess(u_hold, 10);
+  solver.Solve(SqpOptions{}, z);
+  for (int k = 0; k < updates; ++k) {
+    const VectorX x_next = z.segment(t.state_offset(1), t.nx());
+    t.ShiftByOneNode(z);
+    s.initial_states.push_back(x_next);
+    s.warm_starts.push_back(z);
+    t.SetInitialState(x_next);
+    const SolveSummary converged = solver.Solve(SqpOptions{}, z);
+    s.optimal_costs.push_back(converged.IsUsable() ? converged.cost
+                                                   : std::numeric_limits<double>::quiet_NaN());
+  }
+  return s;
+}
+
+const Sequence& SurrogateSequence() {
+  static const Sequence sequence = [] {
+    SurrogatePlant plant;
+    auto rng = MakeRng(12);
+    std::uniform_real_distribution<double> d(-0.4, 0.4);
+    VectorX x0 = VectorX::Zero(kNonlinear + kLinear);
+    for (int i = 0; i < kNonlinear; ++i) x0[i] = d(rng);
+    return MakeSequence(&plant, Options(), Constraints(x0), VectorX::Zero(kControls), kUpdates);
+  }();
+  return sequence;
+}
+
+double Percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const size_t i = std::min(v.size() - 1, static_cast<size_t>(std::ceil(p * v.size())) - 1);
+  return v[i];
+}
+
+enum class Backend { kRealTime, kConverge, kIpopt, kCeres };
+
+// Solves the sequence's problems in turn (cycling) with one backend; counters from the solvers'
+// own timers.
+void RunMpc(benchmark::State& state, Backend backend, OptimalControlProblem* problem,
+            const CollocationOptions& options, OcpConstraints constraints,
+            const Sequence& sequence) {
+  if (backend == Backend::kIpopt && !HaveIpopt()) {
+    state.SkipWithError("built without IPOPT");
+    return;
+  }
+  constraints.x_initial = sequence.initial_states[0];
+  HermiteSimpsonTranscription t(problem, options, constraints);
+  SqpSolver solver(&t);
+  SqpOptions rti;
+  rti.mode = SqpMode::kRealTimeIteration;
+  rti.max_iterations = 1;
+  SqpOptions converge;
+  std::vector<double> times_ms;
+  double iterations = 0.0, max_defect = 0.0, failures = 0.0, eval_ms = 0.0, linalg_ms = 0.0;
+  double max_cost_gap = 0.0;
+  size_t k = 0;
+  VectorX z;
+  for (auto _ : state) {
+    state.PauseTiming();
+    t.SetInitialState(sequence.initial_states[k]);
+    z = sequence.warm_starts[k];
+    const double optimum = sequence.optimal_costs[k];
+    k = (k + 1) % sequence.initial_states.size();
+    state.ResumeTiming();
+    SolveSummary s;
+    switch (backend) {
+      case Backend::kRealTime:
+        s = solver.Solve(rti, z);
+        break;
+      case Backend::kConverge:
+        s = solver.Solve(converge, z);
+        break;
+      case Backend::kIpopt:
+        s = SolveWithIpopt(IpoptOptions{}, &t, z);
+        break;
+      case Backend::kCeres:
+        s = SolveWithCeres(CeresReferenceOptions{}, &t, z);
+        break;
+    }
+    benchmark::DoNotOptimize(z.data());
+    benchmark::ClobberMemory();
+    times_ms.push_back(1e3 * s.solve_time_s);
+    iterations += s.iterations;
+    eval_ms += 1e3 * s.evaluation_time_s;
+    linalg_ms += 1e3 * std::max(0.0, s.linear_solver_time_s);
+    max_defect = std::max(max_defect, s.max_defect);
+    // Relative cost above the converged SQP's optimum of the same problem (RTI: its gap after
+    // one iteration; the others: their agreement with the SQP).
+    if (std::isfinite(optimum)) max_cost_gap = std::max(max_cost_gap, std::abs(s.cost - optimum) / optimum);
+    const bool ok = backend == Backend::kRealTime
+                        ? (s.termination == Termination::kConverged ||
+                           s.termination == Termination::kIterationLimit)
+                        : s.IsUsable();
+    if (!ok) failures += 1.0;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["p50_ms"] = Percentile(times_ms, 0.50);
+  state.counters["p99_ms"] = Percentile(times_ms, 0.99);
+  state.counters["iterations"] = iterations / n;
+  state.counters["max_defect"] = max_defect;
+  state.counters["eval_ms"] = eval_ms / n;
+  state.counters["qp_ms"] = linalg_ms / n;
+  state.counters["failures"] = failures;
+  state.counters["max_rel_cost_gap"] = max_cost_gap;
+}
+
+void RunSurrogate(benchmark::State& state, Backend backend) {
+  SurrogatePlant plant;
+  RunMpc(state, backend, &plant, Options(), Constraints(VectorX()), SurrogateSequence());
+}
+
+void BM_MpcSolve_RealTime(benchmark::State& state) { RunSurrogate(state, Backend::kRealTime); }
+void BM_MpcSolve_Converge(benchmark::State& state) { RunSurrogate(state, Backend::kConverge); }
+void BM_MpcSolve_Ipopt(benchmark::State& state) { RunSurrogate(state, Backend::kIpopt); }
+void BM_MpcSolve_Ceres(benchmark::State& state) { RunSurrogate(state, Backend::kCeres); }
+BENCHMARK(BM_MpcSolve_RealTime)->Name("BM_MpcSolve/RealTime")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolve_Converge)->Name("BM_MpcSolve/Converge")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolve_Ipopt)->Name("BM_MpcSolve/Ipopt")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolve_Ceres)->Name("BM_MpcSolve/Ceres")->Unit(benchmark::kMillisecond);
+
+// The same on the plant itself (PlantPredictor, chunked-Jet Jacobians): the Aerobat after 25 ms
+// of flapping with a 6 rad/s roll kick, primer commands within their stroke ranges, cost of the
+// seed's Eq. 2 (c1 = 1, c2 = 0.01) plus a small effort term, started from an RK4 rollout at
+// nominal commands (defects 3.6e-3). The plant at its current (pre flight-condition) state.
+// The primers are kept in their actuator's linear range by path constraints.
+// KNOWN: the SQP does not converge on it yet (failures counter). The first Gauss–Newton step
+// (no trust region) moves the pitch rate by ~34 rad/s and ω_z by ~5 rad/s for primer steps
+// below 1 mm, taking the defects from 3.6e-3 to ~7 (ω_y), after which the line search stalls
+// near 1; the figures show the cost per iteration on the real Jacobians, not a controller.
+struct PlantMpc {
+  std::unique_ptr<plant::PlantModel> model;
+  std::unique_ptr<PlantPredictor> predictor;
+  OcpConstraints constraints;
+  Sequence sequence;
+};
+
+PlantMpc& Plant() {
+  static PlantMpc* mpc = [] {
+    auto* m = new PlantMpc;
+    m->model = std::make_unique<plant::PlantModel>(plant::LoadPlant("aerobat"));
+    PredictorCost cost;
+    cost.effort_weight = 10.0;
+    m->predictor = std::make_unique<PlantPredictor>(*m->model, plant::PlantOptions{}, cost);
+    plant::PlantWorkspace ws(*m->model);
+    VectorX x = m->model->InitialState();
+    x[plant::StateLayout::kBodyRate] = 6.0;
+    const VectorX u = m->model->NominalCommands();
+    for (int i = 0; i < 250; ++i) plant::Step(*m->model, plant::PlantOptions{}, u, 1e-4, false, x, &ws);
+    const int nu = m->model->nu(), sites = m->model->num_sites();
+    m->constraints.duration = 0.02;
+    m->constraints.x_initial = x;
+    m->constraints.u_lower.resize(nu);
+    m->constraints.u_upper.resize(nu);
+    for (int i = 0; i < nu; ++i) {
+      m->constraints.u_lower[i] = m->model->site_min(i % sites);
+      m->constraints.u_upper[i] = m->model->site_max(i % sites);
+    }
+    // Keep the primers' rate-limited actuator in its linear range (|u - p| / τ ≤ 90 % of its
+    // rate limit: 10 ms, 100 mm/s in the Aerobat file), where the linearization holds.
+    constexpr double kLinearRange = 0.9 * 0.1 * 0.01;
+    m->constraints.path_state = MatrixX::Zero(2 * nu, m->model->nx());
+    m->constraints.path_control = MatrixX::Zero(2 * nu, nu);
+    m->constraints.path_upper = VectorX::Constant(2 * nu, kLinearRange);
+    for (int i = 0; i < nu; ++i) {
+      for (int sign = 0; sign < 2; ++sign) {
+        const double s = sign ? -1.0 : 1.0;
+        m->constraints.path_control(2 * i + sign, i) = s;
+        m->constraints.path_state(2 * i + sign, plant::StateLayout::kPrimers + i) = -s;
+      }
+    }
+    m->sequence = MakeSequence(m->predictor.get(), Options(), m->constraints,
+                               m->model->NominalCommands(), 4);
+    return m;
+  }();
+  return *mpc;
+}
+
+void RunPlant(benchmark::State& state, Backend backend) {
+  PlantMpc& mpc = Plant();
+  RunMpc(state, backend, mpc.predictor.get(), Options(), mpc.constraints, mpc.sequence);
+}
+void BM_MpcSolvePlant_RealTime(benchmark::State& state) { RunPlant(state, Backend::kRealTime); }
+void BM_MpcSolvePlant_Converge(benchmark::State& state) { RunPlant(state, Backend::kConverge); }
+BENCHMARK(BM_MpcSolvePlant_RealTime)->Name("BM_MpcSolvePlant/RealTime")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolvePlant_Converge)->Name("BM_MpcSolvePlant/Converge")->Unit(benchmark::kMillisecond);
+// (IPOPT on the plant problem took 27 s and did not converge either (340 iterations), so it
+// is not registered; see the report of issue 11.)
+
+// One plant right-hand side with its full Jacobian (∂f/∂x, ∂f/∂u) as the predictor forms it.
+void BM_PredictorJacobian(benchmark::State& state) {
+  PlantMpc& mpc = Plant();
+  const int nx = mpc.model->nx(), nu = mpc.model->nu();
+  const VectorX x = mpc.constraints.x_initial;
+  const VectorX u = mpc.model->NominalCommands();
+  VectorX f(nx);
+  MatrixX f_x(nx, nx), f_u(nx, nu);
+  for (auto _ : state) {
+    mpc.predictor->Dynamics(0.0, x, u, f, &f_x, &f_u);
+    benchmark::DoNotOptimize(f_x.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_PredictorJacobian)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace primer::control
+
+BENCHMARK_MAIN();
