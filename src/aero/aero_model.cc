@@ -37,6 +37,8 @@ std::string_view ToString(CirculationDemand demand) {
       return "linear_lift_slope";
     case CirculationDemand::kQuasiSteadyLift:
       return "quasi_steady_lift";
+    case CirculationDemand::kNormalVelocity:
+      return "normal_velocity";
   }
   PRIMER_DEMAND(false);
   return {};
@@ -44,11 +46,12 @@ std::string_view ToString(CirculationDemand demand) {
 
 CirculationDemand CirculationDemandFromString(std::string_view text) {
   for (const CirculationDemand d :
-       {CirculationDemand::kLinearLiftSlope, CirculationDemand::kQuasiSteadyLift}) {
+       {CirculationDemand::kLinearLiftSlope, CirculationDemand::kQuasiSteadyLift,
+        CirculationDemand::kNormalVelocity}) {
     if (ToString(d) == text) return d;
   }
   PRIMER_THROW("circulation_demand '", text,
-               "' is not one of: linear_lift_slope, quasi_steady_lift");
+               "' is not one of: linear_lift_slope, quasi_steady_lift, normal_velocity");
 }
 
 bool AeroOptions::IsValid(std::string* why) const {

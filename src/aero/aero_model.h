@@ -14,11 +14,22 @@
 /// (|y| < body radius): Γ(y) there is only the series' interpolation.
 ///
 /// Per strip j, from v_j = velocity of its quarter-chord point relative to the air in its
-/// segment frame (quasi_steady.h for U_j, α_j, l_j, d_j):
-///   q_j = ½ a0 c_j U_j α_j   (kLinearLiftSlope)  or  ½ c_j U_j CL(α_j)  (kQuasiSteadyLift)
-///   lift L_j = ρ U_j Γ_j w_j (unsteady, w_j = area_j / c_j)  or  ½ ρ U_j² A_j CL(α_j)
+/// segment frame (quasi_steady.h for U_j, l_j, d_j, and StripFlow for the fit angle α_j and the
+/// sign s_j, -1 in reversed flow):
+///   q_j = ½ c_j U_j s_j CL(α_j)   (kQuasiSteadyLift, the default)
+///       = ½ a0 c_j s_j U_j sin α_j (kNormalVelocity: ½ a0 c_j times the normal velocity)
+///       = ½ a0 c_j U_j s_j α_j    (kLinearLiftSlope, valid at small α only)
+///   lift L_j = ρ U_j Γ_j w_j (unsteady, w_j = area_j / c_j)  or  ½ ρ U_j² A_j s_j CL(α_j)
 ///   drag D_j = ½ ρ U_j² A_j CD(α_j)          (always quasi-steady)
-///   F_j = L_j l_j + D_j d_j                  (N, segment frame, at the quarter chord)
+///   F_j = L_j l_j + D_j d_j                  (N, segment frame)
+/// applied at the quarter chord, or in reversed flow at the other quarter chord: the point
+/// p_SQ_S + (force_offset_x_m[j], 0, 0), force_offset_x_m[j] = -c_j/2 (StripFlow).
+///
+/// Why the bounded demand is the default (measured on the `aerobat` plant, body held at the
+/// reference condition 2.08 m/s, 16°, gravity off, cycle 2 means; tests/plant/plant_dynamics_test):
+/// the linear demand gives C_L = a0 α of 6–9 on the distal strips at α = 60–80°, on top of
+/// Dickinson drag, and a nose-up pitch bias that tumbles the free robot within a wingbeat;
+/// the normal-velocity forcing bounds C_L by a0 = 2π only; the fit's C_L stays below 1.8.
 /// With w_j = A_j / c_j the unsteady lift of an isolated strip in steady flow equals the
 /// quasi-steady lift ½ ρ U² A C_l.
 
@@ -43,14 +54,17 @@ using Matrix3XT = Eigen::Matrix<T, 3, Eigen::Dynamic>;
 
 /// What circulation the unsteady model is asked to reach per strip (its input y1).
 enum class CirculationDemand {
-  /// q = ½ a0 c U α: thin-airfoil lift slope, as in the seed's Σ_Aero (the default).
+  /// q = ½ a0 c U α: thin-airfoil lift slope, as in the seed's Σ_Aero (small α only).
   kLinearLiftSlope,
-  /// q = ½ c U CL(α) with the quasi-steady fit: the unsteady lift then relaxes to the
-  /// quasi-steady lift (less the induced-downwash loss) at high angles of attack too.
+  /// q = ½ c U CL(α) with the quasi-steady fit (the default): the unsteady lift then relaxes
+  /// to the quasi-steady lift (less the induced-downwash loss) at high angles of attack too.
   kQuasiSteadyLift,
+  /// q = ½ a0 c v_n with v_n = U sin α the strip's normal velocity: the group's forcing in its
+  /// dimensionally consistent form; bounded, but by C_L = a0 (2π) rather than the fit's 1.8.
+  kNormalVelocity,
 };
 
-/// "linear_lift_slope" or "quasi_steady_lift".
+/// "linear_lift_slope", "quasi_steady_lift" or "normal_velocity".
 std::string_view ToString(CirculationDemand demand);
 
 /// Inverse of ToString. @throws primer::Error naming the text and the valid values.
@@ -63,8 +77,8 @@ struct AeroOptions {
   /// Lift from the unsteady Wagner/lifting-line model (true) or quasi-steady (false). The
   /// unsteady states are integrated either way; only the lift reported changes.
   bool unsteady_lift = true;
-  /// The unsteady model's input.
-  CirculationDemand circulation_demand = CirculationDemand::kLinearLiftSlope;
+  /// The unsteady model's input (bounded by default; the file comment says why).
+  CirculationDemand circulation_demand = CirculationDemand::kQuasiSteadyLift;
   /// Air density ρ (kg/m³), > 0. 1.225 by default [choice]; the group's code uses 1.0.
   double air_density_kgpm3 = 1.225;
   /// 2-D lift slope a0 (1/rad), > 0; 2π (thin airfoil).
@@ -128,6 +142,7 @@ struct AeroWorkspace {
         lift_coefficient(model.num_strips()),
         drag_coefficient(model.num_strips()),
         demand(model.num_strips()),
+        force_offset_x_m(Eigen::VectorXd::Zero(model.num_strips())),
         lift(model.num_strips()),
         drag(model.num_strips()),
         force_S(3, model.num_strips()),
@@ -135,10 +150,13 @@ struct AeroWorkspace {
 
   UnsteadyLiftWorkspace<T> unsteady;  ///< modes, circulation Γ_j, circulatory lift, wake
   VectorXT<T> speed;                  ///< U_j (m/s), size N
-  VectorXT<T> alpha;                  ///< α_j (rad), size N
-  VectorXT<T> lift_coefficient;       ///< quasi-steady CL(α_j), size N
+  VectorXT<T> alpha;                  ///< fit angle α_j (rad; reflected in reversed flow), size N
+  VectorXT<T> lift_coefficient;       ///< quasi-steady s_j CL(α_j) along l_j, size N
   VectorXT<T> drag_coefficient;       ///< quasi-steady CD(α_j), size N
   VectorXT<T> demand;                 ///< q_j (m²/s), the unsteady model's input, size N
+  /// Chordwise (segment x) offset (m) of strip j's force from its quarter-chord point: 0, or
+  /// -c_j/2 in reversed flow (the other quarter chord). Size N.
+  Eigen::VectorXd force_offset_x_m;
   VectorXT<T> lift;                   ///< L_j (N), magnitude along l_j, size N
   VectorXT<T> drag;                   ///< D_j (N), magnitude along d_j, size N
   Matrix3XT<T> force_S;               ///< F_j (N) in strip j's segment frame, 3 × N
@@ -160,13 +178,27 @@ void EvaluateAero(const AeroModel& model, const Eigen::Ref<const Matrix3XT<T>>& 
   for (int j = 0; j < n; ++j) {
     const Strip& s = model.strip(j);
     const Vector3<T> v = v_S.col(j);
-    StripKinematics(v, o.regularization_speed_mps, &ws->speed[j], &ws->alpha[j]);
+    const StripFlow<T> flow = ClassifyStripFlow(v, o.regularization_speed_mps);
+    ws->speed[j] = flow.speed;
+    ws->alpha[j] = flow.fit_alpha;
+    ws->force_offset_x_m[j] = flow.reversed ? -0.5 * s.chord_m : 0.0;
     QuasiSteadyCoefficients(o.quasi_steady_model, ws->alpha[j], &ws->lift_coefficient[j],
                             &ws->drag_coefficient[j]);
+    ws->lift_coefficient[j] *= flow.lift_sign;
     const T half_c_u = (0.5 * s.chord_m) * ws->speed[j];
-    ws->demand[j] = o.circulation_demand == CirculationDemand::kLinearLiftSlope
-                        ? T(half_c_u * (o.lift_slope_per_rad * ws->alpha[j]))
-                        : T(half_c_u * ws->lift_coefficient[j]);
+    switch (o.circulation_demand) {
+      case CirculationDemand::kQuasiSteadyLift:
+        ws->demand[j] = half_c_u * ws->lift_coefficient[j];
+        break;
+      case CirculationDemand::kNormalVelocity: {
+        using std::sin;
+        ws->demand[j] = half_c_u * ((flow.lift_sign * o.lift_slope_per_rad) * sin(ws->alpha[j]));
+        break;
+      }
+      case CirculationDemand::kLinearLiftSlope:
+        ws->demand[j] = half_c_u * ((flow.lift_sign * o.lift_slope_per_rad) * ws->alpha[j]);
+        break;
+    }
   }
   EvaluateUnsteadyLift<T>(model.unsteady(), state, ws->demand, ws->speed, &ws->unsteady,
                           ws->state_dot);

@@ -26,9 +26,10 @@
 /// smooth (C∞) functions of v, finite with finite derivatives at v = 0 (where α = 0 and
 /// F = ½ ρ ε A (CL l' + CD d') with l', d' -> 0, i.e. F -> 0 as v -> 0). For |v| ≫ ε the
 /// relative change is O(ε²/|v|²): with the default ε = 1e-6 m/s this is invisible at flight
-/// speeds. α lies in (-π, π]; the fits are applied as published at every α. Reversed flow
-/// (vx < 0): where atan2 jumps from π to -π (vz crossing 0), the regularized α instead sweeps
-/// smoothly from π through 0 to -π within a band |vz| ~ ε (a measure-ε region, but its
+/// speeds. α lies in (-π, π]. Reversed flow (vx < 0) evaluates the fits at the reflected angle
+/// α' of StripFlow, which is smooth there; α itself, where atan2 jumps from π to -π (vz
+/// crossing 0 with vx < 0), sweeps smoothly from π through 0 to -π within a band |vz| ~ ε (a
+/// measure-ε region, but its
 /// derivatives there are large, O(1/ε)).
 ///
 /// Double and ceres::Jet evaluations round identically (the code divides only by double
@@ -38,6 +39,7 @@
 
 #include <cmath>
 #include <string_view>
+#include <type_traits>
 
 #include "common/eigen_types.h"
 #include "common/units.h"
@@ -94,6 +96,43 @@ void StripKinematics(const Vector3<T>& v_S, double epsilon, T* speed, T* alpha) 
   *alpha = 2.0 * atan(-vz * (1.0 / (*speed + vx)));
 }
 
+/// Flow over a strip as the coefficient fits see it. Forward flow (vx >= 0, the air arriving at
+/// the leading edge): the fit angle is α and the force acts at the quarter chord. Reversed flow
+/// (vx < 0, the air arriving at the trailing edge): the strip is an airfoil mirrored about its
+/// mid-chord, as in the group's code: the fit is evaluated at the reflected angle
+/// α' = atan2(-vz, -vx) (π - α for α > 0, -π - α for α < 0), the lift acts along -l (the
+/// mirrored airfoil's lift direction), and the force acts at the other quarter chord (three
+/// quarters of the chord behind the leading edge). The switch at vx = 0 is discontinuous
+/// (by 2 CL(90°) ½ρU²A along l, 0.20 of the dynamic force with the Dickinson fit).
+template <typename T>
+struct StripFlow {
+  T speed;           ///< U (m/s), >= ε
+  T fit_alpha;       ///< the angle (rad) the fit is evaluated at: α, or α' in reversed flow
+  double lift_sign;  ///< +1 (forward flow) or -1 (reversed): lift = lift_sign · CL(fit_alpha) along l
+  bool reversed;     ///< vx < 0
+};
+
+/// StripFlow of relative velocity v_S (segment frame), regularization speed ε (m/s, > 0).
+template <typename T>
+StripFlow<T> ClassifyStripFlow(const Vector3<T>& v_S, double epsilon) {
+  using std::atan;
+  StripFlow<T> flow;
+  StripKinematics(v_S, epsilon, &flow.speed, &flow.fit_alpha);
+  double vx_value;
+  if constexpr (std::is_arithmetic_v<T>) {
+    vx_value = v_S[0];
+  } else {
+    vx_value = v_S[0].a;
+  }
+  flow.reversed = vx_value < 0.0;
+  flow.lift_sign = flow.reversed ? -1.0 : 1.0;
+  if (flow.reversed) {
+    // atan2(-vz, -vx) in half-angle form, smooth because U - vx > 0 when vx < 0.
+    flow.fit_alpha = 2.0 * atan(-v_S[2] * (1.0 / (flow.speed - v_S[0])));
+  }
+  return flow;
+}
+
 /// Lift and drag unit directions (segment frame) for relative velocity v_S and its chord-plane
 /// speed U (from StripKinematics): l = (-vz, 0, vx)/U, d = -(vx, 0, vz)/U.
 template <typename T>
@@ -106,16 +145,19 @@ void LiftDragDirections(const Vector3<T>& v_S, const T& speed, Vector3<T>* lift_
 
 /// Quasi-steady force (N, segment frame) on a strip of area `area_m2` (m², > 0) moving with
 /// velocity v_S (m/s, segment frame) relative to air of density `rho` (kg/m³):
-/// F = ½ ρ U² A (CL l + CD d). Applied at the strip's quarter-chord point.
+/// F = ½ ρ U² A (s CL(α_fit) l + CD(α_fit) d) with the StripFlow's sign s and fit angle (α in
+/// forward flow). The caller applies it at the quarter chord, or in reversed flow at the other
+/// quarter chord (StripFlow).
 template <typename T>
 Vector3<T> QuasiSteadyStripForce(QuasiSteadyModel model, double rho, double area_m2,
                                  const Vector3<T>& v_S,
                                  double epsilon = kDefaultRegularizationSpeed) {
-  T speed, alpha, cl(0.0), cd(0.0);
-  StripKinematics(v_S, epsilon, &speed, &alpha);
-  QuasiSteadyCoefficients(model, alpha, &cl, &cd);
+  const StripFlow<T> flow = ClassifyStripFlow(v_S, epsilon);
+  T cl(0.0), cd(0.0);
+  QuasiSteadyCoefficients(model, flow.fit_alpha, &cl, &cd);
+  cl *= flow.lift_sign;
   // ½ ρ U² A (CL l + CD d) with l, d carrying 1/U: one factor U remains.
-  const T k = (0.5 * rho * area_m2) * speed;
+  const T k = (0.5 * rho * area_m2) * flow.speed;
   return Vector3<T>(k * (-cl * v_S[2] - cd * v_S[0]), T(0.0), k * (cl * v_S[0] - cd * v_S[2]));
 }
 

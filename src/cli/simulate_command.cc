@@ -97,7 +97,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   options.add_options()
       ("help,h", "show this help")
       ("plant", po::value(&plant_source)->default_value("aerobat"),
-       "plant file (YAML), or a built-in name: aerobat, aerobat_cad")
+       "plant file (YAML), or a built-in name: aerobat, aerobat_cad, aerobat_group")
       ("duration", po::value(&duration_s)->default_value(1.0), "simulated time in s, in (0, 120]")
       ("roll-rate", po::value<double>(), "initial roll rate p, rad/s about body x")
       ("pitch-rate", po::value<double>(), "initial pitch rate q, rad/s about body y")

@@ -2,7 +2,8 @@
 primer_embed_builtins("${CMAKE_CURRENT_BINARY_DIR}/builtin_plants.cc"
                       primer::plant::internal BuiltinPlants
                       aerobat studies/plants/aerobat.yaml
-                      aerobat_cad studies/plants/aerobat_cad.yaml)
+                      aerobat_cad studies/plants/aerobat_cad.yaml
+                      aerobat_group studies/plants/aerobat_group.yaml)
 
 primer_add_library(plant
   SOURCES

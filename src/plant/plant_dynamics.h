@@ -12,11 +12,15 @@
 ///   P_i = [I | -[r_i]× | ∂r_i/∂φ],  Q_i = [0 | I | ∂ω_i/∂φ̇]                            (K2)
 ///   c_i = ω×(ω×r_i) + 2 ω×ṙ_i + r̈_i|φ̈=0,   d_i = ω×ω_rel,i + ω̇_rel,i|φ̈=0              (K3)
 /// where A_B = R_WBᵀ v̇_WB_W is the body origin's inertial acceleration in B. Then
-///   M ẇ' = Σ_i P_iᵀ (F_i - m_i c_i) + Q_iᵀ (-I_i d_i - ω_i × I_i ω_i) + Q_aero + Q_damp + τ_m e_φ,
+///   M ẇ' = Σ_i P_iᵀ (F_i - m_i c_i) + Q_iᵀ (-I_i d_i - ω_i × I_i ω_i)
+///          + Q_aero + Q_damp + Q_body + τ_m e_φ,
 ///   M = Σ_i m_i P_iᵀ P_i + Q_iᵀ I_i Q_i  (7 × 7, symmetric positive definite),          (K4)
 /// F_i gravity; Q_aero = Σ_strips P_jᵀ F_j (virtual work, aero/generalized_force.h);
 /// Q_damp = Σ_wings -c_s θ̇5 h_φ5 - c_e (θ̇6 - θ̇5)(h_φ6 - h_φ5) (joint damping, internal, so
-/// only in the crank row). The system is solved by Cholesky.
+/// only in the crank row); Q_body = (0, -C ω_B, 0) the body damping couple (PlantParameters::
+/// body_damping_nms, rotation rows only). The system is solved by Cholesky. Humerus strips sit
+/// at the L3c offset of the segment geometry (PlantModel::humerus_strip_root_H); a strip in
+/// reversed flow takes its force at the other quarter chord (aero_model.h).
 ///
 /// Crank regulator (§3): CrankMode::kRegulated prescribes φ̈ = k (2π f - φ̇) exactly: the first
 /// six rows of (K4) are solved for (A_B, ω̇_B) with that φ̈, and the seventh row gives the
@@ -601,7 +605,13 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     }
   }
 
+  // Body damping: a pure couple -C ω_B (the rotation rows only).
+  if (options.body_damping) {
+    for (int k = 0; k < 3; ++k) rhs[3 + k] -= par.body_damping_nms[k] * omega[k];
+  }
+
   // Aerodynamics: strip velocities in their segment frames, forces back by virtual work.
+  const Vector3d& humerus_root = model.humerus_strip_root_H();
   const aero::AeroModel& am = model.aero();
   const int n_strips = am.num_strips();
   const int nxi = am.num_states();
@@ -612,7 +622,10 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       const aero::Strip& st = am.strip(jx);
       const int seg = st.segment == aero::Segment::kProximal ? 0 : 1;
       const double sigma = side == 0 ? 1.0 : -1.0;
-      const Vector3d l(st.p_SQ_S[0], st.p_SQ_S[1], 0.0);
+      // Humerus strips: from the proximal membrane's root at the L3c offset.
+      const Vector3d l = seg == 0 ? Vector3d(st.p_SQ_S[0], st.p_SQ_S[1] + humerus_root[1],
+                                             humerus_root[2])
+                                  : Vector3d(st.p_SQ_S[0], st.p_SQ_S[1], 0.0);
       const Vector3<T> w2 = rot(cs[side][seg], sn[side][seg], l);
       Vector3<T> p = Vector3<T>(T(s0[0]), T(s0[1]), T(s0[2])) + w2;
       Vector3<T> d5, d6;
@@ -656,6 +669,9 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       // F_B = R_BS F_S.
       const Vector3<T> f(fx, sigma * (cc * fy - ss * fz), ss * fy + cc * fz);
       ws->strip_force_B.col(jx) = f;
+      // Reversed flow: the force acts at the other quarter chord, a shift along segment x =
+      // body x, the joint axis, so only the point moves (its Jacobians are unchanged).
+      ws->strip_p(0, jx) += ws->aero.force_offset_x_m[jx];
     }
   }
   if (options.aerodynamics) {

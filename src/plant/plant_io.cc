@@ -59,6 +59,13 @@ class PlantParser {
       p.elbow_damping_nms = Num(d, "elbow_nms_per_rad", Rule::kNonNegative);
       d.Finish();
     }
+    if (std::optional<YAML::Node> bd = r.Optional("body_damping")) {
+      MapReader d(*bd, file_, "body_damping");
+      p.body_damping_nms = Vector3d(Num(d, "roll_nms_per_rad", Rule::kNonNegative),
+                                    Num(d, "pitch_nms_per_rad", Rule::kNonNegative),
+                                    Num(d, "yaw_nms_per_rad", Rule::kNonNegative));
+      d.Finish();
+    }
     {
       MapReader c(r.Required("crank"), file_, "crank");
       p.flapping_frequency_hz = Num(c, "frequency_hz", Rule::kPositive);

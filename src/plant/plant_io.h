@@ -18,11 +18,12 @@
 /// radius:  {mass_g: 4,  inertia_kgm2: [5.63e-6, 1.63e-6, 7.27e-6]}
 /// shoulder_offset_x_mm: -42
 /// gravity_mps2: 9.81
-/// joint_damping: {shoulder_nms_per_rad: 0.01, elbow_nms_per_rad: 0.02}
+/// joint_damping: {shoulder_nms_per_rad: 0, elbow_nms_per_rad: 0}
+/// body_damping: {roll_nms_per_rad: 0, pitch_nms_per_rad: 0, yaw_nms_per_rad: 0}  # optional
 /// crank: {frequency_hz: 10, regulator_gain_per_s: 400}
 /// primer_actuator: {time_constant_ms: 10, rate_limit_mmps: 100}
 /// aero: {air_density_kgpm3: 1.225, quasi_steady_model: dickinson1999, unsteady_lift: true,
-///        circulation_demand: linear_lift_slope}
+///        circulation_demand: quasi_steady_lift}   # or linear_lift_slope, normal_velocity
 /// initial: {forward_speed_mps: 2.08, pitch_deg: 16, roll_deg: 0, yaw_deg: 0, crank_deg: -90,
 ///           body_rates_radps: [0, 0, 0], position_m: [0, 0, 0], crank_rate_hz: 10}
 /// ```
@@ -40,7 +41,7 @@ namespace primer::plant {
 PlantParameters ParsePlant(std::string_view yaml_text, std::string_view file_name);
 
 /// Loads a plant file, or a built-in plant by name (BuiltinPlantNames(): "aerobat",
-/// "aerobat_cad"), from any working directory.
+/// "aerobat_cad", "aerobat_group"), from any working directory.
 /// @throws primer::Error if the file cannot be read or is invalid.
 PlantParameters LoadPlant(std::string_view path_or_builtin);
 

@@ -53,6 +53,10 @@ void PlantParameters::Validate() const {
   CheckNonNegative(gravity_mps2, "gravity_mps2");
   CheckNonNegative(shoulder_damping_nms, "shoulder_damping_nms");
   CheckNonNegative(elbow_damping_nms, "elbow_damping_nms");
+  PRIMER_THROW_UNLESS(body_damping_nms.allFinite() && (body_damping_nms.array() >= 0.0).all(),
+                      "PlantParameters: body_damping_nms = (", Str(body_damping_nms[0]), ", ",
+                      Str(body_damping_nms[1]), ", ", Str(body_damping_nms[2]),
+                      "), must be finite and >= 0");
   CheckPositive(flapping_frequency_hz, "flapping_frequency_hz");
   CheckPositive(crank_gain_per_s, "crank_gain_per_s");
   CheckPositive(primer_time_constant_s, "primer_time_constant_s");
@@ -148,6 +152,7 @@ PlantModel::PlantModel(PlantParameters parameters)
   elbow_H_ = Vector3d(0.0, l3a + l3c * std::sin(alpha3), l3c * std::cos(alpha3));
   humerus_com_H_ = Vector3d(0.0, 0.5 * l3a + l3c * std::sin(alpha3), l3c * std::cos(alpha3));
   radius_com_R_ = Vector3d(0.0, 0.5 * l7a, 0.0);
+  humerus_strip_root_H_ = Vector3d(0.0, l3c * std::sin(alpha3), l3c * std::cos(alpha3));
   if (mech.ParameterIndex("Ltip") >= 0) tip_length_ = Parameter(linkage_, "Ltip");
 }
 

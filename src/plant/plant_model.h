@@ -91,8 +91,17 @@ struct PlantParameters {
   MassProperties radius;   ///< §3 radius/handwing segment (link 7 + distal membrane)
   double shoulder_offset_x_m = -0.042;  ///< body x of the shoulder pivot (m), §3 offset_x
   double gravity_mps2 = 9.81;           ///< >= 0
-  double shoulder_damping_nms = 0.01;   ///< N·m·s/rad, >= 0 (§3 [choice], MuJoCo model)
-  double elbow_damping_nms = 0.02;      ///< N·m·s/rad, >= 0 (§3 [choice])
+  /// Shoulder and elbow viscous damping (N·m·s/rad, >= 0). 0 by default (§3): the MuJoCo
+  /// model's 0.01 / 0.02 sit on position-servoed joints; with the crank regulated they do
+  /// nothing to the body and only add ~94 W per wing to the motor.
+  double shoulder_damping_nms = 0.0;
+  double elbow_damping_nms = 0.0;  ///< see shoulder_damping_nms
+  /// Body aerodynamic damping (roll, pitch, yaw) about the body axes (N·m·s/rad, each >= 0): a
+  /// pure couple -C ω_B on the body (no force). 0 by default: the wings' own aerodynamic
+  /// damping is already in the strip model (roll L_p ≈ -2.4e-3, pitch M_q ≈ -6.8e-4 N·m·s/rad
+  /// on the plant) and a 50 mm body adds far less; the group's MATLAB block lists
+  /// (0.01, 0.05, 0.01) (plant `aerobat_group`).
+  Vector3d body_damping_nms = Vector3d::Zero();
   double flapping_frequency_hz = 10.0;  ///< f, > 0 (seed paper)
   double crank_gain_per_s = 400.0;      ///< k of the crank regulator, > 0 (§3)
   double primer_time_constant_s = 0.01;  ///< first-order lag τ, > 0 (§2 [choice])
@@ -132,7 +141,8 @@ struct PlantOptions {
   double controller_period_s = 5e-3;
   bool aerodynamics = true;   ///< aerodynamic forces and unsteady states
   bool gravity = true;        ///< gravity on every part
-  bool joint_damping = true;  ///< shoulder and elbow viscous damping
+  bool joint_damping = true;  ///< shoulder and elbow viscous damping (PlantParameters values)
+  bool body_damping = true;   ///< the body damping couple (PlantParameters::body_damping_nms)
   CrankMode crank_mode = CrankMode::kRegulated;
   /// Divergence guards (> 0): a state with |v| (m/s), |ω| (rad/s) or |φ̇| (rad/s) above these
   /// ends the run with kNumericalFailure.
@@ -195,6 +205,10 @@ class PlantModel {
   const Vector3d& elbow_H() const { return elbow_H_; }
   const Vector3d& humerus_com_H() const { return humerus_com_H_; }
   const Vector3d& radius_com_R() const { return radius_com_R_; }
+  /// Root of the proximal membrane relative to the shoulder in the humerus frame (m): the L3c
+  /// offset of the segment geometry, (0, L3c sin α3, L3c cos α3); the humerus strips sit at
+  /// this root + (x, y, 0) of their segment-frame quarter-chord point.
+  const Vector3d& humerus_strip_root_H() const { return humerus_strip_root_H_; }
   /// Wingtip distance from the elbow along the radius (m), for plots.
   double tip_length_m() const { return tip_length_; }
 
@@ -214,7 +228,7 @@ class PlantModel {
   std::vector<double> site_min_, site_max_;
   int shoulder_angle_ = -1, distal_angle_ = -1;
   double total_mass_ = 0.0;
-  Vector3d shoulder_B_, elbow_H_, humerus_com_H_, radius_com_R_;
+  Vector3d shoulder_B_, elbow_H_, humerus_com_H_, radius_com_R_, humerus_strip_root_H_;
   double tip_length_ = 0.132;
 };
 

@@ -139,7 +139,11 @@ SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
     roll.push_back(RadiansToDegrees(att[0]));
     pitch.push_back(RadiansToDegrees(att[1]));
   };
-  for (; steps < n_steps; ++steps) {
+  if (!StateOk(options, x)) {
+    status = Termination::kNumericalFailure;
+    summary.message = "t = 0 s: initial state not finite or beyond the divergence guards";
+  }
+  for (; status == Termination::kConverged && steps < n_steps; ++steps) {
     const double t = steps * dt;
     if (steps % control_every == 0) {
       controller(t, x, u);

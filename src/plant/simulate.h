@@ -9,7 +9,8 @@
 ///   x+ = x + dt/6 (k1 + 2 k2 + 2 k3 + k4), then q ← q/|q| (projection onto SO(3); does not
 /// change the order). The primer commands are held over the step (and over the controller
 /// period). After each step the state is checked: non-finite or beyond the divergence guards
-/// of PlantOptions ends the run with kNumericalFailure, a linkage that cannot close with
+/// of PlantOptions ends the run with kNumericalFailure (so does an initial state beyond them,
+/// before any step), a linkage that cannot close with
 /// kInfeasible; neither throws.
 
 #include <functional>

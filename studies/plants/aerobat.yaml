@@ -30,23 +30,35 @@ radius: {mass_g: 4, inertia_kgm2: [5.633e-6, 1.633e-6, 7.267e-6]}
 shoulder_offset_x_mm: -42
 # §3: gravity 9.81 m/s².
 gravity_mps2: 9.81
-# §3 [choice]: joint damping of the group's MuJoCo model.
-joint_damping: {shoulder_nms_per_rad: 0.01, elbow_nms_per_rad: 0.02}
+# §3: joint damping 0, as in the group's simulations. The MuJoCo model's 0.01 / 0.02 N·m·s/rad
+# sit on position-servoed joints; with the crank regulated they do nothing to the body and only
+# add about 94 W per wing to the motor (40-100x the aerodynamic power).
+joint_damping: {shoulder_nms_per_rad: 0, elbow_nms_per_rad: 0}
+# §3: body aerodynamic damping (a pure couple -C w on the body), 0 on every axis: the wings' own
+# aerodynamic damping is already in the strip model (roll L_p = -2.4e-3, pitch M_q = -6.8e-4
+# N·m·s/rad measured on this plant) and a 50 mm body adds far less. The group's MATLAB values
+# are the built-in plant `aerobat_group`.
+body_damping: {roll_nms_per_rad: 0, pitch_nms_per_rad: 0, yaw_nms_per_rad: 0}
 # §3: flapping frequency 10 Hz (seed paper); crank regulator k = 400 1/s.
 crank: {frequency_hz: 10, regulator_gain_per_s: 400}
 # §2 [choice]: primer response, first-order lag 10 ms, rate limit 100 mm/s (stroke limits are
 # the primer ranges of the mechanism file).
 primer_actuator: {time_constant_ms: 10, rate_limit_mmps: 100}
 # §3 [choice]: air density 1.225 kg/m³ (the group's code uses 1.0); §4: Dickinson et al. 1999
-# coefficients (default), unsteady Wagner/lifting-line lift (the seed's Σ_Aero).
+# coefficients (default), unsteady Wagner/lifting-line lift (the seed's Σ_Aero), forced by the
+# bounded demand 1/2 c U CL_fit(alpha) (§4: the linear demand 1/2 a0 c U alpha gives CL = 6-9 on
+# the distal strips at alpha = 60-80 deg and tumbles the robot; src/aero/aero_model.h).
 aero:
   air_density_kgpm3: 1.225
   quasi_steady_model: dickinson1999
   unsteady_lift: true
-  circulation_demand: linear_lift_slope
-# §3: the group's flight condition: forward speed 2.08 m/s, pitch 16° nose-up, crank starting
-# at -90°, aero states zero, body rates zero. [choice] the crank starts at its regulated speed
-# (10 Hz) so that flapping is steady from t = 0.
+  circulation_demand: quasi_steady_lift
+# §3: the flight condition of the group's Python port: forward speed 2.08 m/s, pitch 16°
+# nose-up, crank starting at -90°, aero states zero, body rates zero. It comes from a
+# thruster-assisted 4.75 Hz variant of the group's code (tail option, roll -5°); it is NOT a
+# trim of this 10 Hz tailless plant, which is neither trimmed nor statically stable there
+# (`primer trim` finds this plant's periodic orbit). [choice] the crank starts at its
+# regulated speed (10 Hz) so that flapping is steady from t = 0.
 initial:
   forward_speed_mps: 2.08
   pitch_deg: 16

@@ -92,6 +92,40 @@ TEST(AeroModel, UnsteadyLiftOfSteadyFlowMatchesTheLiftingLine) {
   }
 }
 
+TEST(AeroModel, DemandsFollowTheirFormulasAndReversedFlowMovesTheForce) {
+  // One strip per demand law, forward and reversed flow: q = ½ c U s CL(α_fit),
+  // ½ a0 c s U sin α_fit, ½ a0 c s U α_fit; the force point moves by -c/2 in reversed flow.
+  const int n = AeroModel(WingPlanform{}, AeroOptions{}).num_strips();
+  Matrix3XT<double> v(3, n);
+  for (int j = 0; j < n; ++j) v.col(j) = Vector3d(j % 2 == 0 ? 2.0 : -2.0, 0.0, -1.5 - 0.1 * j);
+  for (const CirculationDemand d :
+       {CirculationDemand::kLinearLiftSlope, CirculationDemand::kQuasiSteadyLift,
+        CirculationDemand::kNormalVelocity}) {
+    SCOPED_TRACE(ToString(d));
+    AeroOptions o;
+    o.circulation_demand = d;
+    const AeroModel model(WingPlanform{}, o);
+    AeroWorkspace<double> ws(model);
+    EvaluateAero<double>(model, v, VectorX::Zero(model.num_states()), &ws);
+    for (int j = 0; j < n; ++j) {
+      const double c = model.strip(j).chord_m, vx = v(0, j), vz = v(2, j);
+      const double u = std::hypot(vx, vz), s = vx < 0.0 ? -1.0 : 1.0;
+      const double alpha = std::atan2(-vz, s * vx);
+      double cl = 0, cd = 0;
+      QuasiSteadyCoefficients(o.quasi_steady_model, alpha, &cl, &cd);
+      const double expected = d == CirculationDemand::kQuasiSteadyLift
+                                  ? 0.5 * c * u * s * cl
+                                  : d == CirculationDemand::kNormalVelocity
+                                        ? 0.5 * o.lift_slope_per_rad * c * s * u * std::sin(alpha)
+                                        : 0.5 * o.lift_slope_per_rad * c * u * s * alpha;
+      EXPECT_NEAR(ws.demand[j], expected, 1e-12 * std::abs(expected)) << "strip " << j;
+      EXPECT_EQ(ws.force_offset_x_m[j], vx < 0.0 ? -0.5 * c : 0.0);
+    }
+  }
+  // The default is the bounded demand.
+  EXPECT_EQ(AeroOptions{}.circulation_demand, CirculationDemand::kQuasiSteadyLift);
+}
+
 TEST(AeroModel, ZeroRelativeVelocityGivesFiniteForcesAndDerivatives) {
   const AeroModel model(WingPlanform{}, AeroOptions{});
   using Jet = ceres::Jet<double, 3>;
@@ -164,7 +198,8 @@ TEST(AeroOptions, BadOptionsNameTheField) {
 
 TEST(CirculationDemand, StringsRoundTripAndBadTextThrows) {
   for (const CirculationDemand d :
-       {CirculationDemand::kLinearLiftSlope, CirculationDemand::kQuasiSteadyLift}) {
+       {CirculationDemand::kLinearLiftSlope, CirculationDemand::kQuasiSteadyLift,
+        CirculationDemand::kNormalVelocity}) {
     EXPECT_EQ(CirculationDemandFromString(ToString(d)), d);
   }
   EXPECT_THROW(CirculationDemandFromString("linear"), Error);
@@ -267,6 +302,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(
         ModelCase{QuasiSteadyModel::kDickinson1999, true, CirculationDemand::kLinearLiftSlope},
         ModelCase{QuasiSteadyModel::kDickinson1999, true, CirculationDemand::kQuasiSteadyLift},
+        ModelCase{QuasiSteadyModel::kDickinson1999, true, CirculationDemand::kNormalVelocity},
         ModelCase{QuasiSteadyModel::kDickinson1999, false, CirculationDemand::kLinearLiftSlope},
         ModelCase{QuasiSteadyModel::kAerobatLoadCell, true, CirculationDemand::kLinearLiftSlope},
         ModelCase{QuasiSteadyModel::kAerobatLoadCell, true, CirculationDemand::kQuasiSteadyLift},

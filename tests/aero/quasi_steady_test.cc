@@ -102,6 +102,32 @@ TEST(QuasiSteadyStripForce, LiftIsNormalToTheFlowAndDragAlongIt) {
   EXPECT_GT(lift_dir.z(), 0.0);  // air from below lifts toward +z
 }
 
+TEST(QuasiSteadyStripForce, ReversedFlowIsTheMirroredAirfoil) {
+  // Air arriving at the trailing edge (vx < 0): the strip is the airfoil mirrored about its
+  // mid-chord (x -> -x), so the force is the forward-flow force of the mirrored velocity,
+  // mirrored back: F(-vx, vz) = (-Fx, Fz)(vx, vz). The fit sees the reflected angle.
+  for (const double vz : {-1.2, -0.1, 0.3, 2.0}) {
+    SCOPED_TRACE(vz);
+    const Vector3d forward(2.5, 0.0, vz), reversed(-2.5, 0.0, vz);
+    const Vector3d f = QuasiSteadyStripForce(QuasiSteadyModel::kDickinson1999, 1.2, 0.003,
+                                             forward);
+    const Vector3d g = QuasiSteadyStripForce(QuasiSteadyModel::kDickinson1999, 1.2, 0.003,
+                                             reversed);
+    EXPECT_NEAR(g.x(), -f.x(), 1e-14);
+    EXPECT_NEAR(g.z(), f.z(), 1e-14);
+    const StripFlow<double> flow = ClassifyStripFlow(reversed, kDefaultRegularizationSpeed);
+    EXPECT_TRUE(flow.reversed);
+    EXPECT_EQ(flow.lift_sign, -1.0);
+    EXPECT_NEAR(flow.fit_alpha, std::atan2(-vz, 2.5), 1e-12);  // ε = 1e-6 regularization
+  }
+  // A plate moving down and backward is pushed up (lift and drag both up here), not down as the
+  // unreflected fit at α near 180° would give.
+  const Vector3d down_back(-3.0, 0.0, -0.5);
+  EXPECT_GT(QuasiSteadyStripForce(QuasiSteadyModel::kDickinson1999, 1.2, 0.003, down_back).z(),
+            0.0);
+  EXPECT_FALSE(ClassifyStripFlow(Vector3d(0.0, 0.0, -1.0), 1e-6).reversed);
+}
+
 TEST(QuasiSteadyStripForce, ZeroRelativeVelocityIsFiniteAndSmooth) {
   using Jet = ceres::Jet<double, 3>;
   const Vector3<Jet> v(Jet(0.0, 0), Jet(0.0, 1), Jet(0.0, 2));

@@ -91,7 +91,14 @@ struct PlantRecord {
 };
 
 const PlantModel& Model() {
-  static const PlantModel* model = new PlantModel(LoadPlant("aerobat"));
+  // The plant files carry joint damping 0 (reference §3); the damping cases need a value to
+  // compare, so they get the MuJoCo model's own 0.01 / 0.02 N·m·s/rad here.
+  static const PlantModel* model = [] {
+    PlantParameters p = LoadPlant("aerobat");
+    p.shoulder_damping_nms = 0.01;
+    p.elbow_damping_nms = 0.02;
+    return new PlantModel(p);
+  }();
   return *model;
 }
 

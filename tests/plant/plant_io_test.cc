@@ -57,7 +57,16 @@ TEST(PlantIo, BuiltinsLoadWithTheirMassSets) {
   const PlantParameters cad = LoadPlant("aerobat_cad");
   EXPECT_DOUBLE_EQ(cad.body.mass_kg, 0.0313);
   EXPECT_DOUBLE_EQ(cad.humerus.mass_kg, 0.001705);
-  EXPECT_EQ(BuiltinPlantNames().size(), 2u);
+  EXPECT_DOUBLE_EQ(cad.shoulder_offset_x_m, 0.0005);  // the CAD layout, not the -42 mm
+  EXPECT_EQ(BuiltinPlantNames().size(), 3u);
+  // Damping as data: joint damping 0, body damping 0 by default, the group's in aerobat_group.
+  EXPECT_EQ(p.shoulder_damping_nms, 0.0);
+  EXPECT_EQ(p.elbow_damping_nms, 0.0);
+  EXPECT_EQ(p.body_damping_nms, Vector3d::Zero());
+  EXPECT_EQ(p.aero.circulation_demand, aero::CirculationDemand::kQuasiSteadyLift);
+  const PlantParameters group = LoadPlant("aerobat_group");
+  EXPECT_EQ(group.body_damping_nms, Vector3d(0.01, 0.05, 0.01));
+  EXPECT_DOUBLE_EQ(group.body.mass_kg, p.body.mass_kg);
   // The file on disk and the built-in agree.
   const PlantParameters from_file =
       LoadPlant(std::string(PRIMER_SOURCE_DIR) + "/studies/plants/aerobat.yaml");
