@@ -27,6 +27,12 @@
 /// motor torque τ_m that realizes it (an ideal torque source between body and crank, so the
 /// body feels its reaction). kUnregulated: τ_m = 0 and all seven rows are solved.
 ///
+/// Test stands (PlantOptions::stand, plant_model.h TestStand): a held body coordinate is
+/// prescribed like the regulated crank, with zero acceleration: only the free rows of (K4) are
+/// solved, and the held row i gives the stand's constraint force or torque λ_i = (M ẇ' - rhs)_i
+/// (DynamicsWorkspace::stand_wrench). In a wind tunnel the strips see the freestream: the body's
+/// velocity relative to the air is V + U Rᵀ x̂_W.
+///
 /// Constraint torques (outputs): what the linkage must deliver at each wing's shoulder and
 /// elbow, by inverse dynamics of the slaved joints: with the accelerations found, the
 /// generalized force each segment needs along its own joint coordinate (θ5, θ6 absolute) minus
@@ -233,6 +239,11 @@ class DynamicsWorkspace {
   Eigen::Matrix<T, 7, 1> acceleration;
   /// Motor torque on the crank (N·m); 0 when unregulated.
   T motor_torque = T(0.0);
+  /// What the test stand delivers to the body (always filled): the constraint force (N, body
+  /// frame, at the body CoM) in rows 0..2 and torque (N·m, body frame, about the body CoM) in
+  /// rows 3..5 of each held coordinate (PlantOptions::stand), 0 in free rows. It equals the
+  /// generalized force the held coordinate needs to stay held: λ = (M ẇ' - rhs) in that row.
+  Eigen::Matrix<T, 6, 1> stand_wrench = Eigen::Matrix<T, 6, 1>::Zero();
   /// Joint angles θ5, θ6 (rad) and rates (rad/s) per wing [0 left, 1 right][0 θ5, 1 θ6], in
   /// the linkage's sign (the right wing's body-frame angles are their negatives).
   T joint_angle[2][2];
@@ -605,6 +616,14 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     }
   }
 
+  // Body origin's velocity relative to the air (B): V, plus the freestream in a wind tunnel
+  // (air moving toward world -x at U: V - Rᵀ (-U, 0, 0)).
+  Vector3<T> V_air = V;
+  if (options.stand.kind == StandKind::kWindTunnel) {
+    const double u_inf = options.stand.freestream_speed_mps;
+    for (int k = 0; k < 3; ++k) V_air[k] += u_inf * R(0, k);
+  }
+
   // Body damping: a pure couple -C ω_B (the rotation rows only).
   if (options.body_damping) {
     for (int k = 0; k < 3; ++k) rhs[3 + k] -= par.body_damping_nms[k] * omega[k];
@@ -645,7 +664,7 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       mirror(sigma, &d6);
       mirror(sigma, &v_rel);
       mirror(sigma, &jv);
-      const Vector3<T> v_B = V + Cross(omega, p) + v_rel;  // air at rest
+      const Vector3<T> v_B = V_air + Cross(omega, p) + v_rel;
       // R_BS = M Rx(θ): v_S = R_BSᵀ v_B.
       const T& cc = cs[side][seg];
       const T& ss = sn[side][seg];
@@ -688,32 +707,51 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     }
   }
 
-  // Solve (K4); the crank regulator prescribes φ̈.
+  // Solve (K4) on the free rows only: the crank regulator prescribes φ̈, the stand holds its
+  // coordinates at zero acceleration; λ = M ẇ' - rhs in a prescribed row is what the motor or
+  // the stand must deliver.
   for (int i = 0; i < 7; ++i) {
     for (int j = 0; j < i; ++j) M(i, j) = M(j, i);
   }
   Eigen::Matrix<T, 7, 1>& acc = ws->acceleration;
-  T motor = T(0.0);
-  if (options.crank_mode == CrankMode::kRegulated) {
-    const T phi_ddot = par.crank_gain_per_s * (2.0 * kPi * par.flapping_frequency_hz - phi_dot);
-    Eigen::Matrix<T, 7, 7> m6 = M;
-    Eigen::Matrix<T, 7, 1> b6;
-    for (int i = 0; i < 6; ++i) b6[i] = rhs[i] - M(i, 6) * phi_ddot;
-    b6[6] = T(0.0);
-    if (!internal::CholeskySolve<T>(&m6, &b6, 6)) {
+  bool prescribed[7];
+  for (int i = 0; i < 6; ++i) prescribed[i] = options.stand.Holds(i);
+  prescribed[6] = options.crank_mode == CrankMode::kRegulated;
+  for (int i = 0; i < 6; ++i) acc[i] = T(0.0);
+  acc[6] = prescribed[6]
+               ? T(par.crank_gain_per_s * (2.0 * kPi * par.flapping_frequency_hz - phi_dot))
+               : T(0.0);
+  int free_rows[7];
+  int n_free = 0;
+  for (int i = 0; i < 7; ++i) {
+    if (!prescribed[i]) free_rows[n_free++] = i;
+  }
+  if (n_free > 0) {
+    Eigen::Matrix<T, 7, 7> mf;
+    Eigen::Matrix<T, 7, 1> bf;
+    for (int a = 0; a < n_free; ++a) {
+      const int i = free_rows[a];
+      for (int b = 0; b < n_free; ++b) mf(a, b) = M(i, free_rows[b]);
+      T bi = rhs[i];
+      if (prescribed[6]) bi -= M(i, 6) * acc[6];  // the other prescribed accelerations are 0
+      bf[a] = bi;
+    }
+    if (!internal::CholeskySolve<T>(&mf, &bf, n_free)) {
       ws->failure = "mass matrix not positive definite";
       return false;
     }
-    for (int i = 0; i < 6; ++i) acc[i] = b6[i];
-    acc[6] = phi_ddot;
-    motor = M(6, 6) * phi_ddot - rhs[6];
-    for (int i = 0; i < 6; ++i) motor += M(6, i) * acc[i];
-  } else {
-    Eigen::Matrix<T, 7, 7> m7 = M;
-    acc = rhs;
-    if (!internal::CholeskySolve<T>(&m7, &acc, 7)) {
-      ws->failure = "mass matrix not positive definite";
-      return false;
+    for (int a = 0; a < n_free; ++a) acc[free_rows[a]] = bf[a];
+  }
+  T motor = T(0.0);
+  for (int i = 0; i < 7; ++i) {
+    if (i < 6) ws->stand_wrench[i] = T(0.0);
+    if (!prescribed[i]) continue;
+    T lambda = -rhs[i];
+    for (int k = 0; k < 7; ++k) lambda += M(i, k) * acc[k];
+    if (i < 6) {
+      ws->stand_wrench[i] = lambda;
+    } else {
+      motor = lambda;
     }
   }
   ws->motor_torque = motor;

@@ -94,6 +94,27 @@ class PlantParser {
       }
       a.Finish();
     }
+    if (std::optional<YAML::Node> st = r.Optional("stand")) {
+      MapReader s(*st, file_, "stand");
+      p.stand.kind = Enum(s.Required("type"), s.Field("type"), StandKindFromString);
+      if (p.stand.kind == StandKind::kWindTunnel) {
+        p.stand.freestream_speed_mps = Num(s, "freestream_mps", Rule::kNonNegative);
+        const YAML::Node list = s.Required("free_rotations");
+        const std::string field = s.Field("free_rotations");
+        if (!list.IsSequence()) FailAt(list, file_, field, "expected a list, e.g. [roll] or []");
+        std::string names;
+        for (std::size_t k = 0; k < list.size(); ++k) {
+          names += (names.empty() ? "" : ",") +
+                   ScalarText(list[k], file_, field + "[" + std::to_string(k) + "]");
+        }
+        try {
+          p.stand.free_rotations = FreeRotationsFromString(names.empty() ? "none" : names);
+        } catch (const Error& e) {
+          FailAt(list, file_, field, e.what());
+        }
+      }
+      s.Finish();
+    }
     {
       MapReader i(r.Required("initial"), file_, "initial");
       InitialConditions& ic = p.initial;

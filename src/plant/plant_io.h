@@ -24,6 +24,8 @@
 /// primer_actuator: {time_constant_ms: 10, rate_limit_mmps: 100}
 /// aero: {air_density_kgpm3: 1.225, quasi_steady_model: dickinson1999, unsteady_lift: true,
 ///        circulation_demand: quasi_steady_lift}   # or linear_lift_slope, normal_velocity
+/// stand: {type: free}           # optional; or a wind tunnel (a roll gimbal here):
+///   # {type: wind_tunnel, freestream_mps: 2.08, free_rotations: [roll]}   ([] holds the body)
 /// initial: {forward_speed_mps: 2.08, pitch_deg: 16, roll_deg: 0, yaw_deg: 0, crank_deg: -90,
 ///           body_rates_radps: [0, 0, 0], position_m: [0, 0, 0], crank_rate_hz: 10}
 /// ```

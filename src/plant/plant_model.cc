@@ -63,6 +63,7 @@ void PlantParameters::Validate() const {
   CheckPositive(primer_rate_limit_mps, "primer_rate_limit_mps");
   std::string why;
   PRIMER_THROW_UNLESS(aero.IsValid(&why), why);
+  PRIMER_THROW_UNLESS(stand.IsValid(&why), "PlantParameters: stand.", why.substr(why.find(": ") + 2));
   PRIMER_THROW_UNLESS(planform.IsValid(&why), why);
   CheckNonNegative(initial.forward_speed_mps, "initial.forward_speed_mps");
   PRIMER_THROW_UNLESS(initial.position_m.allFinite() && initial.velocity_extra_mps.allFinite() &&
@@ -83,6 +84,79 @@ CrankMode CrankModeFromString(std::string_view text) {
   PRIMER_THROW("crank mode '", text, "' is unknown (valid: regulated, unregulated)");
 }
 
+std::string_view ToString(StandKind kind) {
+  return kind == StandKind::kFree ? "free" : "wind_tunnel";
+}
+
+StandKind StandKindFromString(std::string_view text) {
+  if (text == "free") return StandKind::kFree;
+  if (text == "wind_tunnel") return StandKind::kWindTunnel;
+  PRIMER_THROW("stand '", text, "' is not one of: free, wind_tunnel");
+}
+
+std::array<bool, 3> FreeRotationsFromString(std::string_view text) {
+  std::array<bool, 3> free = {false, false, false};
+  if (text == "none") return free;
+  const char* names[3] = {"roll", "pitch", "yaw"};
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = text.find(',', start);
+    const std::string_view name =
+        text.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start);
+    int k = -1;
+    for (int i = 0; i < 3; ++i) {
+      if (name == names[i]) k = i;
+    }
+    PRIMER_THROW_UNLESS(k >= 0, "free rotation '", name, "' in '", text,
+                        "' is not one of: roll, pitch, yaw (or 'none' alone)");
+    PRIMER_THROW_UNLESS(!free[k], "free rotation '", name, "' is listed twice in '", text, "'");
+    free[k] = true;
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return free;
+}
+
+std::string FreeRotationsToString(const std::array<bool, 3>& free_rotations) {
+  const char* names[3] = {"roll", "pitch", "yaw"};
+  std::string out;
+  for (int i = 0; i < 3; ++i) {
+    if (free_rotations[i]) out += (out.empty() ? "" : ",") + std::string(names[i]);
+  }
+  return out.empty() ? "none" : out;
+}
+
+std::string TestStand::Describe() const {
+  if (kind == StandKind::kFree) return "free";
+  return "wind_tunnel at " + Str(freestream_speed_mps) +
+         " m/s, free rotations: " + FreeRotationsToString(free_rotations);
+}
+
+bool TestStand::IsValid(std::string* why) const {
+  if (!(std::isfinite(freestream_speed_mps) && freestream_speed_mps >= 0.0)) {
+    if (why != nullptr) {
+      *why = "TestStand: freestream_speed_mps = " + Str(freestream_speed_mps) +
+             ", must be finite and >= 0";
+    }
+    return false;
+  }
+  return true;
+}
+
+void ApplyStand(const TestStand& stand, Eigen::Ref<VectorX> x) {
+  for (int i = 0; i < 6; ++i) {
+    if (stand.Holds(i)) x[i < 3 ? StateLayout::kVelocity + i : StateLayout::kBodyRate + i - 3] = 0.0;
+  }
+}
+
+bool StateRespectsStand(const TestStand& stand, const Eigen::Ref<const VectorX>& x) {
+  for (int i = 0; i < 6; ++i) {
+    const int index = i < 3 ? StateLayout::kVelocity + i : StateLayout::kBodyRate + i - 3;
+    if (stand.Holds(i) && x[index] != 0.0) return false;
+  }
+  return true;
+}
+
 bool PlantOptions::IsValid(std::string* why) const {
   auto fail = [&](const std::string& field, double value, const std::string& rule) {
     if (why != nullptr) *why = "PlantOptions: " + field + " = " + Str(value) + ", must be " + rule;
@@ -101,6 +175,11 @@ bool PlantOptions::IsValid(std::string* why) const {
   }
   if (!(std::isfinite(max_rate_radps) && max_rate_radps > 0.0)) {
     return fail("max_rate_radps", max_rate_radps, "> 0");
+  }
+  std::string inner;
+  if (!stand.IsValid(&inner)) {
+    if (why != nullptr) *why = "PlantOptions: stand." + inner.substr(inner.find(": ") + 2);
+    return false;
   }
   return true;
 }

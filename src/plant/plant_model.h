@@ -80,6 +80,51 @@ struct InitialConditions {
   double crank_rate_radps = -1.0;
 };
 
+/// Where the robot flies.
+enum class StandKind {
+  kFree,        ///< free flight: all six body coordinates free, still air (the default)
+  kWindTunnel,  ///< body translation held, a freestream, a chosen subset of rotations free
+};
+/// "free" / "wind_tunnel".
+std::string_view ToString(StandKind kind);
+/// @throws primer::Error naming the text and the valid values.
+StandKind StandKindFromString(std::string_view text);
+
+/// A test stand (issue 8): which body coordinates are held and what air flows past.
+///
+/// Wind tunnel: the body's centre of mass is held at its position (v_WB_W = 0) and the air
+/// moves at freestream_speed_mps toward world -x, so the robot sees the relative flow of
+/// forward flight at that speed. Each rotation in free_rotations (body roll x, pitch y, yaw z)
+/// is free; a locked one has its body-frame rate held at 0. One free axis is a gimbal about that
+/// body axis, which then stays fixed in the world ({roll}: the roll gimbal, the rig the seed's
+/// authors name as their next experiment); all three a spherical gimbal about the CoM; none
+/// holds the body entirely. (A two-axis subset holds one body-frame rate component, which is
+/// not a Cardan gimbal.) Locked coordinates are removed from the equations: only the free rows
+/// of the Kane mass matrix are solved, with the held accelerations set to zero, and the stand
+/// delivers the constraint force and torque DynamicsWorkspace::stand_wrench.
+struct TestStand {
+  StandKind kind = StandKind::kFree;
+  /// Wind tunnel air speed (m/s, >= 0, toward world -x); unused in free flight.
+  double freestream_speed_mps = 0.0;
+  /// Free rotations about body (x roll, y pitch, z yaw) in a wind tunnel; unused in free flight.
+  std::array<bool, 3> free_rotations = {true, true, true};
+
+  /// True if generalized speed i of (V_B (0..2), ω_B (3..5)) is held by the stand.
+  bool Holds(int i) const {
+    return kind == StandKind::kWindTunnel && (i < 3 || !free_rotations[i - 3]);
+  }
+  /// "free", or "wind_tunnel at 2.08 m/s, free rotations: roll".
+  std::string Describe() const;
+  /// True if usable; else false and "TestStand: <field> = <value>, must be <rule>".
+  bool IsValid(std::string* why) const;
+};
+
+/// Free-rotation list from text: "none", or names from roll, pitch, yaw separated by commas
+/// ("roll", "roll,pitch,yaw"). @throws primer::Error naming the bad name.
+std::array<bool, 3> FreeRotationsFromString(std::string_view text);
+/// "none", "roll", "roll,pitch,yaw", ...
+std::string FreeRotationsToString(const std::array<bool, 3>& free_rotations);
+
 /// The physical plant as a plant file describes it (SI inside; the file uses g, mm, deg).
 struct PlantParameters {
   std::string name;
@@ -112,6 +157,9 @@ struct PlantParameters {
   aero::WingPlanform planform;  ///< §4 (the aero default)
   aero::AeroOptions aero;       ///< density, coefficient fit, unsteady lift
   InitialConditions initial;
+  /// The plant file's test stand (`stand:`); the dynamics read PlantOptions::stand, which
+  /// simulate takes from here unless overridden (--stand).
+  TestStand stand;
 
   /// @throws primer::Error "PlantParameters: <field> = <value>, must be <rule>".
   void Validate() const;
@@ -144,6 +192,8 @@ struct PlantOptions {
   bool joint_damping = true;  ///< shoulder and elbow viscous damping (PlantParameters values)
   bool body_damping = true;   ///< the body damping couple (PlantParameters::body_damping_nms)
   CrankMode crank_mode = CrankMode::kRegulated;
+  /// The test stand (free flight by default). Start from a state the stand holds (ApplyStand).
+  TestStand stand;
   /// Divergence guards (> 0): a state with |v| (m/s), |ω| (rad/s) or |φ̇| (rad/s) above these
   /// ends the run with kNumericalFailure.
   double max_speed_mps = 1e3;
@@ -231,6 +281,13 @@ class PlantModel {
   Vector3d shoulder_B_, elbow_H_, humerus_com_H_, radius_com_R_, humerus_strip_root_H_;
   double tip_length_ = 0.132;
 };
+
+/// Sets the coordinates `stand` holds in state x (size nx): in a wind tunnel the velocity to 0
+/// and each locked body rate to 0 (position and attitude are kept: they are held where they
+/// are). Free flight: x unchanged.
+void ApplyStand(const TestStand& stand, Eigen::Ref<VectorX> x);
+/// True if x has every held coordinate of `stand` at 0 (ApplyStand's result).
+bool StateRespectsStand(const TestStand& stand, const Eigen::Ref<const VectorX>& x);
 
 /// Rotation matrix R_WB from a unit quaternion (w, x, y, z).
 Matrix3d RotationFromQuaternion(const Vector4d& q);

@@ -21,6 +21,22 @@ PlantWorkspace::PlantWorkspace(const PlantModel& model)
       k4(VectorX::Zero(model.nx())),
       stage(VectorX::Zero(model.nx())) {}
 
+void InstantOutputs::CopyFrom(const DynamicsWorkspace<double>& d) {
+  for (int side = 0; side < 2; ++side) {
+    for (int j = 0; j < 2; ++j) {
+      joint_angle_rad(side, j) = d.joint_angle[side][j];
+      joint_torque_nm(side, j) = d.joint_torque[side][j];
+    }
+  }
+  motor_torque_nm = d.motor_torque;
+  aero_force_B_n = d.aero_force_B;
+  aero_moment_B_nm = d.aero_moment_B;
+  lift_over_weight = d.lift_over_weight;
+  stand_force_B_n = d.stand_wrench.head<3>();
+  stand_torque_B_nm = d.stand_wrench.tail<3>();
+  circulation_m2ps = d.aero.unsteady.circulation;
+}
+
 namespace {
 
 bool StateOk(const PlantOptions& options, const Eigen::Ref<const VectorX>& x) {
@@ -40,6 +56,7 @@ Termination Step(const PlantModel& model, const PlantOptions& options,
   if (!EvaluateDynamics<double>(model, options, x, u, with_outputs, d, ws->k1)) {
     return Termination::kInfeasible;
   }
+  if (with_outputs) ws->start.CopyFrom(*d);
   ws->stage = x + (0.5 * dt) * ws->k1;
   if (!EvaluateDynamics<double>(model, options, ws->stage, u, false, d, ws->k2)) {
     return Termination::kInfeasible;
@@ -60,9 +77,9 @@ Termination Step(const PlantModel& model, const PlantOptions& options,
 
 namespace {
 
+// One sample, everything at time t: the state x and the outputs evaluated at x.
 void Record(const PlantModel& model, double t, const Eigen::Ref<const VectorX>& x,
-            const Eigen::Ref<const VectorX>& u, const DynamicsWorkspace<double>& d,
-            TrajectorySample* s) {
+            const Eigen::Ref<const VectorX>& u, const InstantOutputs& d, TrajectorySample* s) {
   s->time_s = t;
   s->position_m = x.segment<3>(StateLayout::kPosition);
   s->velocity_mps = x.segment<3>(StateLayout::kVelocity);
@@ -71,6 +88,11 @@ void Record(const PlantModel& model, double t, const Eigen::Ref<const VectorX>& 
   s->pitch_deg = RadiansToDegrees(att[1]);
   s->yaw_deg = RadiansToDegrees(att[2]);
   s->body_rates_radps = x.segment<3>(StateLayout::kBodyRate);
+  s->quaternion = x.segment<4>(StateLayout::kAttitude);
+  const Matrix3d r = RotationFromQuaternion(s->quaternion);
+  s->nose_up = r(2, 0);
+  s->left_up = r(2, 1);
+  s->top_up = r(2, 2);
   s->crank_rad = x[StateLayout::kCrank];
   s->crank_rate_radps = x[StateLayout::kCrankRate];
   const int ns = model.num_sites();
@@ -79,16 +101,16 @@ void Record(const PlantModel& model, double t, const Eigen::Ref<const VectorX>& 
       s->primer_length_m(side, k) = x[model.layout().PrimerIndex(side, k)];
       s->primer_command_m(side, k) = u[side * ns + k];
     }
-    for (int j = 0; j < 2; ++j) {
-      s->joint_angle_rad(side, j) = d.joint_angle[side][j];
-      s->joint_torque_nm(side, j) = d.joint_torque[side][j];
-    }
   }
-  s->motor_torque_nm = d.motor_torque;
-  s->aero_force_B_n = d.aero_force_B;
-  s->aero_moment_B_nm = d.aero_moment_B;
+  s->joint_angle_rad = d.joint_angle_rad;
+  s->joint_torque_nm = d.joint_torque_nm;
+  s->motor_torque_nm = d.motor_torque_nm;
+  s->aero_force_B_n = d.aero_force_B_n;
+  s->aero_moment_B_nm = d.aero_moment_B_nm;
   s->lift_over_weight = d.lift_over_weight;
-  s->circulation_m2ps = d.aero.unsteady.circulation;
+  s->stand_force_B_n = d.stand_force_B_n;
+  s->stand_torque_B_nm = d.stand_torque_B_nm;
+  s->circulation_m2ps = d.circulation_m2ps;
 }
 
 std::string Str(double v) { return ::primer::internal::Concatenate(v); }
@@ -105,6 +127,9 @@ SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
   PRIMER_THROW_UNLESS(std::isfinite(duration_s) && duration_s > 0.0, "Simulate: duration_s = ",
                       Str(duration_s), ", must be > 0");
   PRIMER_THROW_UNLESS(static_cast<bool>(controller), "Simulate: no controller given");
+  PRIMER_THROW_UNLESS(StateRespectsStand(options.stand, x0),
+                      "Simulate: the initial state moves a coordinate the stand holds (",
+                      options.stand.Describe(), "); start from ApplyStand(stand, x)");
   const auto start = std::chrono::steady_clock::now();
   SimulationSummary summary;
   const double dt = options.time_step_s;
@@ -162,10 +187,10 @@ SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
       pitch.pop_back();
       break;
     }
-    lift_sum += ws.dynamics.lift_over_weight;
+    lift_sum += ws.start.lift_over_weight;
     if (record) {
       trajectory->samples.emplace_back();
-      Record(model, t, x_before, u, ws.dynamics, &trajectory->samples.back());
+      Record(model, t, x_before, u, ws.start, &trajectory->samples.back());
     }
     if (status != Termination::kConverged) {
       ++steps;
@@ -179,8 +204,9 @@ SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
     if (trajectory != nullptr) {
       VectorX scratch(model.nx());
       if (EvaluateDynamics<double>(model, options, x, u, true, &ws.dynamics, scratch)) {
+        ws.start.CopyFrom(ws.dynamics);
         trajectory->samples.emplace_back();
-        Record(model, t_end, x, u, ws.dynamics, &trajectory->samples.back());
+        Record(model, t_end, x, u, ws.start, &trajectory->samples.back());
       }
     }
   }

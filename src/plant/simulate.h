@@ -25,17 +25,39 @@
 
 namespace primer::plant {
 
+/// The outputs of one dynamics evaluation, all at one instant (a copy out of the workspace,
+/// which the later RK4 stages overwrite).
+struct InstantOutputs {
+  Eigen::Matrix2d joint_angle_rad = Eigen::Matrix2d::Zero();  ///< [wing][joint], linkage sign
+  Eigen::Matrix2d joint_torque_nm = Eigen::Matrix2d::Zero();  ///< [wing][joint], linkage sign
+  double motor_torque_nm = 0.0;
+  Vector3d aero_force_B_n = Vector3d::Zero();
+  Vector3d aero_moment_B_nm = Vector3d::Zero();
+  double lift_over_weight = 0.0;
+  /// The test stand's constraint force (N) and torque (N·m) on the body, body frame (0 free).
+  Vector3d stand_force_B_n = Vector3d::Zero();
+  Vector3d stand_torque_B_nm = Vector3d::Zero();
+  /// Circulation Γ_j (m²/s) at the lifting-line stations.
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 64, 1> circulation_m2ps;
+
+  /// Copies the results of the last EvaluateDynamics with outputs. Never allocates (N <= 64).
+  void CopyFrom(const DynamicsWorkspace<double>& d);
+};
+
 /// Scratch for RK4 steps (double), sized once from a model.
 class PlantWorkspace {
  public:
   explicit PlantWorkspace(const PlantModel& model);
-  DynamicsWorkspace<double> dynamics;  ///< also holds the outputs of the last k1 evaluation
-  VectorX k1, k2, k3, k4, stage;       ///< size nx
+  DynamicsWorkspace<double> dynamics;  ///< scratch of the stages (the last one's results)
+  /// With Step(with_outputs): the outputs at the step's start (the k1 evaluation).
+  InstantOutputs start;
+  VectorX k1, k2, k3, k4, stage;  ///< size nx
 };
 
 /// One RK4 step of length dt (s) from x (size nx, updated in place) with commands u (size nu).
-/// `with_outputs`: evaluate k1 with outputs, so ws->dynamics holds the constraint torques,
-/// aero force and lift/weight at the step's start. Never allocates on success.
+/// `with_outputs`: evaluate k1 with outputs and copy them to ws->start, so it holds the
+/// constraint torques, aero force, lift/weight, joint angles and circulation all at the step's
+/// start. Never allocates on success.
 /// Precondition: options.IsValid().
 /// @return kConverged, kInfeasible (a linkage did not close; x unchanged) or kNumericalFailure
 ///   (non-finite or diverged state).
@@ -71,8 +93,18 @@ struct TrajectorySample {
   Vector3d aero_force_B_n = Vector3d::Zero();    ///< body frame
   Vector3d aero_moment_B_nm = Vector3d::Zero();  ///< about the body CoM, body frame
   double lift_over_weight = 0.0;  ///< world-vertical aero force / (total mass · g)
+  /// The test stand's constraint force (N) and torque (N·m) on the body, body frame; 0 on free
+  /// coordinates (TestStand).
+  Vector3d stand_force_B_n = Vector3d::Zero();
+  Vector3d stand_torque_B_nm = Vector3d::Zero();
   /// Circulation Γ_j (m²/s) at the 16 lifting-line stations (aero_model.h strip order).
   Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 64, 1> circulation_m2ps;
+  /// Attitude quaternion (w, x, y, z) of R_WB: continuous, never wraps.
+  Vector4d quaternion = Vector4d(1.0, 0.0, 0.0, 0.0);
+  /// Tilt of the body axes: the world-z (up) components of the body x (nose), y (left wing)
+  /// and z (top) axes, R_WB row 2. sin(pitch) = nose_up, and the wings are level when
+  /// left_up = 0; all are continuous and bounded by ±1, with no jump at pitch ±90°.
+  double nose_up = 0.0, left_up = 0.0, top_up = 1.0;
 };
 
 /// The recorded trajectory.
@@ -114,7 +146,8 @@ struct SimulationSummary {
 
 /// Simulates `duration_s` (> 0) from x0 (size nx) with the controller called every
 /// options.controller_period_s. `trajectory` may be null.
-/// @throws primer::Error for invalid options (PlantOptions::IsValid), a wrong x0 size,
+/// @throws primer::Error for invalid options (PlantOptions::IsValid), a wrong x0 size, an x0
+///   that moves a coordinate options.stand holds (StateRespectsStand),
 ///   duration_s <= 0, or a controller writing a non-finite command.
 SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
                            const Eigen::Ref<const VectorX>& x0, const Controller& controller,
