@@ -106,6 +106,12 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
       ("roll", po::value<double>(), "initial roll in deg (positive: left wing up)")
       ("pitch", po::value<double>(), "initial pitch in deg (nose-up positive)")
       ("yaw", po::value<double>(), "initial yaw in deg (nose-left positive)")
+      ("stand", po::value<std::string>(),
+       "free (free flight) or wind_tunnel (body translation held, a freestream at the forward "
+       "speed); default: the plant file's stand, else free")
+      ("free-rotations", po::value<std::string>(),
+       "with --stand wind_tunnel: the free body rotations, roll | pitch | yaw, comma-separated "
+       "(roll: a roll gimbal; roll,pitch,yaw: a spherical gimbal), or none (body held)")
       ("controller", po::value(&controller_name)->default_value("none"),
        "none (primers fixed), pd (roll-rate PD on the left/right primer difference), "
        "mpc (not implemented yet)")
@@ -149,10 +155,13 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
            "crank,\n"
            "                  primer lengths and commands per side (mm), joint angles and "
            "torques,\n"
-           "                  aerodynamic force and moment (body frame), lift_over_weight\n"
+           "                  aerodynamic force and moment (body frame), lift_over_weight,\n"
+           "                  quaternion qw..qz, body-axis tilt nose_up/left_up/top_up,\n"
+           "                  stand constraint force and torque; every row one instant\n"
            "  summary.json    duration_s, steps, finite, mean_lift_over_weight,\n"
            "                  roll_rate_settle_cycles, max_abs_roll_deg,\n"
-           "                  pitch_oscillation_amplitude_deg, wall_time_s, ...\n"
+           "                  pitch_oscillation_amplitude_deg, tumbled, tumble_reason,\n"
+           "                  usable (false for a failed or tumbling run), wall_time_s, ...\n"
            "  report.html     self-contained report with plots\n"
            "Exit codes: 0 ok, 2 bad input, 1 a run that failed or is unusable (diverged, "
            "linkage\ncannot close, controller not available).\n";
@@ -220,6 +229,28 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
       RequireFinite(*a.value, a.name, "deg");
     }
   }
+  // The test stand: the plant file's, overridden by --stand / --free-rotations. In a wind
+  // tunnel the freestream is the forward speed (--forward-speed, else the file's stand
+  // freestream_mps if it is a wind tunnel, else the initial forward speed).
+  plant::TestStand stand = parameters.stand;
+  if (vm.count("stand")) {
+    stand.kind = plant::StandKindFromString(vm["stand"].as<std::string>());
+    if (stand.kind == plant::StandKind::kWindTunnel &&
+        parameters.stand.kind != plant::StandKind::kWindTunnel) {
+      stand.freestream_speed_mps = initial.forward_speed_mps;
+      stand.free_rotations = {false, false, false};
+    }
+  }
+  if (vm.count("free-rotations")) {
+    PRIMER_THROW_UNLESS(stand.kind == plant::StandKind::kWindTunnel,
+                        "--free-rotations applies only to --stand wind_tunnel");
+    stand.free_rotations = plant::FreeRotationsFromString(vm["free-rotations"].as<std::string>());
+  }
+  if (stand.kind == plant::StandKind::kWindTunnel && vm.count("forward-speed")) {
+    stand.freestream_speed_mps = initial.forward_speed_mps;
+  }
+  PRIMER_THROW_UNLESS(stand.IsValid(&why), why);
+  plant_options.stand = stand;
   const plant::PlantModel model(std::move(parameters));
   const plant::PlantParameters& par = model.parameters();
 
@@ -266,14 +297,17 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   }
 
   plant::Trajectory trajectory;
-  const plant::SimulationSummary summary = plant::Simulate(
-      model, plant_options, model.InitialState(), with_progress, duration_s, &trajectory);
+  VectorX x0 = model.InitialState();
+  plant::ApplyStand(plant_options.stand, x0);  // held velocity and rates start at 0
+  const plant::SimulationSummary summary =
+      plant::Simulate(model, plant_options, x0, with_progress, duration_s, &trajectory);
   if (progress_shown) err << "\r\033[K" << std::flush;
 
   report::SimulationRunInfo info;
   info.plant_source = plant_source;
   info.controller = controller_name;
   info.primer_settings = settings_given;
+  info.stand = plant_options.stand.Describe();
   nlohmann::json& s = info.settings;
   s["plant"] = {{"source", plant_source}, {"name", par.name}, {"file", par.file}};
   s["duration_s"] = duration_s;
@@ -283,7 +317,20 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
                         {"aerodynamics", plant_options.aerodynamics},
                         {"gravity", plant_options.gravity},
                         {"joint_damping", plant_options.joint_damping},
+                        {"body_damping", plant_options.body_damping},
+                        {"stand",
+                         {{"type", std::string(plant::ToString(plant_options.stand.kind))},
+                          {"freestream_mps", plant_options.stand.freestream_speed_mps},
+                          {"free_rotations",
+                           plant::FreeRotationsToString(plant_options.stand.free_rotations)}}},
                         {"crank_mode", std::string(plant::ToString(plant_options.crank_mode))}};
+  s["damping"] = {{"shoulder_nms_per_rad", par.shoulder_damping_nms},
+                  {"elbow_nms_per_rad", par.elbow_damping_nms},
+                  {"body_nms_per_rad",
+                   {par.body_damping_nms[0], par.body_damping_nms[1], par.body_damping_nms[2]}}};
+  s["aero"] = {{"circulation_demand", std::string(aero::ToString(par.aero.circulation_demand))},
+               {"quasi_steady_model", std::string(aero::ToString(par.aero.quasi_steady_model))},
+               {"unsteady_lift", par.aero.unsteady_lift}};
   s["initial"] = {
       {"position_m",
        {par.initial.position_m[0], par.initial.position_m[1], par.initial.position_m[2]}},

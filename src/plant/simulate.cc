@@ -79,11 +79,11 @@ namespace {
 
 // One sample, everything at time t: the state x and the outputs evaluated at x.
 void Record(const PlantModel& model, double t, const Eigen::Ref<const VectorX>& x,
-            const Eigen::Ref<const VectorX>& u, const InstantOutputs& d, TrajectorySample* s) {
+            const Eigen::Ref<const VectorX>& u, const InstantOutputs& d, const Vector3d& att,
+            TrajectorySample* s) {
   s->time_s = t;
   s->position_m = x.segment<3>(StateLayout::kPosition);
   s->velocity_mps = x.segment<3>(StateLayout::kVelocity);
-  const Vector3d att = AttitudeFromQuaternion(x.segment<4>(StateLayout::kAttitude));
   s->roll_deg = RadiansToDegrees(att[0]);
   s->pitch_deg = RadiansToDegrees(att[1]);
   s->yaw_deg = RadiansToDegrees(att[2]);
@@ -115,7 +115,29 @@ void Record(const PlantModel& model, double t, const Eigen::Ref<const VectorX>& 
 
 std::string Str(double v) { return ::primer::internal::Concatenate(v); }
 
+// Shifts a by whole turns to lie within π of reference.
+double Nearest(double a, double reference) {
+  return a - 2.0 * kPi * std::round((a - reference) / (2.0 * kPi));
+}
+
 }  // namespace
+
+Vector3d ContinuousAttitude(const Vector4d& q, const Vector3d& previous) {
+  const Vector3d a = AttitudeFromQuaternion(q);
+  const Vector3d b(a[0] + kPi, kPi - a[1], a[2] + kPi);
+  Vector3d best;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (const Vector3d& c : {a, b}) {
+    const Vector3d shifted(Nearest(c[0], previous[0]), Nearest(c[1], previous[1]),
+                           Nearest(c[2], previous[2]));
+    const double distance = (shifted - previous).squaredNorm();
+    if (distance < best_distance) {
+      best_distance = distance;
+      best = shifted;
+    }
+  }
+  return best;
+}
 
 SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
                            const Eigen::Ref<const VectorX>& x0, const Controller& controller,
@@ -154,15 +176,33 @@ SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
   roll_rate.reserve(n_steps + 1);
   roll.reserve(n_steps + 1);
   pitch.reserve(n_steps + 1);
+  // The continuous attitude, started from the plain Euler angles of x0.
+  Vector3d attitude = AttitudeFromQuaternion(x.segment<4>(StateLayout::kAttitude));
   double lift_sum = 0.0;
   int steps = 0;
   Termination status = Termination::kConverged;
   auto note = [&](double t) {
     time.push_back(t);
     roll_rate.push_back(x[StateLayout::kBodyRate]);
-    const Vector3d att = AttitudeFromQuaternion(x.segment<4>(StateLayout::kAttitude));
-    roll.push_back(RadiansToDegrees(att[0]));
-    pitch.push_back(RadiansToDegrees(att[1]));
+    attitude = ContinuousAttitude(x.segment<4>(StateLayout::kAttitude), attitude);
+    const Matrix3d r = RotationFromQuaternion(x.segment<4>(StateLayout::kAttitude));
+    // The bank of the span axis (max_abs_roll_deg) and the tumble checks.
+    roll.push_back(RadiansToDegrees(std::asin(std::clamp(r(2, 1), -1.0, 1.0))));
+    pitch.push_back(RadiansToDegrees(attitude[1]));
+    if (!summary.tumbled) {
+      const double rate = x.segment<3>(StateLayout::kBodyRate).norm();
+      if (r(2, 2) < 0.0) {
+        summary.tumbled = true;
+        summary.tumble_reason =
+            "the body turned over (its top axis points below the horizontal: |pitch| or |roll| "
+            "beyond 90 deg)";
+      } else if (rate > kTumbleRateRadps) {
+        summary.tumbled = true;
+        summary.tumble_reason = "the body spins at |omega| = " + Str(rate) + " rad/s (beyond " +
+                                Str(kTumbleRateRadps) + " rad/s)";
+      }
+      if (summary.tumbled) summary.tumble_time_s = t;
+    }
   };
   if (!StateOk(options, x)) {
     status = Termination::kNumericalFailure;
@@ -190,7 +230,7 @@ SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
     lift_sum += ws.start.lift_over_weight;
     if (record) {
       trajectory->samples.emplace_back();
-      Record(model, t, x_before, u, ws.start, &trajectory->samples.back());
+      Record(model, t, x_before, u, ws.start, attitude, &trajectory->samples.back());
     }
     if (status != Termination::kConverged) {
       ++steps;
@@ -206,7 +246,7 @@ SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
       if (EvaluateDynamics<double>(model, options, x, u, true, &ws.dynamics, scratch)) {
         ws.start.CopyFrom(ws.dynamics);
         trajectory->samples.emplace_back();
-        Record(model, t_end, x, u, ws.start, &trajectory->samples.back());
+        Record(model, t_end, x, u, ws.start, attitude, &trajectory->samples.back());
       }
     }
   }
@@ -265,6 +305,10 @@ std::string SimulationSummary::BriefReport() const {
       << duration_s << " s, mean lift/weight " << mean_lift_over_weight << ", wall "
       << wall_time_s << " s";
   if (!message.empty()) out << " (" << message << ")";
+  if (tumbled) {
+    out << "; TUMBLED at t = " << tumble_time_s << " s: " << tumble_reason
+        << " (the open loop diverges; not usable)";
+  }
   return out.str();
 }
 
@@ -282,13 +326,14 @@ std::string SimulationSummary::FullReport() const {
     out << "never";
   }
   out << "\n  max |roll| (deg): " << max_abs_roll_deg
+      << "\n  tumbled: " << (tumbled ? "yes, at t = " + Str(tumble_time_s) + " s: " + tumble_reason : "no")
       << "\n  pitch oscillation amplitude (deg): " << pitch_oscillation_amplitude_deg
       << "\n  wall time (s): " << wall_time_s << "\n";
   return out.str();
 }
 
 bool SimulationSummary::IsUsable() const {
-  return termination == Termination::kConverged && finite;
+  return termination == Termination::kConverged && finite && !tumbled;
 }
 
 bool RollRatePdOptions::IsValid(std::string* why) const {

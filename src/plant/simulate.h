@@ -75,7 +75,9 @@ struct TrajectorySample {
   double time_s = 0.0;
   Vector3d position_m = Vector3d::Zero();    ///< body CoM in W
   Vector3d velocity_mps = Vector3d::Zero();  ///< v_WB_W
-  double roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 0.0;  ///< InitialConditions conventions
+  /// Attitude (deg, InitialConditions conventions), continuous along the run
+  /// (ContinuousAttitude): pitch may pass ±90° and the angles are not wrapped to ±180°.
+  double roll_deg = 0.0, pitch_deg = 0.0, yaw_deg = 0.0;
   Vector3d body_rates_radps = Vector3d::Zero();           ///< (p, q, r), body frame
   double crank_rad = 0.0;       ///< φ (unwrapped)
   double crank_rate_radps = 0.0;
@@ -113,6 +115,20 @@ struct Trajectory {
   std::vector<TrajectorySample> samples;
 };
 
+/// The Euler triple (roll, pitch, yaw; rad, InitialConditions conventions) of quaternion q
+/// nearest to `previous`: of the two triples that give the same rotation, (r, p, y) and
+/// (r + π, π - p, y + π), the closer after shifting each angle by whole turns to lie within π
+/// of `previous`. Along a sampled run (steps far below a quarter turn) no angle then jumps: a
+/// symmetric run that pitches over the top reads pitch > 90° with roll and yaw still 0, not
+/// roll and yaw flipping to 180°.
+Vector3d ContinuousAttitude(const Vector4d& q, const Vector3d& previous);
+
+/// Body-rate bound (rad/s) beyond which a run is reported as tumbling: 50 rad/s, about three
+/// times the peak pitch rate of the plant's inertial pitch oscillation (±16° at 10 Hz is
+/// 17.5 rad/s), well above the seed's 6 rad/s roll disturbance, below the 40–80 rad/s spin of
+/// a tumbling robot.
+inline constexpr double kTumbleRateRadps = 50.0;
+
 /// What a simulation did (STYLE §3). Fields start at sentinels.
 struct SimulationSummary {
   /// kConverged: ran the requested duration with a finite state; kNumericalFailure: NaN/Inf
@@ -131,7 +147,16 @@ struct SimulationSummary {
   /// f × the earliest time after which |p| < 0.5 rad/s to the end; nullopt if |p| >= 0.5 at
   /// the end (never settled).
   std::optional<double> roll_rate_settle_cycles;
+  /// Largest bank of the wings (deg): the angle of the body y axis (the span) above the world
+  /// horizontal, asin(R_WB(2, 1)), from the quaternion. It equals |roll| at zero pitch, and
+  /// unlike the Euler roll it cannot jump to 180° when the pitch passes ±90°.
   double max_abs_roll_deg = -1.0;
+  /// The run tumbled (the body turned over, or spun): from the first sample where the body's
+  /// top (z) axis points below the horizontal (|pitch| or |roll| beyond 90°) or |ω_B| exceeds
+  /// kTumbleRateRadps. A tumbling run is not usable; the integration itself went on.
+  bool tumbled = false;
+  double tumble_time_s = -1.0;  ///< when it was first detected (s), -1 if it did not tumble
+  std::string tumble_reason;    ///< e.g. "the body turned over (top axis below horizontal)"
   /// Half the peak-to-peak pitch (deg) over the last full flapping cycle (or the whole run if
   /// shorter).
   double pitch_oscillation_amplitude_deg = -1.0;
@@ -140,7 +165,7 @@ struct SimulationSummary {
 
   std::string BriefReport() const;
   std::string FullReport() const;
-  /// termination == kConverged and finite.
+  /// termination == kConverged, finite and not tumbled.
   bool IsUsable() const;
 };
 

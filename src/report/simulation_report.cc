@@ -125,8 +125,16 @@ void AddSummaryTable(const SimulationSummary& s, const PlantModel& model, HtmlRe
            " Hz times the earliest time after which the roll rate |p| stays below 0.5 rad/s "
            "to the end of the run; 0 if it never reached 0.5 rad/s; null if |p| >= 0.5 rad/s "
            "at the end"});
-  t.rows.push_back(
-      {"max_abs_roll_deg", Num(s.max_abs_roll_deg), "deg", "largest |roll| over the run"});
+  t.rows.push_back({"max_abs_roll_deg", Num(s.max_abs_roll_deg), "deg",
+                    "largest bank of the wings over the run: the angle of the body y axis "
+                    "(the span) above the horizontal, from the quaternion (|roll| at zero "
+                    "pitch; no jump at pitch ±90°)"});
+  t.rows.push_back({"tumbled", s.tumbled ? "true at t = " + Num(s.tumble_time_s) + " s" : "false",
+                    "",
+                    s.tumbled ? s.tumble_reason
+                              : "the body never turned over (top axis below the horizontal) "
+                                "and never spun faster than " +
+                                    Num(plant::kTumbleRateRadps) + " rad/s"});
   t.rows.push_back({"pitch_oscillation_amplitude_deg", Num(s.pitch_oscillation_amplitude_deg),
                     "deg",
                     "half the peak-to-peak pitch over the last full flapping cycle (the whole "
@@ -148,7 +156,11 @@ void AddTimePlots(const PlantModel& model, const Trajectory& traj, HtmlReport* r
       "Roll is the rotation about the body x axis (positive: left wing up), pitch is nose-up "
       "positive, yaw is about the body z axis, nose-left positive; they are the Euler angles "
       "of R_WB = Rz(yaw) Ry(-pitch) Rx(roll), computed from the attitude quaternion for "
-      "output only. p, q, r are the body angular velocity components about the body x "
+      "output only and kept continuous (of the two equivalent triples, the one nearest the "
+      "previous sample; no wrapping to ±180°), so a pitch over the top reads beyond 90° "
+      "instead of roll and yaw flipping by 180°. The tilt plot shows how far each body axis "
+      "points up (the world-z component of the nose x, left-wing y and top z axes), which "
+      "never jumps. p, q, r are the body angular velocity components about the body x "
       "(forward), y (left) and z (up) axes, in rad/s.");
   {
     Plot plot = TimePlot("Attitude", "angle (deg)");
@@ -156,6 +168,15 @@ void AddTimePlots(const PlantModel& model, const Trajectory& traj, HtmlReport* r
         TimeSeries(traj, idx, "roll", [](const TrajectorySample& s) { return s.roll_deg; }),
         TimeSeries(traj, idx, "pitch", [](const TrajectorySample& s) { return s.pitch_deg; }),
         TimeSeries(traj, idx, "yaw", [](const TrajectorySample& s) { return s.yaw_deg; })};
+    report->AddPlot(std::move(plot));
+  }
+  {
+    Plot plot = TimePlot("Tilt of the body axes", "world-z component (-1 to 1)");
+    plot.series = {
+        TimeSeries(traj, idx, "nose (x) up", [](const TrajectorySample& s) { return s.nose_up; }),
+        TimeSeries(traj, idx, "left wing (y) up",
+                   [](const TrajectorySample& s) { return s.left_up; }),
+        TimeSeries(traj, idx, "top (z) up", [](const TrajectorySample& s) { return s.top_up; })};
     report->AddPlot(std::move(plot));
   }
   {
@@ -468,7 +489,9 @@ std::vector<std::string> TrajectoryCsvColumns(const std::vector<std::string>& si
     c.push_back(std::string("tau_elbow_") + side + "_nm");
   }
   for (const char* name : {"motor_torque_nm", "aero_fx_n", "aero_fy_n", "aero_fz_n", "aero_mx_nm",
-                           "aero_my_nm", "aero_mz_nm", "lift_over_weight"}) {
+                           "aero_my_nm", "aero_mz_nm", "lift_over_weight", "qw", "qx", "qy", "qz",
+                           "nose_up", "left_up", "top_up", "stand_fx_n", "stand_fy_n",
+                           "stand_fz_n", "stand_mx_nm", "stand_my_nm", "stand_mz_nm"}) {
     c.push_back(name);
   }
   return c;
@@ -503,7 +526,12 @@ std::string TrajectoryCsv(const Trajectory& trajectory) {
     out << "," << s.motor_torque_nm;
     for (int k = 0; k < 3; ++k) out << "," << s.aero_force_B_n[k];
     for (int k = 0; k < 3; ++k) out << "," << s.aero_moment_B_nm[k];
-    out << "," << s.lift_over_weight << "\n";
+    out << "," << s.lift_over_weight;
+    for (int k = 0; k < 4; ++k) out << "," << s.quaternion[k];
+    out << "," << s.nose_up << "," << s.left_up << "," << s.top_up;
+    for (int k = 0; k < 3; ++k) out << "," << s.stand_force_B_n[k];
+    for (int k = 0; k < 3; ++k) out << "," << s.stand_torque_B_nm[k];
+    out << "\n";
   }
   return out.str();
 }
@@ -520,10 +548,19 @@ nlohmann::json SimulationSummaryJson(const SimulationSummary& s, const Simulatio
       s.roll_rate_settle_cycles ? json(*s.roll_rate_settle_cycles) : json(nullptr);
   j["max_abs_roll_deg"] = s.max_abs_roll_deg;
   j["pitch_oscillation_amplitude_deg"] = s.pitch_oscillation_amplitude_deg;
+  j["tumbled"] = s.tumbled;
+  j["tumble_time_s"] = s.tumbled ? json(s.tumble_time_s) : json(nullptr);
+  j["tumble_reason"] = s.tumble_reason;
   j["wall_time_s"] = s.wall_time_s;
   j["status"] = std::string(ToString(s.termination));
   j["usable"] = s.IsUsable();
   j["message"] = s.message;
+  if (!s.IsUsable()) {
+    j["unusable_reason"] = s.tumbled ? "tumbled: " + s.tumble_reason
+                                     : std::string(ToString(s.termination)) +
+                                           (s.message.empty() ? "" : ": " + s.message);
+  }
+  j["stand"] = info.stand;
   j["duration_requested_s"] = s.duration_requested_s;
   j["steps_requested"] = s.steps_requested;
   j["time_step_s"] = s.time_step_s;
@@ -552,6 +589,7 @@ HtmlReport SimulationReport(const PlantModel& model, const Trajectory& trajector
                                       std::to_string(summary.steps) + " RK4 steps of " +
                                       Num(summary.time_step_s) + " s");
   report.AddMetadata("flapping frequency", Num(par.flapping_frequency_hz) + " Hz");
+  report.AddMetadata("test stand", info.stand);
   report.AddMetadata(
       "wall time", Num(summary.wall_time_s) + " s" +
                        (summary.wall_time_s > 0 && summary.duration_s > 0
@@ -561,16 +599,32 @@ HtmlReport SimulationReport(const PlantModel& model, const Trajectory& trajector
                      std::to_string(trajectory.samples.size()) + " (trajectory.csv)");
 
   report.AddSection("Result");
-  if (!summary.IsUsable()) {
+  if (summary.tumbled) {
+    report.AddNote("The run is not usable: the robot tumbled at t = " +
+                   Num(summary.tumble_time_s) + " s: " + summary.tumble_reason +
+                   ". The open loop diverges from this start: the plant is not held at a "
+                   "flight condition, so what follows that instant is a tumbling body, not "
+                   "flight. The plots show the whole run.");
+  } else if (!summary.IsUsable()) {
     report.AddNote("The run is not usable: " + std::string(ToString(summary.termination)) +
                    (summary.message.empty() ? "" : " (" + summary.message + ")") +
                    ". The plots show the trajectory recorded up to that point.");
   }
+  if (!info.trim_lines.empty()) {
+    report.AddSection("Trimmed start");
+    report.AddParagraph(
+        "The run started from a trimmed periodic orbit; its Floquet multipliers say how a "
+        "perturbation grows per flapping cycle (|mu| > 1: an unstable mode).");
+    std::string lines;
+    for (const std::string& l : info.trim_lines) lines += l + "\n";
+    report.AddPreformatted(lines);
+  }
   report.AddParagraph(
       "The full plant: a floating body with two armwings whose shoulder and elbow angles are "
       "slaved to each wing's linkage and primer lengths, a regulated crank, primer actuators, "
-      "gravity, joint damping and blade-element aerodynamics with the unsteady "
-      "Wagner/lifting-line lift, integrated by fixed-step RK4. Frames: world W has x forward "
+      "gravity, joint and body damping (as the plant file sets them; 0 by default) and "
+      "blade-element aerodynamics with the unsteady Wagner/lifting-line lift, integrated by "
+      "fixed-step RK4. Frames: world W has x forward "
       "(the initial flight direction), y left, z up; the body frame B has its origin at the "
       "body's centre of mass, x forward, y left, z up.");
   AddSummaryTable(summary, model, &report);

@@ -16,11 +16,18 @@
 ///   linkage sign); tau_shoulder_left_nm, tau_elbow_left_nm, tau_shoulder_right_nm,
 ///   tau_elbow_right_nm (constraint torques); motor_torque_nm; aero_fx_n, aero_fy_n,
 ///   aero_fz_n, aero_mx_nm, aero_my_nm, aero_mz_nm (aerodynamic force and moment about the
-///   body CoM, body frame); lift_over_weight.
+///   body CoM, body frame); lift_over_weight; qw, qx, qy, qz (attitude quaternion of R_WB);
+///   nose_up, left_up, top_up (world-z components of the body x, y, z axes: the tilt, never
+///   jumping); stand_fx_n, stand_fy_n, stand_fz_n, stand_mx_nm, stand_my_nm, stand_mz_nm (the
+///   test stand's constraint force and torque on the body, body frame; 0 in free flight).
+/// Every row is one instant: states, forces and torques all at time_s. roll/pitch/yaw_deg are
+/// continuous (plant::ContinuousAttitude), so pitch may pass 90° and no column jumps by 180°.
 ///
 /// summary.json: duration_s, steps, finite, mean_lift_over_weight, roll_rate_settle_cycles
-/// (null if never settled), max_abs_roll_deg, pitch_oscillation_amplitude_deg, wall_time_s
-/// (plant/simulate.h SimulationSummary for the definitions), then status, message,
+/// (null if never settled), max_abs_roll_deg, pitch_oscillation_amplitude_deg, tumbled,
+/// tumble_time_s (null if not), tumble_reason, wall_time_s (plant/simulate.h
+/// SimulationSummary for the definitions), then status, usable (false for a failed or a
+/// tumbling run; unusable_reason then says why), message, stand,
 /// duration_requested_s, steps_requested, time_step_s, samples, and the run's settings.
 
 #include <nlohmann/json.hpp>
@@ -42,6 +49,11 @@ struct SimulationRunInfo {
   /// The settings in effect (options, initial conditions, controller gains), written as is
   /// under "settings" in summary.json and shown in the report.
   nlohmann::json settings = nlohmann::json::object();
+  /// The test stand in effect, in words (plant::TestStand::Describe).
+  std::string stand = "free";
+  /// When the run starts from a trimmed orbit: lines describing it and its Floquet
+  /// multipliers, shown in the report (empty: not from a trim).
+  std::vector<std::string> trim_lines;
 };
 
 /// The column names of trajectory.csv for a trajectory's primer sites (file comment).

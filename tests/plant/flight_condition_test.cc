@@ -2,7 +2,9 @@
 // oscillation, the body damping couple and the test stands.
 
 #include <cmath>
+#include <algorithm>
 #include <iostream>
+#include <vector>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -10,6 +12,7 @@
 #include "plant/plant_dynamics.h"
 #include "plant/plant_io.h"
 #include "common/error.h"
+#include "common/units.h"
 #include "plant/simulate.h"
 #include "support/allocation_counter.h"
 
@@ -239,6 +242,152 @@ TEST(TestStands, FreeRotationListsRoundTripAndBadNamesThrow) {
   EXPECT_THROW(FreeRotationsFromString(""), Error);
   EXPECT_EQ(StandKindFromString(ToString(StandKind::kWindTunnel)), StandKind::kWindTunnel);
   EXPECT_THROW(StandKindFromString("tunnel"), Error);
+}
+
+}  // namespace
+}  // namespace primer::plant
+
+namespace primer::plant {
+namespace {
+
+// Per-cycle half peak-to-peak pitch (deg) of `plant` with aerodynamics and gravity off from
+// the reference start, over 0.3 s (three cycles).
+std::vector<double> InertialPitchSwings(PlantParameters p) {
+  const PlantModel model(p);
+  PlantOptions options;
+  options.aerodynamics = false;
+  options.gravity = false;
+  Trajectory trajectory;
+  const SimulationSummary s =
+      Simulate(model, options, model.InitialState(), model.NominalCommands(), 0.3, &trajectory);
+  EXPECT_TRUE(s.IsUsable()) << s.FullReport();
+  std::vector<double> swings;
+  std::cout << p.name << " offset " << p.shoulder_offset_x_m << ":";
+  for (int cycle = 0; cycle < 3; ++cycle) {
+    double lo = 1e9, hi = -1e9;
+    for (const TrajectorySample& t : trajectory.samples) {
+      if (t.time_s < 0.1 * cycle - 1e-9 || t.time_s > 0.1 * (cycle + 1) + 1e-9) continue;
+      lo = std::min(lo, t.pitch_deg);
+      hi = std::max(hi, t.pitch_deg);
+    }
+    swings.push_back(0.5 * (hi - lo));
+    std::cout << " " << swings.back();
+  }
+  std::cout << " deg\n";
+  return swings;
+}
+
+TEST(FlightCondition, InertialPitchOscillationOfTheWingMasses) {
+  // The seed's 10–15° pitch oscillation is the body's reaction to the wing masses swinging
+  // behind its centre of mass: with aerodynamics and gravity off the plant swings by
+  // ±14–18° per cycle (sim mass set, shoulders 42 mm behind), far less with the CAD plant's
+  // shoulders near x = 0, and not at all with the shoulder offset at zero.
+  for (const double swing : InertialPitchSwings(LoadPlant("aerobat"))) {
+    EXPECT_GE(swing, 14.0);
+    EXPECT_LE(swing, 18.0);
+  }
+  // aerobat_cad: shoulders at +0.5 mm (the CAD layout): measured 0.07° per cycle. With the
+  // former -42 mm it swung 4.5–7°, which the second check keeps honest.
+  for (const double swing : InertialPitchSwings(LoadPlant("aerobat_cad"))) {
+    EXPECT_LT(swing, 0.2);
+  }
+  PlantParameters cad_sim_offset = LoadPlant("aerobat_cad");
+  cad_sim_offset.shoulder_offset_x_m = -0.042;
+  for (const double swing : InertialPitchSwings(cad_sim_offset)) {
+    EXPECT_GE(swing, 4.5);
+    EXPECT_LE(swing, 7.0);
+  }
+  PlantParameters centred = LoadPlant("aerobat");
+  centred.shoulder_offset_x_m = 0.0;
+  for (const double swing : InertialPitchSwings(centred)) EXPECT_LT(swing, 0.01);
+}
+
+TEST(FlightCondition, BodyDampingIsACouple) {
+  // Pitch damping alone on a conservative plant (aero off, crank free, gravity on): roll, yaw
+  // and the lateral states stay at zero, and the energy falls by exactly ∫ c q² dt.
+  PlantParameters p = LoadPlant("aerobat");
+  constexpr double kPitchDamping = 0.05;
+  p.body_damping_nms = Vector3d(0.0, kPitchDamping, 0.0);
+  const PlantModel model(p);
+  PlantOptions options;
+  options.aerodynamics = false;
+  options.crank_mode = CrankMode::kUnregulated;
+  VectorX x = model.InitialState();
+  x[StateLayout::kBodyRate + 1] = 3.0;
+  const VectorX u = model.NominalCommands();
+  auto energy = [&](const VectorX& state) {
+    const Mechanics m = EvaluateMechanics(model, options, state, u);
+    return m.kinetic_j + m.potential_j;
+  };
+  const double e0 = energy(x);
+  PlantWorkspace ws(model);
+  const double dt = options.time_step_s;
+  const int steps = 1000;  // 0.1 s
+  // ∫ c q² dt by Simpson's rule over pairs of steps (q at every step).
+  std::vector<double> q2{x[StateLayout::kBodyRate + 1] * x[StateLayout::kBodyRate + 1]};
+  for (int i = 0; i < steps; ++i) {
+    ASSERT_EQ(Step(model, options, u, dt, false, x, &ws), Termination::kConverged);
+    q2.push_back(x[StateLayout::kBodyRate + 1] * x[StateLayout::kBodyRate + 1]);
+    for (const int k : {StateLayout::kBodyRate, StateLayout::kBodyRate + 2}) {
+      ASSERT_LT(std::abs(x[k]), 1e-12) << "step " << i;
+    }
+    ASSERT_LT(std::abs(x[StateLayout::kPosition + 1]) + std::abs(x[StateLayout::kVelocity + 1]),
+              1e-12);
+    ASSERT_LT(std::abs(x[StateLayout::kAttitude + 1]) + std::abs(x[StateLayout::kAttitude + 3]),
+              1e-12);
+  }
+  double integral = 0.0;
+  for (int i = 0; i + 2 <= steps; i += 2) integral += dt / 3.0 * (q2[i] + 4.0 * q2[i + 1] + q2[i + 2]);
+  const double dissipated = kPitchDamping * integral;
+  const double drop = e0 - energy(x);
+  EXPECT_GT(dissipated, 1e-4);  // not vacuous
+  EXPECT_NEAR(drop, dissipated, 1e-6 * dissipated);
+}
+
+TEST(FlightCondition, TumblingRunIsUnusableAndSymmetricRollStaysZero) {
+  // The open loop from the reference start pitches over the top within two wingbeats: the run
+  // completes but is not usable, with the reason. Symmetric primers: every attitude output
+  // keeps zero roll (no 180° flip of the Euler roll at pitch 90°), and the pitch is
+  // continuous through 90°.
+  const PlantModel& model = Model();
+  PlantOptions options;
+  Trajectory trajectory;
+  const SimulationSummary s = Simulate(model, options, model.InitialState(),
+                                       model.NominalCommands(), 0.3, &trajectory);
+  EXPECT_EQ(s.termination, Termination::kConverged);
+  EXPECT_TRUE(s.tumbled);
+  EXPECT_FALSE(s.IsUsable());
+  EXPECT_GT(s.tumble_time_s, 0.1);
+  EXPECT_NE(s.tumble_reason.find("turned over"), std::string::npos) << s.tumble_reason;
+  EXPECT_NE(s.BriefReport().find("TUMBLED"), std::string::npos);
+  EXPECT_LT(s.max_abs_roll_deg, 1e-9);
+  double max_pitch = -1e9;
+  for (std::size_t i = 0; i < trajectory.samples.size(); ++i) {
+    const TrajectorySample& t = trajectory.samples[i];
+    EXPECT_LT(std::abs(t.roll_deg), 1e-9) << t.time_s;
+    EXPECT_LT(std::abs(t.yaw_deg), 1e-9) << t.time_s;
+    EXPECT_LT(std::abs(t.quaternion[1]) + std::abs(t.quaternion[3]), 1e-12) << t.time_s;
+    EXPECT_LT(std::abs(t.left_up), 1e-12) << t.time_s;
+    EXPECT_NEAR(t.nose_up * t.nose_up + t.top_up * t.top_up, 1.0, 1e-12);
+    if (i > 0) EXPECT_LT(std::abs(t.pitch_deg - trajectory.samples[i - 1].pitch_deg), 5.0);
+    max_pitch = std::max(max_pitch, t.pitch_deg);
+  }
+  EXPECT_GT(max_pitch, 90.0);  // it did go over the top
+}
+
+TEST(FlightCondition, ContinuousAttitudePicksTheNearestEquivalentTriple) {
+  // Just past the top: the plain Euler angles read (180°, 80°, 180°); near a previous (0°, 95°,
+  // 0°) the continuous one reads (0°, 100°, 0°). And no wrap at ±180° in yaw.
+  const Vector4d over = QuaternionFromAttitude(0.0, DegreesToRadians(100.0), 0.0);
+  const Vector3d plain = AttitudeFromQuaternion(over);
+  EXPECT_NEAR(std::abs(RadiansToDegrees(plain[0])), 180.0, 1e-9);
+  const Vector3d c = ContinuousAttitude(over, Vector3d(0.0, DegreesToRadians(95.0), 0.0));
+  EXPECT_NEAR(RadiansToDegrees(c[0]), 0.0, 1e-9);
+  EXPECT_NEAR(RadiansToDegrees(c[1]), 100.0, 1e-9);
+  EXPECT_NEAR(RadiansToDegrees(c[2]), 0.0, 1e-9);
+  const Vector4d yawed = QuaternionFromAttitude(0.0, 0.0, DegreesToRadians(-175.0));
+  const Vector3d y = ContinuousAttitude(yawed, Vector3d(0.0, 0.0, DegreesToRadians(178.0)));
+  EXPECT_NEAR(RadiansToDegrees(y[2]), 185.0, 1e-9);
 }
 
 }  // namespace
