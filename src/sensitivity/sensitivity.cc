@@ -61,7 +61,10 @@ void WingAero(const plant::PlantModel& pm, const ReferenceCondition& ref, double
   q[1] = T(0.0);
   for (const aero::Strip& st : am.wing_strips()) {
     const int seg = st.segment == aero::Segment::kProximal ? 0 : 1;
-    const Vector3d l(st.p_SQ_S[0], st.p_SQ_S[1], 0.0);
+    // As the plant (plant_dynamics.h): humerus strips at the L3c offset of the segment.
+    const Vector3d& root = pm.humerus_strip_root_H();
+    const Vector3d l = seg == 0 ? Vector3d(st.p_SQ_S[0], st.p_SQ_S[1] + root[1], root[2])
+                                : Vector3d(st.p_SQ_S[0], st.p_SQ_S[1], 0.0);
     const Vector3<T> w2 = Rot(cs[seg], sn[seg], l);
     Vector3<T> p = s0.cast<T>() + w2;
     Vector3<T> d5, d6;
@@ -86,6 +89,10 @@ void WingAero(const plant::PlantModel& pm, const ReferenceCondition& ref, double
     const Vector3<T> f_S = aero::QuasiSteadyStripForce<T>(
         o.quasi_steady_model, o.air_density_kgpm3, st.area_m2, v_S, o.regularization_speed_mps);
     const Vector3<T> f_B(f_S[0], sigma * (c * f_S[1] - s * f_S[2]), s * f_S[1] + c * f_S[2]);
+    // Reversed flow: the force acts at the other quarter chord (aero/quasi_steady.h StripFlow).
+    if (aero::ClassifyStripFlow(v_S, o.regularization_speed_mps).reversed) {
+      p[0] -= 0.5 * st.chord_m;
+    }
     f_sum += f_B;
     m_sum += Cross(p, f_B);
     q[0] += Dot(d5, f_B);
