@@ -38,10 +38,12 @@ gravity_mps2: 9.81
 joint_damping: {shoulder_nms_per_rad: 0, elbow_nms_per_rad: 0}
 # The group's MATLAB parameter block: body damping (0.01, 0.05, 0.01) N·m·s/rad for roll,
 # pitch, yaw (its Python port uses a yaw-only 0.15). What it does: with the robot's roll inertia
-# (about 1e-4 kg·m² with the wings spread) the roll damper alone has a time constant I_xx/C of
-# about 10 ms, so a 6 rad/s roll rate (the seed's disturbance) is gone within a few tens of ms,
-# a fraction of a wingbeat: the roll rejection the seed's controller is asked for then happens
-# without any control. A modelling choice to compare against, not a default.
+# (about 1e-4 kg·m² with the wings spread) the roll damper has a time constant I_xx/C of about
+# 10 ms; measured in free flight from the reference start, a 6 rad/s roll rate (the seed's
+# disturbance) falls to 2.4 rad/s in 10 ms and below 0.5 rad/s in 25 ms, a quarter of a
+# wingbeat (without it the wings' own damping takes about 40 ms to reach 1 rad/s): the roll
+# rejection the seed's controller is asked for then happens without any control. A modelling
+# choice to compare against, not a default.
 body_damping: {roll_nms_per_rad: 0.01, pitch_nms_per_rad: 0.05, yaw_nms_per_rad: 0.01}
 # §3: flapping frequency 10 Hz (seed paper); crank regulator k = 400 1/s.
 crank: {frequency_hz: 10, regulator_gain_per_s: 400}

@@ -238,6 +238,52 @@ TEST_F(SimulateCommand, DivergingRunExits1AndStillWritesItsOutputs) {
   EXPECT_NE(Read(dir_ / "o" / "report.html").find("The run is not usable"), std::string::npos);
 }
 
+TEST_F(SimulateCommand, TumblingOpenLoopIsReportedUnusable) {
+  // The open loop from the reference start turns over at t ≈ 0.16 s: exit 1, usable false with
+  // the reason, the report says it in words; the Euler roll column stays 0 (no 180° flip).
+  const Result r = Primer({"simulate", "--duration", "0.25", "--gnuplot", Path("none"), "--out",
+                           Path("o")});
+  EXPECT_EQ(r.code, 1) << r.err;
+  EXPECT_NE(r.err.find("TUMBLED"), std::string::npos) << r.err;
+  const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
+  EXPECT_EQ(s["status"], "converged");
+  EXPECT_FALSE(s["usable"].get<bool>());
+  EXPECT_TRUE(s["tumbled"].get<bool>());
+  EXPECT_NE(s["unusable_reason"].get<std::string>().find("turned over"), std::string::npos);
+  EXPECT_LT(s["max_abs_roll_deg"].get<double>(), 1e-9);
+  EXPECT_NE(Read(dir_ / "o" / "report.html").find("the robot tumbled"), std::string::npos);
+  const Csv csv = ReadCsv(dir_ / "o" / "trajectory.csv");
+  double max_pitch = -1e9;
+  for (std::size_t i = 0; i < csv.rows; ++i) {
+    EXPECT_LT(std::abs(csv.columns.at("roll_deg")[i]), 1e-9);
+    EXPECT_LT(std::abs(csv.columns.at("qx")[i]), 1e-12);
+    EXPECT_LT(std::abs(csv.columns.at("left_up")[i]), 1e-12);
+    max_pitch = std::max(max_pitch, csv.columns.at("pitch_deg")[i]);
+  }
+  EXPECT_GT(max_pitch, 90.0);
+}
+
+TEST_F(SimulateCommand, RollGimbalRunsAndHoldsTheBody) {
+  const Result r = Primer({"simulate", "--stand", "wind_tunnel", "--free-rotations", "roll",
+                           "--roll-rate", "6", "--duration", "0.05", "--gnuplot", Path("none"),
+                           "--out", Path("o")});
+  EXPECT_EQ(r.code, 0) << r.err;
+  const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
+  EXPECT_EQ(s["stand"], "wind_tunnel at 2.08 m/s, free rotations: roll");
+  EXPECT_TRUE(s["usable"].get<bool>());
+  const Csv csv = ReadCsv(dir_ / "o" / "trajectory.csv");
+  ASSERT_GT(csv.rows, 10u);
+  for (std::size_t i = 0; i < csv.rows; ++i) {
+    EXPECT_EQ(csv.columns.at("x_m")[i], 0.0);
+    EXPECT_EQ(csv.columns.at("vx_mps")[i], 0.0);
+    EXPECT_EQ(csv.columns.at("q_radps")[i], 0.0);
+    EXPECT_NEAR(csv.columns.at("pitch_deg")[i], 16.0, 1e-9);
+    EXPECT_EQ(csv.columns.at("stand_mx_nm")[i], 0.0);  // roll is free
+  }
+  EXPECT_GT(std::abs(csv.columns.at("roll_deg").back()), 1.0);
+  EXPECT_NE(csv.columns.at("stand_my_nm")[3], 0.0);  // the gimbal holds pitch
+}
+
 TEST_F(SimulateCommand, MpcIsNotImplementedYetAndExits1) {
   const Result r = Primer({"simulate", "--controller", "mpc", "--out", Path("o")});
   EXPECT_EQ(r.code, 1);
@@ -269,6 +315,9 @@ TEST_F(SimulateCommand, BadOptionsExit2NamingThem) {
       {{"--decimation", "0"}, "decimation = 0"},
       {{"--plant", "/nonexistent/plant.yaml"}, "/nonexistent/plant.yaml"},
       {{"extra"}, "unexpected argument 'extra'"},
+      {{"--stand", "gimbal"}, "stand 'gimbal' is not one of: free, wind_tunnel"},
+      {{"--free-rotations", "roll"}, "--free-rotations applies only to --stand wind_tunnel"},
+      {{"--stand", "wind_tunnel", "--free-rotations", "spin"}, "free rotation 'spin'"},
   };
   for (const Case& c : cases) {
     std::vector<std::string> args = {"simulate"};
