@@ -112,24 +112,31 @@ struct StripFlow {
   bool reversed;     ///< vx < 0
 };
 
+/// True if the flow over a strip with relative velocity v_S is reversed (vx < 0; StripFlow).
+template <typename T>
+bool IsReversedFlow(const Vector3<T>& v_S) {
+  if constexpr (std::is_arithmetic_v<T>) {
+    return v_S[0] < 0.0;
+  } else {
+    return v_S[0].a < 0.0;
+  }
+}
+
 /// StripFlow of relative velocity v_S (segment frame), regularization speed ε (m/s, > 0).
 template <typename T>
 StripFlow<T> ClassifyStripFlow(const Vector3<T>& v_S, double epsilon) {
   using std::atan;
+  using std::sqrt;
   StripFlow<T> flow;
-  StripKinematics(v_S, epsilon, &flow.speed, &flow.fit_alpha);
-  double vx_value;
-  if constexpr (std::is_arithmetic_v<T>) {
-    vx_value = v_S[0];
-  } else {
-    vx_value = v_S[0].a;
-  }
-  flow.reversed = vx_value < 0.0;
+  const T& vx = v_S[0];
+  const T& vz = v_S[2];
+  flow.speed = sqrt(vx * vx + vz * vz + epsilon * epsilon);
+  flow.reversed = IsReversedFlow(v_S);
   flow.lift_sign = flow.reversed ? -1.0 : 1.0;
-  if (flow.reversed) {
-    // atan2(-vz, -vx) in half-angle form, smooth because U - vx > 0 when vx < 0.
-    flow.fit_alpha = 2.0 * atan(-v_S[2] * (1.0 / (flow.speed - v_S[0])));
-  }
+  // α = atan2(-vz, vx) (StripKinematics), or α' = atan2(-vz, -vx) in reversed flow, in
+  // half-angle form: smooth because U + vx > 0, resp. U - vx > 0 there.
+  flow.fit_alpha = flow.reversed ? T(2.0 * atan(-vz * (1.0 / (flow.speed - vx))))
+                                 : T(2.0 * atan(-vz * (1.0 / (flow.speed + vx))));
   return flow;
 }
 

@@ -90,7 +90,7 @@ void WingAero(const plant::PlantModel& pm, const ReferenceCondition& ref, double
         o.quasi_steady_model, o.air_density_kgpm3, st.area_m2, v_S, o.regularization_speed_mps);
     const Vector3<T> f_B(f_S[0], sigma * (c * f_S[1] - s * f_S[2]), s * f_S[1] + c * f_S[2]);
     // Reversed flow: the force acts at the other quarter chord (aero/quasi_steady.h StripFlow).
-    if (aero::ClassifyStripFlow(v_S, o.regularization_speed_mps).reversed) {
+    if (aero::IsReversedFlow(v_S)) {
       p[0] -= 0.5 * st.chord_m;
     }
     f_sum += f_B;
