@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <cstdio>
 #include <memory>
 #include <random>
@@ -66,9 +67,19 @@ using Jet = ceres::Jet<double, kJetSize>;
 TEST(PlantDynamics, JetRightHandSideEqualsDoubleAndMatchesFiniteDifferences) {
   const PlantModel& model = Model();
   ASSERT_EQ(model.nx() + model.nu(), kJetSize);
-  for (CrankMode mode : {CrankMode::kRegulated, CrankMode::kUnregulated}) {
+  // Free flight with either crank mode, and a roll gimbal in a wind tunnel (held rows removed,
+  // the freestream in the strip velocities).
+  TestStand gimbal;
+  gimbal.kind = StandKind::kWindTunnel;
+  gimbal.freestream_speed_mps = 2.08;
+  gimbal.free_rotations = {true, false, false};
+  const std::pair<CrankMode, TestStand> cases[] = {{CrankMode::kRegulated, TestStand{}},
+                                                   {CrankMode::kUnregulated, TestStand{}},
+                                                   {CrankMode::kRegulated, gimbal}};
+  for (const auto& [mode, stand] : cases) {
     PlantOptions options;
     options.crank_mode = mode;
+    options.stand = stand;
     VectorX x, u;
     RandomState(model, &x, &u);
     const VectorX f = Rhs(model, options, x, u);
@@ -104,7 +115,8 @@ TEST(PlantDynamics, JetRightHandSideEqualsDoubleAndMatchesFiniteDifferences) {
     testing::DerivativeCheckOptions check;
     check.relative_tolerance = 1e-6;
     check.absolute_tolerance = 1e-5;
-    EXPECT_TRUE(testing::JacobianMatches(fun, z, jacobian, check)) << ToString(mode);
+    EXPECT_TRUE(testing::JacobianMatches(fun, z, jacobian, check))
+        << ToString(mode) << ", " << stand.Describe();
   }
 }
 

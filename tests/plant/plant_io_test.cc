@@ -158,3 +158,40 @@ TEST(PlantIo, MissingFileIsAnError) {
 
 }  // namespace
 }  // namespace primer::plant
+
+namespace primer::plant {
+namespace {
+
+TEST(PlantIo, StandAndBodyDampingFieldsParseAndBadValuesNameTheField) {
+  const std::string anchor = "gravity_mps2: 9.81";
+  const PlantParameters tunnel = ParsePlant(
+      AerobatWith(anchor, anchor + "\nstand: {type: wind_tunnel, freestream_mps: 3.5, "
+                                   "free_rotations: [roll, yaw]}"),
+      "t.yaml");
+  EXPECT_EQ(tunnel.stand.kind, StandKind::kWindTunnel);
+  EXPECT_EQ(tunnel.stand.freestream_speed_mps, 3.5);
+  EXPECT_EQ(tunnel.stand.free_rotations, (std::array<bool, 3>{true, false, true}));
+  const PlantParameters held = ParsePlant(
+      AerobatWith(anchor, anchor + "\nstand: {type: wind_tunnel, freestream_mps: 2, "
+                                   "free_rotations: []}"),
+      "t.yaml");
+  EXPECT_EQ(held.stand.free_rotations, (std::array<bool, 3>{false, false, false}));
+  EXPECT_EQ(ParsePlant(AerobatWith(anchor, anchor + "\nstand: {type: free}"), "t.yaml").stand.kind,
+            StandKind::kFree);
+  EXPECT_NE(ErrorOf(AerobatWith(anchor, anchor + "\nstand: {type: wind_tunnel, freestream_mps: "
+                                                 "2, free_rotations: [rol]}"))
+                .find("stand.free_rotations"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(AerobatWith(anchor, anchor + "\nstand: {type: gimbal}")).find("stand.type"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(AerobatWith("pitch_nms_per_rad: 0", "pitch_nms_per_rad: -1"))
+                .find("body_damping.pitch_nms_per_rad"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(AerobatWith("circulation_demand: quasi_steady_lift",
+                                "circulation_demand: linear"))
+                .find("normal_velocity"),
+            std::string::npos);
+}
+
+}  // namespace
+}  // namespace primer::plant
