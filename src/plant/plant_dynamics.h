@@ -259,6 +259,10 @@ class DynamicsWorkspace {
   Vector3<T> aero_moment_B = Vector3<T>::Zero();
   /// Vertical (world z) aerodynamic force over the total weight m g (with outputs).
   T lift_over_weight = T(0.0);
+  /// Power (W, >= 0) dissipated by the joint dampers, c_s θ̇5² + c_e (θ̇6 - θ̇5)² per wing,
+  /// and by the body damping couple, Σ C_k ω_k² (with outputs): the energy bookkeeping's
+  /// dissipation, dE/dt = motor power - this (aerodynamics aside).
+  T damping_power_w = T(0.0);
   /// Why the last evaluation failed (the linkage message), empty otherwise.
   std::string failure;
 
@@ -794,6 +798,18 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     ws->aero_moment_B = moment;
     const T lift_W = R(2, 0) * force[0] + R(2, 1) * force[1] + R(2, 2) * force[2];
     ws->lift_over_weight = lift_W * (1.0 / (model.total_mass_kg() * par.gravity_mps2));
+    T dissipated = T(0.0);
+    if (options.body_damping) {
+      for (int k = 0; k < 3; ++k) dissipated += par.body_damping_nms[k] * omega[k] * omega[k];
+    }
+    if (options.joint_damping) {
+      for (int side = 0; side < 2; ++side) {
+        const T elbow_rate = thd[side][1] - thd[side][0];
+        dissipated += par.shoulder_damping_nms * thd[side][0] * thd[side][0] +
+                      par.elbow_damping_nms * elbow_rate * elbow_rate;
+      }
+    }
+    ws->damping_power_w = dissipated;
     const Vector3<T> omega_dot(acc[3], acc[4], acc[5]);
     for (int side = 0; side < 2; ++side) {
       const double sigma = side == 0 ? 1.0 : -1.0;

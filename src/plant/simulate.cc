@@ -32,6 +32,7 @@ void InstantOutputs::CopyFrom(const DynamicsWorkspace<double>& d) {
   aero_force_B_n = d.aero_force_B;
   aero_moment_B_nm = d.aero_moment_B;
   lift_over_weight = d.lift_over_weight;
+  damping_power_w = d.damping_power_w;
   stand_force_B_n = d.stand_wrench.head<3>();
   stand_torque_B_nm = d.stand_wrench.tail<3>();
   circulation_m2ps = d.aero.unsteady.circulation;
@@ -108,6 +109,7 @@ void Record(const PlantModel& model, double t, const Eigen::Ref<const VectorX>& 
   s->aero_force_B_n = d.aero_force_B_n;
   s->aero_moment_B_nm = d.aero_moment_B_nm;
   s->lift_over_weight = d.lift_over_weight;
+  s->damping_power_w = d.damping_power_w;
   s->stand_force_B_n = d.stand_force_B_n;
   s->stand_torque_B_nm = d.stand_torque_B_nm;
   s->circulation_m2ps = d.circulation_m2ps;

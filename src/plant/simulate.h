@@ -34,6 +34,7 @@ struct InstantOutputs {
   Vector3d aero_force_B_n = Vector3d::Zero();
   Vector3d aero_moment_B_nm = Vector3d::Zero();
   double lift_over_weight = 0.0;
+  double damping_power_w = 0.0;  ///< DynamicsWorkspace::damping_power_w
   /// The test stand's constraint force (N) and torque (N·m) on the body, body frame (0 free).
   Vector3d stand_force_B_n = Vector3d::Zero();
   Vector3d stand_torque_B_nm = Vector3d::Zero();
@@ -95,6 +96,8 @@ struct TrajectorySample {
   Vector3d aero_force_B_n = Vector3d::Zero();    ///< body frame
   Vector3d aero_moment_B_nm = Vector3d::Zero();  ///< about the body CoM, body frame
   double lift_over_weight = 0.0;  ///< world-vertical aero force / (total mass · g)
+  /// Power dissipated by the joint and body dampers (W, >= 0; 0 with the default damping).
+  double damping_power_w = 0.0;
   /// The test stand's constraint force (N) and torque (N·m) on the body, body frame; 0 on free
   /// coordinates (TestStand).
   Vector3d stand_force_B_n = Vector3d::Zero();

@@ -491,7 +491,8 @@ std::vector<std::string> TrajectoryCsvColumns(const std::vector<std::string>& si
   for (const char* name : {"motor_torque_nm", "aero_fx_n", "aero_fy_n", "aero_fz_n", "aero_mx_nm",
                            "aero_my_nm", "aero_mz_nm", "lift_over_weight", "qw", "qx", "qy", "qz",
                            "nose_up", "left_up", "top_up", "stand_fx_n", "stand_fy_n",
-                           "stand_fz_n", "stand_mx_nm", "stand_my_nm", "stand_mz_nm"}) {
+                           "stand_fz_n", "stand_mx_nm", "stand_my_nm", "stand_mz_nm",
+                           "damping_power_w"}) {
     c.push_back(name);
   }
   return c;
@@ -531,7 +532,7 @@ std::string TrajectoryCsv(const Trajectory& trajectory) {
     out << "," << s.nose_up << "," << s.left_up << "," << s.top_up;
     for (int k = 0; k < 3; ++k) out << "," << s.stand_force_B_n[k];
     for (int k = 0; k < 3; ++k) out << "," << s.stand_torque_B_nm[k];
-    out << "\n";
+    out << "," << s.damping_power_w << "\n";
   }
   return out.str();
 }

@@ -19,7 +19,8 @@
 ///   body CoM, body frame); lift_over_weight; qw, qx, qy, qz (attitude quaternion of R_WB);
 ///   nose_up, left_up, top_up (world-z components of the body x, y, z axes: the tilt, never
 ///   jumping); stand_fx_n, stand_fy_n, stand_fz_n, stand_mx_nm, stand_my_nm, stand_mz_nm (the
-///   test stand's constraint force and torque on the body, body frame; 0 in free flight).
+///   test stand's constraint force and torque on the body, body frame; 0 in free flight);
+///   damping_power_w (power dissipated by the joint and body dampers, W).
 /// Every row is one instant: states, forces and torques all at time_s. roll/pitch/yaw_deg are
 /// continuous (plant::ContinuousAttitude), so pitch may pass 90° and no column jumps by 180°.
 ///

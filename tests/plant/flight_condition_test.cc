@@ -323,10 +323,12 @@ TEST(FlightCondition, BodyDampingIsACouple) {
   PlantWorkspace ws(model);
   const double dt = options.time_step_s;
   const int steps = 1000;  // 0.1 s
+  std::vector<double> power;  // the plant's own dissipation output, at every step's start
   // ∫ c q² dt by Simpson's rule over pairs of steps (q at every step).
   std::vector<double> q2{x[StateLayout::kBodyRate + 1] * x[StateLayout::kBodyRate + 1]};
   for (int i = 0; i < steps; ++i) {
-    ASSERT_EQ(Step(model, options, u, dt, false, x, &ws), Termination::kConverged);
+    ASSERT_EQ(Step(model, options, u, dt, true, x, &ws), Termination::kConverged);
+    power.push_back(ws.start.damping_power_w);
     q2.push_back(x[StateLayout::kBodyRate + 1] * x[StateLayout::kBodyRate + 1]);
     for (const int k : {StateLayout::kBodyRate, StateLayout::kBodyRate + 2}) {
       ASSERT_LT(std::abs(x[k]), 1e-12) << "step " << i;
@@ -342,6 +344,8 @@ TEST(FlightCondition, BodyDampingIsACouple) {
   const double drop = e0 - energy(x);
   EXPECT_GT(dissipated, 1e-4);  // not vacuous
   EXPECT_NEAR(drop, dissipated, 1e-6 * dissipated);
+  // The damping power output is c q² at the same instants.
+  for (int i = 0; i < steps; ++i) EXPECT_NEAR(power[i], kPitchDamping * q2[i], 1e-15);
 }
 
 TEST(FlightCondition, TumblingRunIsUnusableAndSymmetricRollStaysZero) {
@@ -388,6 +392,46 @@ TEST(FlightCondition, ContinuousAttitudePicksTheNearestEquivalentTriple) {
   const Vector4d yawed = QuaternionFromAttitude(0.0, 0.0, DegreesToRadians(-175.0));
   const Vector3d y = ContinuousAttitude(yawed, Vector3d(0.0, 0.0, DegreesToRadians(178.0)));
   EXPECT_NEAR(RadiansToDegrees(y[2]), 185.0, 1e-9);
+}
+
+}  // namespace
+}  // namespace primer::plant
+
+namespace primer::plant {
+namespace {
+
+TEST(FlightCondition, EveryTrajectorySampleIsOneInstant) {
+  // The joint angles recorded in a sample are the linkage's at that sample's own crank angle
+  // and primer lengths (they used to come from the last RK4 stage, at t + dt: a step's worth
+  // of motion, the crank 0.36° further at 10 Hz), and the outputs are those at its state.
+  const PlantModel& model = Model();
+  PlantOptions options;
+  options.decimation = 7;
+  Trajectory trajectory;
+  VectorX u = model.NominalCommands();
+  u[0] = model.site_max(0);  // a moving primer too
+  const VectorX x0 = model.InitialState();
+  const SimulationSummary s = Simulate(model, options, x0, u, 0.03, &trajectory);
+  ASSERT_EQ(s.termination, Termination::kConverged);
+  linkage::LinkageWorkspace lw(model.linkage());
+  VectorX params[2] = {model.linkage().nominal_parameters(), model.linkage().nominal_parameters()};
+  for (const TrajectorySample& t : trajectory.samples) {
+    for (int side = 0; side < 2; ++side) {
+      for (int k = 0; k < model.num_sites(); ++k) {
+        params[side][model.site_parameter(k)] = t.primer_length_m(side, k);
+      }
+      ASSERT_EQ(linkage::Solve(model.linkage(), params[side], t.crank_rad, 1.0, 0.0, false, &lw),
+                Termination::kConverged);
+      EXPECT_NEAR(t.joint_angle_rad(side, 0), lw.angle(model.shoulder_angle()), 1e-12);
+      EXPECT_NEAR(t.joint_angle_rad(side, 1), lw.angle(model.distal_angle()), 1e-12);
+    }
+  }
+  // The first sample's outputs are those of x0 itself.
+  DynamicsWorkspace<double> d(model);
+  VectorX x_dot(model.nx());
+  ASSERT_TRUE(EvaluateDynamics<double>(model, options, x0, u, true, &d, x_dot));
+  EXPECT_EQ(trajectory.samples.front().lift_over_weight, d.lift_over_weight);
+  EXPECT_EQ(trajectory.samples.front().motor_torque_nm, d.motor_torque);
 }
 
 }  // namespace
