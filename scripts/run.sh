@@ -15,6 +15,11 @@ if [ -f "$here/studies/default.yaml" ]; then
 else
   "$primer" gait --mechanism aerobat --out "$out/gait.csv" --summary "$out/gait_summary.json"
   "$primer" sensitivity --plant aerobat --sites all --out "$out/sensitivity"
-  "$primer" simulate --plant aerobat --controller none --duration 1 --out "$out/simulate"
+  # The open loop from the reference condition tumbles (README, "Known model behaviour"): the
+  # run is reported not usable (exit 1) but writes all its outputs, which the main job keeps.
+  status=0
+  "$primer" simulate --plant aerobat --controller none --duration 1 --out "$out/simulate" ||
+    status=$?
+  [ "$status" -le 1 ] || exit "$status"
   echo "run: wrote $out/gait.csv, $out/gait_summary.json, $out/sensitivity/ and $out/simulate/"
 fi
