@@ -25,11 +25,15 @@
 /// applied at the quarter chord, or in reversed flow at the other quarter chord: the point
 /// p_SQ_S + (force_offset_x_m[j], 0, 0), force_offset_x_m[j] = -c_j/2 (StripFlow).
 ///
-/// Why the bounded demand is the default (measured on the `aerobat` plant, body held at the
-/// reference condition 2.08 m/s, 16°, gravity off, cycle 2 means; tests/plant/plant_dynamics_test):
-/// the linear demand gives C_L = a0 α of 6–9 on the distal strips at α = 60–80°, on top of
-/// Dickinson drag, and a nose-up pitch bias that tumbles the free robot within a wingbeat;
-/// the normal-velocity forcing bounds C_L by a0 = 2π only; the fit's C_L stays below 1.8.
+/// Why the fit demand is the default. The linear demand gives C_L = a0 α of 6–9 on the distal
+/// strips at α = 60–80°, on top of Dickinson drag; the normal-velocity forcing bounds C_L by
+/// a0 = 2π only; the fit's C_L stays below 1.8. Measured on the `aerobat` plant with the body
+/// held at the reference condition (2.08 m/s, 16°, gravity off), cycle-2 means of the nose-up
+/// aerodynamic moment about the system centre of mass, the distal strips' world-x force and
+/// lift/weight (tests/plant/flight_condition_test.cc):
+///   kQuasiSteadyLift  0.0041 N·m   -0.25 N (net drag)   0.37
+///   kNormalVelocity   0.028 N·m     0.07 N              0.62
+///   kLinearLiftSlope  0.038 N·m     0.18 N              0.71
 /// With w_j = A_j / c_j the unsteady lift of an isolated strip in steady flow equals the
 /// quasi-steady lift ½ ρ U² A C_l.
 
