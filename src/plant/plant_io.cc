@@ -104,8 +104,8 @@ class PlantParser {
         if (!list.IsSequence()) FailAt(list, file_, field, "expected a list, e.g. [roll] or []");
         std::string names;
         for (std::size_t k = 0; k < list.size(); ++k) {
-          names += (names.empty() ? "" : ",") +
-                   ScalarText(list[k], file_, field + "[" + std::to_string(k) + "]");
+          if (!names.empty()) names += ',';
+          names += ScalarText(list[k], file_, field + "[" + std::to_string(k) + "]");
         }
         try {
           p.stand.free_rotations = FreeRotationsFromString(names.empty() ? "none" : names);

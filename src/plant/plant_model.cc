@@ -121,7 +121,9 @@ std::string FreeRotationsToString(const std::array<bool, 3>& free_rotations) {
   const char* names[3] = {"roll", "pitch", "yaw"};
   std::string out;
   for (int i = 0; i < 3; ++i) {
-    if (free_rotations[i]) out += (out.empty() ? "" : ",") + std::string(names[i]);
+    if (!free_rotations[i]) continue;
+    if (!out.empty()) out += ',';
+    out += names[i];
   }
   return out.empty() ? "none" : out;
 }

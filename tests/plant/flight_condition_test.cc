@@ -373,7 +373,9 @@ TEST(FlightCondition, TumblingRunIsUnusableAndSymmetricRollStaysZero) {
     EXPECT_LT(std::abs(t.quaternion[1]) + std::abs(t.quaternion[3]), 1e-12) << t.time_s;
     EXPECT_LT(std::abs(t.left_up), 1e-12) << t.time_s;
     EXPECT_NEAR(t.nose_up * t.nose_up + t.top_up * t.top_up, 1.0, 1e-12);
-    if (i > 0) EXPECT_LT(std::abs(t.pitch_deg - trajectory.samples[i - 1].pitch_deg), 5.0);
+    if (i > 0) {
+      EXPECT_LT(std::abs(t.pitch_deg - trajectory.samples[i - 1].pitch_deg), 5.0);
+    }
     max_pitch = std::max(max_pitch, t.pitch_deg);
   }
   EXPECT_GT(max_pitch, 90.0);  // it did go over the top
