@@ -12,16 +12,26 @@
 ///   P_i = [I | -[r_i]× | ∂r_i/∂φ],  Q_i = [0 | I | ∂ω_i/∂φ̇]                            (K2)
 ///   c_i = ω×(ω×r_i) + 2 ω×ṙ_i + r̈_i|φ̈=0,   d_i = ω×ω_rel,i + ω̇_rel,i|φ̈=0              (K3)
 /// where A_B = R_WBᵀ v̇_WB_W is the body origin's inertial acceleration in B. Then
-///   M ẇ' = Σ_i P_iᵀ (F_i - m_i c_i) + Q_iᵀ (-I_i d_i - ω_i × I_i ω_i) + Q_aero + Q_damp + τ_m e_φ,
+///   M ẇ' = Σ_i P_iᵀ (F_i - m_i c_i) + Q_iᵀ (-I_i d_i - ω_i × I_i ω_i)
+///          + Q_aero + Q_damp + Q_body + τ_m e_φ,
 ///   M = Σ_i m_i P_iᵀ P_i + Q_iᵀ I_i Q_i  (7 × 7, symmetric positive definite),          (K4)
 /// F_i gravity; Q_aero = Σ_strips P_jᵀ F_j (virtual work, aero/generalized_force.h);
 /// Q_damp = Σ_wings -c_s θ̇5 h_φ5 - c_e (θ̇6 - θ̇5)(h_φ6 - h_φ5) (joint damping, internal, so
-/// only in the crank row). The system is solved by Cholesky.
+/// only in the crank row); Q_body = (0, -C ω_B, 0) the body damping couple (PlantParameters::
+/// body_damping_nms, rotation rows only). The system is solved by Cholesky. Humerus strips sit
+/// at the L3c offset of the segment geometry (PlantModel::humerus_strip_root_H); a strip in
+/// reversed flow takes its force at the other quarter chord (aero_model.h).
 ///
 /// Crank regulator (§3): CrankMode::kRegulated prescribes φ̈ = k (2π f - φ̇) exactly: the first
 /// six rows of (K4) are solved for (A_B, ω̇_B) with that φ̈, and the seventh row gives the
 /// motor torque τ_m that realizes it (an ideal torque source between body and crank, so the
 /// body feels its reaction). kUnregulated: τ_m = 0 and all seven rows are solved.
+///
+/// Test stands (PlantOptions::stand, plant_model.h TestStand): a held body coordinate is
+/// prescribed like the regulated crank, with zero acceleration: only the free rows of (K4) are
+/// solved, and the held row i gives the stand's constraint force or torque λ_i = (M ẇ' - rhs)_i
+/// (DynamicsWorkspace::stand_wrench). In a wind tunnel the strips see the freestream: the body's
+/// velocity relative to the air is V + U Rᵀ x̂_W.
 ///
 /// Constraint torques (outputs): what the linkage must deliver at each wing's shoulder and
 /// elbow, by inverse dynamics of the slaved joints: with the accelerations found, the
@@ -229,6 +239,11 @@ class DynamicsWorkspace {
   Eigen::Matrix<T, 7, 1> acceleration;
   /// Motor torque on the crank (N·m); 0 when unregulated.
   T motor_torque = T(0.0);
+  /// What the test stand delivers to the body (always filled): the constraint force (N, body
+  /// frame, at the body CoM) in rows 0..2 and torque (N·m, body frame, about the body CoM) in
+  /// rows 3..5 of each held coordinate (PlantOptions::stand), 0 in free rows. It equals the
+  /// generalized force the held coordinate needs to stay held: λ = (M ẇ' - rhs) in that row.
+  Eigen::Matrix<T, 6, 1> stand_wrench = Eigen::Matrix<T, 6, 1>::Zero();
   /// Joint angles θ5, θ6 (rad) and rates (rad/s) per wing [0 left, 1 right][0 θ5, 1 θ6], in
   /// the linkage's sign (the right wing's body-frame angles are their negatives).
   T joint_angle[2][2];
@@ -244,6 +259,10 @@ class DynamicsWorkspace {
   Vector3<T> aero_moment_B = Vector3<T>::Zero();
   /// Vertical (world z) aerodynamic force over the total weight m g (with outputs).
   T lift_over_weight = T(0.0);
+  /// Power (W, >= 0) dissipated by the joint dampers, c_s θ̇5² + c_e (θ̇6 - θ̇5)² per wing,
+  /// and by the body damping couple, Σ C_k ω_k² (with outputs): the energy bookkeeping's
+  /// dissipation, dE/dt = motor power - this (aerodynamics aside).
+  T damping_power_w = T(0.0);
   /// Why the last evaluation failed (the linkage message), empty otherwise.
   std::string failure;
 
@@ -601,7 +620,21 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     }
   }
 
+  // Body origin's velocity relative to the air (B): V, plus the freestream in a wind tunnel
+  // (air moving toward world -x at U: V - Rᵀ (-U, 0, 0)).
+  Vector3<T> V_air = V;
+  if (options.stand.kind == StandKind::kWindTunnel) {
+    const double u_inf = options.stand.freestream_speed_mps;
+    for (int k = 0; k < 3; ++k) V_air[k] += u_inf * R(0, k);
+  }
+
+  // Body damping: a pure couple -C ω_B (the rotation rows only).
+  if (options.body_damping) {
+    for (int k = 0; k < 3; ++k) rhs[3 + k] -= par.body_damping_nms[k] * omega[k];
+  }
+
   // Aerodynamics: strip velocities in their segment frames, forces back by virtual work.
+  const Vector3d& humerus_root = model.humerus_strip_root_H();
   const aero::AeroModel& am = model.aero();
   const int n_strips = am.num_strips();
   const int nxi = am.num_states();
@@ -612,7 +645,10 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       const aero::Strip& st = am.strip(jx);
       const int seg = st.segment == aero::Segment::kProximal ? 0 : 1;
       const double sigma = side == 0 ? 1.0 : -1.0;
-      const Vector3d l(st.p_SQ_S[0], st.p_SQ_S[1], 0.0);
+      // Humerus strips: from the proximal membrane's root at the L3c offset.
+      const Vector3d l = seg == 0 ? Vector3d(st.p_SQ_S[0], st.p_SQ_S[1] + humerus_root[1],
+                                             humerus_root[2])
+                                  : Vector3d(st.p_SQ_S[0], st.p_SQ_S[1], 0.0);
       const Vector3<T> w2 = rot(cs[side][seg], sn[side][seg], l);
       Vector3<T> p = Vector3<T>(T(s0[0]), T(s0[1]), T(s0[2])) + w2;
       Vector3<T> d5, d6;
@@ -632,7 +668,7 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       mirror(sigma, &d6);
       mirror(sigma, &v_rel);
       mirror(sigma, &jv);
-      const Vector3<T> v_B = V + Cross(omega, p) + v_rel;  // air at rest
+      const Vector3<T> v_B = V_air + Cross(omega, p) + v_rel;
       // R_BS = M Rx(θ): v_S = R_BSᵀ v_B.
       const T& cc = cs[side][seg];
       const T& ss = sn[side][seg];
@@ -656,6 +692,9 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       // F_B = R_BS F_S.
       const Vector3<T> f(fx, sigma * (cc * fy - ss * fz), ss * fy + cc * fz);
       ws->strip_force_B.col(jx) = f;
+      // Reversed flow: the force acts at the other quarter chord, a shift along segment x =
+      // body x, the joint axis, so only the point moves (its Jacobians are unchanged).
+      ws->strip_p(0, jx) += ws->aero.force_offset_x_m[jx];
     }
   }
   if (options.aerodynamics) {
@@ -672,32 +711,51 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     }
   }
 
-  // Solve (K4); the crank regulator prescribes φ̈.
+  // Solve (K4) on the free rows only: the crank regulator prescribes φ̈, the stand holds its
+  // coordinates at zero acceleration; λ = M ẇ' - rhs in a prescribed row is what the motor or
+  // the stand must deliver.
   for (int i = 0; i < 7; ++i) {
     for (int j = 0; j < i; ++j) M(i, j) = M(j, i);
   }
   Eigen::Matrix<T, 7, 1>& acc = ws->acceleration;
-  T motor = T(0.0);
-  if (options.crank_mode == CrankMode::kRegulated) {
-    const T phi_ddot = par.crank_gain_per_s * (2.0 * kPi * par.flapping_frequency_hz - phi_dot);
-    Eigen::Matrix<T, 7, 7> m6 = M;
-    Eigen::Matrix<T, 7, 1> b6;
-    for (int i = 0; i < 6; ++i) b6[i] = rhs[i] - M(i, 6) * phi_ddot;
-    b6[6] = T(0.0);
-    if (!internal::CholeskySolve<T>(&m6, &b6, 6)) {
+  bool prescribed[7];
+  for (int i = 0; i < 6; ++i) prescribed[i] = options.stand.Holds(i);
+  prescribed[6] = options.crank_mode == CrankMode::kRegulated;
+  for (int i = 0; i < 6; ++i) acc[i] = T(0.0);
+  acc[6] = prescribed[6]
+               ? T(par.crank_gain_per_s * (2.0 * kPi * par.flapping_frequency_hz - phi_dot))
+               : T(0.0);
+  int free_rows[7];
+  int n_free = 0;
+  for (int i = 0; i < 7; ++i) {
+    if (!prescribed[i]) free_rows[n_free++] = i;
+  }
+  if (n_free > 0) {
+    Eigen::Matrix<T, 7, 7> mf;
+    Eigen::Matrix<T, 7, 1> bf;
+    for (int a = 0; a < n_free; ++a) {
+      const int i = free_rows[a];
+      for (int b = 0; b < n_free; ++b) mf(a, b) = M(i, free_rows[b]);
+      T bi = rhs[i];
+      if (prescribed[6]) bi -= M(i, 6) * acc[6];  // the other prescribed accelerations are 0
+      bf[a] = bi;
+    }
+    if (!internal::CholeskySolve<T>(&mf, &bf, n_free)) {
       ws->failure = "mass matrix not positive definite";
       return false;
     }
-    for (int i = 0; i < 6; ++i) acc[i] = b6[i];
-    acc[6] = phi_ddot;
-    motor = M(6, 6) * phi_ddot - rhs[6];
-    for (int i = 0; i < 6; ++i) motor += M(6, i) * acc[i];
-  } else {
-    Eigen::Matrix<T, 7, 7> m7 = M;
-    acc = rhs;
-    if (!internal::CholeskySolve<T>(&m7, &acc, 7)) {
-      ws->failure = "mass matrix not positive definite";
-      return false;
+    for (int a = 0; a < n_free; ++a) acc[free_rows[a]] = bf[a];
+  }
+  T motor = T(0.0);
+  for (int i = 0; i < 7; ++i) {
+    if (i < 6) ws->stand_wrench[i] = T(0.0);
+    if (!prescribed[i]) continue;
+    T lambda = -rhs[i];
+    for (int k = 0; k < 7; ++k) lambda += M(i, k) * acc[k];
+    if (i < 6) {
+      ws->stand_wrench[i] = lambda;
+    } else {
+      motor = lambda;
     }
   }
   ws->motor_torque = motor;
@@ -740,6 +798,18 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     ws->aero_moment_B = moment;
     const T lift_W = R(2, 0) * force[0] + R(2, 1) * force[1] + R(2, 2) * force[2];
     ws->lift_over_weight = lift_W * (1.0 / (model.total_mass_kg() * par.gravity_mps2));
+    T dissipated = T(0.0);
+    if (options.body_damping) {
+      for (int k = 0; k < 3; ++k) dissipated += par.body_damping_nms[k] * omega[k] * omega[k];
+    }
+    if (options.joint_damping) {
+      for (int side = 0; side < 2; ++side) {
+        const T elbow_rate = thd[side][1] - thd[side][0];
+        dissipated += par.shoulder_damping_nms * thd[side][0] * thd[side][0] +
+                      par.elbow_damping_nms * elbow_rate * elbow_rate;
+      }
+    }
+    ws->damping_power_w = dissipated;
     const Vector3<T> omega_dot(acc[3], acc[4], acc[5]);
     for (int side = 0; side < 2; ++side) {
       const double sigma = side == 0 ? 1.0 : -1.0;

@@ -21,6 +21,23 @@ PlantWorkspace::PlantWorkspace(const PlantModel& model)
       k4(VectorX::Zero(model.nx())),
       stage(VectorX::Zero(model.nx())) {}
 
+void InstantOutputs::CopyFrom(const DynamicsWorkspace<double>& d) {
+  for (int side = 0; side < 2; ++side) {
+    for (int j = 0; j < 2; ++j) {
+      joint_angle_rad(side, j) = d.joint_angle[side][j];
+      joint_torque_nm(side, j) = d.joint_torque[side][j];
+    }
+  }
+  motor_torque_nm = d.motor_torque;
+  aero_force_B_n = d.aero_force_B;
+  aero_moment_B_nm = d.aero_moment_B;
+  lift_over_weight = d.lift_over_weight;
+  damping_power_w = d.damping_power_w;
+  stand_force_B_n = d.stand_wrench.head<3>();
+  stand_torque_B_nm = d.stand_wrench.tail<3>();
+  circulation_m2ps = d.aero.unsteady.circulation;
+}
+
 namespace {
 
 bool StateOk(const PlantOptions& options, const Eigen::Ref<const VectorX>& x) {
@@ -40,6 +57,7 @@ Termination Step(const PlantModel& model, const PlantOptions& options,
   if (!EvaluateDynamics<double>(model, options, x, u, with_outputs, d, ws->k1)) {
     return Termination::kInfeasible;
   }
+  if (with_outputs) ws->start.CopyFrom(*d);
   ws->stage = x + (0.5 * dt) * ws->k1;
   if (!EvaluateDynamics<double>(model, options, ws->stage, u, false, d, ws->k2)) {
     return Termination::kInfeasible;
@@ -60,17 +78,22 @@ Termination Step(const PlantModel& model, const PlantOptions& options,
 
 namespace {
 
+// One sample, everything at time t: the state x and the outputs evaluated at x.
 void Record(const PlantModel& model, double t, const Eigen::Ref<const VectorX>& x,
-            const Eigen::Ref<const VectorX>& u, const DynamicsWorkspace<double>& d,
+            const Eigen::Ref<const VectorX>& u, const InstantOutputs& d, const Vector3d& att,
             TrajectorySample* s) {
   s->time_s = t;
   s->position_m = x.segment<3>(StateLayout::kPosition);
   s->velocity_mps = x.segment<3>(StateLayout::kVelocity);
-  const Vector3d att = AttitudeFromQuaternion(x.segment<4>(StateLayout::kAttitude));
   s->roll_deg = RadiansToDegrees(att[0]);
   s->pitch_deg = RadiansToDegrees(att[1]);
   s->yaw_deg = RadiansToDegrees(att[2]);
   s->body_rates_radps = x.segment<3>(StateLayout::kBodyRate);
+  s->quaternion = x.segment<4>(StateLayout::kAttitude);
+  const Matrix3d r = RotationFromQuaternion(s->quaternion);
+  s->nose_up = r(2, 0);
+  s->left_up = r(2, 1);
+  s->top_up = r(2, 2);
   s->crank_rad = x[StateLayout::kCrank];
   s->crank_rate_radps = x[StateLayout::kCrankRate];
   const int ns = model.num_sites();
@@ -79,21 +102,44 @@ void Record(const PlantModel& model, double t, const Eigen::Ref<const VectorX>& 
       s->primer_length_m(side, k) = x[model.layout().PrimerIndex(side, k)];
       s->primer_command_m(side, k) = u[side * ns + k];
     }
-    for (int j = 0; j < 2; ++j) {
-      s->joint_angle_rad(side, j) = d.joint_angle[side][j];
-      s->joint_torque_nm(side, j) = d.joint_torque[side][j];
-    }
   }
-  s->motor_torque_nm = d.motor_torque;
-  s->aero_force_B_n = d.aero_force_B;
-  s->aero_moment_B_nm = d.aero_moment_B;
+  s->joint_angle_rad = d.joint_angle_rad;
+  s->joint_torque_nm = d.joint_torque_nm;
+  s->motor_torque_nm = d.motor_torque_nm;
+  s->aero_force_B_n = d.aero_force_B_n;
+  s->aero_moment_B_nm = d.aero_moment_B_nm;
   s->lift_over_weight = d.lift_over_weight;
-  s->circulation_m2ps = d.aero.unsteady.circulation;
+  s->damping_power_w = d.damping_power_w;
+  s->stand_force_B_n = d.stand_force_B_n;
+  s->stand_torque_B_nm = d.stand_torque_B_nm;
+  s->circulation_m2ps = d.circulation_m2ps;
 }
 
 std::string Str(double v) { return ::primer::internal::Concatenate(v); }
 
+// Shifts a by whole turns to lie within π of reference.
+double Nearest(double a, double reference) {
+  return a - 2.0 * kPi * std::round((a - reference) / (2.0 * kPi));
+}
+
 }  // namespace
+
+Vector3d ContinuousAttitude(const Vector4d& q, const Vector3d& previous) {
+  const Vector3d a = AttitudeFromQuaternion(q);
+  const Vector3d b(a[0] + kPi, kPi - a[1], a[2] + kPi);
+  Vector3d best;
+  double best_distance = std::numeric_limits<double>::infinity();
+  for (const Vector3d& c : {a, b}) {
+    const Vector3d shifted(Nearest(c[0], previous[0]), Nearest(c[1], previous[1]),
+                           Nearest(c[2], previous[2]));
+    const double distance = (shifted - previous).squaredNorm();
+    if (distance < best_distance) {
+      best_distance = distance;
+      best = shifted;
+    }
+  }
+  return best;
+}
 
 SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
                            const Eigen::Ref<const VectorX>& x0, const Controller& controller,
@@ -105,6 +151,9 @@ SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
   PRIMER_THROW_UNLESS(std::isfinite(duration_s) && duration_s > 0.0, "Simulate: duration_s = ",
                       Str(duration_s), ", must be > 0");
   PRIMER_THROW_UNLESS(static_cast<bool>(controller), "Simulate: no controller given");
+  PRIMER_THROW_UNLESS(StateRespectsStand(options.stand, x0),
+                      "Simulate: the initial state moves a coordinate the stand holds (",
+                      options.stand.Describe(), "); start from ApplyStand(stand, x)");
   const auto start = std::chrono::steady_clock::now();
   SimulationSummary summary;
   const double dt = options.time_step_s;
@@ -129,17 +178,39 @@ SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
   roll_rate.reserve(n_steps + 1);
   roll.reserve(n_steps + 1);
   pitch.reserve(n_steps + 1);
+  // The continuous attitude, started from the plain Euler angles of x0.
+  Vector3d attitude = AttitudeFromQuaternion(x.segment<4>(StateLayout::kAttitude));
   double lift_sum = 0.0;
   int steps = 0;
   Termination status = Termination::kConverged;
   auto note = [&](double t) {
     time.push_back(t);
     roll_rate.push_back(x[StateLayout::kBodyRate]);
-    const Vector3d att = AttitudeFromQuaternion(x.segment<4>(StateLayout::kAttitude));
-    roll.push_back(RadiansToDegrees(att[0]));
-    pitch.push_back(RadiansToDegrees(att[1]));
+    attitude = ContinuousAttitude(x.segment<4>(StateLayout::kAttitude), attitude);
+    const Matrix3d r = RotationFromQuaternion(x.segment<4>(StateLayout::kAttitude));
+    // The bank of the span axis (max_abs_roll_deg) and the tumble checks.
+    roll.push_back(RadiansToDegrees(std::asin(std::clamp(r(2, 1), -1.0, 1.0))));
+    pitch.push_back(RadiansToDegrees(attitude[1]));
+    if (!summary.tumbled) {
+      const double rate = x.segment<3>(StateLayout::kBodyRate).norm();
+      if (r(2, 2) < 0.0) {
+        summary.tumbled = true;
+        summary.tumble_reason =
+            "the body turned over (its top axis points below the horizontal: |pitch| or |roll| "
+            "beyond 90 deg)";
+      } else if (rate > kTumbleRateRadps) {
+        summary.tumbled = true;
+        summary.tumble_reason = "the body spins at |omega| = " + Str(rate) + " rad/s (beyond " +
+                                Str(kTumbleRateRadps) + " rad/s)";
+      }
+      if (summary.tumbled) summary.tumble_time_s = t;
+    }
   };
-  for (; steps < n_steps; ++steps) {
+  if (!StateOk(options, x)) {
+    status = Termination::kNumericalFailure;
+    summary.message = "t = 0 s: initial state not finite or beyond the divergence guards";
+  }
+  for (; status == Termination::kConverged && steps < n_steps; ++steps) {
     const double t = steps * dt;
     if (steps % control_every == 0) {
       controller(t, x, u);
@@ -158,10 +229,10 @@ SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
       pitch.pop_back();
       break;
     }
-    lift_sum += ws.dynamics.lift_over_weight;
+    lift_sum += ws.start.lift_over_weight;
     if (record) {
       trajectory->samples.emplace_back();
-      Record(model, t, x_before, u, ws.dynamics, &trajectory->samples.back());
+      Record(model, t, x_before, u, ws.start, attitude, &trajectory->samples.back());
     }
     if (status != Termination::kConverged) {
       ++steps;
@@ -175,8 +246,9 @@ SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
     if (trajectory != nullptr) {
       VectorX scratch(model.nx());
       if (EvaluateDynamics<double>(model, options, x, u, true, &ws.dynamics, scratch)) {
+        ws.start.CopyFrom(ws.dynamics);
         trajectory->samples.emplace_back();
-        Record(model, t_end, x, u, ws.dynamics, &trajectory->samples.back());
+        Record(model, t_end, x, u, ws.start, attitude, &trajectory->samples.back());
       }
     }
   }
@@ -235,6 +307,10 @@ std::string SimulationSummary::BriefReport() const {
       << duration_s << " s, mean lift/weight " << mean_lift_over_weight << ", wall "
       << wall_time_s << " s";
   if (!message.empty()) out << " (" << message << ")";
+  if (tumbled) {
+    out << "; TUMBLED at t = " << tumble_time_s << " s: " << tumble_reason
+        << " (the open loop diverges; not usable)";
+  }
   return out.str();
 }
 
@@ -252,13 +328,14 @@ std::string SimulationSummary::FullReport() const {
     out << "never";
   }
   out << "\n  max |roll| (deg): " << max_abs_roll_deg
+      << "\n  tumbled: " << (tumbled ? "yes, at t = " + Str(tumble_time_s) + " s: " + tumble_reason : "no")
       << "\n  pitch oscillation amplitude (deg): " << pitch_oscillation_amplitude_deg
       << "\n  wall time (s): " << wall_time_s << "\n";
   return out.str();
 }
 
 bool SimulationSummary::IsUsable() const {
-  return termination == Termination::kConverged && finite;
+  return termination == Termination::kConverged && finite && !tumbled;
 }
 
 bool RollRatePdOptions::IsValid(std::string* why) const {

@@ -57,7 +57,16 @@ TEST(PlantIo, BuiltinsLoadWithTheirMassSets) {
   const PlantParameters cad = LoadPlant("aerobat_cad");
   EXPECT_DOUBLE_EQ(cad.body.mass_kg, 0.0313);
   EXPECT_DOUBLE_EQ(cad.humerus.mass_kg, 0.001705);
-  EXPECT_EQ(BuiltinPlantNames().size(), 2u);
+  EXPECT_DOUBLE_EQ(cad.shoulder_offset_x_m, 0.0005);  // the CAD layout, not the -42 mm
+  EXPECT_EQ(BuiltinPlantNames().size(), 3u);
+  // Damping as data: joint damping 0, body damping 0 by default, the group's in aerobat_group.
+  EXPECT_EQ(p.shoulder_damping_nms, 0.0);
+  EXPECT_EQ(p.elbow_damping_nms, 0.0);
+  EXPECT_EQ(p.body_damping_nms, Vector3d::Zero());
+  EXPECT_EQ(p.aero.circulation_demand, aero::CirculationDemand::kQuasiSteadyLift);
+  const PlantParameters group = LoadPlant("aerobat_group");
+  EXPECT_EQ(group.body_damping_nms, Vector3d(0.01, 0.05, 0.01));
+  EXPECT_DOUBLE_EQ(group.body.mass_kg, p.body.mass_kg);
   // The file on disk and the built-in agree.
   const PlantParameters from_file =
       LoadPlant(std::string(PRIMER_SOURCE_DIR) + "/studies/plants/aerobat.yaml");
@@ -145,6 +154,43 @@ TEST(PlantIo, MissingFieldAndBadInertiaAndUnknownSite) {
 
 TEST(PlantIo, MissingFileIsAnError) {
   EXPECT_THROW(LoadPlant("/nonexistent/plant.yaml"), Error);
+}
+
+}  // namespace
+}  // namespace primer::plant
+
+namespace primer::plant {
+namespace {
+
+TEST(PlantIo, StandAndBodyDampingFieldsParseAndBadValuesNameTheField) {
+  const std::string anchor = "gravity_mps2: 9.81";
+  const PlantParameters tunnel = ParsePlant(
+      AerobatWith(anchor, anchor + "\nstand: {type: wind_tunnel, freestream_mps: 3.5, "
+                                   "free_rotations: [roll, yaw]}"),
+      "t.yaml");
+  EXPECT_EQ(tunnel.stand.kind, StandKind::kWindTunnel);
+  EXPECT_EQ(tunnel.stand.freestream_speed_mps, 3.5);
+  EXPECT_EQ(tunnel.stand.free_rotations, (std::array<bool, 3>{true, false, true}));
+  const PlantParameters held = ParsePlant(
+      AerobatWith(anchor, anchor + "\nstand: {type: wind_tunnel, freestream_mps: 2, "
+                                   "free_rotations: []}"),
+      "t.yaml");
+  EXPECT_EQ(held.stand.free_rotations, (std::array<bool, 3>{false, false, false}));
+  EXPECT_EQ(ParsePlant(AerobatWith(anchor, anchor + "\nstand: {type: free}"), "t.yaml").stand.kind,
+            StandKind::kFree);
+  EXPECT_NE(ErrorOf(AerobatWith(anchor, anchor + "\nstand: {type: wind_tunnel, freestream_mps: "
+                                                 "2, free_rotations: [rol]}"))
+                .find("stand.free_rotations"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(AerobatWith(anchor, anchor + "\nstand: {type: gimbal}")).find("stand.type"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(AerobatWith("pitch_nms_per_rad: 0", "pitch_nms_per_rad: -1"))
+                .find("body_damping.pitch_nms_per_rad"),
+            std::string::npos);
+  EXPECT_NE(ErrorOf(AerobatWith("circulation_demand: quasi_steady_lift",
+                                "circulation_demand: linear"))
+                .find("normal_velocity"),
+            std::string::npos);
 }
 
 }  // namespace
