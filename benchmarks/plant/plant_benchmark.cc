@@ -58,6 +58,44 @@ BENCHMARK_DEFINE_F(PlantFixture, BM_PlantOneSecond)(benchmark::State& state) {
 }
 BENCHMARK_REGISTER_F(PlantFixture, BM_PlantOneSecond)->Unit(benchmark::kMillisecond);
 
+// 1 s of flight with the primers moving, as a controller makes them: square-wave commands that
+// flip every 5 ms between a quarter of each site's stroke above and below nominal, the two
+// wings in opposite phase (a roll command). Every right-hand side then needs the linkage
+// derivatives and the primer-curvature term.
+BENCHMARK_DEFINE_F(PlantFixture, BM_PlantOneSecondMoving)(benchmark::State& state) {
+  PlantOptions options;
+  VectorX x = x0_;
+  const int ns = model_->num_sites();
+  const VectorX nominal = model_->NominalCommands();
+  VectorX u_high = nominal, u_low = nominal;
+  for (int k = 0; k < ns; ++k) {
+    const double quarter = 0.25 * (model_->site_max(k) - model_->site_min(k));
+    u_high[k] += quarter;
+    u_high[ns + k] -= quarter;
+    u_low[k] -= quarter;
+    u_low[ns + k] += quarter;
+  }
+  constexpr int kStepsPerFlip = 50;  // 5 ms at 1e-4 s
+  for (auto _ : state) {
+    x = x0_;
+    for (int i = 0; i < 10000; ++i) {
+      const VectorX& u = (i / kStepsPerFlip) % 2 == 0 ? u_high : u_low;
+      if (Step(*model_, options, u, 1e-4, false, x, ws_.get()) != Termination::kConverged) {
+        state.SkipWithError("the flight failed");
+        return;
+      }
+    }
+    benchmark::DoNotOptimize(x.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["steps_per_s"] =
+      benchmark::Counter(10000.0 * static_cast<double>(state.iterations()),
+                         benchmark::Counter::kIsRate);
+}
+BENCHMARK_REGISTER_F(PlantFixture, BM_PlantOneSecondMoving)
+    ->Name("PlantFixture/BM_PlantOneSecond/primers_moving")
+    ->Unit(benchmark::kMillisecond);
+
 BENCHMARK_DEFINE_F(PlantFixture, BM_PlantRhs)(benchmark::State& state) {
   PlantOptions options;
   VectorX x_dot(model_->nx());
