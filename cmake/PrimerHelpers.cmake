@@ -7,6 +7,13 @@ function(primer_configure_target target)
   if(PRIMER_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
+  # Native code (AVX2/FMA where the CPU has them) on every one of our targets alike: PUBLIC, so
+  # each translation unit that instantiates Eigen's inline code sees the same ISA (mixing ISA
+  # flags across units that share inline Eigen functions would break the one-definition rule).
+  # FMA contraction rounds differently in the last bits; the tests' tolerances allow that.
+  if(PRIMER_NATIVE)
+    target_compile_options(${target} PUBLIC -march=native)
+  endif()
   if(PRIMER_NAN_INIT)
     target_compile_definitions(${target} PUBLIC EIGEN_INITIALIZE_MATRICES_BY_NAN)
   endif()
