@@ -357,6 +357,17 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   out_acceleration_ = VectorX::Zero(na);
   out_d_angle_ = RowMajorMatrixX::Zero(na, np_);
   out_d_rate_ = RowMajorMatrixX::Zero(na, np_);
+  out_curvature_ = VectorX::Zero(na);
+  out_curvature_rate_ = VectorX::Zero(na);
+  out_d_angle_along_ = RowMajorMatrixX::Zero(na, np_);
+  out_d_curvature_ = RowMajorMatrixX::Zero(na, np_);
+  probe_p_ = VectorX::Zero(np_);
+  taylor_.assign(8 * (linkage.num_links() + 1) + 2 * npoints, internal::TaylorJet{});
+  for (const Linkage::NewtonStep& step : linkage.newton_) {
+    const int nq = static_cast<int>(step.reference_q.size());
+    taylor_rhs_.push_back(MatrixX::Zero(nq, 15));
+    taylor_sol_.push_back(MatrixX::Zero(nq, 15));
+  }
   transmission_deg_.assign(linkage.dyads_.size(), -1.0);
   failure_.reserve(256);
   std::vector<int> all(np_);
@@ -407,6 +418,43 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
   }
   out_d_angle_.setZero();
   out_d_rate_.setZero();
+  out_d_angle_along_.setZero();
+  out_d_curvature_.setZero();
+  // Which point coordinates are affine in the differentiated parameters: their gradient in
+  // those columns must not move when those parameters move (probed at two points about the
+  // nominal values; a coordinate's expression is smooth, so a non-affine one cannot match).
+  affine_x_.clear();
+  affine_y_.clear();
+  const VectorX& p0 = L.nominal_parameters_;
+  double g0[Expression::kMaxDependencies], g1[Expression::kMaxDependencies];
+  std::size_t offset_x = 0, offset_y = 0;
+  auto affine = [&](const Expression& e, const int* columns) {
+    bool any = false;
+    for (std::size_t k = 0; k < e.dependencies().size(); ++k) any = any || columns[k] >= 0;
+    if (!any) return true;
+    e.Evaluate(p0, g0);
+    for (double f : {0.05, -0.08}) {
+      VectorX p = p0;
+      for (std::size_t k = 0; k < e.dependencies().size(); ++k) {
+        if (columns[k] < 0) continue;
+        const int i = e.dependencies()[k];
+        p[i] += f * std::max(std::abs(p0[i]), 1e-3) * (1.0 + 0.31 * static_cast<double>(k));
+      }
+      e.Evaluate(p, g1);
+      for (std::size_t k = 0; k < e.dependencies().size(); ++k) {
+        if (columns[k] < 0) continue;
+        const double size = std::max(std::abs(g0[k]), std::abs(g1[k]));
+        if (!(std::abs(g1[k] - g0[k]) <= 1e-13 * size)) return false;
+      }
+    }
+    return true;
+  };
+  for (const PointDefinition* def : L.points_) {
+    affine_x_.push_back(affine(def->x, columns_x_.data() + offset_x) ? 1 : 0);
+    affine_y_.push_back(affine(def->y, columns_y_.data() + offset_y) ? 1 : 0);
+    offset_x += def->x.dependencies().size();
+    offset_y += def->y.dependencies().size();
+  }
 }
 
 Linkage::BodyPoint LinkageWorkspace::Find(std::string_view body, std::string_view point) const {
@@ -475,6 +523,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   const int np = ws.ncols_;  // differentiated parameters, padded; the pad stays zero
   ws.failed_group_ = -1;
   ws.failure_.clear();
+  ws.solved_ = false;
 
   // Local points depend on the parameters only: evaluate once per parameter vector.
   if (!ws.evaluated_ || !(ws.evaluated_at_.array() == p.array()).all()) {
@@ -961,6 +1010,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     }
   }
   (void)np;
+  ws.solved_ = true;
   return Termination::kConverged;
 }
 
@@ -1023,6 +1073,332 @@ void LinkageWorkspace::ScatterColumns(const double* compact, double* full) const
   }
   std::fill_n(full, np_, 0.0);
   for (int c = 0; c < nact_; ++c) full[parameter_of_column_[c]] = compact[c];
+}
+
+
+// ---------------------------------------------------------------------------------------------
+// Second-order derivatives along a direction (SolveCurvature).
+
+namespace {
+
+using internal::TaylorJet;
+constexpr int kBlock = internal::kTaylorBlock;
+// Chord Newton steps per group: each raises the order of the error by one, and the highest
+// order carried is 3 (ε² times a parameter infinitesimal).
+constexpr int kChordSteps = 3;
+
+inline TaylorJet TConstant(double v) {
+  TaylorJet t{};
+  t.c[0] = v;
+  return t;
+}
+inline TaylorJet operator+(const TaylorJet& a, const TaylorJet& b) {
+  TaylorJet r;
+  for (int i = 0; i < 3; ++i) r.c[i] = a.c[i] + b.c[i];
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < kBlock; ++k) r.g[i][k] = a.g[i][k] + b.g[i][k];
+  }
+  return r;
+}
+inline TaylorJet operator-(const TaylorJet& a, const TaylorJet& b) {
+  TaylorJet r;
+  for (int i = 0; i < 3; ++i) r.c[i] = a.c[i] - b.c[i];
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < kBlock; ++k) r.g[i][k] = a.g[i][k] - b.g[i][k];
+  }
+  return r;
+}
+inline TaylorJet operator-(const TaylorJet& a) { return TConstant(0.0) - a; }
+inline TaylorJet operator*(double s, const TaylorJet& a) {
+  TaylorJet r;
+  for (int i = 0; i < 3; ++i) r.c[i] = s * a.c[i];
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < kBlock; ++k) r.g[i][k] = s * a.g[i][k];
+  }
+  return r;
+}
+// s a + t b, the common case (a Jacobian row times two unknowns).
+inline TaylorJet Lin(double s, const TaylorJet& a, double t, const TaylorJet& b) {
+  TaylorJet r;
+  for (int i = 0; i < 3; ++i) r.c[i] = s * a.c[i] + t * b.c[i];
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < kBlock; ++k) r.g[i][k] = s * a.g[i][k] + t * b.g[i][k];
+  }
+  return r;
+}
+inline TaylorJet operator*(const TaylorJet& a, const TaylorJet& b) {
+  TaylorJet r;
+  r.c[0] = a.c[0] * b.c[0];
+  r.c[1] = a.c[0] * b.c[1] + a.c[1] * b.c[0];
+  r.c[2] = a.c[0] * b.c[2] + a.c[1] * b.c[1] + a.c[2] * b.c[0];
+  for (int k = 0; k < kBlock; ++k) {
+    r.g[0][k] = a.c[0] * b.g[0][k] + a.g[0][k] * b.c[0];
+    r.g[1][k] = a.c[0] * b.g[1][k] + a.c[1] * b.g[0][k] + a.g[0][k] * b.c[1] + a.g[1][k] * b.c[0];
+    r.g[2][k] = a.c[0] * b.g[2][k] + a.c[1] * b.g[1][k] + a.c[2] * b.g[0][k] +
+                a.g[0][k] * b.c[2] + a.g[1][k] * b.c[1] + a.g[2][k] * b.c[0];
+  }
+  return r;
+}
+inline bool AllFinite(const TaylorJet& a) {
+  double sum = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    sum += a.c[i] * 0.0;
+    for (int k = 0; k < kBlock; ++k) sum += a.g[i][k] * 0.0;
+  }
+  return sum == 0.0;
+}
+
+struct TVec {
+  TaylorJet x, y;
+};
+inline TVec operator+(const TVec& a, const TVec& b) { return {a.x + b.x, a.y + b.y}; }
+inline TVec operator-(const TVec& a, const TVec& b) { return {a.x - b.x, a.y - b.y}; }
+inline TVec operator*(const Matrix2d& m, const TVec& v) {
+  return {Lin(m(0, 0), v.x, m(0, 1), v.y), Lin(m(1, 0), v.x, m(1, 1), v.y)};
+}
+inline TVec operator*(const TaylorJet& s, const TVec& v) { return {s * v.x, s * v.y}; }
+inline TVec TPerp(const TVec& v) { return {-v.y, v.x}; }
+// The rotation by the nilpotent increment n (cos n, sin n) applied to v.
+inline TVec Turn(const TaylorJet& cn, const TaylorJet& sn, const TVec& v) {
+  return {cn * v.x - sn * v.y, sn * v.x + cn * v.y};
+}
+// cos n = 1 - n²/2, sin n = n - n³/6: exact, as n⁴ = 0 in this arithmetic.
+inline void CosSin(const TaylorJet& n, TaylorJet* cn, TaylorJet* sn) {
+  const TaylorJet n2 = n * n;
+  *cn = TConstant(1.0) - 0.5 * n2;
+  *sn = n - (1.0 / 6.0) * (n2 * n);
+}
+
+}  // namespace
+
+Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& direction,
+                           LinkageWorkspace* wsp) {
+  PRIMER_DEMAND(wsp != nullptr);
+  LinkageWorkspace& ws = *wsp;
+  PRIMER_THROW_UNLESS(ws.solved_, "linkage SolveCurvature: the workspace holds no successful "
+                                  "Solve of mechanism '", L.mechanism_.name, "'");
+  PRIMER_THROW_UNLESS(direction.size() == ws.nact_, "linkage SolveCurvature: direction has size ",
+                      direction.size(), ", the workspace differentiates ", ws.nact_,
+                      " parameters");
+  const int nb = L.num_links() + 1;
+  const int npoints = static_cast<int>(L.points_.size());
+  TaylorJet* body = ws.taylor_.data();            // 8 per body
+  TaylorJet* local = ws.taylor_.data() + 8 * nb;  // 2 per point
+  enum { kN = 0, kOx, kOy, kW, kVx, kVy, kCos, kSin };
+  auto B = [&](int b, int field) -> TaylorJet& { return body[8 * b + field]; };
+  const VectorX& p = ws.evaluated_at_;
+
+  // Step for the gradient differences of non-affine coordinates: 1e-4 of each parameter's size.
+  double reach = 0.0;
+  for (int c = 0; c < ws.nact_; ++c) {
+    const int i = ws.parameter_of_column_[c];
+    const double size = L.mechanism_.parameters[i].dimension == Dimension::kAngle
+                            ? std::max(std::abs(p[i]), 1.0)
+                            : std::max(std::abs(p[i]), ws.length_scale_);
+    reach = std::max(reach, std::abs(direction[c]) / size);
+  }
+  const double h = reach > 0.0 ? 1e-4 / reach : 1.0;
+
+  ws.out_d_angle_along_.setZero();
+  ws.out_d_curvature_.setZero();
+  const int nl = L.num_links();
+  for (int block = 0; block < std::max(ws.nact_, 1); block += kBlock) {
+    // Local point coordinates along p + ε v.
+    for (int i = 0; i < npoints; ++i) {
+      const PointDefinition& def = *L.points_[i];
+      for (int axis = 0; axis < 2; ++axis) {
+        const Expression& e = axis == 0 ? def.x : def.y;
+        const int offset = axis == 0 ? ws.gradient_offset_x_[i] : ws.gradient_offset_y_[i];
+        const double* g = (axis == 0 ? ws.gradient_x_.data() : ws.gradient_y_.data()) + offset;
+        const int* cols = (axis == 0 ? ws.columns_x_.data() : ws.columns_y_.data()) + offset;
+        const bool affine = axis == 0 ? ws.affine_x_[i] : ws.affine_y_[i];
+        const std::size_t nd = e.dependencies().size();
+        TaylorJet t = TConstant(axis == 0 ? ws.local_[i].x() : ws.local_[i].y());
+        double gp[Expression::kMaxDependencies], gm[Expression::kMaxDependencies];
+        if (!affine) {
+          ws.probe_p_ = p;
+          for (int c = 0; c < ws.nact_; ++c) ws.probe_p_[ws.parameter_of_column_[c]] += h * direction[c];
+          e.Evaluate(ws.probe_p_, gp);
+          ws.probe_p_ = p;
+          for (int c = 0; c < ws.nact_; ++c) ws.probe_p_[ws.parameter_of_column_[c]] -= h * direction[c];
+          e.Evaluate(ws.probe_p_, gm);
+        }
+        for (std::size_t k = 0; k < nd; ++k) {
+          const int c = cols[k];
+          if (c < 0) continue;
+          // Gradient along the line: g + ε g' + ε² g''/2.
+          const double d1 = affine ? 0.0 : (gp[k] - gm[k]) / (2.0 * h);
+          const double d2 = affine ? 0.0 : (gp[k] - 2.0 * g[k] + gm[k]) / (h * h);
+          t.c[1] += g[k] * direction[c];
+          t.c[2] += 0.5 * d1 * direction[c];
+          if (c >= block && c < block + kBlock) {
+            t.g[0][c - block] = g[k];
+            t.g[1][c - block] = d1;
+            t.g[2][c - block] = 0.5 * d2;
+          }
+        }
+        local[2 * i + axis] = t;
+      }
+    }
+    auto local_point = [&](int i) { return TVec{local[2 * i], local[2 * i + 1]}; };
+    struct TKin {
+      TVec p, v, rk;
+    };
+    auto kin = [&](const Linkage::BodyPoint& bp) {
+      const int b = bp.body;
+      TKin k;
+      k.rk = Turn(B(b, kCos), B(b, kSin), ws.r_[b] * local_point(bp.point));
+      k.p = TVec{B(b, kOx), B(b, kOy)} + k.rk;
+      k.v = TVec{B(b, kVx), B(b, kVy)} + B(b, kW) * TPerp(k.rk);
+      return k;
+    };
+    // Ground and crank: angles independent of p.
+    for (int b = 0; b < nb; ++b) {
+      for (int f = 0; f < 8; ++f) B(b, f) = TConstant(0.0);
+      B(b, kCos) = TConstant(1.0);
+    }
+    {
+      const Linkage::CrankStep& c = L.crank_;
+      const TVec ra = ws.r_[c.body] * local_point(c.crank_point);
+      const TVec o = local_point(c.ground_point.point) - ra;
+      const TaylorJet w = TConstant(ws.thd_[c.body]);
+      const TVec v = TVec{TConstant(0.0), TConstant(0.0)} - w * TPerp(ra);
+      B(c.body, kOx) = o.x;
+      B(c.body, kOy) = o.y;
+      B(c.body, kW) = w;
+      B(c.body, kVx) = v.x;
+      B(c.body, kVy) = v.y;
+    }
+    for (int step_id : L.step_order_) {
+      if (step_id >= 0) {
+        const Linkage::DyadStep& d = L.dyads_[step_id];
+        const int A = d.body_a, Bb = d.body_b;
+        const TKin k1 = kin(d.k1), k2 = kin(d.k2);
+        const TVec w0a = ws.r_[A] * (local_point(d.a_j) - local_point(d.a1));
+        const TVec w0b = ws.r_[Bb] * (local_point(d.b_j) - local_point(d.b2));
+        // The double Jacobian M = [perp(wA), -perp(wB)] of the converged solve, inverted.
+        const Vector2d wa = ws.r_[A] * (ws.local_[d.a_j] - ws.local_[d.a1]);
+        const Vector2d wb = ws.r_[Bb] * (ws.local_[d.b_j] - ws.local_[d.b2]);
+        const double det = wa.y() * wb.x() - wa.x() * wb.y();
+        Matrix2d minv;
+        minv << -wb.x(), -wb.y(), -wa.x(), -wa.y();
+        minv /= det;
+        TaylorJet na = TConstant(0.0), nbb = TConstant(0.0), ca, sa, cb, sb;
+        TVec ga, gb;
+        for (int it = 0; it <= kChordSteps; ++it) {
+          CosSin(na, &ca, &sa);
+          CosSin(nbb, &cb, &sb);
+          ga = Turn(ca, sa, w0a);
+          gb = Turn(cb, sb, w0b);
+          if (it == kChordSteps) break;
+          const TVec res = k1.p + ga - k2.p - gb;
+          na = na - Lin(minv(0, 0), res.x, minv(0, 1), res.y);
+          nbb = nbb - Lin(minv(1, 0), res.x, minv(1, 1), res.y);
+          na.c[0] = nbb.c[0] = 0.0;  // the double solve is the expansion point
+        }
+        B(A, kN) = na;
+        B(A, kCos) = ca;
+        B(A, kSin) = sa;
+        B(Bb, kN) = nbb;
+        B(Bb, kCos) = cb;
+        B(Bb, kSin) = sb;
+        const TVec rka = Turn(ca, sa, ws.r_[A] * local_point(d.a1));
+        const TVec rkb = Turn(cb, sb, ws.r_[Bb] * local_point(d.b2));
+        const TVec oa = k1.p - rka, ob = k2.p - rkb;
+        // Rates: the velocity loop equation is linear in them, with the same M.
+        TaylorJet va = TConstant(ws.thd_[A]), vb = TConstant(ws.thd_[Bb]);
+        const TVec pga = TPerp(ga), pgb = TPerp(gb);
+        for (int it = 0; it < kChordSteps; ++it) {
+          const TVec res = k1.v + va * pga - k2.v - vb * pgb;
+          va = va - Lin(minv(0, 0), res.x, minv(0, 1), res.y);
+          vb = vb - Lin(minv(1, 0), res.x, minv(1, 1), res.y);
+          va.c[0] = ws.thd_[A];
+          vb.c[0] = ws.thd_[Bb];
+        }
+        const TVec ova = k1.v - va * TPerp(rka), ovb = k2.v - vb * TPerp(rkb);
+        B(A, kOx) = oa.x;
+        B(A, kOy) = oa.y;
+        B(A, kW) = va;
+        B(A, kVx) = ova.x;
+        B(A, kVy) = ova.y;
+        B(Bb, kOx) = ob.x;
+        B(Bb, kOy) = ob.y;
+        B(Bb, kW) = vb;
+        B(Bb, kVx) = ovb.x;
+        B(Bb, kVy) = ovb.y;
+      } else {
+        // Newton group: chord steps on the full loop equations with the converged LU.
+        const int n = -step_id - 1;
+        const Linkage::NewtonStep& step = L.newton_[n];
+        const auto& lu = ws.lu_[n];
+        MatrixX& rhs = ws.taylor_rhs_[n];
+        MatrixX& sol = ws.taylor_sol_[n];
+        const int ngb = static_cast<int>(step.bodies.size());
+        for (int i = 0; i < ngb; ++i) {
+          const int b = step.bodies[i];
+          B(b, kOx) = TConstant(ws.o_[b].x());
+          B(b, kOy) = TConstant(ws.o_[b].y());
+          B(b, kW) = TConstant(ws.thd_[b]);
+          B(b, kVx) = TConstant(ws.od_[b].x());
+          B(b, kVy) = TConstant(ws.od_[b].y());
+        }
+        auto pack = [&](int row, const TaylorJet& t) {
+          for (int i = 0; i < 3; ++i) {
+            rhs(row, i) = t.c[i];
+            for (int k = 0; k < kBlock; ++k) rhs(row, 3 + i * kBlock + k) = t.g[i][k];
+          }
+        };
+        auto unpack_subtract = [&](int row, TaylorJet* t) {
+          for (int i = 1; i < 3; ++i) t->c[i] -= sol(row, i);
+          for (int i = 0; i < 3; ++i) {
+            for (int k = 0; k < kBlock; ++k) t->g[i][k] -= sol(row, 3 + i * kBlock + k);
+          }
+        };
+        for (int pass = 0; pass < 2; ++pass) {
+          const bool velocity = pass == 1;
+          for (int it = 0; it < kChordSteps; ++it) {
+            for (std::size_t e = 0; e < step.joints.size(); ++e) {
+              const TKin ka = kin(step.joints[e].a), kb = kin(step.joints[e].b);
+              const TVec r = velocity ? ka.v - kb.v : ka.p - kb.p;
+              pack(2 * static_cast<int>(e), r.x);
+              pack(2 * static_cast<int>(e) + 1, r.y);
+            }
+            sol = lu.solve(rhs);
+            for (int i = 0; i < ngb; ++i) {
+              const int b = step.bodies[i];
+              unpack_subtract(3 * i, &B(b, velocity ? kVx : kOx));
+              unpack_subtract(3 * i + 1, &B(b, velocity ? kVy : kOy));
+              unpack_subtract(3 * i + 2, &B(b, velocity ? kW : kN));
+              if (!velocity) CosSin(B(b, kN), &B(b, kCos), &B(b, kSin));
+            }
+          }
+        }
+      }
+    }
+    // Outputs: 2 c[2] is the second derivative along v; g[1], 2 g[2] its parameter gradients.
+    auto write = [&](int i, const TaylorJet& th, const TaylorJet& w) {
+      if (block == 0) {
+        ws.out_curvature_[i] = 2.0 * th.c[2];
+        ws.out_curvature_rate_[i] = 2.0 * w.c[2];
+      }
+      for (int k = 0; k < kBlock && block + k < ws.nact_; ++k) {
+        const int param = ws.parameter_of_column_[block + k];
+        ws.out_d_angle_along_(i, param) = th.g[1][k];
+        ws.out_d_curvature_(i, param) = 2.0 * th.g[2][k];
+      }
+      return AllFinite(th) && AllFinite(w);
+    };
+    bool finite = true;
+    for (int i = 0; i < nl; ++i) finite = write(i, B(i + 1, kN), B(i + 1, kW)) && finite;
+    for (std::size_t r = 0; r < L.mechanism_.relative_angles.size(); ++r) {
+      const RelativeAngle& rel = L.mechanism_.relative_angles[r];
+      finite = write(nl + static_cast<int>(r), B(rel.plus_link + 1, kN) - B(rel.minus_link + 1, kN),
+                     B(rel.plus_link + 1, kW) - B(rel.minus_link + 1, kW)) &&
+               finite;
+    }
+    if (!finite) return Termination::kNumericalFailure;
+  }
+  return Termination::kConverged;
 }
 
 }  // namespace primer::linkage

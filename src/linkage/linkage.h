@@ -65,6 +65,18 @@ struct SolveGroup {
 
 class LinkageWorkspace;
 
+namespace internal {
+/// Block of differentiated columns one SolveCurvature pass carries (SIMD-friendly).
+inline constexpr int kTaylorBlock = 4;
+/// A second-order Taylor polynomial c[0] + c[1] ε + c[2] ε² whose coefficients carry
+/// gradients g[k] over a block of differentiated columns: exact arithmetic modulo ε³ and
+/// products of two parameter infinitesimals (SolveCurvature).
+struct TaylorJet {
+  double c[3];
+  double g[3][kTaylorBlock];
+};
+}  // namespace internal
+
 /// An immutable compiled mechanism. Thread-safe to share; each thread needs its own
 /// LinkageWorkspace.
 class Linkage {
@@ -102,6 +114,8 @@ class Linkage {
   friend class LinkageWorkspace;
   friend Termination Solve(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
                            double, bool, LinkageWorkspace*);
+  friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
+                                    LinkageWorkspace*);
 
   // A point of a body, as indices into the flattened point tables.
   struct BodyPoint {
@@ -192,6 +206,19 @@ class LinkageWorkspace {
   void PointPositionDerivative(std::string_view body, std::string_view point,
                                Matrix2X* derivative) const;
 
+  /// After SolveCurvature along the direction v (ṗ for a primer velocity), for output angle i:
+  /// vᵀ (∂²θ_i/∂p²) v (rad per unit of v squared) and the same for its rate, vᵀ (∂²θ̇_i/∂p²) v.
+  double curvature(int i) const { return out_curvature_[i]; }
+  double curvature_rate(int i) const { return out_curvature_rate_[i]; }
+  /// Rows of size num_parameters (0 outside the differentiated parameters): (∂²θ_i/∂p²) v,
+  /// the derivative of d_angle(i) along v; and ∂/∂p (vᵀ (∂²θ_i/∂p²) v) at fixed v.
+  auto d_angle_along(int i) const { return out_d_angle_along_.row(i); }
+  auto d_curvature(int i) const { return out_d_curvature_.row(i); }
+
+  /// The differentiated parameters (SetDerivativeParameters), in the order SolveCurvature
+  /// reads its direction.
+  const std::vector<int>& derivative_parameters() const { return parameter_of_column_; }
+
   /// Restricts the parameter derivatives of later Solves to these parameter indices (e.g. only
   /// the primer sites, which is all a plant needs): the work scales with their number. The
   /// derivative rows keep one column per parameter; the others read 0. All parameters by
@@ -202,6 +229,8 @@ class LinkageWorkspace {
  private:
   friend Termination Solve(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
                            double, bool, LinkageWorkspace*);
+  friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
+                                    LinkageWorkspace*);
   friend class Linkage;
   Linkage::BodyPoint Find(std::string_view body, std::string_view point) const;
   // d += m * d(local point)/dp, in the differentiated columns (2 x ncols_).
@@ -242,7 +271,17 @@ class LinkageWorkspace {
   std::vector<VectorX> residual_, qd_, qdd_;
   std::vector<MatrixX> rhs_p_;  // equations x np
   std::vector<MatrixX> dq_, dqd_;
+  // SolveCurvature: whether each point coordinate is affine in the differentiated parameters
+  // (its higher derivatives along them vanish), found when they are set; a parameter vector
+  // for the others' gradient differences; Taylor scratch (linkage.cc lays it out).
+  std::vector<char> affine_x_, affine_y_;
+  VectorX probe_p_;
+  std::vector<internal::TaylorJet> taylor_;
+  std::vector<MatrixX> taylor_rhs_, taylor_sol_;  // per Newton group: equations x 15
+  bool solved_ = false;  // the last Solve succeeded
   // Outputs.
+  VectorX out_curvature_, out_curvature_rate_;
+  RowMajorMatrixX out_d_angle_along_, out_d_curvature_;
   VectorX out_angle_, out_rate_, out_acceleration_;
   RowMajorMatrixX out_d_angle_, out_d_rate_;
   std::vector<double> transmission_deg_;
@@ -263,5 +302,29 @@ class LinkageWorkspace {
 Termination Solve(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
                   double crank_angle, double crank_rate, double crank_acceleration,
                   bool with_derivatives, LinkageWorkspace* workspace);
+
+/// Second-order parameter derivatives along a direction, at the configuration of the last
+/// successful Solve (the same workspace, parameters and crank angle and rate; with or without
+/// first derivatives). `direction` v has one entry per differentiated parameter, in the order
+/// of workspace->derivative_parameters() (e.g. the primer velocities ṗ of a plant's sites).
+/// Fills curvature, curvature_rate, d_angle_along and d_curvature: exactly what differencing
+/// d_angle and d_rate along v, and curvature across p, would give, without extra solves.
+///
+/// Method: every quantity of the solve is carried as a second-order Taylor polynomial in ε
+/// along p + ε v whose coefficients are first-order Jets over the differentiated parameters,
+/// i.e. exact arithmetic modulo ε³ and products of two parameter infinitesimals. Each dyad and
+/// Newton group is re-solved in that arithmetic by chord Newton steps with the double Jacobian
+/// of the converged solve; every step raises the order of the remaining error by one, so three
+/// steps give the exact coefficients (a fourth absorbs round-off). The angles' increments use
+/// cos n = 1 - n²/2, sin n = n - n³/6 of the nilpotent increment n (exact here): no
+/// transcendental calls. Point coordinates affine in the differentiated parameters (lengths,
+/// "-L3b*cos(alpha3)" in L3b) contribute no higher derivatives; any other coordinate's are
+/// central differences of its exact gradient (relative error ~1e-8).
+/// Does not allocate.
+/// @return kConverged, or kNumericalFailure for a non-finite result.
+/// @throws primer::Error if the workspace holds no successful Solve or `direction` has the
+///   wrong size.
+Termination SolveCurvature(const Linkage& linkage, const Eigen::Ref<const VectorX>& direction,
+                           LinkageWorkspace* workspace);
 
 }  // namespace primer::linkage

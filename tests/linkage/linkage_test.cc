@@ -1,6 +1,8 @@
 #include "linkage/linkage.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -369,6 +371,213 @@ TEST(Linkage, AllocationCounterSeesAnAllocation) {
   EXPECT_GT(counter.count(), 0);
 }
 
+
+// ---------------------------------------------------------------------------------------------
+// Second derivatives along a direction (SolveCurvature).
+
+// Size of a parameter: its value, at least 1 cm or 1 rad.
+double ParameterSize(const Parameter& par) {
+  return par.dimension == Dimension::kAngle ? std::max(std::abs(par.value), 1.0)
+                                            : std::max(std::abs(par.value), 1e-2);
+}
+
+// A direction with every differentiated parameter moving: 0.1 of its size per unit ε, signs
+// and magnitudes varied (the checker's step in ε, 6e-6, is then a relative step of ~6e-7 in
+// the parameters: small truncation error, round-off ~1e-10).
+VectorX TestDirection(const Linkage& linkage, const LinkageWorkspace& ws, std::mt19937_64* rng) {
+  std::uniform_real_distribution<double> u(0.3, 1.0);
+  const std::vector<int>& params = ws.derivative_parameters();
+  VectorX v(static_cast<int>(params.size()));
+  for (std::size_t c = 0; c < params.size(); ++c) {
+    const double size = ParameterSize(linkage.mechanism().parameters[params[c]]);
+    v[static_cast<int>(c)] = (c % 2 == 0 ? 1.0 : -1.0) * 0.1 * size * u(*rng);
+  }
+  return v;
+}
+
+// p + t v with v over the differentiated parameters.
+VectorX Along(const LinkageWorkspace& ws, const VectorX& p, const VectorX& v, double t) {
+  VectorX q = p;
+  for (std::size_t c = 0; c < ws.derivative_parameters().size(); ++c) {
+    q[ws.derivative_parameters()[c]] += t * v[static_cast<int>(c)];
+  }
+  return q;
+}
+
+class LinkageCurvature : public ::testing::TestWithParam<const char*> {};
+
+// (∂²θ/∂p²) v, vᵀ(∂²θ/∂p²)v and vᵀ(∂²θ̇/∂p²)v against central differences of the analytic
+// first derivatives d_angle, d_angle·v and d_rate·v along v.
+TEST_P(LinkageCurvature, SecondDerivativesAlongADirectionMatchDifferencesOfTheFirst) {
+  const Linkage linkage(TestMechanism(GetParam()));
+  const VectorX p0 = linkage.nominal_parameters();
+  const int na = linkage.num_angles(), np = linkage.num_parameters();
+  std::mt19937_64 rng = MakeRng();
+  std::uniform_real_distribution<double> angle(-kPi, kPi), rate(-70.0, 70.0);
+  for (int trial = 0; trial < 6; ++trial) {
+    const double phi = angle(rng), omega = rate(rng);
+    LinkageWorkspace ws(linkage);
+    ASSERT_EQ(SolveAt(linkage, p0, phi, omega, 0.0, false, &ws), Termination::kConverged)
+        << ws.failure();
+    const VectorX v = TestDirection(linkage, ws, &rng);
+    ASSERT_EQ(SolveCurvature(linkage, v, &ws), Termination::kConverged);
+    MatrixX analytic(na * (np + 2), 1);
+    for (int i = 0; i < na; ++i) {
+      analytic.block(i * np, 0, np, 1) = ws.d_angle_along(i).transpose();
+      analytic(na * np + i, 0) = ws.curvature(i);
+      analytic(na * np + na + i, 0) = ws.curvature_rate(i);
+    }
+    auto f = [&](const VectorX& t) {
+      LinkageWorkspace w = ws;
+      EXPECT_EQ(Solve(linkage, Along(ws, p0, v, t[0]), phi, omega, 0.0, true, &w),
+                Termination::kConverged);
+      VectorX out(na * (np + 2));
+      for (int i = 0; i < na; ++i) {
+        out.segment(i * np, np) = w.d_angle(i).transpose();
+        out[na * np + i] = w.d_angle(i).dot(Along(ws, VectorX::Zero(np), v, 1.0).transpose());
+        out[na * np + na + i] = w.d_rate(i).dot(Along(ws, VectorX::Zero(np), v, 1.0).transpose());
+      }
+      return out;
+    };
+    primer::testing::DerivativeCheckOptions options;
+    options.relative_tolerance = 1e-6;
+    options.absolute_tolerance = 1e-9 * analytic.cwiseAbs().maxCoeff();
+    EXPECT_TRUE(primer::testing::JacobianMatches(f, VectorX::Zero(1), analytic, options))
+        << GetParam() << " at crank " << RadiansToDegrees(phi) << " deg, seed " << Seed();
+  }
+}
+
+// ∂/∂p (vᵀ(∂²θ/∂p²)v) at fixed v (third derivatives) against differences of the curvature.
+TEST_P(LinkageCurvature, CurvatureGradientMatchesDifferencesOfTheCurvature) {
+  const Linkage linkage(TestMechanism(GetParam()));
+  const VectorX p0 = linkage.nominal_parameters();
+  const int na = linkage.num_angles();
+  std::mt19937_64 rng = MakeRng();
+  std::uniform_real_distribution<double> angle(-kPi, kPi), rate(-70.0, 70.0);
+  for (int trial = 0; trial < 4; ++trial) {
+    const double phi = angle(rng), omega = rate(rng);
+    LinkageWorkspace ws(linkage);
+    ASSERT_EQ(SolveAt(linkage, p0, phi, omega, 0.0, false, &ws), Termination::kConverged)
+        << ws.failure();
+    const VectorX v = TestDirection(linkage, ws, &rng);
+    ASSERT_EQ(SolveCurvature(linkage, v, &ws), Termination::kConverged);
+    MatrixX analytic(na, linkage.num_parameters());
+    for (int i = 0; i < na; ++i) analytic.row(i) = ws.d_curvature(i);
+    // Differentiate in offsets from p0 in units of 0.1 of each parameter's size: the checker's
+    // step (6e-6 at 0) is then a relative step of ~6e-7. (In file units it would be 6e-6
+    // relative, and near the triad's locking pose the third derivatives change fast enough
+    // for its truncation error to reach 3e-7.)
+    VectorX unit(linkage.num_parameters());
+    for (int i = 0; i < linkage.num_parameters(); ++i) {
+      unit[i] = 0.1 * ParameterSize(linkage.mechanism().parameters[i]);
+    }
+    auto f = [&](const VectorX& x) {
+      LinkageWorkspace w = ws;
+      EXPECT_EQ(Solve(linkage, VectorX(p0 + x.cwiseProduct(unit)), phi, omega, 0.0, false, &w),
+                Termination::kConverged);
+      EXPECT_EQ(SolveCurvature(linkage, v, &w), Termination::kConverged);
+      VectorX out(na);
+      for (int i = 0; i < na; ++i) out[i] = w.curvature(i);
+      return out;
+    };
+    const MatrixX analytic_unit = analytic * unit.asDiagonal();
+    primer::testing::DerivativeCheckOptions options;
+    options.relative_tolerance = 1e-6;
+    options.absolute_tolerance = 1e-9 * analytic_unit.cwiseAbs().maxCoeff();
+    EXPECT_TRUE(primer::testing::JacobianMatches(f, VectorX::Zero(linkage.num_parameters()),
+                                                 analytic_unit, options))
+        << GetParam() << " at crank " << RadiansToDegrees(phi) << " deg, seed " << Seed();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Mechanisms, LinkageCurvature,
+                         ::testing::Values("aerobat", "fourbar", "triad"));
+
+// The plant's use: only the primer sites differentiated, the direction their velocities. The
+// rows equal the all-parameter pass with the direction zero elsewhere, and ṗᵀh_ppṗ equals the
+// plant's former finite difference |ṗ| ṗᵀ (h_p(p + δe) - h_p(p - δe)) / 2δ, δ = 1e-6 m, to its
+// documented truncation error (2.3e-7 of the largest value over a cycle).
+TEST(Linkage, CurvatureOfPrimerSitesMatchesTheFullPassAndTheFormerDifference) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  const VectorX p = linkage.nominal_parameters();
+  const std::vector<int> sites = {linkage.ParameterIndex("L3b"), linkage.ParameterIndex("L5a"),
+                                  linkage.ParameterIndex("L5b")};
+  LinkageWorkspace full(linkage), subset(linkage), fd(linkage);
+  subset.SetDerivativeParameters(sites);
+  fd.SetDerivativeParameters(sites);
+  const VectorX pdot = VectorX::Constant(3, 0.1);  // m/s
+  VectorX v_full = VectorX::Zero(linkage.num_parameters());
+  for (int k = 0; k < 3; ++k) v_full[sites[k]] = pdot[k];
+  const double speed = pdot.norm();
+  constexpr double kDelta = 1e-6;
+  double largest = 0.0, worst = 0.0;
+  for (int s = 0; s < 72; ++s) {
+    const double phi = (2.0 * kPi) * s / 72.0;
+    ASSERT_EQ(Solve(linkage, p, phi, 1.0, 0.0, false, &full), Termination::kConverged);
+    ASSERT_EQ(Solve(linkage, p, phi, 1.0, 0.0, true, &subset), Termination::kConverged);
+    ASSERT_EQ(SolveCurvature(linkage, v_full, &full), Termination::kConverged);
+    ASSERT_EQ(SolveCurvature(linkage, pdot, &subset), Termination::kConverged);
+    VectorX plus = p, minus = p;
+    for (int k = 0; k < 3; ++k) {
+      plus[sites[k]] += kDelta * pdot[k] / speed;
+      minus[sites[k]] -= kDelta * pdot[k] / speed;
+    }
+    RowMajorMatrixX d_plus(linkage.num_angles(), linkage.num_parameters());
+    ASSERT_EQ(Solve(linkage, plus, phi, 1.0, 0.0, true, &fd), Termination::kConverged);
+    for (int i = 0; i < linkage.num_angles(); ++i) d_plus.row(i) = fd.d_angle(i);
+    ASSERT_EQ(Solve(linkage, minus, phi, 1.0, 0.0, true, &fd), Termination::kConverged);
+    for (int i = 0; i < linkage.num_angles(); ++i) {
+      double difference = 0.0;
+      for (int k = 0; k < 3; ++k) difference += pdot[k] * (d_plus(i, sites[k]) - fd.d_angle(i)[sites[k]]);
+      difference *= speed / (2.0 * kDelta);
+      largest = std::max(largest, std::abs(subset.curvature(i)));
+      worst = std::max(worst, std::abs(subset.curvature(i) - difference));
+      const double scale = 1e-12 * (std::abs(full.curvature(i)) + 1.0);
+      EXPECT_NEAR(subset.curvature(i), full.curvature(i), scale);
+      EXPECT_NEAR(subset.curvature_rate(i), full.curvature_rate(i),
+                  1e-12 * (std::abs(full.curvature_rate(i)) + 1.0));
+      for (int k = 0; k < linkage.num_parameters(); ++k) {
+        const bool site = std::find(sites.begin(), sites.end(), k) != sites.end();
+        const double along = full.d_angle_along(i)[k], curv = full.d_curvature(i)[k];
+        EXPECT_NEAR(subset.d_angle_along(i)[k], site ? along : 0.0, 1e-12 * (std::abs(along) + 1.0));
+        EXPECT_NEAR(subset.d_curvature(i)[k], site ? curv : 0.0, 1e-12 * (std::abs(curv) + 1.0));
+      }
+    }
+  }
+  EXPECT_GT(largest, 1.0);  // rad/s², a real curvature
+  EXPECT_LE(worst, 2.5e-7 * largest) << "worst " << worst << " of " << largest;
+  std::printf("curvature vs former difference: worst %.3g of largest %.3g rad/s^2 (%.3g)\n", worst,
+              largest, worst / largest);
+}
+
+TEST(Linkage, SolveCurvatureDoesNotAllocate) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  LinkageWorkspace ws(linkage);
+  ws.SetDerivativeParameters({linkage.ParameterIndex("L3b"), linkage.ParameterIndex("L5b")});
+  VectorX p = linkage.nominal_parameters();
+  const VectorX v = VectorX::Constant(2, 0.05);
+  ASSERT_EQ(Solve(linkage, p, 0.1, 1.0, 0, true, &ws), Termination::kConverged);
+  long allocations = -1;
+  Termination t = Termination::kNotRun;
+  {
+    primer::testing::AllocationCounter counter;
+    t = SolveCurvature(linkage, v, &ws);
+    allocations = counter.count();
+  }
+  EXPECT_EQ(t, Termination::kConverged);
+  EXPECT_EQ(allocations, 0);
+}
+
+TEST(Linkage, SolveCurvatureNeedsASolveAndADirectionPerDifferentiatedParameter) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  LinkageWorkspace ws(linkage);
+  ws.SetDerivativeParameters({linkage.ParameterIndex("L3b")});
+  EXPECT_THROW(SolveCurvature(linkage, VectorX::Constant(1, 0.1), &ws), Error);
+  ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), 0.1, 1.0, 0, false, &ws),
+            Termination::kConverged);
+  EXPECT_THROW(SolveCurvature(linkage, VectorX::Constant(2, 0.1), &ws), Error);
+  EXPECT_EQ(SolveCurvature(linkage, VectorX::Constant(1, 0.1), &ws), Termination::kConverged);
+}
 }  // namespace
 }  // namespace primer::linkage
 
