@@ -69,6 +69,29 @@ BENCHMARK_REGISTER_F(AerobatFixture, BM_LinkageSolve)
     ->Arg(1)
     ->Unit(benchmark::kNanosecond);
 
+// What a plant with moving primers needs per wing and right-hand side: a Solve with the
+// derivatives of its 3 primer sites, then (range 1) the second derivatives along ṗ.
+BENCHMARK_DEFINE_F(AerobatFixture, BM_LinkagePrimerSites)(benchmark::State& state) {
+  const bool curvature = state.range(0) != 0;
+  workspace_->SetDerivativeParameters({linkage_->ParameterIndex("L3b"),
+                                       linkage_->ParameterIndex("L5a"),
+                                       linkage_->ParameterIndex("L5b")});
+  const VectorX pdot = VectorX::Constant(3, 0.1);
+  double phi = 0.3;
+  for (auto _ : state) {
+    phi += 1e-3;
+    Termination t = Solve(*linkage_, p_, phi, 1.0, 0.0, true, workspace_.get());
+    if (curvature) t = SolveCurvature(*linkage_, pdot, workspace_.get());
+    benchmark::DoNotOptimize(t);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK_REGISTER_F(AerobatFixture, BM_LinkagePrimerSites)
+    ->ArgNames({"curvature"})
+    ->Arg(0)
+    ->Arg(1)
+    ->Unit(benchmark::kNanosecond);
+
 }  // namespace
 }  // namespace primer::linkage
 

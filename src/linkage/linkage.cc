@@ -420,6 +420,7 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
   out_d_rate_.setZero();
   out_d_angle_along_.setZero();
   out_d_curvature_.setZero();
+  solved_derivatives_ = false;  // the derivative rows were resized
   // Which point coordinates are affine in the differentiated parameters: their gradient in
   // those columns must not move when those parameters move (probed at two points about the
   // nominal values; a coordinate's expression is smooth, so a non-affine one cannot match).
@@ -523,7 +524,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   const int np = ws.ncols_;  // differentiated parameters, padded; the pad stays zero
   ws.failed_group_ = -1;
   ws.failure_.clear();
-  ws.solved_ = false;
+  ws.solved_ = ws.solved_derivatives_ = false;
 
   // Local points depend on the parameters only: evaluate once per parameter vector.
   if (!ws.evaluated_ || !(ws.evaluated_at_.array() == p.array()).all()) {
@@ -1011,6 +1012,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   }
   (void)np;
   ws.solved_ = true;
+  ws.solved_derivatives_ = with_derivatives;
   return Termination::kConverged;
 }
 
@@ -1087,12 +1089,12 @@ constexpr int kBlock = internal::kTaylorBlock;
 // order carried is 3 (ε² times a parameter infinitesimal).
 constexpr int kChordSteps = 3;
 
-inline TaylorJet TConstant(double v) {
+[[gnu::always_inline]] inline TaylorJet TConstant(double v) {
   TaylorJet t{};
   t.c[0] = v;
   return t;
 }
-inline TaylorJet operator+(const TaylorJet& a, const TaylorJet& b) {
+[[gnu::always_inline]] inline TaylorJet operator+(const TaylorJet& a, const TaylorJet& b) {
   TaylorJet r;
   for (int i = 0; i < 3; ++i) r.c[i] = a.c[i] + b.c[i];
   for (int i = 0; i < 3; ++i) {
@@ -1100,7 +1102,7 @@ inline TaylorJet operator+(const TaylorJet& a, const TaylorJet& b) {
   }
   return r;
 }
-inline TaylorJet operator-(const TaylorJet& a, const TaylorJet& b) {
+[[gnu::always_inline]] inline TaylorJet operator-(const TaylorJet& a, const TaylorJet& b) {
   TaylorJet r;
   for (int i = 0; i < 3; ++i) r.c[i] = a.c[i] - b.c[i];
   for (int i = 0; i < 3; ++i) {
@@ -1108,8 +1110,8 @@ inline TaylorJet operator-(const TaylorJet& a, const TaylorJet& b) {
   }
   return r;
 }
-inline TaylorJet operator-(const TaylorJet& a) { return TConstant(0.0) - a; }
-inline TaylorJet operator*(double s, const TaylorJet& a) {
+[[gnu::always_inline]] inline TaylorJet operator-(const TaylorJet& a) { return TConstant(0.0) - a; }
+[[gnu::always_inline]] inline TaylorJet operator*(double s, const TaylorJet& a) {
   TaylorJet r;
   for (int i = 0; i < 3; ++i) r.c[i] = s * a.c[i];
   for (int i = 0; i < 3; ++i) {
@@ -1118,7 +1120,7 @@ inline TaylorJet operator*(double s, const TaylorJet& a) {
   return r;
 }
 // s a + t b, the common case (a Jacobian row times two unknowns).
-inline TaylorJet Lin(double s, const TaylorJet& a, double t, const TaylorJet& b) {
+[[gnu::always_inline]] inline TaylorJet Lin(double s, const TaylorJet& a, double t, const TaylorJet& b) {
   TaylorJet r;
   for (int i = 0; i < 3; ++i) r.c[i] = s * a.c[i] + t * b.c[i];
   for (int i = 0; i < 3; ++i) {
@@ -1126,7 +1128,7 @@ inline TaylorJet Lin(double s, const TaylorJet& a, double t, const TaylorJet& b)
   }
   return r;
 }
-inline TaylorJet operator*(const TaylorJet& a, const TaylorJet& b) {
+[[gnu::always_inline]] inline TaylorJet operator*(const TaylorJet& a, const TaylorJet& b) {
   TaylorJet r;
   r.c[0] = a.c[0] * b.c[0];
   r.c[1] = a.c[0] * b.c[1] + a.c[1] * b.c[0];
@@ -1139,7 +1141,7 @@ inline TaylorJet operator*(const TaylorJet& a, const TaylorJet& b) {
   }
   return r;
 }
-inline bool AllFinite(const TaylorJet& a) {
+[[gnu::always_inline]] inline bool AllFinite(const TaylorJet& a) {
   double sum = 0.0;
   for (int i = 0; i < 3; ++i) {
     sum += a.c[i] * 0.0;
@@ -1151,22 +1153,106 @@ inline bool AllFinite(const TaylorJet& a) {
 struct TVec {
   TaylorJet x, y;
 };
-inline TVec operator+(const TVec& a, const TVec& b) { return {a.x + b.x, a.y + b.y}; }
-inline TVec operator-(const TVec& a, const TVec& b) { return {a.x - b.x, a.y - b.y}; }
-inline TVec operator*(const Matrix2d& m, const TVec& v) {
+[[gnu::always_inline]] inline TVec operator+(const TVec& a, const TVec& b) { return {a.x + b.x, a.y + b.y}; }
+[[gnu::always_inline]] inline TVec operator-(const TVec& a, const TVec& b) { return {a.x - b.x, a.y - b.y}; }
+[[gnu::always_inline]] inline TVec operator*(const Matrix2d& m, const TVec& v) {
   return {Lin(m(0, 0), v.x, m(0, 1), v.y), Lin(m(1, 0), v.x, m(1, 1), v.y)};
 }
-inline TVec operator*(const TaylorJet& s, const TVec& v) { return {s * v.x, s * v.y}; }
-inline TVec TPerp(const TVec& v) { return {-v.y, v.x}; }
+[[gnu::always_inline]] inline TVec operator*(const TaylorJet& s, const TVec& v) { return {s * v.x, s * v.y}; }
+[[gnu::always_inline]] inline TVec TPerp(const TVec& v) { return {-v.y, v.x}; }
 // The rotation by the nilpotent increment n (cos n, sin n) applied to v.
-inline TVec Turn(const TaylorJet& cn, const TaylorJet& sn, const TVec& v) {
-  return {cn * v.x - sn * v.y, sn * v.x + cn * v.y};
+// q x for q of degree >= 2 (c0 = c1 = 0, no g0), e.g. n²/2 of a nilpotent n.
+[[gnu::always_inline]] inline TaylorJet MulDegree2(const TaylorJet& q, const TaylorJet& x) {
+  TaylorJet r;
+  r.c[0] = r.c[1] = 0.0;
+  r.c[2] = q.c[2] * x.c[0];
+  for (int k = 0; k < kBlock; ++k) {
+    r.g[0][k] = 0.0;
+    r.g[1][k] = q.g[1][k] * x.c[0];
+    r.g[2][k] = q.g[2][k] * x.c[0] + q.c[2] * x.g[0][k] + q.g[1][k] * x.c[1];
+  }
+  return r;
 }
-// cos n = 1 - n²/2, sin n = n - n³/6: exact, as n⁴ = 0 in this arithmetic.
-inline void CosSin(const TaylorJet& n, TaylorJet* cn, TaylorJet* sn) {
-  const TaylorJet n2 = n * n;
-  *cn = TConstant(1.0) - 0.5 * n2;
-  *sn = n - (1.0 / 6.0) * (n2 * n);
+// a x for a nilpotent a (c0 = 0).
+[[gnu::always_inline]] inline TaylorJet MulNilpotent(const TaylorJet& a, const TaylorJet& x) {
+  TaylorJet r;
+  r.c[0] = 0.0;
+  r.c[1] = a.c[1] * x.c[0];
+  r.c[2] = a.c[1] * x.c[1] + a.c[2] * x.c[0];
+  for (int k = 0; k < kBlock; ++k) {
+    r.g[0][k] = a.g[0][k] * x.c[0];
+    r.g[1][k] = a.c[1] * x.g[0][k] + a.g[0][k] * x.c[1] + a.g[1][k] * x.c[0];
+    r.g[2][k] = a.c[1] * x.g[1][k] + a.c[2] * x.g[0][k] + a.g[0][k] * x.c[2] +
+                a.g[1][k] * x.c[1] + a.g[2][k] * x.c[0];
+  }
+  return r;
+}
+// For a nilpotent angle increment n: q = 1 - cos n = n²/2 and s = sin n = n - n³/6, exact as
+// n⁴ = 0 here (n³ has only its ε² δ part, 3 c1² g0).
+[[gnu::always_inline]] inline void HalfSquareSin(const TaylorJet& n, TaylorJet* q, TaylorJet* s) {
+  const double c1 = n.c[1], c2 = n.c[2];
+  q->c[0] = q->c[1] = 0.0;
+  q->c[2] = 0.5 * c1 * c1;
+  *s = n;
+  for (int k = 0; k < kBlock; ++k) {
+    q->g[0][k] = 0.0;
+    q->g[1][k] = c1 * n.g[0][k];
+    q->g[2][k] = c1 * n.g[1][k] + c2 * n.g[0][k];
+    s->g[2][k] -= 0.5 * c1 * c1 * n.g[0][k];
+  }
+}
+// Accumulating forms, written straight into the result (no temporaries): r += s a,
+// r += s a b, and the same for a nilpotent a and for a of degree >= 2.
+[[gnu::always_inline]] inline void Axpy(double s, const TaylorJet& a, TaylorJet* r) {
+  for (int i = 0; i < 3; ++i) r->c[i] += s * a.c[i];
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < kBlock; ++k) r->g[i][k] += s * a.g[i][k];
+  }
+}
+[[gnu::always_inline]] inline void MulAdd(double s, const TaylorJet& a, const TaylorJet& b,
+                                          TaylorJet* r) {
+  const double a0 = s * a.c[0], a1 = s * a.c[1], a2 = s * a.c[2];
+  r->c[0] += a0 * b.c[0];
+  r->c[1] += a0 * b.c[1] + a1 * b.c[0];
+  r->c[2] += a0 * b.c[2] + a1 * b.c[1] + a2 * b.c[0];
+  for (int k = 0; k < kBlock; ++k) {
+    const double g0 = s * a.g[0][k], g1 = s * a.g[1][k], g2 = s * a.g[2][k];
+    r->g[0][k] += a0 * b.g[0][k] + g0 * b.c[0];
+    r->g[1][k] += a0 * b.g[1][k] + a1 * b.g[0][k] + g0 * b.c[1] + g1 * b.c[0];
+    r->g[2][k] += a0 * b.g[2][k] + a1 * b.g[1][k] + a2 * b.g[0][k] + g0 * b.c[2] +
+                  g1 * b.c[1] + g2 * b.c[0];
+  }
+}
+[[gnu::always_inline]] inline void MulNilpotentAdd(double s, const TaylorJet& a,
+                                                   const TaylorJet& x, TaylorJet* r) {
+  const double a1 = s * a.c[1], a2 = s * a.c[2];
+  r->c[1] += a1 * x.c[0];
+  r->c[2] += a1 * x.c[1] + a2 * x.c[0];
+  for (int k = 0; k < kBlock; ++k) {
+    const double g0 = s * a.g[0][k], g1 = s * a.g[1][k], g2 = s * a.g[2][k];
+    r->g[0][k] += g0 * x.c[0];
+    r->g[1][k] += a1 * x.g[0][k] + g0 * x.c[1] + g1 * x.c[0];
+    r->g[2][k] += a1 * x.g[1][k] + a2 * x.g[0][k] + g0 * x.c[2] + g1 * x.c[1] + g2 * x.c[0];
+  }
+}
+[[gnu::always_inline]] inline void MulDegree2Add(double s, const TaylorJet& q, const TaylorJet& x,
+                                                 TaylorJet* r) {
+  const double q2 = s * q.c[2];
+  r->c[2] += q2 * x.c[0];
+  for (int k = 0; k < kBlock; ++k) {
+    const double g1 = s * q.g[1][k];
+    r->g[1][k] += g1 * x.c[0];
+    r->g[2][k] += s * q.g[2][k] * x.c[0] + q2 * x.g[0][k] + g1 * x.c[1];
+  }
+}
+// The rotation by n applied to v: (1 - q) v + s perp(v).
+[[gnu::always_inline]] inline TVec Turn(const TaylorJet& q, const TaylorJet& s, const TVec& v) {
+  TVec r = v;
+  MulDegree2Add(-1.0, q, v.x, &r.x);
+  MulNilpotentAdd(-1.0, s, v.y, &r.x);
+  MulDegree2Add(-1.0, q, v.y, &r.y);
+  MulNilpotentAdd(1.0, s, v.x, &r.y);
+  return r;
 }
 
 }  // namespace
@@ -1184,7 +1270,7 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
   const int npoints = static_cast<int>(L.points_.size());
   TaylorJet* body = ws.taylor_.data();            // 8 per body
   TaylorJet* local = ws.taylor_.data() + 8 * nb;  // 2 per point
-  enum { kN = 0, kOx, kOy, kW, kVx, kVy, kCos, kSin };
+  enum { kN = 0, kOx, kOy, kW, kVx, kVy, kQ, kS };  // kQ = 1 - cos n, kS = sin n
   auto B = [&](int b, int field) -> TaylorJet& { return body[8 * b + field]; };
   const VectorX& p = ws.evaluated_at_;
 
@@ -1247,15 +1333,40 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
     auto kin = [&](const Linkage::BodyPoint& bp) {
       const int b = bp.body;
       TKin k;
-      k.rk = Turn(B(b, kCos), B(b, kSin), ws.r_[b] * local_point(bp.point));
+      if (b == 0) {  // a ground point: its local coordinates, at rest
+        k.p = k.rk = local_point(bp.point);
+        k.v = TVec{TConstant(0.0), TConstant(0.0)};
+        return k;
+      }
+      k.rk = ws.r_[b] * local_point(bp.point);
+      if (b != L.crank_.body) k.rk = Turn(B(b, kQ), B(b, kS), k.rk);  // the crank's n is 0
       k.p = TVec{B(b, kOx), B(b, kOy)} + k.rk;
-      k.v = TVec{B(b, kVx), B(b, kVy)} + B(b, kW) * TPerp(k.rk);
+      k.v = TVec{B(b, kVx), B(b, kVy)};
+      MulAdd(-1.0, B(b, kW), k.rk.y, &k.v.x);
+      MulAdd(1.0, B(b, kW), k.rk.x, &k.v.y);
       return k;
     };
+    // First-order terms of a body's angle and rate from the Solve's derivative rows.
+    const bool seeded = ws.solved_derivatives_;
+    auto seed = [&](int b, TaylorJet* n, TaylorJet* w) {
+      const double* dth = ws.d_th_.row(b).data();
+      const double* dthd = ws.d_thd_.row(b).data();
+      double n1 = 0.0, w1 = 0.0;
+      for (int c = 0; c < ws.nact_; ++c) {
+        n1 += dth[c] * direction[c];
+        w1 += dthd[c] * direction[c];
+      }
+      n->c[1] = n1;
+      w->c[1] = w1;
+      for (int k = 0; k < kBlock; ++k) {
+        const bool column = block + k < ws.nact_;
+        n->g[0][k] = column ? dth[block + k] : 0.0;
+        w->g[0][k] = column ? dthd[block + k] : 0.0;
+      }
+    };
     // Ground and crank: angles independent of p.
-    for (int b = 0; b < nb; ++b) {
+    for (int b : {0, L.crank_.body}) {  // every other body is written by its group
       for (int f = 0; f < 8; ++f) B(b, f) = TConstant(0.0);
-      B(b, kCos) = TConstant(1.0);
     }
     {
       const Linkage::CrankStep& c = L.crank_;
@@ -1283,39 +1394,70 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
         Matrix2d minv;
         minv << -wb.x(), -wb.y(), -wa.x(), -wa.y();
         minv /= det;
-        TaylorJet na = TConstant(0.0), nbb = TConstant(0.0), ca, sa, cb, sb;
-        TVec ga, gb;
-        for (int it = 0; it <= kChordSteps; ++it) {
-          CosSin(na, &ca, &sa);
-          CosSin(nbb, &cb, &sb);
-          ga = Turn(ca, sa, w0a);
-          gb = Turn(cb, sb, w0b);
+        // Start from the exact first-order terms when the Solve computed them (one chord
+        // step fewer), else from n = 0, where the first step needs no rotation.
+        TaylorJet na = TConstant(0.0), nbb = TConstant(0.0), qa, sa, qb, sb;
+        TaylorJet va = TConstant(ws.thd_[A]), vb = TConstant(ws.thd_[Bb]);
+        int first = 0;
+        if (seeded) {
+          seed(A, &na, &va);
+          seed(Bb, &nbb, &vb);
+          first = 1;
+        }
+        TVec ga = w0a, gb = w0b;
+        for (int it = first; it <= kChordSteps; ++it) {
+          if (it > 0) {
+            HalfSquareSin(na, &qa, &sa);
+            HalfSquareSin(nbb, &qb, &sb);
+            ga = Turn(qa, sa, w0a);
+            gb = Turn(qb, sb, w0b);
+          }
           if (it == kChordSteps) break;
-          const TVec res = k1.p + ga - k2.p - gb;
-          na = na - Lin(minv(0, 0), res.x, minv(0, 1), res.y);
-          nbb = nbb - Lin(minv(1, 0), res.x, minv(1, 1), res.y);
+          TVec res = k1.p;
+          Axpy(1.0, ga.x, &res.x);
+          Axpy(1.0, ga.y, &res.y);
+          Axpy(-1.0, k2.p.x, &res.x);
+          Axpy(-1.0, k2.p.y, &res.y);
+          Axpy(-1.0, gb.x, &res.x);
+          Axpy(-1.0, gb.y, &res.y);
+          Axpy(-minv(0, 0), res.x, &na);
+          Axpy(-minv(0, 1), res.y, &na);
+          Axpy(-minv(1, 0), res.x, &nbb);
+          Axpy(-minv(1, 1), res.y, &nbb);
           na.c[0] = nbb.c[0] = 0.0;  // the double solve is the expansion point
         }
         B(A, kN) = na;
-        B(A, kCos) = ca;
-        B(A, kSin) = sa;
+        B(A, kQ) = qa;
+        B(A, kS) = sa;
         B(Bb, kN) = nbb;
-        B(Bb, kCos) = cb;
-        B(Bb, kSin) = sb;
-        const TVec rka = Turn(ca, sa, ws.r_[A] * local_point(d.a1));
-        const TVec rkb = Turn(cb, sb, ws.r_[Bb] * local_point(d.b2));
+        B(Bb, kQ) = qb;
+        B(Bb, kS) = sb;
+        const TVec rka = Turn(qa, sa, ws.r_[A] * local_point(d.a1));
+        const TVec rkb = Turn(qb, sb, ws.r_[Bb] * local_point(d.b2));
         const TVec oa = k1.p - rka, ob = k2.p - rkb;
-        // Rates: the velocity loop equation is linear in them, with the same M.
-        TaylorJet va = TConstant(ws.thd_[A]), vb = TConstant(ws.thd_[Bb]);
-        const TVec pga = TPerp(ga), pgb = TPerp(gb);
-        for (int it = 0; it < kChordSteps; ++it) {
-          const TVec res = k1.v + va * pga - k2.v - vb * pgb;
-          va = va - Lin(minv(0, 0), res.x, minv(0, 1), res.y);
-          vb = vb - Lin(minv(1, 0), res.x, minv(1, 1), res.y);
+        // Rates: the velocity loop equation K̇1 + θ̇A perp(wA) - K̇2 - θ̇B perp(wB) = 0 is
+        // linear in them, with the same M.
+        for (int it = first; it < kChordSteps; ++it) {
+          TVec res = k1.v;
+          MulAdd(-1.0, va, ga.y, &res.x);
+          MulAdd(1.0, va, ga.x, &res.y);
+          Axpy(-1.0, k2.v.x, &res.x);
+          Axpy(-1.0, k2.v.y, &res.y);
+          MulAdd(1.0, vb, gb.y, &res.x);
+          MulAdd(-1.0, vb, gb.x, &res.y);
+          Axpy(-minv(0, 0), res.x, &va);
+          Axpy(-minv(0, 1), res.y, &va);
+          Axpy(-minv(1, 0), res.x, &vb);
+          Axpy(-minv(1, 1), res.y, &vb);
           va.c[0] = ws.thd_[A];
           vb.c[0] = ws.thd_[Bb];
         }
-        const TVec ova = k1.v - va * TPerp(rka), ovb = k2.v - vb * TPerp(rkb);
+        // ȯ = K̇ - θ̇ perp(R k).
+        TVec ova = k1.v, ovb = k2.v;
+        MulAdd(1.0, va, rka.y, &ova.x);
+        MulAdd(-1.0, va, rka.x, &ova.y);
+        MulAdd(1.0, vb, rkb.y, &ovb.x);
+        MulAdd(-1.0, vb, rkb.x, &ovb.y);
         B(A, kOx) = oa.x;
         B(A, kOy) = oa.y;
         B(A, kW) = va;
@@ -1369,7 +1511,7 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
               unpack_subtract(3 * i, &B(b, velocity ? kVx : kOx));
               unpack_subtract(3 * i + 1, &B(b, velocity ? kVy : kOy));
               unpack_subtract(3 * i + 2, &B(b, velocity ? kW : kN));
-              if (!velocity) CosSin(B(b, kN), &B(b, kCos), &B(b, kSin));
+              if (!velocity) HalfSquareSin(B(b, kN), &B(b, kQ), &B(b, kS));
             }
           }
         }

@@ -66,8 +66,8 @@ struct SolveGroup {
 class LinkageWorkspace;
 
 namespace internal {
-/// Block of differentiated columns one SolveCurvature pass carries (SIMD-friendly).
-inline constexpr int kTaylorBlock = 4;
+/// Block of differentiated columns one SolveCurvature pass carries (a plant has 3 sites).
+inline constexpr int kTaylorBlock = 3;
 /// A second-order Taylor polynomial c[0] + c[1] ε + c[2] ε² whose coefficients carry
 /// gradients g[k] over a block of differentiated columns: exact arithmetic modulo ε³ and
 /// products of two parameter infinitesimals (SolveCurvature).
@@ -278,7 +278,8 @@ class LinkageWorkspace {
   VectorX probe_p_;
   std::vector<internal::TaylorJet> taylor_;
   std::vector<MatrixX> taylor_rhs_, taylor_sol_;  // per Newton group: equations x 15
-  bool solved_ = false;  // the last Solve succeeded
+  bool solved_ = false;              // the last Solve succeeded
+  bool solved_derivatives_ = false;  // ... and computed the first derivatives
   // Outputs.
   VectorX out_curvature_, out_curvature_rate_;
   RowMajorMatrixX out_d_angle_along_, out_d_curvature_;
