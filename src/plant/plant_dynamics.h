@@ -147,39 +147,33 @@ struct PrimerCurvature {
 // Step (m) along the unit primer direction e = ṗ/|ṗ| (file comment, "Primer curvature").
 inline constexpr double kPrimerCurvatureStep = 1e-6;
 
-// Solves the linkage at p ± δ e (with derivatives) and differences the analytic h_p and h_φp
-// found there. `center`: ReadLinkage at (φ, p) with derivatives. `params` is perturbed and
-// restored exactly. pdot: size ns, not all zero. False if either solve fails.
+// The analytic second derivatives of the linkage along ṗ (linkage::SolveCurvature) at the
+// configuration of `center` (ReadLinkage at (φ, p) on the same workspace, which differentiates
+// exactly the primer sites, in site order): no extra solves. The file comment's finite
+// difference, which this replaces, agreed to 2.3e-7 of the largest value. `params` and `phi`
+// are unused (kept for the signature). pdot: size ns. False if the pass is not finite.
 inline bool ReadPrimerCurvature(const PlantModel& model, const LinkageQuantities& center,
                                 const double* pdot, double phi, VectorX* params,
                                 linkage::LinkageWorkspace* lw, PrimerCurvature* out) {
+  (void)center;
+  (void)phi;
+  (void)params;
   const int ns = model.num_sites();
-  double speed2 = 0.0;
-  for (int k = 0; k < ns; ++k) speed2 += pdot[k] * pdot[k];
-  const double speed = std::sqrt(speed2);
-  constexpr double h = kPrimerCurvatureStep;
-  double base[kMaxPrimerSites];
-  for (int k = 0; k < ns; ++k) base[k] = (*params)[model.site_parameter(k)];
-  LinkageQuantities lp, lm;
-  for (int k = 0; k < ns; ++k) (*params)[model.site_parameter(k)] = base[k] + h * (pdot[k] / speed);
-  bool ok = ReadLinkage(model, *params, phi, true, lw, &lp);
-  for (int k = 0; k < ns; ++k) (*params)[model.site_parameter(k)] = base[k] - h * (pdot[k] / speed);
-  ok = ok && ReadLinkage(model, *params, phi, true, lw, &lm);
-  for (int k = 0; k < ns; ++k) (*params)[model.site_parameter(k)] = base[k];
-  if (!ok) return false;
-  // With D = (q(p + δe) - q(p - δe)) / 2δ ≈ q_p e for q = h_p, h_φp: ṗᵀ h_pp ṗ = |ṗ| ṗᵀ D.
-  const double c1 = speed / (2.0 * h), c2 = speed2 / (h * h);
+  for (int k = 0; k < ns; ++k)
+    PRIMER_DEMAND(lw->derivative_parameters()[k] == model.site_parameter(k));
+  if (linkage::SolveCurvature(model.linkage(), Eigen::Map<const VectorX>(pdot, ns), lw) !=
+      Termination::kConverged) {
+    return false;
+  }
+  const int angle[2] = {model.shoulder_angle(), model.distal_angle()};
   for (int j = 0; j < 2; ++j) {
-    double v = 0.0, v_phi = 0.0;
+    out->value[j] = lw->curvature(angle[j]);
+    out->d_phi[j] = lw->curvature_rate(angle[j]);
     for (int k = 0; k < ns; ++k) {
-      const double plus = lp.q[lp.H(j, k)], minus = lm.q[lm.H(j, k)];
-      v += pdot[k] * (plus - minus);
-      v_phi += pdot[k] * (lp.q[lp.B(j, k)] - lm.q[lm.B(j, k)]);
-      out->d_pdot[j][k] = 2.0 * c1 * (plus - minus);
-      out->d_p[j][k] = c2 * (plus - 2.0 * center.q[center.H(j, k)] + minus);
+      const int p = model.site_parameter(k);
+      out->d_pdot[j][k] = 2.0 * lw->d_angle_along(angle[j])[p];
+      out->d_p[j][k] = lw->d_curvature(angle[j])[p];
     }
-    out->value[j] = c1 * v;
-    out->d_phi[j] = c1 * v_phi;
   }
   return true;
 }
