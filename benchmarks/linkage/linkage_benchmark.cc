@@ -70,9 +70,10 @@ BENCHMARK_REGISTER_F(AerobatFixture, BM_LinkageSolve)
     ->Unit(benchmark::kNanosecond);
 
 // What a plant with moving primers needs per wing and right-hand side: a Solve with the
-// derivatives of its 3 primer sites, then (range 1) the second derivatives along ṗ.
+// derivatives of its 3 primer sites, then the second derivatives along ṗ (curvature 1: with
+// their parameter gradients, as the Jet path needs; 2: values only, all a double RHS reads).
 BENCHMARK_DEFINE_F(AerobatFixture, BM_LinkagePrimerSites)(benchmark::State& state) {
-  const bool curvature = state.range(0) != 0;
+  const int curvature = static_cast<int>(state.range(0));
   workspace_->SetDerivativeParameters({linkage_->ParameterIndex("L3b"),
                                        linkage_->ParameterIndex("L5a"),
                                        linkage_->ParameterIndex("L5b")});
@@ -81,7 +82,7 @@ BENCHMARK_DEFINE_F(AerobatFixture, BM_LinkagePrimerSites)(benchmark::State& stat
   for (auto _ : state) {
     phi += 1e-3;
     Termination t = Solve(*linkage_, p_, phi, 1.0, 0.0, true, workspace_.get());
-    if (curvature) t = SolveCurvature(*linkage_, pdot, workspace_.get());
+    if (curvature > 0) t = SolveCurvature(*linkage_, pdot, workspace_.get(), curvature == 1);
     benchmark::DoNotOptimize(t);
     benchmark::ClobberMemory();
   }
@@ -90,6 +91,7 @@ BENCHMARK_REGISTER_F(AerobatFixture, BM_LinkagePrimerSites)
     ->ArgNames({"curvature"})
     ->Arg(0)
     ->Arg(1)
+    ->Arg(2)
     ->Unit(benchmark::kNanosecond);
 
 }  // namespace

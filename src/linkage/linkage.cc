@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "common/error.h"
 #include "common/units.h"
@@ -363,6 +364,7 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   out_d_curvature_ = RowMajorMatrixX::Zero(na, np_);
   probe_p_ = VectorX::Zero(np_);
   taylor_.assign(8 * (linkage.num_links() + 1) + 2 * npoints, internal::TaylorJet{});
+  taylor_values_.assign(taylor_.size(), internal::TaylorJetN<0>{});
   for (const Linkage::NewtonStep& step : linkage.newton_) {
     const int nq = static_cast<int>(step.reference_q.size());
     taylor_rhs_.push_back(MatrixX::Zero(nq, 15));
@@ -1077,96 +1079,124 @@ void LinkageWorkspace::ScatterColumns(const double* compact, double* full) const
   for (int c = 0; c < nact_; ++c) full[parameter_of_column_[c]] = compact[c];
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // Second-order derivatives along a direction (SolveCurvature).
 
 namespace {
 
-using internal::TaylorJet;
-constexpr int kBlock = internal::kTaylorBlock;
+using internal::TaylorJetN;
 // Chord Newton steps per group: each raises the order of the error by one, and the highest
 // order carried is 3 (ε² times a parameter infinitesimal).
 constexpr int kChordSteps = 3;
 
-[[gnu::always_inline]] inline TaylorJet TConstant(double v) {
-  TaylorJet t{};
+template <int N>
+[[gnu::always_inline]] inline TaylorJetN<N> TConstant(double v) {
+  TaylorJetN<N> t{};
   t.c[0] = v;
   return t;
 }
-[[gnu::always_inline]] inline TaylorJet operator+(const TaylorJet& a, const TaylorJet& b) {
-  TaylorJet r;
+template <int N>
+[[gnu::always_inline]] inline TaylorJetN<N> operator+(const TaylorJetN<N>& a,
+                                                      const TaylorJetN<N>& b) {
+  TaylorJetN<N> r;
   for (int i = 0; i < 3; ++i) r.c[i] = a.c[i] + b.c[i];
   for (int i = 0; i < 3; ++i) {
-    for (int k = 0; k < kBlock; ++k) r.g[i][k] = a.g[i][k] + b.g[i][k];
+    for (int k = 0; k < N; ++k) r.g[i][k] = a.g[i][k] + b.g[i][k];
   }
   return r;
 }
-[[gnu::always_inline]] inline TaylorJet operator-(const TaylorJet& a, const TaylorJet& b) {
-  TaylorJet r;
+template <int N>
+[[gnu::always_inline]] inline TaylorJetN<N> operator-(const TaylorJetN<N>& a,
+                                                      const TaylorJetN<N>& b) {
+  TaylorJetN<N> r;
   for (int i = 0; i < 3; ++i) r.c[i] = a.c[i] - b.c[i];
   for (int i = 0; i < 3; ++i) {
-    for (int k = 0; k < kBlock; ++k) r.g[i][k] = a.g[i][k] - b.g[i][k];
+    for (int k = 0; k < N; ++k) r.g[i][k] = a.g[i][k] - b.g[i][k];
   }
   return r;
 }
-[[gnu::always_inline]] inline TaylorJet operator-(const TaylorJet& a) { return TConstant(0.0) - a; }
-[[gnu::always_inline]] inline TaylorJet operator*(double s, const TaylorJet& a) {
-  TaylorJet r;
+template <int N>
+[[gnu::always_inline]] inline TaylorJetN<N> operator-(const TaylorJetN<N>& a) {
+  return TConstant<N>(0.0) - a;
+}
+template <int N>
+[[gnu::always_inline]] inline TaylorJetN<N> operator*(double s, const TaylorJetN<N>& a) {
+  TaylorJetN<N> r;
   for (int i = 0; i < 3; ++i) r.c[i] = s * a.c[i];
   for (int i = 0; i < 3; ++i) {
-    for (int k = 0; k < kBlock; ++k) r.g[i][k] = s * a.g[i][k];
+    for (int k = 0; k < N; ++k) r.g[i][k] = s * a.g[i][k];
   }
   return r;
 }
 // s a + t b, the common case (a Jacobian row times two unknowns).
-[[gnu::always_inline]] inline TaylorJet Lin(double s, const TaylorJet& a, double t, const TaylorJet& b) {
-  TaylorJet r;
+template <int N>
+[[gnu::always_inline]] inline TaylorJetN<N> Lin(double s, const TaylorJetN<N>& a, double t,
+                                                const TaylorJetN<N>& b) {
+  TaylorJetN<N> r;
   for (int i = 0; i < 3; ++i) r.c[i] = s * a.c[i] + t * b.c[i];
   for (int i = 0; i < 3; ++i) {
-    for (int k = 0; k < kBlock; ++k) r.g[i][k] = s * a.g[i][k] + t * b.g[i][k];
+    for (int k = 0; k < N; ++k) r.g[i][k] = s * a.g[i][k] + t * b.g[i][k];
   }
   return r;
 }
-[[gnu::always_inline]] inline TaylorJet operator*(const TaylorJet& a, const TaylorJet& b) {
-  TaylorJet r;
+template <int N>
+[[gnu::always_inline]] inline TaylorJetN<N> operator*(const TaylorJetN<N>& a,
+                                                      const TaylorJetN<N>& b) {
+  TaylorJetN<N> r;
   r.c[0] = a.c[0] * b.c[0];
   r.c[1] = a.c[0] * b.c[1] + a.c[1] * b.c[0];
   r.c[2] = a.c[0] * b.c[2] + a.c[1] * b.c[1] + a.c[2] * b.c[0];
-  for (int k = 0; k < kBlock; ++k) {
+  for (int k = 0; k < N; ++k) {
     r.g[0][k] = a.c[0] * b.g[0][k] + a.g[0][k] * b.c[0];
     r.g[1][k] = a.c[0] * b.g[1][k] + a.c[1] * b.g[0][k] + a.g[0][k] * b.c[1] + a.g[1][k] * b.c[0];
-    r.g[2][k] = a.c[0] * b.g[2][k] + a.c[1] * b.g[1][k] + a.c[2] * b.g[0][k] +
-                a.g[0][k] * b.c[2] + a.g[1][k] * b.c[1] + a.g[2][k] * b.c[0];
+    r.g[2][k] = a.c[0] * b.g[2][k] + a.c[1] * b.g[1][k] + a.c[2] * b.g[0][k] + a.g[0][k] * b.c[2] +
+                a.g[1][k] * b.c[1] + a.g[2][k] * b.c[0];
   }
   return r;
 }
-[[gnu::always_inline]] inline bool AllFinite(const TaylorJet& a) {
+template <int N>
+[[gnu::always_inline]] inline bool AllFinite(const TaylorJetN<N>& a) {
   double sum = 0.0;
   for (int i = 0; i < 3; ++i) {
     sum += a.c[i] * 0.0;
-    for (int k = 0; k < kBlock; ++k) sum += a.g[i][k] * 0.0;
+    for (int k = 0; k < N; ++k) sum += a.g[i][k] * 0.0;
   }
   return sum == 0.0;
 }
 
+template <int N>
 struct TVec {
-  TaylorJet x, y;
+  TaylorJetN<N> x, y;
 };
-[[gnu::always_inline]] inline TVec operator+(const TVec& a, const TVec& b) { return {a.x + b.x, a.y + b.y}; }
-[[gnu::always_inline]] inline TVec operator-(const TVec& a, const TVec& b) { return {a.x - b.x, a.y - b.y}; }
-[[gnu::always_inline]] inline TVec operator*(const Matrix2d& m, const TVec& v) {
+template <int N>
+[[gnu::always_inline]] inline TVec<N> operator+(const TVec<N>& a, const TVec<N>& b) {
+  return {a.x + b.x, a.y + b.y};
+}
+template <int N>
+[[gnu::always_inline]] inline TVec<N> operator-(const TVec<N>& a, const TVec<N>& b) {
+  return {a.x - b.x, a.y - b.y};
+}
+template <int N>
+[[gnu::always_inline]] inline TVec<N> operator*(const Matrix2d& m, const TVec<N>& v) {
   return {Lin(m(0, 0), v.x, m(0, 1), v.y), Lin(m(1, 0), v.x, m(1, 1), v.y)};
 }
-[[gnu::always_inline]] inline TVec operator*(const TaylorJet& s, const TVec& v) { return {s * v.x, s * v.y}; }
-[[gnu::always_inline]] inline TVec TPerp(const TVec& v) { return {-v.y, v.x}; }
+template <int N>
+[[gnu::always_inline]] inline TVec<N> operator*(const TaylorJetN<N>& s, const TVec<N>& v) {
+  return {s * v.x, s * v.y};
+}
+template <int N>
+[[gnu::always_inline]] inline TVec<N> TPerp(const TVec<N>& v) {
+  return {-v.y, v.x};
+}
 // The rotation by the nilpotent increment n (cos n, sin n) applied to v.
 // q x for q of degree >= 2 (c0 = c1 = 0, no g0), e.g. n²/2 of a nilpotent n.
-[[gnu::always_inline]] inline TaylorJet MulDegree2(const TaylorJet& q, const TaylorJet& x) {
-  TaylorJet r;
+template <int N>
+[[gnu::always_inline]] inline TaylorJetN<N> MulDegree2(const TaylorJetN<N>& q,
+                                                       const TaylorJetN<N>& x) {
+  TaylorJetN<N> r;
   r.c[0] = r.c[1] = 0.0;
   r.c[2] = q.c[2] * x.c[0];
-  for (int k = 0; k < kBlock; ++k) {
+  for (int k = 0; k < N; ++k) {
     r.g[0][k] = 0.0;
     r.g[1][k] = q.g[1][k] * x.c[0];
     r.g[2][k] = q.g[2][k] * x.c[0] + q.c[2] * x.g[0][k] + q.g[1][k] * x.c[1];
@@ -1174,27 +1204,31 @@ struct TVec {
   return r;
 }
 // a x for a nilpotent a (c0 = 0).
-[[gnu::always_inline]] inline TaylorJet MulNilpotent(const TaylorJet& a, const TaylorJet& x) {
-  TaylorJet r;
+template <int N>
+[[gnu::always_inline]] inline TaylorJetN<N> MulNilpotent(const TaylorJetN<N>& a,
+                                                         const TaylorJetN<N>& x) {
+  TaylorJetN<N> r;
   r.c[0] = 0.0;
   r.c[1] = a.c[1] * x.c[0];
   r.c[2] = a.c[1] * x.c[1] + a.c[2] * x.c[0];
-  for (int k = 0; k < kBlock; ++k) {
+  for (int k = 0; k < N; ++k) {
     r.g[0][k] = a.g[0][k] * x.c[0];
     r.g[1][k] = a.c[1] * x.g[0][k] + a.g[0][k] * x.c[1] + a.g[1][k] * x.c[0];
-    r.g[2][k] = a.c[1] * x.g[1][k] + a.c[2] * x.g[0][k] + a.g[0][k] * x.c[2] +
-                a.g[1][k] * x.c[1] + a.g[2][k] * x.c[0];
+    r.g[2][k] = a.c[1] * x.g[1][k] + a.c[2] * x.g[0][k] + a.g[0][k] * x.c[2] + a.g[1][k] * x.c[1] +
+                a.g[2][k] * x.c[0];
   }
   return r;
 }
 // For a nilpotent angle increment n: q = 1 - cos n = n²/2 and s = sin n = n - n³/6, exact as
 // n⁴ = 0 here (n³ has only its ε² δ part, 3 c1² g0).
-[[gnu::always_inline]] inline void HalfSquareSin(const TaylorJet& n, TaylorJet* q, TaylorJet* s) {
+template <int N>
+[[gnu::always_inline]] inline void HalfSquareSin(const TaylorJetN<N>& n, TaylorJetN<N>* q,
+                                                 TaylorJetN<N>* s) {
   const double c1 = n.c[1], c2 = n.c[2];
   q->c[0] = q->c[1] = 0.0;
   q->c[2] = 0.5 * c1 * c1;
   *s = n;
-  for (int k = 0; k < kBlock; ++k) {
+  for (int k = 0; k < N; ++k) {
     q->g[0][k] = 0.0;
     q->g[1][k] = c1 * n.g[0][k];
     q->g[2][k] = c1 * n.g[1][k] + c2 * n.g[0][k];
@@ -1203,51 +1237,57 @@ struct TVec {
 }
 // Accumulating forms, written straight into the result (no temporaries): r += s a,
 // r += s a b, and the same for a nilpotent a and for a of degree >= 2.
-[[gnu::always_inline]] inline void Axpy(double s, const TaylorJet& a, TaylorJet* r) {
+template <int N>
+[[gnu::always_inline]] inline void Axpy(double s, const TaylorJetN<N>& a, TaylorJetN<N>* r) {
   for (int i = 0; i < 3; ++i) r->c[i] += s * a.c[i];
   for (int i = 0; i < 3; ++i) {
-    for (int k = 0; k < kBlock; ++k) r->g[i][k] += s * a.g[i][k];
+    for (int k = 0; k < N; ++k) r->g[i][k] += s * a.g[i][k];
   }
 }
-[[gnu::always_inline]] inline void MulAdd(double s, const TaylorJet& a, const TaylorJet& b,
-                                          TaylorJet* r) {
+template <int N>
+[[gnu::always_inline]] inline void MulAdd(double s, const TaylorJetN<N>& a, const TaylorJetN<N>& b,
+                                          TaylorJetN<N>* r) {
   const double a0 = s * a.c[0], a1 = s * a.c[1], a2 = s * a.c[2];
   r->c[0] += a0 * b.c[0];
   r->c[1] += a0 * b.c[1] + a1 * b.c[0];
   r->c[2] += a0 * b.c[2] + a1 * b.c[1] + a2 * b.c[0];
-  for (int k = 0; k < kBlock; ++k) {
+  for (int k = 0; k < N; ++k) {
     const double g0 = s * a.g[0][k], g1 = s * a.g[1][k], g2 = s * a.g[2][k];
     r->g[0][k] += a0 * b.g[0][k] + g0 * b.c[0];
     r->g[1][k] += a0 * b.g[1][k] + a1 * b.g[0][k] + g0 * b.c[1] + g1 * b.c[0];
-    r->g[2][k] += a0 * b.g[2][k] + a1 * b.g[1][k] + a2 * b.g[0][k] + g0 * b.c[2] +
-                  g1 * b.c[1] + g2 * b.c[0];
+    r->g[2][k] +=
+        a0 * b.g[2][k] + a1 * b.g[1][k] + a2 * b.g[0][k] + g0 * b.c[2] + g1 * b.c[1] + g2 * b.c[0];
   }
 }
-[[gnu::always_inline]] inline void MulNilpotentAdd(double s, const TaylorJet& a,
-                                                   const TaylorJet& x, TaylorJet* r) {
+template <int N>
+[[gnu::always_inline]] inline void MulNilpotentAdd(double s, const TaylorJetN<N>& a,
+                                                   const TaylorJetN<N>& x, TaylorJetN<N>* r) {
   const double a1 = s * a.c[1], a2 = s * a.c[2];
   r->c[1] += a1 * x.c[0];
   r->c[2] += a1 * x.c[1] + a2 * x.c[0];
-  for (int k = 0; k < kBlock; ++k) {
+  for (int k = 0; k < N; ++k) {
     const double g0 = s * a.g[0][k], g1 = s * a.g[1][k], g2 = s * a.g[2][k];
     r->g[0][k] += g0 * x.c[0];
     r->g[1][k] += a1 * x.g[0][k] + g0 * x.c[1] + g1 * x.c[0];
     r->g[2][k] += a1 * x.g[1][k] + a2 * x.g[0][k] + g0 * x.c[2] + g1 * x.c[1] + g2 * x.c[0];
   }
 }
-[[gnu::always_inline]] inline void MulDegree2Add(double s, const TaylorJet& q, const TaylorJet& x,
-                                                 TaylorJet* r) {
+template <int N>
+[[gnu::always_inline]] inline void MulDegree2Add(double s, const TaylorJetN<N>& q,
+                                                 const TaylorJetN<N>& x, TaylorJetN<N>* r) {
   const double q2 = s * q.c[2];
   r->c[2] += q2 * x.c[0];
-  for (int k = 0; k < kBlock; ++k) {
+  for (int k = 0; k < N; ++k) {
     const double g1 = s * q.g[1][k];
     r->g[1][k] += g1 * x.c[0];
     r->g[2][k] += s * q.g[2][k] * x.c[0] + q2 * x.g[0][k] + g1 * x.c[1];
   }
 }
 // The rotation by n applied to v: (1 - q) v + s perp(v).
-[[gnu::always_inline]] inline TVec Turn(const TaylorJet& q, const TaylorJet& s, const TVec& v) {
-  TVec r = v;
+template <int N>
+[[gnu::always_inline]] inline TVec<N> Turn(const TaylorJetN<N>& q, const TaylorJetN<N>& s,
+                                           const TVec<N>& v) {
+  TVec<N> r = v;
   MulDegree2Add(-1.0, q, v.x, &r.x);
   MulNilpotentAdd(-1.0, s, v.y, &r.x);
   MulDegree2Add(-1.0, q, v.y, &r.y);
@@ -1258,289 +1298,304 @@ struct TVec {
 }  // namespace
 
 Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& direction,
-                           LinkageWorkspace* wsp) {
+                           LinkageWorkspace* wsp, bool with_gradients) {
   PRIMER_DEMAND(wsp != nullptr);
   LinkageWorkspace& ws = *wsp;
-  PRIMER_THROW_UNLESS(ws.solved_, "linkage SolveCurvature: the workspace holds no successful "
-                                  "Solve of mechanism '", L.mechanism_.name, "'");
+  PRIMER_THROW_UNLESS(ws.solved_,
+                      "linkage SolveCurvature: the workspace holds no successful "
+                      "Solve of mechanism '",
+                      L.mechanism_.name, "'");
   PRIMER_THROW_UNLESS(direction.size() == ws.nact_, "linkage SolveCurvature: direction has size ",
-                      direction.size(), ", the workspace differentiates ", ws.nact_,
-                      " parameters");
-  const int nb = L.num_links() + 1;
-  const int npoints = static_cast<int>(L.points_.size());
-  TaylorJet* body = ws.taylor_.data();            // 8 per body
-  TaylorJet* local = ws.taylor_.data() + 8 * nb;  // 2 per point
-  enum { kN = 0, kOx, kOy, kW, kVx, kVy, kQ, kS };  // kQ = 1 - cos n, kS = sin n
-  auto B = [&](int b, int field) -> TaylorJet& { return body[8 * b + field]; };
-  const VectorX& p = ws.evaluated_at_;
+                      direction.size(), ", the workspace differentiates ", ws.nact_, " parameters");
+  // One pass per block of columns with gradients; one without them (values only).
+  auto pass = [&](auto columns, auto* storage) -> Termination {
+    constexpr int N = decltype(columns)::value;
+    const int nb = L.num_links() + 1;
+    const int npoints = static_cast<int>(L.points_.size());
+    using T = TaylorJetN<N>;
+    T* body = storage;                                // 8 per body
+    T* local = storage + 8 * nb;                      // 2 per point
+    enum { kN = 0, kOx, kOy, kW, kVx, kVy, kQ, kS };  // kQ = 1 - cos n, kS = sin n
+    auto B = [&](int b, int field) -> T& { return body[8 * b + field]; };
+    const VectorX& p = ws.evaluated_at_;
 
-  // Step for the gradient differences of non-affine coordinates: 1e-4 of each parameter's size.
-  double reach = 0.0;
-  for (int c = 0; c < ws.nact_; ++c) {
-    const int i = ws.parameter_of_column_[c];
-    const double size = L.mechanism_.parameters[i].dimension == Dimension::kAngle
-                            ? std::max(std::abs(p[i]), 1.0)
-                            : std::max(std::abs(p[i]), ws.length_scale_);
-    reach = std::max(reach, std::abs(direction[c]) / size);
-  }
-  const double h = reach > 0.0 ? 1e-4 / reach : 1.0;
-
-  ws.out_d_angle_along_.setZero();
-  ws.out_d_curvature_.setZero();
-  const int nl = L.num_links();
-  for (int block = 0; block < std::max(ws.nact_, 1); block += kBlock) {
-    // Local point coordinates along p + ε v.
-    for (int i = 0; i < npoints; ++i) {
-      const PointDefinition& def = *L.points_[i];
-      for (int axis = 0; axis < 2; ++axis) {
-        const Expression& e = axis == 0 ? def.x : def.y;
-        const int offset = axis == 0 ? ws.gradient_offset_x_[i] : ws.gradient_offset_y_[i];
-        const double* g = (axis == 0 ? ws.gradient_x_.data() : ws.gradient_y_.data()) + offset;
-        const int* cols = (axis == 0 ? ws.columns_x_.data() : ws.columns_y_.data()) + offset;
-        const bool affine = axis == 0 ? ws.affine_x_[i] : ws.affine_y_[i];
-        const std::size_t nd = e.dependencies().size();
-        TaylorJet t = TConstant(axis == 0 ? ws.local_[i].x() : ws.local_[i].y());
-        double gp[Expression::kMaxDependencies], gm[Expression::kMaxDependencies];
-        if (!affine) {
-          ws.probe_p_ = p;
-          for (int c = 0; c < ws.nact_; ++c) ws.probe_p_[ws.parameter_of_column_[c]] += h * direction[c];
-          e.Evaluate(ws.probe_p_, gp);
-          ws.probe_p_ = p;
-          for (int c = 0; c < ws.nact_; ++c) ws.probe_p_[ws.parameter_of_column_[c]] -= h * direction[c];
-          e.Evaluate(ws.probe_p_, gm);
-        }
-        for (std::size_t k = 0; k < nd; ++k) {
-          const int c = cols[k];
-          if (c < 0) continue;
-          // Gradient along the line: g + ε g' + ε² g''/2.
-          const double d1 = affine ? 0.0 : (gp[k] - gm[k]) / (2.0 * h);
-          const double d2 = affine ? 0.0 : (gp[k] - 2.0 * g[k] + gm[k]) / (h * h);
-          t.c[1] += g[k] * direction[c];
-          t.c[2] += 0.5 * d1 * direction[c];
-          if (c >= block && c < block + kBlock) {
-            t.g[0][c - block] = g[k];
-            t.g[1][c - block] = d1;
-            t.g[2][c - block] = 0.5 * d2;
-          }
-        }
-        local[2 * i + axis] = t;
-      }
+    // Step for the gradient differences of non-affine coordinates: 1e-4 of each parameter's size.
+    double reach = 0.0;
+    for (int c = 0; c < ws.nact_; ++c) {
+      const int i = ws.parameter_of_column_[c];
+      const double size = L.mechanism_.parameters[i].dimension == Dimension::kAngle
+                              ? std::max(std::abs(p[i]), 1.0)
+                              : std::max(std::abs(p[i]), ws.length_scale_);
+      reach = std::max(reach, std::abs(direction[c]) / size);
     }
-    auto local_point = [&](int i) { return TVec{local[2 * i], local[2 * i + 1]}; };
-    struct TKin {
-      TVec p, v, rk;
-    };
-    auto kin = [&](const Linkage::BodyPoint& bp) {
-      const int b = bp.body;
-      TKin k;
-      if (b == 0) {  // a ground point: its local coordinates, at rest
-        k.p = k.rk = local_point(bp.point);
-        k.v = TVec{TConstant(0.0), TConstant(0.0)};
+    const double h = reach > 0.0 ? 1e-4 / reach : 1.0;
+
+    if constexpr (N > 0) {
+      ws.out_d_angle_along_.setZero();
+      ws.out_d_curvature_.setZero();
+    }
+    const int nl = L.num_links();
+    for (int block = 0; block < (N > 0 ? std::max(ws.nact_, 1) : 1); block += (N > 0 ? N : 1)) {
+      // Local point coordinates along p + ε v.
+      for (int i = 0; i < npoints; ++i) {
+        const PointDefinition& def = *L.points_[i];
+        for (int axis = 0; axis < 2; ++axis) {
+          const Expression& e = axis == 0 ? def.x : def.y;
+          const int offset = axis == 0 ? ws.gradient_offset_x_[i] : ws.gradient_offset_y_[i];
+          const double* g = (axis == 0 ? ws.gradient_x_.data() : ws.gradient_y_.data()) + offset;
+          const int* cols = (axis == 0 ? ws.columns_x_.data() : ws.columns_y_.data()) + offset;
+          const bool affine = axis == 0 ? ws.affine_x_[i] : ws.affine_y_[i];
+          const std::size_t nd = e.dependencies().size();
+          T t = TConstant<N>(axis == 0 ? ws.local_[i].x() : ws.local_[i].y());
+          double gp[Expression::kMaxDependencies], gm[Expression::kMaxDependencies];
+          if (!affine) {
+            ws.probe_p_ = p;
+            for (int c = 0; c < ws.nact_; ++c)
+              ws.probe_p_[ws.parameter_of_column_[c]] += h * direction[c];
+            e.Evaluate(ws.probe_p_, gp);
+            ws.probe_p_ = p;
+            for (int c = 0; c < ws.nact_; ++c)
+              ws.probe_p_[ws.parameter_of_column_[c]] -= h * direction[c];
+            e.Evaluate(ws.probe_p_, gm);
+          }
+          for (std::size_t k = 0; k < nd; ++k) {
+            const int c = cols[k];
+            if (c < 0) continue;
+            // Gradient along the line: g + ε g' + ε² g''/2.
+            const double d1 = affine ? 0.0 : (gp[k] - gm[k]) / (2.0 * h);
+            const double d2 = affine ? 0.0 : (gp[k] - 2.0 * g[k] + gm[k]) / (h * h);
+            t.c[1] += g[k] * direction[c];
+            t.c[2] += 0.5 * d1 * direction[c];
+            if (c >= block && c < block + N) {
+              t.g[0][c - block] = g[k];
+              t.g[1][c - block] = d1;
+              t.g[2][c - block] = 0.5 * d2;
+            }
+          }
+          local[2 * i + axis] = t;
+        }
+      }
+      auto local_point = [&](int i) { return TVec<N>{local[2 * i], local[2 * i + 1]}; };
+      struct TKin {
+        TVec<N> p, v, rk;
+      };
+      auto kin = [&](const Linkage::BodyPoint& bp) {
+        const int b = bp.body;
+        TKin k;
+        if (b == 0) {  // a ground point: its local coordinates, at rest
+          k.p = k.rk = local_point(bp.point);
+          k.v = TVec<N>{TConstant<N>(0.0), TConstant<N>(0.0)};
+          return k;
+        }
+        k.rk = ws.r_[b] * local_point(bp.point);
+        if (b != L.crank_.body) k.rk = Turn(B(b, kQ), B(b, kS), k.rk);  // the crank's n is 0
+        k.p = TVec<N>{B(b, kOx), B(b, kOy)} + k.rk;
+        k.v = TVec<N>{B(b, kVx), B(b, kVy)};
+        MulAdd(-1.0, B(b, kW), k.rk.y, &k.v.x);
+        MulAdd(1.0, B(b, kW), k.rk.x, &k.v.y);
         return k;
+      };
+      // First-order terms of a body's angle and rate from the Solve's derivative rows.
+      const bool seeded = ws.solved_derivatives_;
+      auto seed = [&](int b, T* n, T* w) {
+        const double* dth = ws.d_th_.row(b).data();
+        const double* dthd = ws.d_thd_.row(b).data();
+        double n1 = 0.0, w1 = 0.0;
+        for (int c = 0; c < ws.nact_; ++c) {
+          n1 += dth[c] * direction[c];
+          w1 += dthd[c] * direction[c];
+        }
+        n->c[1] = n1;
+        w->c[1] = w1;
+        for (int k = 0; k < N; ++k) {
+          const bool column = block + k < ws.nact_;
+          n->g[0][k] = column ? dth[block + k] : 0.0;
+          w->g[0][k] = column ? dthd[block + k] : 0.0;
+        }
+      };
+      // Ground and crank: angles independent of p.
+      for (int b : {0, L.crank_.body}) {  // every other body is written by its group
+        for (int f = 0; f < 8; ++f) B(b, f) = TConstant<N>(0.0);
       }
-      k.rk = ws.r_[b] * local_point(bp.point);
-      if (b != L.crank_.body) k.rk = Turn(B(b, kQ), B(b, kS), k.rk);  // the crank's n is 0
-      k.p = TVec{B(b, kOx), B(b, kOy)} + k.rk;
-      k.v = TVec{B(b, kVx), B(b, kVy)};
-      MulAdd(-1.0, B(b, kW), k.rk.y, &k.v.x);
-      MulAdd(1.0, B(b, kW), k.rk.x, &k.v.y);
-      return k;
-    };
-    // First-order terms of a body's angle and rate from the Solve's derivative rows.
-    const bool seeded = ws.solved_derivatives_;
-    auto seed = [&](int b, TaylorJet* n, TaylorJet* w) {
-      const double* dth = ws.d_th_.row(b).data();
-      const double* dthd = ws.d_thd_.row(b).data();
-      double n1 = 0.0, w1 = 0.0;
-      for (int c = 0; c < ws.nact_; ++c) {
-        n1 += dth[c] * direction[c];
-        w1 += dthd[c] * direction[c];
+      {
+        const Linkage::CrankStep& c = L.crank_;
+        const TVec<N> ra = ws.r_[c.body] * local_point(c.crank_point);
+        const TVec<N> o = local_point(c.ground_point.point) - ra;
+        const T w = TConstant<N>(ws.thd_[c.body]);
+        const TVec<N> v = TVec<N>{TConstant<N>(0.0), TConstant<N>(0.0)} - w * TPerp(ra);
+        B(c.body, kOx) = o.x;
+        B(c.body, kOy) = o.y;
+        B(c.body, kW) = w;
+        B(c.body, kVx) = v.x;
+        B(c.body, kVy) = v.y;
       }
-      n->c[1] = n1;
-      w->c[1] = w1;
-      for (int k = 0; k < kBlock; ++k) {
-        const bool column = block + k < ws.nact_;
-        n->g[0][k] = column ? dth[block + k] : 0.0;
-        w->g[0][k] = column ? dthd[block + k] : 0.0;
-      }
-    };
-    // Ground and crank: angles independent of p.
-    for (int b : {0, L.crank_.body}) {  // every other body is written by its group
-      for (int f = 0; f < 8; ++f) B(b, f) = TConstant(0.0);
-    }
-    {
-      const Linkage::CrankStep& c = L.crank_;
-      const TVec ra = ws.r_[c.body] * local_point(c.crank_point);
-      const TVec o = local_point(c.ground_point.point) - ra;
-      const TaylorJet w = TConstant(ws.thd_[c.body]);
-      const TVec v = TVec{TConstant(0.0), TConstant(0.0)} - w * TPerp(ra);
-      B(c.body, kOx) = o.x;
-      B(c.body, kOy) = o.y;
-      B(c.body, kW) = w;
-      B(c.body, kVx) = v.x;
-      B(c.body, kVy) = v.y;
-    }
-    for (int step_id : L.step_order_) {
-      if (step_id >= 0) {
-        const Linkage::DyadStep& d = L.dyads_[step_id];
-        const int A = d.body_a, Bb = d.body_b;
-        const TKin k1 = kin(d.k1), k2 = kin(d.k2);
-        const TVec w0a = ws.r_[A] * (local_point(d.a_j) - local_point(d.a1));
-        const TVec w0b = ws.r_[Bb] * (local_point(d.b_j) - local_point(d.b2));
-        // The double Jacobian M = [perp(wA), -perp(wB)] of the converged solve, inverted.
-        const Vector2d wa = ws.r_[A] * (ws.local_[d.a_j] - ws.local_[d.a1]);
-        const Vector2d wb = ws.r_[Bb] * (ws.local_[d.b_j] - ws.local_[d.b2]);
-        const double det = wa.y() * wb.x() - wa.x() * wb.y();
-        Matrix2d minv;
-        minv << -wb.x(), -wb.y(), -wa.x(), -wa.y();
-        minv /= det;
-        // Start from the exact first-order terms when the Solve computed them (one chord
-        // step fewer), else from n = 0, where the first step needs no rotation.
-        TaylorJet na = TConstant(0.0), nbb = TConstant(0.0), qa, sa, qb, sb;
-        TaylorJet va = TConstant(ws.thd_[A]), vb = TConstant(ws.thd_[Bb]);
-        int first = 0;
-        if (seeded) {
-          seed(A, &na, &va);
-          seed(Bb, &nbb, &vb);
-          first = 1;
-        }
-        TVec ga = w0a, gb = w0b;
-        for (int it = first; it <= kChordSteps; ++it) {
-          if (it > 0) {
-            HalfSquareSin(na, &qa, &sa);
-            HalfSquareSin(nbb, &qb, &sb);
-            ga = Turn(qa, sa, w0a);
-            gb = Turn(qb, sb, w0b);
+      for (int step_id : L.step_order_) {
+        if (step_id >= 0) {
+          const Linkage::DyadStep& d = L.dyads_[step_id];
+          const int A = d.body_a, Bb = d.body_b;
+          const TKin k1 = kin(d.k1), k2 = kin(d.k2);
+          const TVec<N> w0a = ws.r_[A] * (local_point(d.a_j) - local_point(d.a1));
+          const TVec<N> w0b = ws.r_[Bb] * (local_point(d.b_j) - local_point(d.b2));
+          // The double Jacobian M = [perp(wA), -perp(wB)] of the converged solve, inverted.
+          const Vector2d wa = ws.r_[A] * (ws.local_[d.a_j] - ws.local_[d.a1]);
+          const Vector2d wb = ws.r_[Bb] * (ws.local_[d.b_j] - ws.local_[d.b2]);
+          const double det = wa.y() * wb.x() - wa.x() * wb.y();
+          Matrix2d minv;
+          minv << -wb.x(), -wb.y(), -wa.x(), -wa.y();
+          minv /= det;
+          // Start from the exact first-order terms when the Solve computed them (one chord
+          // step fewer), else from n = 0, where the first step needs no rotation.
+          T na = TConstant<N>(0.0), nbb = TConstant<N>(0.0), qa, sa, qb, sb;
+          T va = TConstant<N>(ws.thd_[A]), vb = TConstant<N>(ws.thd_[Bb]);
+          int first = 0;
+          if (seeded) {
+            seed(A, &na, &va);
+            seed(Bb, &nbb, &vb);
+            first = 1;
           }
-          if (it == kChordSteps) break;
-          TVec res = k1.p;
-          Axpy(1.0, ga.x, &res.x);
-          Axpy(1.0, ga.y, &res.y);
-          Axpy(-1.0, k2.p.x, &res.x);
-          Axpy(-1.0, k2.p.y, &res.y);
-          Axpy(-1.0, gb.x, &res.x);
-          Axpy(-1.0, gb.y, &res.y);
-          Axpy(-minv(0, 0), res.x, &na);
-          Axpy(-minv(0, 1), res.y, &na);
-          Axpy(-minv(1, 0), res.x, &nbb);
-          Axpy(-minv(1, 1), res.y, &nbb);
-          na.c[0] = nbb.c[0] = 0.0;  // the double solve is the expansion point
-        }
-        B(A, kN) = na;
-        B(A, kQ) = qa;
-        B(A, kS) = sa;
-        B(Bb, kN) = nbb;
-        B(Bb, kQ) = qb;
-        B(Bb, kS) = sb;
-        const TVec rka = Turn(qa, sa, ws.r_[A] * local_point(d.a1));
-        const TVec rkb = Turn(qb, sb, ws.r_[Bb] * local_point(d.b2));
-        const TVec oa = k1.p - rka, ob = k2.p - rkb;
-        // Rates: the velocity loop equation K̇1 + θ̇A perp(wA) - K̇2 - θ̇B perp(wB) = 0 is
-        // linear in them, with the same M.
-        for (int it = first; it < kChordSteps; ++it) {
-          TVec res = k1.v;
-          MulAdd(-1.0, va, ga.y, &res.x);
-          MulAdd(1.0, va, ga.x, &res.y);
-          Axpy(-1.0, k2.v.x, &res.x);
-          Axpy(-1.0, k2.v.y, &res.y);
-          MulAdd(1.0, vb, gb.y, &res.x);
-          MulAdd(-1.0, vb, gb.x, &res.y);
-          Axpy(-minv(0, 0), res.x, &va);
-          Axpy(-minv(0, 1), res.y, &va);
-          Axpy(-minv(1, 0), res.x, &vb);
-          Axpy(-minv(1, 1), res.y, &vb);
-          va.c[0] = ws.thd_[A];
-          vb.c[0] = ws.thd_[Bb];
-        }
-        // ȯ = K̇ - θ̇ perp(R k).
-        TVec ova = k1.v, ovb = k2.v;
-        MulAdd(1.0, va, rka.y, &ova.x);
-        MulAdd(-1.0, va, rka.x, &ova.y);
-        MulAdd(1.0, vb, rkb.y, &ovb.x);
-        MulAdd(-1.0, vb, rkb.x, &ovb.y);
-        B(A, kOx) = oa.x;
-        B(A, kOy) = oa.y;
-        B(A, kW) = va;
-        B(A, kVx) = ova.x;
-        B(A, kVy) = ova.y;
-        B(Bb, kOx) = ob.x;
-        B(Bb, kOy) = ob.y;
-        B(Bb, kW) = vb;
-        B(Bb, kVx) = ovb.x;
-        B(Bb, kVy) = ovb.y;
-      } else {
-        // Newton group: chord steps on the full loop equations with the converged LU.
-        const int n = -step_id - 1;
-        const Linkage::NewtonStep& step = L.newton_[n];
-        const auto& lu = ws.lu_[n];
-        MatrixX& rhs = ws.taylor_rhs_[n];
-        MatrixX& sol = ws.taylor_sol_[n];
-        const int ngb = static_cast<int>(step.bodies.size());
-        for (int i = 0; i < ngb; ++i) {
-          const int b = step.bodies[i];
-          B(b, kOx) = TConstant(ws.o_[b].x());
-          B(b, kOy) = TConstant(ws.o_[b].y());
-          B(b, kW) = TConstant(ws.thd_[b]);
-          B(b, kVx) = TConstant(ws.od_[b].x());
-          B(b, kVy) = TConstant(ws.od_[b].y());
-        }
-        auto pack = [&](int row, const TaylorJet& t) {
-          for (int i = 0; i < 3; ++i) {
-            rhs(row, i) = t.c[i];
-            for (int k = 0; k < kBlock; ++k) rhs(row, 3 + i * kBlock + k) = t.g[i][k];
-          }
-        };
-        auto unpack_subtract = [&](int row, TaylorJet* t) {
-          for (int i = 1; i < 3; ++i) t->c[i] -= sol(row, i);
-          for (int i = 0; i < 3; ++i) {
-            for (int k = 0; k < kBlock; ++k) t->g[i][k] -= sol(row, 3 + i * kBlock + k);
-          }
-        };
-        for (int pass = 0; pass < 2; ++pass) {
-          const bool velocity = pass == 1;
-          for (int it = 0; it < kChordSteps; ++it) {
-            for (std::size_t e = 0; e < step.joints.size(); ++e) {
-              const TKin ka = kin(step.joints[e].a), kb = kin(step.joints[e].b);
-              const TVec r = velocity ? ka.v - kb.v : ka.p - kb.p;
-              pack(2 * static_cast<int>(e), r.x);
-              pack(2 * static_cast<int>(e) + 1, r.y);
+          TVec<N> ga = w0a, gb = w0b;
+          for (int it = first; it <= kChordSteps; ++it) {
+            if (it > 0) {
+              HalfSquareSin(na, &qa, &sa);
+              HalfSquareSin(nbb, &qb, &sb);
+              ga = Turn(qa, sa, w0a);
+              gb = Turn(qb, sb, w0b);
             }
-            sol = lu.solve(rhs);
-            for (int i = 0; i < ngb; ++i) {
-              const int b = step.bodies[i];
-              unpack_subtract(3 * i, &B(b, velocity ? kVx : kOx));
-              unpack_subtract(3 * i + 1, &B(b, velocity ? kVy : kOy));
-              unpack_subtract(3 * i + 2, &B(b, velocity ? kW : kN));
-              if (!velocity) HalfSquareSin(B(b, kN), &B(b, kQ), &B(b, kS));
+            if (it == kChordSteps) break;
+            TVec<N> res = k1.p;
+            Axpy(1.0, ga.x, &res.x);
+            Axpy(1.0, ga.y, &res.y);
+            Axpy(-1.0, k2.p.x, &res.x);
+            Axpy(-1.0, k2.p.y, &res.y);
+            Axpy(-1.0, gb.x, &res.x);
+            Axpy(-1.0, gb.y, &res.y);
+            Axpy(-minv(0, 0), res.x, &na);
+            Axpy(-minv(0, 1), res.y, &na);
+            Axpy(-minv(1, 0), res.x, &nbb);
+            Axpy(-minv(1, 1), res.y, &nbb);
+            na.c[0] = nbb.c[0] = 0.0;  // the double solve is the expansion point
+          }
+          B(A, kN) = na;
+          B(A, kQ) = qa;
+          B(A, kS) = sa;
+          B(Bb, kN) = nbb;
+          B(Bb, kQ) = qb;
+          B(Bb, kS) = sb;
+          const TVec<N> rka = Turn(qa, sa, ws.r_[A] * local_point(d.a1));
+          const TVec<N> rkb = Turn(qb, sb, ws.r_[Bb] * local_point(d.b2));
+          const TVec<N> oa = k1.p - rka, ob = k2.p - rkb;
+          // Rates: the velocity loop equation K̇1 + θ̇A perp(wA) - K̇2 - θ̇B perp(wB) = 0 is
+          // linear in them, with the same M.
+          for (int it = first; it < kChordSteps; ++it) {
+            TVec<N> res = k1.v;
+            MulAdd(-1.0, va, ga.y, &res.x);
+            MulAdd(1.0, va, ga.x, &res.y);
+            Axpy(-1.0, k2.v.x, &res.x);
+            Axpy(-1.0, k2.v.y, &res.y);
+            MulAdd(1.0, vb, gb.y, &res.x);
+            MulAdd(-1.0, vb, gb.x, &res.y);
+            Axpy(-minv(0, 0), res.x, &va);
+            Axpy(-minv(0, 1), res.y, &va);
+            Axpy(-minv(1, 0), res.x, &vb);
+            Axpy(-minv(1, 1), res.y, &vb);
+            va.c[0] = ws.thd_[A];
+            vb.c[0] = ws.thd_[Bb];
+          }
+          // ȯ = K̇ - θ̇ perp(R k).
+          TVec<N> ova = k1.v, ovb = k2.v;
+          MulAdd(1.0, va, rka.y, &ova.x);
+          MulAdd(-1.0, va, rka.x, &ova.y);
+          MulAdd(1.0, vb, rkb.y, &ovb.x);
+          MulAdd(-1.0, vb, rkb.x, &ovb.y);
+          B(A, kOx) = oa.x;
+          B(A, kOy) = oa.y;
+          B(A, kW) = va;
+          B(A, kVx) = ova.x;
+          B(A, kVy) = ova.y;
+          B(Bb, kOx) = ob.x;
+          B(Bb, kOy) = ob.y;
+          B(Bb, kW) = vb;
+          B(Bb, kVx) = ovb.x;
+          B(Bb, kVy) = ovb.y;
+        } else {
+          // Newton group: chord steps on the full loop equations with the converged LU.
+          const int n = -step_id - 1;
+          const Linkage::NewtonStep& step = L.newton_[n];
+          const auto& lu = ws.lu_[n];
+          MatrixX& rhs = ws.taylor_rhs_[n];
+          MatrixX& sol = ws.taylor_sol_[n];
+          const int ngb = static_cast<int>(step.bodies.size());
+          for (int i = 0; i < ngb; ++i) {
+            const int b = step.bodies[i];
+            B(b, kOx) = TConstant<N>(ws.o_[b].x());
+            B(b, kOy) = TConstant<N>(ws.o_[b].y());
+            B(b, kW) = TConstant<N>(ws.thd_[b]);
+            B(b, kVx) = TConstant<N>(ws.od_[b].x());
+            B(b, kVy) = TConstant<N>(ws.od_[b].y());
+          }
+          auto pack = [&](int row, const T& t) {
+            for (int i = 0; i < 3; ++i) {
+              rhs(row, i) = t.c[i];
+              for (int k = 0; k < N; ++k) rhs(row, 3 + i * N + k) = t.g[i][k];
+            }
+          };
+          auto unpack_subtract = [&](int row, T* t) {
+            for (int i = 1; i < 3; ++i) t->c[i] -= sol(row, i);
+            for (int i = 0; i < 3; ++i) {
+              for (int k = 0; k < N; ++k) t->g[i][k] -= sol(row, 3 + i * N + k);
+            }
+          };
+          for (int pass = 0; pass < 2; ++pass) {
+            const bool velocity = pass == 1;
+            for (int it = 0; it < kChordSteps; ++it) {
+              for (std::size_t e = 0; e < step.joints.size(); ++e) {
+                const TKin ka = kin(step.joints[e].a), kb = kin(step.joints[e].b);
+                const TVec<N> r = velocity ? ka.v - kb.v : ka.p - kb.p;
+                pack(2 * static_cast<int>(e), r.x);
+                pack(2 * static_cast<int>(e) + 1, r.y);
+              }
+              sol = lu.solve(rhs);
+              for (int i = 0; i < ngb; ++i) {
+                const int b = step.bodies[i];
+                unpack_subtract(3 * i, &B(b, velocity ? kVx : kOx));
+                unpack_subtract(3 * i + 1, &B(b, velocity ? kVy : kOy));
+                unpack_subtract(3 * i + 2, &B(b, velocity ? kW : kN));
+                if (!velocity) HalfSquareSin(B(b, kN), &B(b, kQ), &B(b, kS));
+              }
             }
           }
         }
       }
-    }
-    // Outputs: 2 c[2] is the second derivative along v; g[1], 2 g[2] its parameter gradients.
-    auto write = [&](int i, const TaylorJet& th, const TaylorJet& w) {
-      if (block == 0) {
-        ws.out_curvature_[i] = 2.0 * th.c[2];
-        ws.out_curvature_rate_[i] = 2.0 * w.c[2];
+      // Outputs: 2 c[2] is the second derivative along v; g[1], 2 g[2] its parameter gradients.
+      auto write = [&](int i, const T& th, const T& w) {
+        if (block == 0) {
+          ws.out_curvature_[i] = 2.0 * th.c[2];
+          ws.out_curvature_rate_[i] = 2.0 * w.c[2];
+        }
+        for (int k = 0; k < N && block + k < ws.nact_; ++k) {
+          const int param = ws.parameter_of_column_[block + k];
+          ws.out_d_angle_along_(i, param) = th.g[1][k];
+          ws.out_d_curvature_(i, param) = 2.0 * th.g[2][k];
+        }
+        return AllFinite(th) && AllFinite(w);
+      };
+      bool finite = true;
+      for (int i = 0; i < nl; ++i) finite = write(i, B(i + 1, kN), B(i + 1, kW)) && finite;
+      for (std::size_t r = 0; r < L.mechanism_.relative_angles.size(); ++r) {
+        const RelativeAngle& rel = L.mechanism_.relative_angles[r];
+        finite =
+            write(nl + static_cast<int>(r), B(rel.plus_link + 1, kN) - B(rel.minus_link + 1, kN),
+                  B(rel.plus_link + 1, kW) - B(rel.minus_link + 1, kW)) &&
+            finite;
       }
-      for (int k = 0; k < kBlock && block + k < ws.nact_; ++k) {
-        const int param = ws.parameter_of_column_[block + k];
-        ws.out_d_angle_along_(i, param) = th.g[1][k];
-        ws.out_d_curvature_(i, param) = 2.0 * th.g[2][k];
-      }
-      return AllFinite(th) && AllFinite(w);
-    };
-    bool finite = true;
-    for (int i = 0; i < nl; ++i) finite = write(i, B(i + 1, kN), B(i + 1, kW)) && finite;
-    for (std::size_t r = 0; r < L.mechanism_.relative_angles.size(); ++r) {
-      const RelativeAngle& rel = L.mechanism_.relative_angles[r];
-      finite = write(nl + static_cast<int>(r), B(rel.plus_link + 1, kN) - B(rel.minus_link + 1, kN),
-                     B(rel.plus_link + 1, kW) - B(rel.minus_link + 1, kW)) &&
-               finite;
+      if (!finite) return Termination::kNumericalFailure;
     }
-    if (!finite) return Termination::kNumericalFailure;
+    return Termination::kConverged;
+  };
+  if (with_gradients) {
+    return pass(std::integral_constant<int, internal::kTaylorBlock>{}, ws.taylor_.data());
   }
-  return Termination::kConverged;
+  return pass(std::integral_constant<int, 0>{}, ws.taylor_values_.data());
 }
 
 }  // namespace primer::linkage

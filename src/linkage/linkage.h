@@ -71,10 +71,12 @@ inline constexpr int kTaylorBlock = 3;
 /// A second-order Taylor polynomial c[0] + c[1] ε + c[2] ε² whose coefficients carry
 /// gradients g[k] over a block of differentiated columns: exact arithmetic modulo ε³ and
 /// products of two parameter infinitesimals (SolveCurvature).
-struct TaylorJet {
+template <int N>
+struct TaylorJetN {
   double c[3];
-  double g[3][kTaylorBlock];
+  double g[3][N > 0 ? N : 1];  // unused when N = 0 (values only)
 };
+using TaylorJet = TaylorJetN<kTaylorBlock>;
 }  // namespace internal
 
 /// An immutable compiled mechanism. Thread-safe to share; each thread needs its own
@@ -115,7 +117,7 @@ class Linkage {
   friend Termination Solve(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
-                                    LinkageWorkspace*);
+                                    LinkageWorkspace*, bool);
 
   // A point of a body, as indices into the flattened point tables.
   struct BodyPoint {
@@ -230,7 +232,7 @@ class LinkageWorkspace {
   friend Termination Solve(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
-                                    LinkageWorkspace*);
+                                    LinkageWorkspace*, bool);
   friend class Linkage;
   Linkage::BodyPoint Find(std::string_view body, std::string_view point) const;
   // d += m * d(local point)/dp, in the differentiated columns (2 x ncols_).
@@ -277,6 +279,7 @@ class LinkageWorkspace {
   std::vector<char> affine_x_, affine_y_;
   VectorX probe_p_;
   std::vector<internal::TaylorJet> taylor_;
+  std::vector<internal::TaylorJetN<0>> taylor_values_;
   std::vector<MatrixX> taylor_rhs_, taylor_sol_;  // per Newton group: equations x 15
   bool solved_ = false;              // the last Solve succeeded
   bool solved_derivatives_ = false;  // ... and computed the first derivatives
@@ -321,11 +324,12 @@ Termination Solve(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
 /// transcendental calls. Point coordinates affine in the differentiated parameters (lengths,
 /// "-L3b*cos(alpha3)" in L3b) contribute no higher derivatives; any other coordinate's are
 /// central differences of its exact gradient (relative error ~1e-8).
-/// Does not allocate.
+/// `with_gradients` false: only curvature and curvature_rate (d_angle_along and d_curvature are
+/// left as they were), about a fifth of the work. Does not allocate.
 /// @return kConverged, or kNumericalFailure for a non-finite result.
 /// @throws primer::Error if the workspace holds no successful Solve or `direction` has the
 ///   wrong size.
 Termination SolveCurvature(const Linkage& linkage, const Eigen::Ref<const VectorX>& direction,
-                           LinkageWorkspace* workspace);
+                           LinkageWorkspace* workspace, bool with_gradients = true);
 
 }  // namespace primer::linkage

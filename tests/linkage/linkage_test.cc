@@ -371,7 +371,6 @@ TEST(Linkage, AllocationCounterSeesAnAllocation) {
   EXPECT_GT(counter.count(), 0);
 }
 
-
 // ---------------------------------------------------------------------------------------------
 // Second derivatives along a direction (SolveCurvature).
 
@@ -490,6 +489,31 @@ TEST_P(LinkageCurvature, CurvatureGradientMatchesDifferencesOfTheCurvature) {
   }
 }
 
+// Without gradients: the same curvature and curvature rate, the rows left as they were.
+TEST_P(LinkageCurvature, ValuesOnlyPassEqualsTheFullOne) {
+  const Linkage linkage(TestMechanism(GetParam()));
+  const VectorX p0 = linkage.nominal_parameters();
+  std::mt19937_64 rng = MakeRng();
+  std::uniform_real_distribution<double> angle(-kPi, kPi), rate(-70.0, 70.0);
+  for (int trial = 0; trial < 4; ++trial) {
+    const double phi = angle(rng), omega = rate(rng);
+    LinkageWorkspace ws(linkage);
+    ASSERT_EQ(SolveAt(linkage, p0, phi, omega, 0.0, trial % 2 == 0, &ws), Termination::kConverged);
+    const VectorX v = TestDirection(linkage, ws, &rng);
+    ASSERT_EQ(SolveCurvature(linkage, v, &ws), Termination::kConverged);
+    const LinkageWorkspace full = ws;
+    ASSERT_EQ(SolveCurvature(linkage, 0.5 * v, &ws, false), Termination::kConverged);
+    for (int i = 0; i < linkage.num_angles(); ++i) {
+      EXPECT_NEAR(ws.curvature(i), 0.25 * full.curvature(i),
+                  1e-12 * (std::abs(full.curvature(i)) + 1.0));
+      EXPECT_NEAR(ws.curvature_rate(i), 0.25 * full.curvature_rate(i),
+                  1e-12 * (std::abs(full.curvature_rate(i)) + 1.0));
+      EXPECT_EQ(ws.d_angle_along(i), full.d_angle_along(i));
+      EXPECT_EQ(ws.d_curvature(i), full.d_curvature(i));
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Mechanisms, LinkageCurvature,
                          ::testing::Values("aerobat", "fourbar", "triad"));
 
@@ -528,7 +552,8 @@ TEST(Linkage, CurvatureOfPrimerSitesMatchesTheFullPassAndTheFormerDifference) {
     ASSERT_EQ(Solve(linkage, minus, phi, 1.0, 0.0, true, &fd), Termination::kConverged);
     for (int i = 0; i < linkage.num_angles(); ++i) {
       double difference = 0.0;
-      for (int k = 0; k < 3; ++k) difference += pdot[k] * (d_plus(i, sites[k]) - fd.d_angle(i)[sites[k]]);
+      for (int k = 0; k < 3; ++k)
+        difference += pdot[k] * (d_plus(i, sites[k]) - fd.d_angle(i)[sites[k]]);
       difference *= speed / (2.0 * kDelta);
       largest = std::max(largest, std::abs(subset.curvature(i)));
       worst = std::max(worst, std::abs(subset.curvature(i) - difference));
@@ -539,7 +564,8 @@ TEST(Linkage, CurvatureOfPrimerSitesMatchesTheFullPassAndTheFormerDifference) {
       for (int k = 0; k < linkage.num_parameters(); ++k) {
         const bool site = std::find(sites.begin(), sites.end(), k) != sites.end();
         const double along = full.d_angle_along(i)[k], curv = full.d_curvature(i)[k];
-        EXPECT_NEAR(subset.d_angle_along(i)[k], site ? along : 0.0, 1e-12 * (std::abs(along) + 1.0));
+        EXPECT_NEAR(subset.d_angle_along(i)[k], site ? along : 0.0,
+                    1e-12 * (std::abs(along) + 1.0));
         EXPECT_NEAR(subset.d_curvature(i)[k], site ? curv : 0.0, 1e-12 * (std::abs(curv) + 1.0));
       }
     }
@@ -619,8 +645,7 @@ TEST_P(LinkageSubsetDerivatives, RestrictedColumnsEqualTheFullOnesAndTheRestAreZ
   part.PointPositionDerivative(body, point, &d_part);
   for (int j = 0; j < linkage.num_parameters(); ++j) {
     const Vector2d want = in_subset[j] ? Vector2d(d_full.col(j)) : Vector2d::Zero();
-    EXPECT_NEAR((Vector2d(d_part.col(j)) - want).norm(), 0.0,
-                1e-13);
+    EXPECT_NEAR((Vector2d(d_part.col(j)) - want).norm(), 0.0, 1e-13);
   }
 }
 
