@@ -367,8 +367,8 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   taylor_values_.assign(taylor_.size(), internal::TaylorJetN<0>{});
   for (const Linkage::NewtonStep& step : linkage.newton_) {
     const int nq = static_cast<int>(step.reference_q.size());
-    taylor_rhs_.push_back(MatrixX::Zero(nq, 15));
-    taylor_sol_.push_back(MatrixX::Zero(nq, 15));
+    taylor_rhs_.push_back(MatrixX::Zero(nq, 3 + 3 * internal::kTaylorBlock));
+    taylor_sol_.push_back(MatrixX::Zero(nq, 3 + 3 * internal::kTaylorBlock));
   }
   transmission_deg_.assign(linkage.dyads_.size(), -1.0);
   failure_.reserve(256);

@@ -280,7 +280,8 @@ class LinkageWorkspace {
   VectorX probe_p_;
   std::vector<internal::TaylorJet> taylor_;
   std::vector<internal::TaylorJetN<0>> taylor_values_;
-  std::vector<MatrixX> taylor_rhs_, taylor_sol_;  // per Newton group: equations x 15
+  // Per Newton group: equations x (3 + 3 kTaylorBlock), one column per Taylor-Jet entry.
+  std::vector<MatrixX> taylor_rhs_, taylor_sol_;
   bool solved_ = false;              // the last Solve succeeded
   bool solved_derivatives_ = false;  // ... and computed the first derivatives
   // Outputs.
@@ -319,13 +320,14 @@ Termination Solve(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
 /// i.e. exact arithmetic modulo ε³ and products of two parameter infinitesimals. Each dyad and
 /// Newton group is re-solved in that arithmetic by chord Newton steps with the double Jacobian
 /// of the converged solve; every step raises the order of the remaining error by one, so three
-/// steps give the exact coefficients (a fourth absorbs round-off). The angles' increments use
+/// steps give the exact coefficients (two after a Solve with first derivatives, which give the
+/// first order of each dyad exactly). The angles' increments use
 /// cos n = 1 - n²/2, sin n = n - n³/6 of the nilpotent increment n (exact here): no
 /// transcendental calls. Point coordinates affine in the differentiated parameters (lengths,
 /// "-L3b*cos(alpha3)" in L3b) contribute no higher derivatives; any other coordinate's are
 /// central differences of its exact gradient (relative error ~1e-8).
 /// `with_gradients` false: only curvature and curvature_rate (d_angle_along and d_curvature are
-/// left as they were), about a fifth of the work. Does not allocate.
+/// left as they were), about a quarter of the work. Does not allocate.
 /// @return kConverged, or kNumericalFailure for a non-finite result.
 /// @throws primer::Error if the workspace holds no successful Solve or `direction` has the
 ///   wrong size.
