@@ -489,6 +489,16 @@ Vector2d LinkageWorkspace::PointPosition(std::string_view body, std::string_view
   return o_[bp.body] + Rot(th_[bp.body]) * local_[bp.point];
 }
 
+Vector2d LinkageWorkspace::unit(int i) const {
+  const int nl = linkage_->num_links();
+  if (i < nl) return Vector2d(r_[i + 1](0, 0), r_[i + 1](1, 0));
+  const RelativeAngle& rel = linkage_->mechanism_.relative_angles[i - nl];
+  const Matrix2d& a = r_[rel.plus_link + 1];
+  const Matrix2d& b = r_[rel.minus_link + 1];
+  // cos(a - b) = ca cb + sa sb, sin(a - b) = sa cb - ca sb.
+  return Vector2d(a(0, 0) * b(0, 0) + a(1, 0) * b(1, 0), a(1, 0) * b(0, 0) - a(0, 0) * b(1, 0));
+}
+
 Vector2d LinkageWorkspace::PointVelocity(std::string_view body, std::string_view point) const {
   const Linkage::BodyPoint bp = Find(body, point);
   return od_[bp.body] + thd_[bp.body] * Perp(Rot(th_[bp.body]) * local_[bp.point]);

@@ -188,6 +188,10 @@ class LinkageWorkspace {
   double angle(int i) const { return out_angle_[i]; }
   double rate(int i) const { return out_rate_[i]; }
   double acceleration(int i) const { return out_acceleration_[i]; }
+  /// (cos, sin) of output angle i, as the solve found them (a dyad's rotation comes from its
+  /// link vectors, not from the angle): a caller that needs the rotation need not take sin and
+  /// cos of angle(i) again.
+  Vector2d unit(int i) const;
   /// d angle(i) / d p and d rate(i) / d p: rows of size num_parameters (valid only after a
   /// Solve with derivatives).
   auto d_angle(int i) const { return out_d_angle_.row(i); }

@@ -576,6 +576,22 @@ TEST(Linkage, CurvatureOfPrimerSitesMatchesTheFullPassAndTheFormerDifference) {
               largest, worst / largest);
 }
 
+TEST(Linkage, UnitVectorsAreTheCosineAndSineOfEveryOutputAngle) {
+  for (const char* name : {"aerobat", "fourbar", "triad"}) {
+    const Linkage linkage(TestMechanism(name));
+    LinkageWorkspace ws(linkage);
+    for (int s = 0; s < 36; ++s) {
+      const double phi = linkage.mechanism().reference_crank_angle + 2.0 * kPi * s / 36.0;
+      ASSERT_EQ(SolveAt(linkage, linkage.nominal_parameters(), phi, 1.0, 0.0, false, &ws),
+                Termination::kConverged);
+      for (int i = 0; i < linkage.num_angles(); ++i) {
+        EXPECT_NEAR(ws.unit(i).x(), std::cos(ws.angle(i)), 1e-14) << name << " " << i;
+        EXPECT_NEAR(ws.unit(i).y(), std::sin(ws.angle(i)), 1e-14) << name << " " << i;
+      }
+    }
+  }
+}
+
 TEST(Linkage, SolveCurvatureDoesNotAllocate) {
   const Linkage linkage(LoadMechanism("aerobat"));
   LinkageWorkspace ws(linkage);
