@@ -10,7 +10,8 @@ function(primer_configure_target target)
   # Native code (AVX2/FMA where the CPU has them) on every one of our targets alike: PUBLIC, so
   # each translation unit that instantiates Eigen's inline code sees the same ISA (mixing ISA
   # flags across units that share inline Eigen functions would break the one-definition rule).
-  # FMA contraction rounds differently in the last bits; the tests' tolerances allow that.
+  # FMA contraction rounds differently in the last bits; the linkage and plant tests pass
+  # unchanged in such a build.
   if(PRIMER_NATIVE)
     target_compile_options(${target} PUBLIC -march=native)
   endif()
