@@ -44,16 +44,13 @@
 /// p̈ = -ṗ/τ where the rate limit r is inactive (0 where it saturates), u the command.
 ///
 /// Primer curvature: the term h_pp[ṗ, ṗ] of (C1), per wing and joint, only when that wing's
-/// ṗ ≠ 0 (else it is zero with all its derivatives). The linkage gives h_p and h_φp
-/// analytically but no second parameter derivatives, so with e = ṗ/|ṗ| and δ = 1e-6 m two
-/// extra solves with derivatives at p ± δe give D = (h_p(p + δe) - h_p(p - δe)) / 2δ = h_pp e
-/// + O(δ²) and h_pp[ṗ, ṗ] = |ṗ| ṗᵀ D. Measured over a flapping cycle at the nominal lengths,
-/// every primer at 0.1 m/s: the error is 2.3e-7 of the largest value (truncation, falling as
-/// δ²; round-off stays below 3e-9 down to δ = 1e-8 because h_p is analytic, not differenced),
-/// i.e. < 2e-3 rad/s² on values up to 8e3 rad/s². The same two solves give the term's partial
-/// derivatives for the Jet path: ∂/∂ṗ = 2 |ṗ| D, ∂/∂φ = |ṗ| ṗᵀ (h_φp(p + δe) - h_φp(p - δe)) / 2δ
-/// (h_φp = ∂h_φ/∂p, mixed partials commute), ∂/∂p_k = |ṗ|² (h_pk(p + δe) - 2 h_pk(p) +
-/// h_pk(p - δe)) / δ².
+/// ṗ ≠ 0 (else it is zero with all its derivatives). It comes from the linkage's analytic
+/// second derivatives along ṗ (linkage::SolveCurvature, at the configuration of the wing's
+/// solve, no extra solves): the double path reads only the value ṗᵀ h_pp ṗ (a quarter of the
+/// work); the Jet path also reads its partial derivatives ∂/∂φ = ṗᵀ (h_φ)_pp ṗ,
+/// ∂/∂ṗ = 2 h_pp ṗ and ∂/∂p_k = ∂(ṗᵀ h_pp ṗ)/∂p_k. It agrees with the central difference of
+/// the analytic h_p it replaced (step 1e-6 m) to 2.0e-7 of the largest value over a cycle
+/// (tests/linkage), the difference's own truncation error.
 ///
 /// Jets. The linkage solve is double-only. The T path builds first-order Jets for every
 /// linkage quantity q(φ, p) ∈ {θ, h_φ, h_φφ, h_φp, h_p} from its value and its slopes:
@@ -154,30 +151,24 @@ struct PrimerCurvature {
   double d_pdot[2][kMaxPrimerSites] = {};
 };
 
-// Step (m) along the unit primer direction e = ṗ/|ṗ| (file comment, "Primer curvature").
-inline constexpr double kPrimerCurvatureStep = 1e-6;
-
-// The analytic second derivatives of the linkage along ṗ (linkage::SolveCurvature) at the
-// configuration of `center` (ReadLinkage at (φ, p) on the same workspace, which differentiates
-// exactly the primer sites, in site order): no extra solves. The file comment's finite
-// difference, which this replaces, agreed to 2.3e-7 of the largest value. `params` and `phi`
-// are unused (kept for the signature). pdot: size ns. False if the pass is not finite.
-inline bool ReadPrimerCurvature(const PlantModel& model, const LinkageQuantities& center,
-                                const double* pdot, double phi, VectorX* params,
+// The analytic ṗᵀ h_pp ṗ per joint (linkage::SolveCurvature) at the configuration of the last
+// ReadLinkage on `lw` (which must differentiate exactly the primer sites, in site order), and
+// with `with_gradients` its partial derivatives for the Jet path (file comment, "Primer
+// curvature"). pdot: size ns. False if the pass is not finite.
+inline bool ReadPrimerCurvature(const PlantModel& model, const double* pdot, bool with_gradients,
                                 linkage::LinkageWorkspace* lw, PrimerCurvature* out) {
-  (void)center;
-  (void)phi;
-  (void)params;
   const int ns = model.num_sites();
-  for (int k = 0; k < ns; ++k)
+  for (int k = 0; k < ns; ++k) {
     PRIMER_DEMAND(lw->derivative_parameters()[k] == model.site_parameter(k));
-  if (linkage::SolveCurvature(model.linkage(), Eigen::Map<const VectorX>(pdot, ns), lw) !=
-      Termination::kConverged) {
+  }
+  if (linkage::SolveCurvature(model.linkage(), Eigen::Map<const VectorX>(pdot, ns), lw,
+                              with_gradients) != Termination::kConverged) {
     return false;
   }
   const int angle[2] = {model.shoulder_angle(), model.distal_angle()};
   for (int j = 0; j < 2; ++j) {
     out->value[j] = lw->curvature(angle[j]);
+    if (!with_gradients) continue;
     out->d_phi[j] = lw->curvature_rate(angle[j]);
     for (int k = 0; k < ns; ++k) {
       const int p = model.site_parameter(k);
@@ -441,7 +432,8 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     double pdot_value[kMaxPrimerSites];
     for (int k = 0; k < ns; ++k) pdot_value[k] = Value(pdot[side][k]);
     if (moving[side] &&
-        !internal::ReadPrimerCurvature(model, lq, pdot_value, phi_value, &params, lw, &curvature)) {
+        !internal::ReadPrimerCurvature(model, pdot_value, /*with_gradients=*/!kIsDouble, lw,
+                                       &curvature)) {
       ws->failure =
           (side == 0 ? "left wing (primer curvature): " : "right wing (primer curvature): ") +
           lw->failure();

@@ -23,8 +23,8 @@
 /// exactly. The primer-curvature term h_pp[ṗ, ṗ] = ṗᵀ (∂²h/∂p²) ṗ matters: with the primers
 /// at the 0.1 m/s rate limit it reaches ~4e2 rad/s² on a sweep between 0.2 and 0.7 of the
 /// ranges and ~8e3 rad/s² on the distal angle near the nominal lengths, against h_φφ φ̇² of
-/// ~1e4 rad/s² at 10 Hz. It is a central difference of the analytic h_p along ṗ/|ṗ| (step
-/// 1e-6 m, relative error ~2e-7; plant_dynamics.h, "Primer curvature").
+/// ~1e4 rad/s² at 10 Hz. It comes from the linkage's analytic second derivatives along ṗ
+/// (plant_dynamics.h, "Primer curvature").
 
 #include <array>
 #include <string>
