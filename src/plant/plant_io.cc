@@ -101,6 +101,17 @@ class PlantParser {
       if (std::optional<YAML::Node> n = i.Optional("position_m")) {
         ic.position_m = Vec3(*n, i.Field("position_m"));
       }
+      if (i.Optional("vertical_speed_mps")) {
+        ic.velocity_extra_mps[2] = Num(i, "vertical_speed_mps", Rule::kAny);
+      }
+      if (std::optional<YAML::Node> n = i.Optional("aero_state")) {
+        const std::string field = i.Field("aero_state");
+        if (!n->IsSequence()) FailAt(*n, file_, field, "expected a list of numbers");
+        for (std::size_t k = 0; k < n->size(); ++k) {
+          ic.aero_state.push_back(
+              ScalarNumber((*n)[k], file_, field + "[" + std::to_string(k) + "]"));
+        }
+      }
       if (i.Optional("crank_rate_hz")) {
         ic.crank_rate_radps = 2.0 * kPi * Num(i, "crank_rate_hz", Rule::kNonNegative);
       }

@@ -24,7 +24,10 @@
 /// aero: {air_density_kgpm3: 1.225, quasi_steady_model: dickinson1999, unsteady_lift: true,
 ///        circulation_demand: linear_lift_slope}
 /// initial: {forward_speed_mps: 2.08, pitch_deg: 16, roll_deg: 0, yaw_deg: 0, crank_deg: -90,
-///           body_rates_radps: [0, 0, 0], position_m: [0, 0, 0], crank_rate_hz: 10}
+///           body_rates_radps: [0, 0, 0], position_m: [0, 0, 0], crank_rate_hz: 10,
+///           vertical_speed_mps: 0, aero_state: [...]}
+/// `vertical_speed_mps` (world z, up positive) and `aero_state` (the 3N unsteady-lift states
+/// [G̃; g_1; g_2] in m²/s; absent: zero) are optional; `primer trim` writes both.
 /// ```
 
 #include <string>

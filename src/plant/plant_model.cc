@@ -67,6 +67,9 @@ void PlantParameters::Validate() const {
                           std::isfinite(initial.yaw_deg) && std::isfinite(initial.crank_deg) &&
                           std::isfinite(initial.crank_rate_radps),
                       "PlantParameters: initial conditions must be finite");
+  for (const double v : initial.aero_state) {
+    PRIMER_THROW_UNLESS(std::isfinite(v), "PlantParameters: initial.aero_state must be finite");
+  }
 }
 
 std::string_view ToString(CrankMode mode) {
@@ -149,6 +152,10 @@ PlantModel::PlantModel(PlantParameters parameters)
   humerus_com_H_ = Vector3d(0.0, 0.5 * l3a + l3c * std::sin(alpha3), l3c * std::cos(alpha3));
   radius_com_R_ = Vector3d(0.0, 0.5 * l7a, 0.0);
   if (mech.ParameterIndex("Ltip") >= 0) tip_length_ = Parameter(linkage_, "Ltip");
+  const std::size_t n_aero = parameters_.initial.aero_state.size();
+  PRIMER_THROW_UNLESS(n_aero == 0 || static_cast<int>(n_aero) == aero_.num_states(),
+                      "PlantModel: initial.aero_state has ", n_aero, " values, must have ",
+                      aero_.num_states(), " (3 per lifting-line station) or none");
 }
 
 VectorX PlantModel::InitialState(const InitialConditions& initial) const {
@@ -166,6 +173,12 @@ VectorX PlantModel::InitialState(const InitialConditions& initial) const {
                                    : 2.0 * kPi * parameters_.flapping_frequency_hz;
   for (int side = 0; side < 2; ++side) {
     for (int k = 0; k < num_sites(); ++k) x[layout_.PrimerIndex(side, k)] = site_nominal(k);
+  }
+  if (!initial.aero_state.empty()) {
+    PRIMER_THROW_UNLESS(static_cast<int>(initial.aero_state.size()) == aero_.num_states(),
+                        "PlantModel: initial.aero_state has ", initial.aero_state.size(),
+                        " values, must have ", aero_.num_states(), " (3 per lifting-line station)");
+    for (int i = 0; i < aero_.num_states(); ++i) x[layout_.aero + i] = initial.aero_state[i];
   }
   return x;
 }

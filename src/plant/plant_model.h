@@ -78,6 +78,9 @@ struct InitialConditions {
   double crank_deg = -90.0;                      ///< φ(0) (deg)
   /// φ̇(0) (rad/s); negative means "the regulated speed 2π f".
   double crank_rate_radps = -1.0;
+  /// Unsteady-lift state ξ(0) = [G̃; g_1; g_2] (m²/s, aero/unsteady_lift.h), size 3N; empty
+  /// means zero (a trimmed condition, trim.h, carries its own).
+  std::vector<double> aero_state;
 };
 
 /// The physical plant as a plant file describes it (SI inside; the file uses g, mm, deg).
