@@ -1,5 +1,6 @@
 primer_add_library(cli_commands
   SOURCES commands.cc gait_command.cc simulate_command.cc sensitivity_command.cc
+    trim_command.cc
   PUBLIC_DEPS primer::report
   PRIVATE_DEPS Boost::program_options)
 

@@ -21,6 +21,8 @@ constexpr Command kCommands[] = {
     {"gait", "one wing's gait over a crank cycle (CSV + summary JSON)", &RunGait},
     {"sensitivity", "rank primer sites (sensitivity JSON/CSV, HTML report)", &RunSensitivity},
     {"simulate", "fly the full plant (trajectory CSV, summary JSON, HTML report)", &RunSimulate},
+    {"trim", "periodic orbit and Floquet multipliers of the plant (trim JSON, plant file)",
+     &RunTrim},
     {"study", "run a design study (not implemented yet)", nullptr},
     {"report", "rebuild a report from results on disk (not implemented yet)", nullptr},
 };

@@ -34,4 +34,9 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
 /// until the controller exists.
 int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
+/// `primer trim ...` (args after the command name): the periodic orbit and its Floquet
+/// multipliers, DESIGN.md "The command line". Throws primer::Error or boost::program_options
+/// errors for bad input (exit 2); returns kExitFailedRun if no orbit is found.
+int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
 }  // namespace primer::cli

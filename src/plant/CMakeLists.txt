@@ -9,5 +9,7 @@ primer_add_library(plant
     plant_model.cc
     plant_io.cc
     simulate.cc
+    trim.cc
     "${CMAKE_CURRENT_BINARY_DIR}/builtin_plants.cc"
-  PUBLIC_DEPS primer::common primer::linkage primer::aero Eigen3::Eigen)
+  PUBLIC_DEPS primer::common primer::linkage primer::aero Eigen3::Eigen
+  PRIVATE_DEPS Ceres::ceres)

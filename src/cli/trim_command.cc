@@ -1,0 +1,111 @@
+#include <cmath>
+#include <filesystem>
+#include <ostream>
+
+#include <boost/program_options.hpp>
+
+#include "cli/commands.h"
+#include "common/error.h"
+#include "plant/plant_io.h"
+#include "plant/plant_model.h"
+#include "plant/trim.h"
+#include "report/file_output.h"
+#include "report/trim_report.h"
+
+namespace primer::cli {
+
+namespace po = boost::program_options;
+
+int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
+  std::string plant_source = "aerobat";
+  std::string out_dir;
+  plant::TrimOptions trim_options;
+  plant::PlantOptions plant_options;
+  po::options_description options(
+      "primer trim: the periodic orbit of the flapping robot and its Floquet multipliers.\n"
+      "Finds the state at the plant file's crank phase (forward and vertical velocity, pitch,\n"
+      "pitch rate, Wagner lag states; crank at its regulated rate, primers at nominal) that\n"
+      "repeats one flapping period later, position aside, by shooting (Ceres, exact Jet\n"
+      "derivatives of the RK4 period map). The flight-path angle is free: the orbit may\n"
+      "climb or descend. The speed is free unless --speed fixes it.\n\n"
+      "options");
+  // clang-format off
+  options.add_options()
+      ("help,h", "show this help")
+      ("plant", po::value(&plant_source)->default_value("aerobat"),
+       "plant file (YAML), or a built-in name: aerobat, aerobat_cad")
+      ("speed", po::value<double>(),
+       "fix the flight speed |v| (m/s, > 0); the flight-path angle stays free. Without it "
+       "the speed is free")
+      ("guess-speed", po::value(&trim_options.guess_speed_mps)
+           ->default_value(trim_options.guess_speed_mps), "initial guess: speed, m/s")
+      ("guess-flight-path", po::value(&trim_options.guess_flight_path_deg)
+           ->default_value(trim_options.guess_flight_path_deg),
+       "initial guess: flight-path angle, deg (climb positive)")
+      ("guess-pitch", po::value(&trim_options.guess_pitch_deg)
+           ->default_value(trim_options.guess_pitch_deg), "initial guess: pitch, deg")
+      ("max-iterations", po::value(&trim_options.shooting.max_iterations)
+           ->default_value(trim_options.shooting.max_iterations),
+       "Levenberg-Marquardt iterations, >= 1")
+      ("time-step", po::value(&plant_options.time_step_s)->default_value(1e-4),
+       "RK4 step in s; the period 1/f must be a whole number of steps")
+      ("out", po::value(&out_dir),
+       "write DIR/trim.json and DIR/trim.yaml (the plant file with the trimmed initial "
+       "condition, for primer simulate --plant DIR/trim.yaml)");
+  // clang-format on
+  std::vector<std::string> positional;
+  po::options_description hidden;
+  hidden.add_options()("positional", po::value(&positional));
+  po::options_description all;
+  all.add(options).add(hidden);
+  po::positional_options_description positions;
+  positions.add("positional", -1);
+  po::variables_map vm;
+  po::store(po::command_line_parser(args).options(all).positional(positions).run(), vm);
+  if (vm.count("help")) {
+    out << options
+        << "\nOutputs (with --out DIR):\n"
+           "  trim.json  orbit (state at the section, mean speed, flight-path angle, descent\n"
+           "             rate, pitch), orbit_residual, cycle-mean aero force and moment,\n"
+           "             Floquet multipliers with the states that dominate each mode\n"
+           "  trim.yaml  the plant file with the trimmed initial condition\n"
+           "Exit codes: 0 a periodic orbit found (residual <= 1e-8), 2 bad input, 1 no orbit\n"
+           "(the message gives the least residual reached).\n";
+    return kExitSuccess;
+  }
+  po::notify(vm);
+  PRIMER_THROW_UNLESS(positional.empty(), "unexpected argument '",
+                      positional.empty() ? "" : positional.front(),
+                      "': primer trim takes options only");
+  if (vm.count("speed")) {
+    trim_options.speed_mps = vm["speed"].as<double>();
+    PRIMER_THROW_UNLESS(std::isfinite(trim_options.speed_mps) && trim_options.speed_mps > 0,
+                        "--speed = ", trim_options.speed_mps, ", must be > 0 (m/s)");
+    trim_options.guess_speed_mps = trim_options.speed_mps;
+  }
+  std::string why;
+  PRIMER_THROW_UNLESS(trim_options.IsValid(&why), why,
+                      " (--guess-speed, --guess-flight-path, --guess-pitch, --max-iterations)");
+  PRIMER_THROW_UNLESS(plant_options.IsValid(&why), why, " (--time-step)");
+
+  const plant::PlantModel model(plant::LoadPlant(plant_source));
+  const plant::TrimSummary trim = plant::Trim(model, plant_options, trim_options);
+
+  if (!out_dir.empty()) {
+    const std::filesystem::path dir(out_dir);
+    report::WriteFileAtomically((dir / "trim.json").string(),
+                                report::TrimJson(model, trim, plant_source).dump(2) + "\n");
+    if (trim.IsUsable()) {
+      report::WriteFileAtomically((dir / "trim.yaml").string(),
+                                  plant::TrimmedPlantFile(plant_source, model, trim));
+    }
+  }
+  if (!trim.IsUsable()) {
+    err << "error: no periodic orbit found: " << trim.FullReport();
+    return kExitFailedRun;
+  }
+  out << trim.FullReport();
+  return kExitSuccess;
+}
+
+}  // namespace primer::cli
