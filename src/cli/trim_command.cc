@@ -37,13 +37,12 @@ int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       ("speed", po::value<double>(),
        "fix the flight speed |v| (m/s, > 0); the flight-path angle stays free. Without it "
        "the speed is free")
-      ("guess-speed", po::value(&trim_options.guess_speed_mps)
-           ->default_value(trim_options.guess_speed_mps), "initial guess: speed, m/s")
-      ("guess-flight-path", po::value(&trim_options.guess_flight_path_deg)
-           ->default_value(trim_options.guess_flight_path_deg),
+      ("guess-speed", po::value<double>(),
+       "initial guess: speed, m/s (with any --guess-* option only that guess is tried; "
+       "without, a built-in list of glides)")
+      ("guess-flight-path", po::value<double>(),
        "initial guess: flight-path angle, deg (climb positive)")
-      ("guess-pitch", po::value(&trim_options.guess_pitch_deg)
-           ->default_value(trim_options.guess_pitch_deg), "initial guess: pitch, deg")
+      ("guess-pitch", po::value<double>(), "initial guess: pitch at the section, deg")
       ("max-iterations", po::value(&trim_options.shooting.max_iterations)
            ->default_value(trim_options.shooting.max_iterations),
        "Levenberg-Marquardt iterations, >= 1")
@@ -81,7 +80,15 @@ int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     trim_options.speed_mps = vm["speed"].as<double>();
     PRIMER_THROW_UNLESS(std::isfinite(trim_options.speed_mps) && trim_options.speed_mps > 0,
                         "--speed = ", trim_options.speed_mps, ", must be > 0 (m/s)");
-    trim_options.guess_speed_mps = trim_options.speed_mps;
+  }
+  if (vm.count("guess-speed") || vm.count("guess-flight-path") || vm.count("guess-pitch")) {
+    plant::TrimOptions::Guess guess = trim_options.guesses.front();
+    if (vm.count("guess-speed")) guess.speed_mps = vm["guess-speed"].as<double>();
+    if (vm.count("guess-flight-path")) {
+      guess.flight_path_deg = vm["guess-flight-path"].as<double>();
+    }
+    if (vm.count("guess-pitch")) guess.pitch_deg = vm["guess-pitch"].as<double>();
+    trim_options.guesses = {guess};
   }
   std::string why;
   PRIMER_THROW_UNLESS(trim_options.IsValid(&why), why,

@@ -339,20 +339,20 @@ class TrimProblem : public ShootingProblem {
     return true;
   }
 
-  // The initial guess.
-  VectorX Guess(const TrimOptions& o) const {
+  // The unknowns of a guess (Wagner lag states 0).
+  VectorX Guess(const TrimOptions::Guess& o) const {
     VectorX z = VectorX::Zero(num_unknowns());
-    const double gamma = DegreesToRadians(o.guess_flight_path_deg);
+    const double gamma = DegreesToRadians(o.flight_path_deg);
     int i = 0;
     if (fixed_speed()) {
       z[0] = gamma;
       i = 1;
     } else {
-      z[0] = o.guess_speed_mps * std::cos(gamma);
-      z[1] = o.guess_speed_mps * std::sin(gamma);
+      z[0] = o.speed_mps * std::cos(gamma);
+      z[1] = o.speed_mps * std::sin(gamma);
       i = 2;
     }
-    z[i] = DegreesToRadians(o.guess_pitch_deg);
+    z[i] = DegreesToRadians(o.pitch_deg);
     return z;
   }
 
@@ -626,6 +626,7 @@ std::vector<FloquetMode> AnalyzeFloquet(const MatrixX& monodromy,
                   : m.magnitude < 1.0 - 1e-6 ? "stable"
                                              : "neutral";
     const Eigen::VectorXcd r = right.col(k);
+    m.eigenvector = r / r.norm();
     if (mirror.size() != 0) {
       // On a left/right symmetric orbit every mode with a simple multiplier is symmetric
       // (longitudinal) or antisymmetric (lateral).
@@ -675,9 +676,10 @@ std::vector<FloquetMode> AnalyzeFloquet(const MatrixX& monodromy,
       kind = m.stability == "unstable" ? "divergence" : "subsidence";
     }
     m.name = what + " " + kind;
-    if (m.stability == "neutral" && !complex && what == "crank phase") {
+    const std::string& top = m.dominant.front().first;
+    if (m.stability == "neutral" && !complex && top == "crank phase") {
       m.name = "crank phase neutral (a time shift along the orbit)";
-    } else if (m.stability == "neutral" && !complex && what == "yaw") {
+    } else if (m.stability == "neutral" && !complex && top == "yaw") {
       m.name = "heading neutral (yaw symmetry)";
     }
     modes.push_back(std::move(m));
@@ -722,14 +724,24 @@ bool TrimOptions::IsValid(std::string* why) const {
   if (!std::isnan(speed_mps) && !(std::isfinite(speed_mps) && speed_mps > 0.0)) {
     return fail("speed_mps", speed_mps, "> 0 (or NaN: speed free)");
   }
-  if (!(std::isfinite(guess_speed_mps) && guess_speed_mps > 0.0)) {
-    return fail("guess_speed_mps", guess_speed_mps, "> 0");
+  if (guesses.empty()) {
+    if (why != nullptr) *why = "TrimOptions: guesses is empty, must hold at least one guess";
+    return false;
   }
-  if (!(std::isfinite(guess_flight_path_deg) && std::abs(guess_flight_path_deg) < 90.0)) {
-    return fail("guess_flight_path_deg", guess_flight_path_deg, "in (-90, 90)");
+  for (std::size_t g = 0; g < guesses.size(); ++g) {
+    const std::string at = "guesses[" + std::to_string(g) + "].";
+    if (!(std::isfinite(guesses[g].speed_mps) && guesses[g].speed_mps > 0.0)) {
+      return fail(at + "speed_mps", guesses[g].speed_mps, "> 0");
+    }
+    if (!(std::isfinite(guesses[g].flight_path_deg) && std::abs(guesses[g].flight_path_deg) < 90)) {
+      return fail(at + "flight_path_deg", guesses[g].flight_path_deg, "in (-90, 90)");
+    }
+    if (!(std::isfinite(guesses[g].pitch_deg) && std::abs(guesses[g].pitch_deg) < 90.0)) {
+      return fail(at + "pitch_deg", guesses[g].pitch_deg, "in (-90, 90)");
+    }
   }
-  if (!(std::isfinite(guess_pitch_deg) && std::abs(guess_pitch_deg) < 90.0)) {
-    return fail("guess_pitch_deg", guess_pitch_deg, "in (-90, 90)");
+  if (coarse_max_iterations < 1) {
+    return fail("coarse_max_iterations", coarse_max_iterations, ">= 1");
   }
   if (!(std::isfinite(coarse_time_step_s) && coarse_time_step_s >= 0.0 &&
         coarse_time_step_s <= 1e-2)) {
@@ -747,12 +759,16 @@ TrimSummary Trim(const PlantModel& model, const PlantOptions& options,
   PRIMER_THROW_UNLESS(options.IsValid(&why), why);
   PRIMER_THROW_UNLESS(trim_options.IsValid(&why), why);
   PeriodSteps(model, options);  // throws if the period is not a whole number of steps
+  PRIMER_THROW_UNLESS(options.stand.kind == StandKind::kFree,
+                      "Trim: the stand is '", ToString(options.stand.kind),
+                      "', must be 'free' (a trim is a free-flight orbit)");
   const auto start = std::chrono::steady_clock::now();
   TrimSummary s;
   s.speed_fixed = std::isfinite(trim_options.speed_mps);
   s.speed_requested_mps = s.speed_fixed ? trim_options.speed_mps : -1.0;
   const TrimProblem problem(model, options, trim_options.speed_mps);
-  VectorX z = problem.Guess(trim_options);
+  VectorX z = problem.Guess(trim_options.guesses.front());
+  s.guess_used = 0;
   if (trim_options.coarse_time_step_s > options.time_step_s) {
     PlantOptions coarse = options;
     coarse.time_step_s = trim_options.coarse_time_step_s;
@@ -762,13 +778,22 @@ TrimSummary Trim(const PlantModel& model, const PlantOptions& options,
     ShootingOptions so = trim_options.shooting;
     so.residual_tolerance = std::max(so.residual_tolerance,
                                      trim_options.coarse_residual_tolerance);
-    VectorX zc = z;
-    s.coarse_shooting = SolveShooting(coarse_problem, so, &zc);
+    so.max_iterations = trim_options.coarse_max_iterations;
+    so.initial_trust_region_radius = 1e8;
     s.coarse_time_step_s = coarse.time_step_s;
-    // Keep the coarse orbit only if it got nearer than the guess.
-    if (s.coarse_shooting.final_max_residual >= 0.0 &&
-        s.coarse_shooting.final_max_residual < s.coarse_shooting.initial_max_residual) {
-      z = zc;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t g = 0; g < trim_options.guesses.size(); ++g) {
+      VectorX zc = coarse_problem.Guess(trim_options.guesses[g]);
+      const ShootingSummary attempt = SolveShooting(coarse_problem, so, &zc);
+      ++s.guesses_tried;
+      // Keep the attempt that got nearest an orbit; stop at the first that converged.
+      if (attempt.final_max_residual >= 0.0 && attempt.final_max_residual < best) {
+        best = attempt.final_max_residual;
+        s.coarse_shooting = attempt;
+        s.guess_used = static_cast<int>(g);
+        z = zc;
+      }
+      if (attempt.termination == Termination::kConverged) break;
     }
   }
   ShootingOptions fine = trim_options.shooting;
@@ -869,7 +894,8 @@ std::string TrimSummary::FullReport() const {
   std::ostringstream out;
   out << BriefReport() << "\n" << std::setprecision(4);
   if (coarse_shooting.termination != Termination::kNotRun) {
-    out << "  coarse shooting (dt " << coarse_time_step_s << " s): "
+    out << "  coarse shooting (dt " << coarse_time_step_s << " s, guess " << guess_used + 1
+        << " of " << guesses_tried << " tried): "
         << ToString(coarse_shooting.termination) << ", " << coarse_shooting.iterations
         << " iterations, " << coarse_shooting.jacobian_evaluations << " Jacobians, max |r| "
         << coarse_shooting.initial_max_residual << " -> " << coarse_shooting.final_max_residual

@@ -147,11 +147,19 @@ class ReducedCoordinates {
 struct TrimOptions {
   /// Fixed flight speed |v| (m/s), > 0; NaN (default): speed free.
   double speed_mps = std::numeric_limits<double>::quiet_NaN();
-  /// Initial guess: speed (m/s, > 0), flight-path angle (deg, climb positive) and pitch (deg).
-  /// The default is a steep glide the Aerobat's bounded-demand aerodynamics admit.
-  double guess_speed_mps = 4.0;
-  double guess_flight_path_deg = -40.0;
-  double guess_pitch_deg = 20.0;
+  /// One initial guess at the section: speed (m/s, > 0; ignored when speed_mps is fixed),
+  /// flight-path angle (deg, climb positive, in (-90, 90)) and pitch (deg, in (-90, 90)); the
+  /// Wagner lag states start at 0.
+  struct Guess {
+    double speed_mps = 4.8;
+    double flight_path_deg = -54.0;
+    double pitch_deg = -26.0;
+  };
+  /// Guesses tried in turn until a coarse solve converges (at least one). The first is near
+  /// the Aerobat's orbit with the bounded demand (4.8 m/s, -54°, pitch -26° at crank -90°); the
+  /// others cover shallower, steeper and faster glides for other plants.
+  std::vector<Guess> guesses = {{4.8, -54.0, -26.0}, {4.0, -40.0, -10.0}, {3.0, -65.0, -35.0},
+                                {6.0, -45.0, -20.0}};
   /// Shooting settings (of the final solve, at PlantOptions::time_step_s).
   ShootingOptions shooting;
   /// A first solve at this coarser RK4 step (s) brings the guess near the orbit at a fraction
@@ -162,6 +170,9 @@ struct TrimOptions {
   double coarse_time_step_s = 4e-4;
   /// Converged tolerance of the coarse solve (max |r|).
   double coarse_residual_tolerance = 1e-6;
+  /// Iteration limit of each coarse solve (>= 1): a guess that has not converged by then is
+  /// dropped for the next.
+  int coarse_max_iterations = 30;
   /// Also compute the monodromy and its multipliers.
   bool floquet = true;
   /// True if usable; else false and "TrimOptions: <field> = <value>, must be <rule>".
@@ -183,6 +194,8 @@ struct FloquetMode {
   /// The dominant state groups and their participation factors (0..1, AnalyzeFloquet),
   /// largest first, until 80 % is covered (at most 4).
   std::vector<std::pair<std::string, double>> dominant;
+  /// The right eigenvector (size n, unit 2-norm, in the monodromy's coordinates).
+  Eigen::VectorXcd eigenvector;
   /// "pitch divergence, |μ| = 3.1 per cycle, doubling in 0.6 cycles".
   std::string Describe() const;
 };
@@ -195,6 +208,9 @@ struct TrimSummary {
   /// final one.
   ShootingSummary coarse_shooting;
   double coarse_time_step_s = -1.0;
+  /// Guesses tried (TrimOptions::guesses) and the index of the one the orbit came from.
+  int guesses_tried = 0;
+  int guess_used = -1;
   ShootingSummary shooting;
   bool speed_fixed = false;
   double speed_requested_mps = -1.0;

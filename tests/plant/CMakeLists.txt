@@ -33,3 +33,9 @@ primer_add_test(plant_mujoco_crosscheck_test
   DEPS primer::plant ${primer_mujoco_deps})
 target_compile_definitions(plant_mujoco_crosscheck_test PRIVATE
   PRIMER_HAVE_MUJOCO=$<BOOL:${PRIMER_HAVE_MUJOCO}>)
+
+# Trim: the shooting and Floquet machinery on closed-form cases (fast), and the Aerobat's own
+# orbit (label "slow": ~10 s in Release; the ASan stage leaves it out).
+primer_add_test(plant_trim_test SOURCES trim_test.cc DEPS primer::plant)
+primer_add_test(plant_trim_aerobat_test SOURCES trim_aerobat_test.cc DEPS primer::plant
+                LABELS slow)
