@@ -37,9 +37,10 @@ function(primer_add_library name)
   primer_configure_target(primer_${name})
 endfunction()
 
-# primer_add_test(<name> SOURCES ... DEPS ...): one GoogleTest binary, tests discovered by ctest.
+# primer_add_test(<name> SOURCES ... DEPS ... [LABELS ...]): one GoogleTest binary, tests
+# discovered by ctest. LABELS go on every discovered test (e.g. "slow": the ASan stage skips it).
 function(primer_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} primer::test_support GTest::gtest_main)
   primer_configure_target(${name})
@@ -48,8 +49,13 @@ function(primer_add_test name)
   endif()
   target_compile_definitions(${name} PRIVATE
     PRIMER_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PRIMER_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  set(labels "")
+  if(ARG_LABELS)
+    set(labels LABELS "${ARG_LABELS}")
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "PRIMER_DATA_DIR=${PROJECT_SOURCE_DIR}/studies")
+                       PROPERTIES ENVIRONMENT "PRIMER_DATA_DIR=${PROJECT_SOURCE_DIR}/studies"
+                       ${labels})
 endfunction()
 
 # primer_add_benchmark(<name> SOURCES ... DEPS ...): one Google Benchmark binary.
