@@ -15,9 +15,11 @@
 #include "plant/plant_io.h"
 #include "plant/plant_model.h"
 #include "plant/simulate.h"
+#include "plant/trim.h"
 #include "report/file_output.h"
 #include "report/html_report.h"
 #include "report/simulation_report.h"
+#include "report/trim_report.h"
 
 namespace primer::cli {
 namespace {
@@ -106,6 +108,10 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
       ("roll", po::value<double>(), "initial roll in deg (positive: left wing up)")
       ("pitch", po::value<double>(), "initial pitch in deg (nose-up positive)")
       ("yaw", po::value<double>(), "initial yaw in deg (nose-left positive)")
+      ("initial", po::value<std::string>()->default_value("file"),
+       "file: start from the plant file's initial condition (with the overrides above); "
+       "trim: first find the trimmed periodic orbit (as primer trim does) and start on it, "
+       "free flight; --roll-rate/--pitch-rate/--yaw-rate then set those body rates on it")
       ("stand", po::value<std::string>(),
        "free (free flight) or wind_tunnel (body translation held, a freestream at the forward "
        "speed); default: the plant file's stand, else free")
@@ -205,6 +211,18 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     return kExitFailedRun;
   }
 
+  const std::string initial_source = vm["initial"].as<std::string>();
+  PRIMER_THROW_UNLESS(initial_source == "file" || initial_source == "trim", "--initial = '",
+                      initial_source, "', must be one of: file, trim");
+  const bool from_trim = initial_source == "trim";
+  if (from_trim) {
+    for (const char* name : {"forward-speed", "roll", "pitch", "yaw", "stand", "free-rotations"}) {
+      PRIMER_THROW_UNLESS(!vm.count(name), "--", name,
+                          " conflicts with --initial trim (the trim sets the speed and attitude "
+                          "of a free-flight orbit; only the body rates can be overridden)");
+    }
+  }
+
   plant::PlantParameters parameters = plant::LoadPlant(plant_source);
   plant::InitialConditions& initial = parameters.initial;
   const char* rate_options[3] = {"roll-rate", "pitch-rate", "yaw-rate"};
@@ -298,6 +316,29 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
 
   plant::Trajectory trajectory;
   VectorX x0 = model.InitialState();
+  plant::TrimSummary trim;
+  if (from_trim) {
+    PRIMER_THROW_UNLESS(plant_options.stand.kind == plant::StandKind::kFree,
+                        "--initial trim needs free flight, but the plant file's stand is '",
+                        plant::ToString(plant_options.stand.kind), "'");
+    trim = plant::Trim(model, plant_options, plant::TrimOptions());
+    if (!trim.IsUsable()) {
+      err << "error: --initial trim: no periodic orbit found: " << trim.FullReport();
+      return kExitFailedRun;
+    }
+    x0 = trim.initial_state;
+    for (int k = 0; k < 3; ++k) {
+      if (vm.count(rate_options[k])) {
+        x0[plant::StateLayout::kBodyRate + k] = vm[rate_options[k]].as<double>();
+      }
+    }
+    out << trim.BriefReport() << "\n";
+    for (const plant::FloquetMode& m : trim.modes) {
+      if (m.stability == "unstable" && m.multiplier.imag() >= 0.0) {
+        out << "  unstable: " << m.Describe() << "\n";
+      }
+    }
+  }
   plant::ApplyStand(plant_options.stand, x0);  // held velocity and rates start at 0
   const plant::SimulationSummary summary =
       plant::Simulate(model, plant_options, x0, with_progress, duration_s, &trajectory);
@@ -342,6 +383,12 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
        {par.initial.body_rates_radps[0], par.initial.body_rates_radps[1],
         par.initial.body_rates_radps[2]}},
       {"crank_deg", par.initial.crank_deg}};
+  s["initial"]["from"] = initial_source;
+  if (from_trim) {
+    s["trim"] = report::TrimJson(model, trim, plant_source);
+    std::istringstream lines(trim.FullReport());
+    for (std::string line; std::getline(lines, line);) info.trim_lines.push_back(line);
+  }
   s["controller"] = {{"name", controller_name}};
   if (controller_name == "pd") {
     s["controller"]["site"] = pd.site;
