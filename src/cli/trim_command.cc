@@ -45,7 +45,7 @@ int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       ("guess-pitch", po::value<double>(), "initial guess: pitch at the section, deg")
       ("max-iterations", po::value(&trim_options.shooting.max_iterations)
            ->default_value(trim_options.shooting.max_iterations),
-       "Levenberg-Marquardt iterations, >= 1")
+       "Levenberg-Marquardt iterations per solve (each coarse guess and the final one), >= 1")
       ("time-step", po::value(&plant_options.time_step_s)->default_value(1e-4),
        "RK4 step in s; the period 1/f must be a whole number of steps")
       ("out", po::value(&out_dir),

@@ -778,7 +778,7 @@ TrimSummary Trim(const PlantModel& model, const PlantOptions& options,
     ShootingOptions so = trim_options.shooting;
     so.residual_tolerance = std::max(so.residual_tolerance,
                                      trim_options.coarse_residual_tolerance);
-    so.max_iterations = trim_options.coarse_max_iterations;
+    so.max_iterations = std::min(trim_options.coarse_max_iterations, so.max_iterations);
     so.initial_trust_region_radius = 1e8;
     s.coarse_time_step_s = coarse.time_step_s;
     double best = std::numeric_limits<double>::infinity();
@@ -800,6 +800,10 @@ TrimSummary Trim(const PlantModel& model, const PlantOptions& options,
   if (s.coarse_shooting.termination == Termination::kConverged) {
     // Near the orbit: full Newton steps (ShootingOptions::initial_trust_region_radius).
     fine.initial_trust_region_radius = std::max(fine.initial_trust_region_radius, 1e10);
+  } else if (s.coarse_shooting.termination != Termination::kNotRun) {
+    // No guess reached an orbit at the coarse step: the fine solve only measures the least
+    // residual near the best coarse point at the plant's own step (kFineAfterFailure).
+    fine.max_iterations = std::min(fine.max_iterations, kFineIterationsAfterCoarseFailure);
   }
   s.shooting = SolveShooting(problem, fine, &z);
   s.trim_time_s = Seconds(start);
@@ -881,7 +885,7 @@ TrimSummary Trim(const PlantModel& model, const PlantOptions& options,
 std::string TrimSummary::BriefReport() const {
   std::ostringstream out;
   out << std::setprecision(4) << "trim: " << ToString(termination);
-  if (termination == Termination::kConverged || termination == Termination::kNoProgress) {
+  if (termination == Termination::kConverged) {
     out << ", speed " << mean_speed_mps << " m/s, flight path " << flight_path_deg
         << " deg, descent " << descent_rate_mps << " m/s, pitch " << mean_pitch_deg
         << " deg (cycle mean), orbit residual " << orbit_residual;
@@ -906,8 +910,9 @@ std::string TrimSummary::FullReport() const {
       << shooting.initial_max_residual << " -> " << shooting.final_max_residual << ", "
       << trim_time_s << " s (" << shooting.backend_status << ")\n";
   if (speed_fixed) out << "  speed fixed at " << speed_requested_mps << " m/s\n";
-  if (termination != Termination::kConverged && termination != Termination::kNoProgress) {
-    return out.str();
+  if (mean_speed_mps < 0.0) return out.str();  // the orbit was never integrated
+  if (termination != Termination::kConverged) {
+    out << "  the nearest point reached (not an orbit):\n";
   }
   out << "  at the section: v = (" << forward_velocity_mps << ", 0, " << vertical_velocity_mps
       << ") m/s (world x forward, z up), pitch " << pitch_deg << " deg, pitch rate q "

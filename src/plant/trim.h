@@ -143,6 +143,11 @@ class ReducedCoordinates {
 // ---------------------------------------------------------------------------------------------
 // Trim and Floquet of the plant.
 
+/// Iterations of the final (plant-step) solve when no coarse solve converged: enough to
+/// report the least residual at the plant's step near the best coarse point, without paying
+/// a full solve for an orbit that is not there.
+inline constexpr int kFineIterationsAfterCoarseFailure = 3;
+
 /// Options of Trim.
 struct TrimOptions {
   /// Fixed flight speed |v| (m/s), > 0; NaN (default): speed free.
@@ -170,8 +175,8 @@ struct TrimOptions {
   double coarse_time_step_s = 4e-4;
   /// Converged tolerance of the coarse solve (max |r|).
   double coarse_residual_tolerance = 1e-6;
-  /// Iteration limit of each coarse solve (>= 1): a guess that has not converged by then is
-  /// dropped for the next.
+  /// Iteration limit of each coarse solve (>= 1; also at most shooting.max_iterations): a
+  /// guess that has not converged by then is dropped for the next.
   int coarse_max_iterations = 30;
   /// Also compute the monodromy and its multipliers.
   bool floquet = true;

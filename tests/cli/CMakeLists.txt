@@ -2,3 +2,6 @@ primer_add_test(cli_gait_command_test SOURCES gait_command_test.cc DEPS primer::
 primer_add_test(cli_simulate_command_test SOURCES simulate_command_test.cc DEPS primer::cli_commands)
 primer_add_test(cli_sensitivity_command_test SOURCES sensitivity_command_test.cc
                 DEPS primer::cli_commands)
+# Two trims of the Aerobat: label "slow" (the ASan stage leaves it out).
+primer_add_test(cli_trim_command_test SOURCES trim_command_test.cc DEPS primer::cli_commands
+                LABELS slow)
