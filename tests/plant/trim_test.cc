@@ -207,5 +207,42 @@ TEST(Trim, RefusesAStandAndAPeriodThatIsNotWholeSteps) {
   EXPECT_THROW(Trim(Aerobat(), options, TrimOptions()), Error);
 }
 
+TEST(TrimmedPlantFile, RoundTripsTheTrimmedStateThroughAPlantFile) {
+  // A trim-shaped state with every field the file must carry: descending velocity, pitch,
+  // pitch rate, regulated crank, non-zero aero states.
+  const PlantModel& model = Aerobat();
+  TrimSummary trim;
+  trim.termination = Termination::kConverged;
+  VectorX x = model.InitialState();
+  x.segment<3>(StateLayout::kVelocity) = Vector3d(2.6, 0.0, -4.1);
+  x.segment<4>(StateLayout::kAttitude) = QuaternionFromAttitude(0.0, DegreesToRadians(-25.7), 0.0);
+  x[StateLayout::kBodyRate + 1] = 8.95;
+  for (int i = 0; i < model.aero().num_states(); ++i) {
+    x[model.layout().aero + i] = 0.1 * std::sin(0.3 * i + 0.2);
+  }
+  trim.initial_state = x;
+  const std::string text = TrimmedPlantFile("aerobat", model, trim);
+  EXPECT_NE(text.find("aero_state"), std::string::npos);
+  EXPECT_NE(text.find("vertical_speed_mps"), std::string::npos);
+  const PlantModel back(ParsePlant(text, "trim.yaml"));
+  EXPECT_EQ(back.parameters().name, "aerobat_trim");
+  const VectorX y = back.InitialState();
+  // Degrees in the file: the pitch goes rad -> deg -> rad (a few ulps).
+  EXPECT_LT((y - x).lpNorm<Eigen::Infinity>(), 1e-14) << (y - x).transpose();
+}
+
+TEST(TrimmedPlantFile, AWrongNumberOfAeroStatesIsRefused) {
+  PlantParameters p = LoadPlant("aerobat");
+  p.initial.aero_state = {0.1, 0.2};
+  try {
+    PlantModel model(p);
+    FAIL() << "no throw";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("initial.aero_state has 2 values, must have 48"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace primer::plant
