@@ -105,6 +105,9 @@ int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     if (trim.IsUsable()) {
       report::WriteFileAtomically((dir / "trim.yaml").string(),
                                   plant::TrimmedPlantFile(plant_source, model, trim));
+    } else if (std::filesystem::is_regular_file(dir / "trim.yaml")) {
+      // No orbit this run: a trim.yaml from an earlier run would not match this trim.json.
+      std::filesystem::remove(dir / "trim.yaml");
     }
   }
   if (!trim.IsUsable()) {

@@ -610,11 +610,46 @@ std::vector<FloquetMode> AnalyzeFloquet(const MatrixX& monodromy,
                       "AnalyzeFloquet: inconsistent sizes");
   std::vector<FloquetMode> modes;
   if (n == 0) return modes;
-  Eigen::EigenSolver<MatrixX> es(monodromy, true);
-  const Eigen::VectorXcd mu = es.eigenvalues();
-  const Eigen::MatrixXcd right = es.eigenvectors();
-  // Left eigenvectors: the rows of V⁻¹ (normalized so that l_k · r_k = 1).
-  const Eigen::MatrixXcd left = right.fullPivLu().inverse();
+  // Eigen-decomposition, block by block: on a left/right symmetric orbit the monodromy
+  // commutes with the mirror S, so it is block diagonal on S's +1 (symmetric: longitudinal)
+  // and -1 (antisymmetric: lateral) eigenspaces, and each block's modes are purely one or the
+  // other, even where a multiplier repeats across the blocks (heading and crank phase are
+  // both 1). Without a mirror, or if M does not commute with it, one block.
+  std::vector<MatrixX> bases;
+  std::vector<bool> block_longitudinal;
+  const double scale = std::max(1.0, monodromy.lpNorm<Eigen::Infinity>());
+  if (mirror.size() != 0 &&
+      (monodromy * mirror - mirror * monodromy).lpNorm<Eigen::Infinity>() <= 1e-9 * scale) {
+    Eigen::SelfAdjointEigenSolver<MatrixX> ms(0.5 * (mirror + mirror.transpose()));
+    std::vector<int> plus, minus;
+    for (int i = 0; i < n; ++i) (ms.eigenvalues()[i] > 0.0 ? plus : minus).push_back(i);
+    for (const auto& [idx, lon] : {std::pair{plus, true}, std::pair{minus, false}}) {
+      if (idx.empty()) continue;
+      MatrixX b(n, static_cast<int>(idx.size()));
+      for (std::size_t c = 0; c < idx.size(); ++c) b.col(c) = ms.eigenvectors().col(idx[c]);
+      bases.push_back(b);
+      block_longitudinal.push_back(lon);
+    }
+  } else {
+    bases.push_back(MatrixX::Identity(n, n));
+    block_longitudinal.push_back(true);
+  }
+  Eigen::VectorXcd mu(n);
+  Eigen::MatrixXcd right(n, n), left(n, n);
+  std::vector<bool> longitudinal(n, true);
+  for (std::size_t b = 0, at = 0; b < bases.size(); ++b) {
+    const MatrixX& basis = bases[b];
+    const int nb = static_cast<int>(basis.cols());
+    Eigen::EigenSolver<MatrixX> es(basis.transpose() * monodromy * basis, true);
+    const Eigen::MatrixXcd rb = es.eigenvectors();
+    // Left eigenvectors: the rows of V⁻¹ (so that l_k · r_k = 1), mapped back by the basis.
+    const Eigen::MatrixXcd lb = rb.fullPivLu().inverse();
+    mu.segment(at, nb) = es.eigenvalues();
+    right.middleCols(at, nb) = basis.cast<std::complex<double>>() * rb;
+    left.middleRows(at, nb) = lb * basis.transpose().cast<std::complex<double>>();
+    for (int k = 0; k < nb; ++k) longitudinal[at + k] = block_longitudinal[b];
+    at += nb;
+  }
   for (int k = 0; k < n; ++k) {
     FloquetMode m;
     m.multiplier = mu[k];
@@ -627,12 +662,7 @@ std::vector<FloquetMode> AnalyzeFloquet(const MatrixX& monodromy,
                                              : "neutral";
     const Eigen::VectorXcd r = right.col(k);
     m.eigenvector = r / r.norm();
-    if (mirror.size() != 0) {
-      // On a left/right symmetric orbit every mode with a simple multiplier is symmetric
-      // (longitudinal) or antisymmetric (lateral).
-      const Eigen::VectorXcd sym = 0.5 * (r + mirror.cast<std::complex<double>>() * r);
-      m.longitudinal = sym.squaredNorm() >= (r - sym).squaredNorm();
-    }
+    m.longitudinal = longitudinal[k];
     // Participation factors |l_ki r_ik| / Σ_i |l_ki r_ik|: unit-free, so states in m/s, rad and
     // m²/s compare fairly; grouped by name.
     std::vector<std::pair<std::string, double>> groups;
@@ -693,7 +723,7 @@ std::vector<FloquetMode> AnalyzeFloquet(const MatrixX& monodromy,
 
 std::string FloquetMode::Describe() const {
   std::ostringstream out;
-  out << std::setprecision(3) << name << " (" << (longitudinal ? "longitudinal" : "lateral")
+  out << std::setprecision(4) << name << " (" << (longitudinal ? "longitudinal" : "lateral")
       << "), |mu| = " << magnitude << " per cycle";
   if (std::abs(multiplier.imag()) > 1e-9 * std::max(1.0, magnitude)) {
     out << " (mu = " << multiplier.real() << (multiplier.imag() < 0 ? " - " : " + ")

@@ -275,8 +275,10 @@ MatrixX MonodromyByDifferences(const PlantModel& model, const PlantOptions& opti
 /// participation factors p_i = |l_i r_i| / Σ_j |l_j r_j| (r the right, l the left
 /// eigenvector, l·r = 1): unit-free, so a state in m/s and one in m²/s compare fairly, and a
 /// one-way coupled state (a primer driving the wake) names its own mode. `mirror` (n × n, or
-/// empty: every mode longitudinal) maps a perturbation to its left/right mirror image; a mode
-/// is longitudinal if its eigenvector is mostly mirror-symmetric.
+/// empty: every mode longitudinal) maps a perturbation to its left/right mirror image; when
+/// the monodromy commutes with it (a symmetric orbit, to 1e-9), the symmetric (longitudinal)
+/// and antisymmetric (lateral) blocks are decomposed apart, so every mode is one or the other
+/// even where a multiplier repeats across them.
 std::vector<FloquetMode> AnalyzeFloquet(const MatrixX& monodromy,
                                         const std::vector<std::string>& names,
                                         const MatrixX& mirror);

@@ -74,6 +74,8 @@ TEST_F(TrimCommandTest, AFixedSpeedWithoutAnOrbitSaysSoAndExitsOne) {
   // weight at any pitch, so there is no orbit at that speed.
   // One guess and 10 iterations per solve keep it short; the least residual stays far above
   // any orbit's.
+  std::filesystem::create_directories(Path("t"));
+  Write("t/trim.yaml", "stale");  // from an earlier run: must not survive a failed one
   const auto r = Primer({"trim", "--speed", "2.08", "--guess-pitch", "10", "--guess-flight-path",
                          "-30", "--max-iterations", "10", "--out", Path("t")});
   EXPECT_EQ(r.code, kExitFailedRun) << r.out;

@@ -121,9 +121,17 @@ void ThePitchDivergenceGrowsByItsMultiplierAndTheNeutralModesAreThere() {
   EXPECT_NE(top.name.find("pitch"), std::string::npos) << top.name;
   ASSERT_LT(std::abs(top.multiplier.imag()), 1e-12);
   // Two exact neutral multipliers: heading (yaw symmetry) and crank phase (time shift).
-  int neutral = 0;
-  for (const FloquetMode& m : f.trim.modes) neutral += std::abs(m.multiplier - 1.0) < 1e-6;
-  EXPECT_EQ(neutral, 2);
+  // The symmetric/antisymmetric blocks put the crank phase with the longitudinal modes and
+  // the heading with the lateral ones.
+  int neutral_longitudinal = 0, neutral_lateral = 0;
+  for (const FloquetMode& m : f.trim.modes) {
+    if (std::abs(m.multiplier - 1.0) >= 1e-6) continue;
+    (m.longitudinal ? neutral_longitudinal : neutral_lateral) += 1;
+    EXPECT_NE(m.name.find(m.longitudinal ? "crank phase" : "heading"), std::string::npos)
+        << m.name;
+  }
+  EXPECT_EQ(neutral_longitudinal, 1);
+  EXPECT_EQ(neutral_lateral, 1);
   // Start on the orbit plus a small push along the unstable eigenvector: after two periods
   // the push has grown by μ² (nonlinear terms ~ ε μ⁴ relative).
   const ReducedCoordinates rc(f.model);
