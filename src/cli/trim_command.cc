@@ -49,8 +49,8 @@ int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostrea
       ("time-step", po::value(&plant_options.time_step_s)->default_value(1e-4),
        "RK4 step in s; the period 1/f must be a whole number of steps")
       ("out", po::value(&out_dir),
-       "write DIR/trim.json and DIR/trim.yaml (the plant file with the trimmed initial "
-       "condition, for primer simulate --plant DIR/trim.yaml)");
+       "write DIR/trim.json, DIR/report.html and DIR/trim.yaml (the plant file with the "
+       "trimmed initial condition, for primer simulate --plant DIR/trim.yaml)");
   // clang-format on
   std::vector<std::string> positional;
   po::options_description hidden;
@@ -67,6 +67,7 @@ int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostrea
            "  trim.json  orbit (state at the section, mean speed, flight-path angle, descent\n"
            "             rate, pitch), orbit_residual, cycle-mean aero force and moment,\n"
            "             Floquet multipliers with the states that dominate each mode\n"
+           "  report.html  the same in words and tables\n"
            "  trim.yaml  the plant file with the trimmed initial condition\n"
            "Exit codes: 0 a periodic orbit found (residual <= 1e-8), 2 bad input, 1 no orbit\n"
            "(the message gives the least residual reached).\n";
@@ -102,6 +103,8 @@ int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     const std::filesystem::path dir(out_dir);
     report::WriteFileAtomically((dir / "trim.json").string(),
                                 report::TrimJson(model, trim, plant_source).dump(2) + "\n");
+    report::TrimReport(model, trim, plant_source)
+        .Write((dir / "report.html").string(), report::HtmlReportOptions());
     if (trim.IsUsable()) {
       report::WriteFileAtomically((dir / "trim.yaml").string(),
                                   plant::TrimmedPlantFile(plant_source, model, trim));

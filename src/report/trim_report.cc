@@ -1,6 +1,7 @@
 #include "report/trim_report.h"
 
 #include <cmath>
+#include <sstream>
 
 #include "common/units.h"
 
@@ -11,6 +12,13 @@ nlohmann::json Vec(const Vector3d& v) { return {v[0], v[1], v[2]}; }
 
 // JSON has no infinity or NaN: null instead.
 nlohmann::json Number(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+std::string Fmt(double v, int digits = 4) {
+  std::ostringstream out;
+  out.precision(digits);
+  out << v;
+  return out.str();
+}
 
 }  // namespace
 
@@ -93,6 +101,71 @@ nlohmann::json TrimJson(const plant::PlantModel& model, const plant::TrimSummary
       {"dominant", "participation factors |l_i r_i| / sum |l_j r_j| of the state groups (r, l "
                    "right and left eigenvectors): unit-free shares of the mode"}};
   return j;
+}
+
+HtmlReport TrimReport(const plant::PlantModel& model, const plant::TrimSummary& t,
+                      const std::string& plant_source) {
+  HtmlReport r("primer trim: " + model.parameters().name);
+  r.AddMetadata("plant", plant_source + " (" + model.parameters().file + ")");
+  r.AddMetadata("result", t.BriefReport());
+  r.AddSection("The orbit");
+  if (!t.IsUsable()) {
+    r.AddNote("No periodic orbit was found: " + t.message +
+              ". The numbers below are the nearest point reached, not an orbit.");
+  }
+  r.AddPreformatted(t.FullReport());
+  if (t.mean_speed_mps >= 0.0) {
+    Table orbit;
+    orbit.caption = "The trimmed condition (cycle means from the position drift over one period)";
+    orbit.header = {"quantity", "value"};
+    orbit.rows = {{"mean speed (m/s)", Fmt(t.mean_speed_mps)},
+                  {"flight-path angle (deg, climb positive)", Fmt(t.flight_path_deg)},
+                  {"descent rate (m/s)", Fmt(t.descent_rate_mps)},
+                  {"pitch, cycle mean (deg)", Fmt(t.mean_pitch_deg)},
+                  {"pitch, half peak-to-peak over the cycle (deg)", Fmt(t.pitch_oscillation_deg)},
+                  {"pitch at the section (deg)", Fmt(t.pitch_deg)},
+                  {"velocity at the section, world x / z (m/s)",
+                   Fmt(t.forward_velocity_mps) + " / " + Fmt(t.vertical_velocity_mps)},
+                  {"pitch rate q at the section (rad/s, body y)", Fmt(t.pitch_rate_radps)},
+                  {"orbit residual (max over the reduced state)", Fmt(t.orbit_residual, 3)},
+                  {"cycle-mean lift / weight", Fmt(t.mean_lift_over_weight)},
+                  {"cycle-mean aero moment about the body CoM, pitch (N·m)",
+                   Fmt(t.mean_aero_moment_B_nm[1])},
+                  {"mean motor power (W)", Fmt(t.mean_motor_power_w)}};
+    r.AddTable(orbit);
+  }
+  if (!t.modes.empty()) {
+    r.AddSection("Floquet multipliers");
+    r.AddParagraph(
+        "Eigenvalues of the monodromy: the Jacobian of the one-period map at the orbit, by Jets "
+        "through the RK4 steps, on the reduced state (rotation vector, velocity, body rates, "
+        "crank, primers, Wagner lag states; position removed). |mu| > 1 grows by |mu| per "
+        "flapping cycle. Each mode is named by the state groups with the largest participation "
+        "factors. A complex pair is listed once.");
+    Table modes;
+    modes.header = {"mode", "type", "|mu| per cycle", "mu", "cycles to double (neg.: halve)",
+                    "dominant states (participation)"};
+    for (const plant::FloquetMode& m : t.modes) {
+      if (m.multiplier.imag() < -1e-9 * std::max(1.0, m.magnitude)) continue;
+      std::string dominant;
+      for (const auto& [name, share] : m.dominant) {
+        dominant += (dominant.empty() ? "" : ", ") + name + " " + Fmt(share, 2);
+      }
+      const std::string mu =
+          Fmt(m.multiplier.real()) +
+          (std::abs(m.multiplier.imag()) > 0.0 ? " ± " + Fmt(std::abs(m.multiplier.imag())) + "i"
+                                                : "");
+      modes.rows.push_back({m.name, m.longitudinal ? "longitudinal" : "lateral",
+                            Fmt(m.magnitude), mu,
+                            std::isfinite(m.cycles_to_double) ? Fmt(m.cycles_to_double, 3)
+                                                              : "neutral",
+                            dominant});
+    }
+    r.AddTable(modes);
+  }
+  r.AddSection("Definitions");
+  r.AddPreformatted(TrimJson(model, t, plant_source)["definitions"].dump(2));
+  return r;
 }
 
 }  // namespace primer::report

@@ -10,6 +10,7 @@
 
 #include "plant/plant_model.h"
 #include "plant/trim.h"
+#include "report/html_report.h"
 
 namespace primer::report {
 
@@ -22,5 +23,11 @@ namespace primer::report {
 /// "definitions" (what each quantity means, in words). `plant_source` is what --plant named.
 nlohmann::json TrimJson(const plant::PlantModel& model, const plant::TrimSummary& trim,
                         const std::string& plant_source);
+
+/// The trim as a self-contained HTML page (no plots): the orbit in words and as a table, the
+/// cycle-mean forces, every Floquet multiplier with its name and dominant states, and the
+/// definitions of trim.json.
+HtmlReport TrimReport(const plant::PlantModel& model, const plant::TrimSummary& trim,
+                      const std::string& plant_source);
 
 }  // namespace primer::report

@@ -57,6 +57,9 @@ TEST_F(TrimCommandTest, WritesTheOrbitAndAPlantFileSimulateAccepts) {
   EXPECT_EQ(j["floquet"]["multipliers"].size(), 49u);
   EXPECT_GT(j["floquet"]["multipliers"][0]["magnitude"].get<double>(), 1.0);
   EXPECT_FALSE(j["floquet"]["multipliers"][0]["name"].get<std::string>().empty());
+  const std::string html = Read(Path("t/report.html"));
+  EXPECT_NE(html.find("Floquet multipliers"), std::string::npos);
+  EXPECT_NE(html.find("pitch / pitch rate divergence"), std::string::npos);
   // The trimmed plant file flies the orbit: one period later the state is back, so the
   // pitch oscillation over the last cycle is the orbit's and nothing tumbles.
   ASSERT_TRUE(std::filesystem::exists(Path("t/trim.yaml")));
