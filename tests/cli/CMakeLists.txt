@@ -5,3 +5,6 @@ primer_add_test(cli_sensitivity_command_test SOURCES sensitivity_command_test.cc
 # The real binary, run as a subprocess (PRIMER_BINARY_DIR/src/cli/primer).
 primer_add_test(cli_primer_binary_test SOURCES primer_binary_test.cc DEPS primer::cli_commands)
 add_dependencies(cli_primer_binary_test primer)
+# Two trims of the Aerobat: label "slow" (the ASan stage leaves it out).
+primer_add_test(cli_trim_command_test SOURCES trim_command_test.cc DEPS primer::cli_commands
+                LABELS slow)
