@@ -20,4 +20,6 @@ cmake --build "$build_dir" --parallel "$jobs"
 
 export ASAN_OPTIONS="halt_on_error=1:print_stacktrace=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1:check_initialization_order=1:strict_init_order=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 export UBSAN_OPTIONS="halt_on_error=1:print_stacktrace=1${UBSAN_OPTIONS:+:$UBSAN_OPTIONS}"
-ctest --test-dir "$build_dir" --output-on-failure --parallel "$jobs" --timeout 900
+# Tests labelled "slow" (the Aerobat trims: ~10 s each in Release, minutes under ASan) run in
+# the Release test stage only.
+ctest --test-dir "$build_dir" --output-on-failure --parallel "$jobs" --timeout 900 -LE slow
