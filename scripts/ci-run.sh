@@ -21,13 +21,14 @@ problem() { echo "ci-run: $*"; fail=1; }
 for f in gait.csv gait_summary.json \
          sensitivity/.primer-run sensitivity/sensitivity.json sensitivity/sensitivity.csv \
          sensitivity/report.html \
+         trim/.primer-run trim/trim.json trim/trim.yaml trim/report.html \
          simulate/.primer-run simulate/summary.json simulate/trajectory.csv simulate/report.html; do
   [ -s "$out/$f" ] || problem "missing or empty: $f"
 done
-for f in gait_summary.json sensitivity/sensitivity.json simulate/summary.json; do
+for f in gait_summary.json sensitivity/sensitivity.json trim/trim.json simulate/summary.json; do
   [ -s "$out/$f" ] && { python3 -m json.tool "$out/$f" >/dev/null || problem "does not parse: $f"; }
 done
-for f in sensitivity/report.html simulate/report.html; do
+for f in sensitivity/report.html trim/report.html simulate/report.html; do
   [ -s "$out/$f" ] && { tail -c 100 "$out/$f" | grep -q '</html>' || problem "cut short: $f"; }
 done
 # CSV tables: a header, rows, the same number of columns on every line, and finite numbers.

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sets everything up and runs primer's main job on its built-in default, the Aerobat.
 # Until the design-study runner exists (studies/default.yaml), that is the Aerobat's gait, its
-# primer-site sensitivity ranking and a one-second open-loop flight of the full plant; once
+# primer-site sensitivity ranking, its trimmed periodic orbit with the Floquet multipliers and a
+# one-second open-loop flight of the full plant; once
 # studies/default.yaml exists it is the default design study. Outputs go to reports/default/.
 #
 # Knobs (for CI, scripts/ci-run.sh): PRIMER_BUILD_DIR (the built tree, default build/),
@@ -19,11 +20,12 @@ if [ -f "$here/studies/default.yaml" ]; then
 else
   "$primer" gait --mechanism aerobat --out "$out/gait.csv" --summary "$out/gait_summary.json"
   "$primer" sensitivity --plant aerobat --sites all --out "$out/sensitivity"
+  "$primer" trim --plant aerobat --out "$out/trim"
   # The open loop from the reference condition tumbles (README, "Known model behaviour"): the
   # run is reported not usable (exit 1) but writes all its outputs, which the main job keeps.
   status=0
   "$primer" simulate --plant aerobat --controller none --duration 1 --out "$out/simulate" ||
     status=$?
   [ "$status" -le 1 ] || exit "$status"
-  echo "run: wrote $out/gait.csv, $out/gait_summary.json, $out/sensitivity/ and $out/simulate/"
+  echo "run: wrote $out/gait.csv, $out/gait_summary.json, $out/sensitivity/, $out/trim/ and $out/simulate/"
 fi
