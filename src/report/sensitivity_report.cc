@@ -529,7 +529,7 @@ std::string LinkageSvg(const SensitivityResult& r) {
   const auto [lo, hi] = WorkRange(r);
   std::ostringstream s;
   s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"linkage-drawing\" width=\"" << Attr(W)
-    << "\" height=\"" << Attr(H + 40) << "\" font-family=\"sans-serif\" font-size=\"11\">"
+    << "\" height=\"" << Attr(H + 56) << "\" font-family=\"sans-serif\" font-size=\"11\">"
     << "<defs><marker id=\"sa-head\" viewBox=\"0 0 10 10\" refX=\"9\" refY=\"5\" "
        "markerWidth=\"5\" markerHeight=\"5\" orient=\"auto-start-reverse\"><path d=\"M0,0 L10,5 "
        "L0,10 z\" fill=\"context-stroke\"/></marker></defs>";
@@ -574,11 +574,13 @@ std::string LinkageSvg(const SensitivityResult& r) {
       << (paper ? " font-weight=\"bold\" fill=\"#c00\"" : " fill=\"#222\"") << ">"
       << HtmlEscape(site.name) << "</text>";
   }
-  s << "<text x=\"6\" y=\"" << Attr(H + 16) << "\">Arrows: +p of each site (a fixed length); colour "
-       "by work per correction W_k (yellow-green low = better, dark high, grey: no roll "
-       "authority); dashed: infeasible; bold red label: the paper's sites. Crank at "
+  // The legend on three short lines, so that it fits the drawing's width.
+  s << "<text x=\"6\" y=\"" << Attr(H + 16) << "\">Arrows: +p of each site (a fixed length); "
+       "colour by work per correction W_k (yellow-green low = better, dark high,</text>";
+  s << "<text x=\"6\" y=\"" << Attr(H + 32) << "\">grey: no roll authority); dashed: "
+       "infeasible; bold red label: the paper's sites. Crank at "
     << Num(RadiansToDegrees(d.crank_rad)) << " deg.</text>";
-  s << "<text x=\"6\" y=\"" << Attr(H + 32) << "\">W_k from " << HtmlEscape(Num(lo)) << " J to "
+  s << "<text x=\"6\" y=\"" << Attr(H + 48) << "\">W_k from " << HtmlEscape(Num(lo)) << " J to "
     << HtmlEscape(Num(hi)) << " J among the rankable sites.</text></svg>";
   return s.str();
 }
