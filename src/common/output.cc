@@ -348,50 +348,58 @@ RunDirectory::RunDirectory(const std::string& target, std::string command,
     PRIMER_THROW(what, ": another primer run is writing this directory now (it holds '", lock_path,
                  "'); wait for it to finish or choose another ", option);
   }
-  // We hold the lock: whatever staging or swapped-out directory exists for this target was
-  // left by a run that was killed. A target missing beside a swapped-out copy (a kill in the
-  // middle of a non-atomic swap) is put back first.
-  const std::string old_prefix = base + ".primer-old-";
-  if (!fs::exists(real, ec)) {
-    for (fs::directory_iterator it(parent, ec), end; !ec && it != end; it.increment(ec)) {
-      if (it->path().filename().string().compare(0, old_prefix.size(), old_prefix) == 0) {
-        fs::rename(it->path(), real, ec);
-        break;
+  // From here on a throw leaves the constructor, so the destructor will not run: release the
+  // lock here, or a later run in this process would find the target locked.
+  try {
+    // We hold the lock: whatever staging or swapped-out directory exists for this target was
+    // left by a run that was killed. A target missing beside a swapped-out copy (a kill in the
+    // middle of a non-atomic swap) is put back first.
+    const std::string old_prefix = base + ".primer-old-";
+    if (!fs::exists(real, ec)) {
+      for (fs::directory_iterator it(parent, ec), end; !ec && it != end; it.increment(ec)) {
+        if (it->path().filename().string().compare(0, old_prefix.size(), old_prefix) == 0) {
+          fs::rename(it->path(), real, ec);
+          break;
+        }
       }
     }
-  }
-  RemoveLeftovers(parent, base + ".primer-staging-", /*any_pid=*/true);
-  RemoveLeftovers(parent, old_prefix, /*any_pid=*/true);
+    RemoveLeftovers(parent, base + ".primer-staging-", /*any_pid=*/true);
+    RemoveLeftovers(parent, old_prefix, /*any_pid=*/true);
 
-  // An existing target is replaced as a whole: only if it holds nothing but our files.
-  if (fs::is_directory(real, ec)) {
-    std::set<std::string> allowed(file_names_.begin(), file_names_.end());
-    allowed.insert(kMarkerName);
-    std::ifstream marker(real / kMarkerName);
-    std::string line;
-    bool in_files = false;
-    while (std::getline(marker, line)) {
-      if (in_files && !line.empty()) allowed.insert(line);
-      if (line == "files:") in_files = true;
+    // An existing target is replaced as a whole: only if it holds nothing but our files.
+    if (fs::is_directory(real, ec)) {
+      std::set<std::string> allowed(file_names_.begin(), file_names_.end());
+      allowed.insert(kMarkerName);
+      std::ifstream marker(real / kMarkerName);
+      std::string line;
+      bool in_files = false;
+      while (std::getline(marker, line)) {
+        if (in_files && !line.empty()) allowed.insert(line);
+        if (line == "files:") in_files = true;
+      }
+      for (fs::directory_iterator it(real, ec), end; !ec && it != end; it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        PRIMER_THROW_UNLESS(allowed.count(name) != 0, what, " exists and holds '", name,
+                            "', which primer ", command_,
+                            " did not write; the directory is replaced as a whole, so give a "
+                            "new or empty directory (or remove it)");
+      }
+      PRIMER_THROW_UNLESS(!ec, what, ": cannot list it: ", ec.message());
     }
-    for (fs::directory_iterator it(real, ec), end; !ec && it != end; it.increment(ec)) {
-      const std::string name = it->path().filename().string();
-      PRIMER_THROW_UNLESS(allowed.count(name) != 0, what, " exists and holds '", name,
-                          "', which primer ", command_,
-                          " did not write; the directory is replaced as a whole, so give a "
-                          "new or empty directory (or remove it)");
-    }
-    PRIMER_THROW_UNLESS(!ec, what, ": cannot list it: ", ec.message());
-  }
 
-  std::string staging = (parent / (base + ".primer-staging-" +
-                                   std::to_string(static_cast<long>(::getpid())) + "-XXXXXX"))
-                            .string();
-  PRIMER_THROW_UNLESS(::mkdtemp(staging.data()) != nullptr, what,
-                      ": cannot create a staging directory in '", parent.string(), "': ", Errno());
-  staging_ = staging;
-  ::chmod(staging_.c_str(), 0777 & ~CurrentUmask());
-  KillPoint("staged");
+    std::string staging = (parent / (base + ".primer-staging-" +
+                                     std::to_string(static_cast<long>(::getpid())) + "-XXXXXX"))
+                              .string();
+    PRIMER_THROW_UNLESS(::mkdtemp(staging.data()) != nullptr, what,
+                        ": cannot create a staging directory in '", parent.string(), "': ", Errno());
+    staging_ = staging;
+    ::chmod(staging_.c_str(), 0777 & ~CurrentUmask());
+    KillPoint("staged");
+  } catch (...) {
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    throw;
+  }
 }
 
 RunDirectory::~RunDirectory() {

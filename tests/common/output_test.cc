@@ -242,6 +242,15 @@ TEST_F(OutputTest, RunDirectoryNeverReplacesADirectoryOfOtherFiles) {
   EXPECT_NE(e.find("holds 'notes.txt', which primer simulate did not write"), std::string::npos)
       << e;
   EXPECT_EQ(Slurp(Path("home/notes.txt")), "precious");
+  // The refusal released the lock: once the user's file is gone, a run in the same process
+  // can write the directory (a lock leaked by the throwing constructor made it "another run").
+  fs::remove(Path("home/notes.txt"));
+  {
+    RunDirectory run(Path("home"), "simulate", {"a.txt"});
+    run.Write("a.txt", "new");
+    run.Commit();
+  }
+  EXPECT_EQ(Slurp(Path("home/a.txt")), "new");
   // A file where the directory should be, and the root, are refused too.
   Make("file", "x");
   EXPECT_NE(ErrorOf([&] { RunDirectory run(Path("file"), "t", {}); }).find("not a directory"),
