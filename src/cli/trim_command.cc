@@ -110,6 +110,9 @@ int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     run_dir.emplace(out_dir, "trim",
                     std::vector<std::string>{"trim.json", "report.html", "trim.yaml"}, &plan);
   }
+  // The plant file's stand: a trim is a free-flight orbit, so a wind-tunnel plant is refused
+  // (exit 2) rather than trimmed as if it flew free.
+  plant_options.stand = parameters.stand;
   const plant::PlantModel model(parameters);
   const plant::TrimSummary trim = plant::Trim(model, plant_options, trim_options);
 

@@ -799,9 +799,16 @@ TrimSummary Trim(const PlantModel& model, const PlantOptions& options,
   const TrimProblem problem(model, options, trim_options.speed_mps);
   VectorX z = problem.Guess(trim_options.guesses.front());
   s.guess_used = 0;
-  if (trim_options.coarse_time_step_s > options.time_step_s) {
+  // The coarse step: the one nearest coarse_time_step_s that divides the period (4e-4 s does
+  // not divide an 8 Hz period, say); none if that is not coarser than the step itself.
+  const double period_s = 1.0 / model.parameters().flapping_frequency_hz;
+  const double coarse_step_s =
+      trim_options.coarse_time_step_s > 0.0
+          ? period_s / std::max(1.0, std::round(period_s / trim_options.coarse_time_step_s))
+          : 0.0;
+  if (coarse_step_s > options.time_step_s * (1.0 + 1e-9)) {
     PlantOptions coarse = options;
-    coarse.time_step_s = trim_options.coarse_time_step_s;
+    coarse.time_step_s = coarse_step_s;
     coarse.controller_period_s = std::max(coarse.controller_period_s, coarse.time_step_s);
     PeriodSteps(model, coarse);  // throws if not a whole number of steps
     const TrimProblem coarse_problem(model, coarse, trim_options.speed_mps);

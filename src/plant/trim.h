@@ -169,8 +169,8 @@ struct TrimOptions {
   ShootingOptions shooting;
   /// A first solve at this coarser RK4 step (s) brings the guess near the orbit at a fraction
   /// of the cost (Jets through 1/f / step steps); the final solve then polishes it at the
-  /// plant's step in 2-3 iterations. 0 or a value <= the plant's step: no coarse solve. Must
-  /// divide the period into whole steps. 4e-4 (250 steps at 10 Hz): RK4 stays accurate
+  /// plant's step in 2-3 iterations. 0 or a value <= the plant's step: no coarse solve. The
+  /// step used is the one nearest this that divides the period into whole steps. 4e-4 (250 steps at 10 Hz): RK4 stays accurate
   /// (orbit within ~1e-3 of the fine one) and stable (k dt = 0.16).
   double coarse_time_step_s = 4e-4;
   /// Converged tolerance of the coarse solve (max |r|).

@@ -41,6 +41,15 @@ TEST_F(TrimCommandTest, HelpAndBadInput) {
             std::string::npos)
       << initial.err;
   EXPECT_EQ(Primer({"simulate", "--initial", "trim", "--pitch", "3"}).code, kExitBadInput);
+  // A plant file on a wind-tunnel stand is refused, not trimmed as if it flew free.
+  const std::string tunnel =
+      Write("tunnel.yaml", Read(std::string(PRIMER_SOURCE_DIR) + "/studies/plants/aerobat.yaml") +
+                               "\nstand: {type: wind_tunnel, freestream_mps: 2.08, "
+                               "free_rotations: [roll]}\n");
+  const auto stand = Primer({"trim", "--plant", tunnel, "--out", Path("tunnel_out")});
+  EXPECT_EQ(stand.code, kExitBadInput);
+  EXPECT_NE(stand.err.find("must be 'free'"), std::string::npos) << stand.err;
+  EXPECT_FALSE(std::filesystem::exists(Path("tunnel_out")));
 }
 
 TEST_F(TrimCommandTest, WritesTheOrbitAndAPlantFileSimulateAccepts) {
