@@ -743,7 +743,10 @@ std::string Verdict(const SiteSensitivity& s, const Requirement& q, const Actuat
   if (!s.is_angle && s.stroke_needed / s.per_si > a.stroke_m) {
     fails.push_back("s_k is over the " + a.name + "'s " + Fmt(a.stroke_m * 1e3, 2) + " mm stroke");
   }
-  if (fails.empty()) {
+  if (fails.empty() && s.is_angle) {
+    t << "; fits within its range (an angle site: the linear actuator classes' force, stroke and "
+         "speed do not apply, so no power is given).";
+  } else if (fails.empty()) {
     const double beats = s.correction_time_s * q.frequency_hz;
     t << "; fits the " << a.name << " (" << Fmt(s.correction_time_s * 1e3, 3)
       << " ms per correction at its speed limit, " << Fmt(beats, 2) << " wingbeats"
@@ -1019,7 +1022,15 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
       if (!side_used[side]) continue;
       const WingCycle c = WingCycleImpl(model, side == 0 ? Side::kLeft : Side::kRight, p0,
                                         ns_stroke, -1, &nw);
-      if (c.termination == Termination::kConverged) stroke_nominal[side] = c.wrench;
+      // The nominal cycle closed at num_samples; at these other samples it must too (a
+      // baseline taken at other samples would bias every stroke moment and linearity).
+      if (c.termination != Termination::kConverged) {
+        summary.termination = c.termination;
+        summary.message = "the nominal cycle at stroke_samples = " + std::to_string(ns_stroke) +
+                          " did not close (" + c.message + ")";
+        return summary;
+      }
+      stroke_nominal[side] = c.wrench;
     }
   }
   for (int k = 0; k < ns; ++k) {
@@ -1091,12 +1102,14 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
           std::isfinite(s_si) && s_si > 0 ? swing / (options.stiffness_tolerance * s_si) / s.per_si
                                           : kNaNv;
     }
-    s.hold_power_w = act.HoldingPower(s.load_rms);
-    s.move_power_w = act.MovingPower(s.peak_force_n);
-    s.correction_time_s = s_si / act.max_speed_mps;
+    // The actuator classes are linear (N, m, m/s): an angle site's load (N·m) and stroke (rad)
+    // are not judged against them, and its powers and correction time are undefined.
+    s.hold_power_w = s.is_angle ? kNaNv : act.HoldingPower(s.load_rms);
+    s.move_power_w = s.is_angle ? kNaNv : act.MovingPower(s.peak_force_n);
+    s.correction_time_s = s.is_angle ? kNaNv : s_si / act.max_speed_mps;
     s.fits_stroke = s_si <= model.StrokeAvailable(pk, p0[pk], options);
     s.fits_linear = s.closes_at_stroke && s.linearity <= options.linearity_tolerance;
-    s.fits_force = s.peak_force_n <= act.rated_force_n && (s.is_angle || s_si <= act.stroke_m);
+    s.fits_force = s.is_angle || (s.peak_force_n <= act.rated_force_n && s_si <= act.stroke_m);
     s.feasible = s.moves && s.fits_stroke && s.closes_at_stroke && s.fits_linear && s.fits_force;
     // Large signal.
     if (options.large_signal_points >= 2 && s.moves) {
@@ -1125,7 +1138,7 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
   summary.num_feasible = 0;
   for (SiteSensitivity& s : r.sites) {
     s.verdict = Verdict(s, r.requirement, act, options.linearity_tolerance);
-    summary.num_feasible += s.feasible && s.rank > 0 ? 1 : 0;
+    summary.num_feasible += s.feasible && (s.rank > 0 || s.rank_angle > 0) ? 1 : 0;
   }
   // Series for the report: tip paths at the range ends and nominal, the linkage drawing.
   if (options.keep_series) {
