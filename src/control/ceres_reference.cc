@@ -194,9 +194,12 @@ SolveSummary SolveWithCeres(const CeresReferenceOptions& options,
     row.max_defect = violation;
     row.qp_iterations = static_cast<int>(ceres_summary.iterations.size());
     summary.log.push_back(row);
-    // Each round's minimizer is stationary for the updated multipliers (∇J + J_cᵀ(y + ρc) = 0),
-    // so feasibility within tolerance is the KKT point.
-    if (violation <= options.constraint_tolerance) {
+    // A round whose Ceres solve converged is stationary for the updated multipliers
+    // (∇J + J_cᵀ(y + ρc) = 0), so feasibility within tolerance is then the KKT point; after a
+    // round that stopped short (NO_CONVERGENCE) another round is needed.
+    const bool stationary = ceres_summary.termination_type == ceres::CONVERGENCE ||
+                            ceres_summary.termination_type == ceres::USER_SUCCESS;
+    if (stationary && violation <= options.constraint_tolerance) {
       summary.termination = Termination::kConverged;
       summary.message = "constraints within tolerance";
       break;

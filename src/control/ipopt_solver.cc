@@ -267,13 +267,16 @@ SolveSummary SolveWithIpopt(const IpoptOptions& options, HermiteSimpsonTranscrip
   summary.max_bound_violation = transcription->MaxBoundViolation(z);
   switch (status) {
     case Ipopt::Solve_Succeeded:
-    case Ipopt::Solved_To_Acceptable_Level:
       // Re-check the constraints before calling it converged (STYLE §3).
       summary.termination = summary.max_defect <= options.constraint_tolerance
                                 ? Termination::kConverged
                                 : Termination::kNumericalFailure;
-      summary.message = status == Ipopt::Solve_Succeeded ? "Solve_Succeeded"
-                                                         : "Solved_To_Acceptable_Level";
+      summary.message = "Solve_Succeeded";
+      break;
+    case Ipopt::Solved_To_Acceptable_Level:
+      // Only IPOPT's looser acceptable_tol was met: not converged to the requested tolerance.
+      summary.termination = Termination::kNoProgress;
+      summary.message = "Solved_To_Acceptable_Level";
       break;
     case Ipopt::Infeasible_Problem_Detected:
       summary.termination = Termination::kInfeasible;
@@ -288,6 +291,13 @@ SolveSummary SolveWithIpopt(const IpoptOptions& options, HermiteSimpsonTranscrip
       summary.time_limit_reached = true;
       summary.message = "Maximum_CpuTime_Exceeded";
       break;
+#if defined(IPOPT_VERSION_MAJOR) && (IPOPT_VERSION_MAJOR > 3 || IPOPT_VERSION_MINOR >= 14)
+    case Ipopt::Maximum_WallTime_Exceeded:
+      summary.termination = Termination::kIterationLimit;
+      summary.time_limit_reached = true;
+      summary.message = "Maximum_WallTime_Exceeded";
+      break;
+#endif
     case Ipopt::Search_Direction_Becomes_Too_Small:
       summary.termination = Termination::kNoProgress;
       summary.message = "Search_Direction_Becomes_Too_Small";

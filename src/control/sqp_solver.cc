@@ -293,7 +293,12 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
       break;
     }
     if (qp_result_.termination != Termination::kConverged) {
-      summary.termination = Termination::kNumericalFailure;
+      // A QP that ran out of iterations or stalled says so; NaN or a failed factorization is
+      // the numerical failure.
+      const Termination qp = qp_result_.termination;
+      summary.termination = qp == Termination::kIterationLimit || qp == Termination::kNoProgress
+                                ? qp
+                                : Termination::kNumericalFailure;
       summary.message = std::string("QP subproblem: ") +
                         std::string(ToString(qp_result_.termination));
       summary.log.push_back(row);
