@@ -157,16 +157,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
        "gnuplot program for the report's plots (a name on PATH or a path); without it the "
        "report says why and keeps the tables");
   // clang-format on
-  // Positional arguments are collected only to be rejected by name.
-  std::vector<std::string> positional;
-  po::options_description hidden;
-  hidden.add_options()("positional", po::value(&positional));
-  po::options_description all;
-  all.add(options).add(hidden);
-  po::positional_options_description positions;
-  positions.add("positional", -1);
-  po::variables_map vm;
-  po::store(ParseCommandLine(args, all, positions), vm);
+  po::variables_map vm = ParseOptionsOnly(args, options, "simulate");
   if (vm.count("help")) {
     out << options
         << "\nOutputs (with --out DIR):\n"
@@ -187,9 +178,6 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     return kExitSuccess;
   }
   po::notify(vm);
-  PRIMER_THROW_UNLESS(positional.empty(), "unexpected argument '",
-                      positional.empty() ? "" : positional.front(),
-                      "': primer simulate takes options only");
 
   PRIMER_THROW_UNLESS(!vm.count("out") || !out_dir.empty(),
                       "--out is empty: give a directory, or leave the option out");

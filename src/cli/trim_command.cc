@@ -54,15 +54,7 @@ int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostrea
        "write DIR/trim.json, DIR/report.html and DIR/trim.yaml (the plant file with the "
        "trimmed initial condition, for primer simulate --plant DIR/trim.yaml)");
   // clang-format on
-  std::vector<std::string> positional;
-  po::options_description hidden;
-  hidden.add_options()("positional", po::value(&positional));
-  po::options_description all;
-  all.add(options).add(hidden);
-  po::positional_options_description positions;
-  positions.add("positional", -1);
-  po::variables_map vm;
-  po::store(ParseCommandLine(args, all, positions), vm);
+  po::variables_map vm = ParseOptionsOnly(args, options, "trim");
   if (vm.count("help")) {
     out << options
         << "\nOutputs (with --out DIR):\n"
@@ -76,9 +68,6 @@ int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostrea
     return kExitSuccess;
   }
   po::notify(vm);
-  PRIMER_THROW_UNLESS(positional.empty(), "unexpected argument '",
-                      positional.empty() ? "" : positional.front(),
-                      "': primer trim takes options only");
   if (vm.count("speed")) {
     trim_options.speed_mps = vm["speed"].as<double>();
     PRIMER_THROW_UNLESS(std::isfinite(trim_options.speed_mps) && trim_options.speed_mps > 0,
