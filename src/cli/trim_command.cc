@@ -7,6 +7,7 @@
 #include "cli/commands.h"
 #include "cli/options.h"
 #include "common/error.h"
+#include "common/fields.h"
 #include "common/output.h"
 #include "plant/plant_io.h"
 #include "plant/plant_model.h"
@@ -106,7 +107,9 @@ int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostrea
   const plant::TrimSummary trim = plant::Trim(model, plant_options, trim_options);
 
   if (run_dir) {
-    run_dir->Write("trim.json", report::TrimJson(model, trim, plant_source).dump(2) + "\n");
+    nlohmann::json trim_json = report::TrimJson(model, trim, plant_source);
+    trim_json["options"] = FieldsToJson(trim_options);  // every option in effect, from its field list
+    run_dir->Write("trim.json", trim_json.dump(2) + "\n");
     report::HtmlReportOptions report_options;
     report_options.plot.work_directory = run_dir->path();
     run_dir->Write("report.html",

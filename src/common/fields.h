@@ -27,10 +27,11 @@
 /// it. Nothing else writes a struct's fields by hand.
 ///
 /// Value types: bool, int, double, std::string, an enum (with .Enum(table)), a struct with
-/// Serialize, and std::vector of any of these. Rules: AtLeast, AtMost, Positive (> 0),
-/// NonNegative, InRange (closed), OneOf (strings), Required (the key must be present when
+/// Serialize, and std::vector of any of these. Rules: AtLeast (>=), Above (>), AtMost (<=),
+/// Below (<), Positive (> 0), NonNegative, InRange (closed; combine Above and Below for open), OneOf (strings), Required (the key must be present when
 /// reading), AllowInfinity (doubles are finite otherwise; JSON writes ±infinity as the strings
-/// "inf" / "-inf", which both readers accept, as does YAML's ".inf"). A rule on a vector holds
+/// "inf" / "-inf", which both readers accept, as does YAML's ".inf"), AllowNan (NaN means
+/// "not set": JSON null, YAML null). A rule on a vector holds
 /// for each element. A struct must be default-constructible; Serialize is non-const (the
 /// writers and the check const_cast, and do not modify).
 
@@ -113,6 +114,12 @@ class FieldRef {
     upper_ = upper;
     return *this;
   }
+  FieldRef& Above(double lower) { return Lower(lower, true); }
+  FieldRef& Below(double upper) {
+    upper_ = upper;
+    upper_strict_ = true;
+    return *this;
+  }
   FieldRef& Positive() { return Lower(0.0, true); }
   FieldRef& NonNegative() { return Lower(0.0, false); }
   FieldRef& InRange(double lower, double upper) {
@@ -135,6 +142,12 @@ class FieldRef {
     allow_infinity_ = true;
     return *this;
   }
+  /// NaN is a value of this double field ("not set", e.g. a speed left free): written as JSON
+  /// null, read from JSON null and YAML null / ~; the other rules apply to the other values.
+  FieldRef& AllowNan() {
+    allow_nan_ = true;
+    return *this;
+  }
   FieldRef& Doc(std::string_view doc) {
     doc_ = doc;
     return *this;
@@ -148,6 +161,7 @@ class FieldRef {
   T* value() const { return value_; }
   bool required() const { return required_; }
   bool allow_infinity() const { return allow_infinity_; }
+  bool allow_nan() const { return allow_nan_; }
   const std::string& doc() const { return doc_; }
   const std::string& unit() const { return unit_; }
   const std::vector<std::string>& choices() const { return choices_; }
@@ -176,8 +190,10 @@ class FieldRef {
   double lower_ = -std::numeric_limits<double>::infinity();
   double upper_ = std::numeric_limits<double>::infinity();
   bool lower_strict_ = false;
+  bool upper_strict_ = false;
   bool required_ = false;
   bool allow_infinity_ = false;
+  bool allow_nan_ = false;
   std::string doc_, unit_;
   std::vector<std::string> choices_;
   std::vector<std::pair<std::string, Element>> enum_table_;
@@ -202,14 +218,15 @@ template <typename T>
 std::string FieldRef<T>::Violation(const Element& v) const {
   if constexpr (std::same_as<Element, double> || std::same_as<Element, int>) {
     const double x = static_cast<double>(v);
-    if (std::isnan(x)) return "is not a number";
+    if (std::isnan(x)) return allow_nan_ ? "" : "is not a number";
     if (std::isinf(x) && !allow_infinity_) return "must be finite, got " + internal::NumberText(x);
     if (lower_strict_ ? !(x > lower_) : !(x >= lower_)) {
       return "must be " + std::string(lower_strict_ ? "> " : ">= ") +
              internal::NumberText(lower_) + ", got " + internal::NumberText(x);
     }
-    if (!(x <= upper_)) {
-      return "must be <= " + internal::NumberText(upper_) + ", got " + internal::NumberText(x);
+    if (upper_strict_ ? !(x < upper_) : !(x <= upper_)) {
+      return "must be " + std::string(upper_strict_ ? "< " : "<= ") +
+             internal::NumberText(upper_) + ", got " + internal::NumberText(x);
     }
   } else if constexpr (std::same_as<Element, std::string>) {
     if (!choices_.empty()) {
@@ -230,10 +247,10 @@ std::string FieldRef<T>::RuleText() const {
   using internal::NumberText;
   if (has_lower && has_upper) {
     return std::string(lower_strict_ ? "in (" : "in [") + NumberText(lower_) + ", " +
-           NumberText(upper_) + "]";
+           NumberText(upper_) + (upper_strict_ ? ")" : "]");
   }
   if (has_lower) return std::string(lower_strict_ ? "> " : ">= ") + NumberText(lower_);
-  if (has_upper) return "<= " + NumberText(upper_);
+  if (has_upper) return std::string(upper_strict_ ? "< " : "<= ") + NumberText(upper_);
   return "";
 }
 
@@ -323,6 +340,10 @@ class YamlFieldReader {
       }
       *out = static_cast<int>(value);
     } else if constexpr (std::same_as<E, double>) {
+      if (field.allow_nan() && node.IsNull()) {
+        *out = std::numeric_limits<double>::quiet_NaN();
+        return;
+      }
       const std::string text = ScalarText(node, file_name_, where);
       if (field.allow_infinity() && (text == ".inf" || text == "inf" || text == "+.inf")) {
         *out = std::numeric_limits<double>::infinity();
@@ -453,6 +474,10 @@ class JsonFieldReader {
       if (value > 2000000000LL || value < -2000000000LL) Fail(where, "integer out of range");
       *out = static_cast<int>(value);
     } else if constexpr (std::same_as<E, double>) {
+      if (j.is_null() && field.allow_nan()) {
+        *out = std::numeric_limits<double>::quiet_NaN();
+        return;
+      }
       if (j.is_string() && field.allow_infinity() &&
           (j.get<std::string>() == "inf" || j.get<std::string>() == "-inf")) {
         *out = j.get<std::string>() == "inf" ? std::numeric_limits<double>::infinity()

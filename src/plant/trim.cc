@@ -411,27 +411,10 @@ class ToleranceCallback : public ceres::IterationCallback {
 // ---------------------------------------------------------------------------------------------
 
 bool ShootingOptions::IsValid(std::string* why) const {
-  if (!(std::isfinite(residual_tolerance) && residual_tolerance > 0.0)) {
-    if (why != nullptr) {
-      *why = "ShootingOptions: residual_tolerance = " + Str(residual_tolerance) + ", must be > 0";
-    }
-    return false;
-  }
-  if (!(std::isfinite(initial_trust_region_radius) && initial_trust_region_radius > 0.0)) {
-    if (why != nullptr) {
-      *why = "ShootingOptions: initial_trust_region_radius = " +
-             Str(initial_trust_region_radius) + ", must be > 0";
-    }
-    return false;
-  }
-  if (max_iterations < 1) {
-    if (why != nullptr) {
-      *why = "ShootingOptions: max_iterations = " + std::to_string(max_iterations) +
-             ", must be >= 1";
-    }
-    return false;
-  }
-  return true;
+  std::string problem;
+  if (CheckFields(*this, &problem)) return true;
+  if (why != nullptr) *why = "ShootingOptions: " + problem;
+  return false;
 }
 
 ShootingSummary SolveShooting(const ShootingProblem& problem, const ShootingOptions& options,
@@ -747,40 +730,16 @@ std::string FloquetMode::Describe() const {
 // ---------------------------------------------------------------------------------------------
 
 bool TrimOptions::IsValid(std::string* why) const {
-  auto fail = [&](const std::string& field, double v, const std::string& rule) {
-    if (why != nullptr) *why = "TrimOptions: " + field + " = " + Str(v) + ", must be " + rule;
+  std::string problem;
+  if (!CheckFields(*this, &problem)) {
+    if (why != nullptr) *why = "TrimOptions: " + problem;
     return false;
-  };
-  if (!std::isnan(speed_mps) && !(std::isfinite(speed_mps) && speed_mps > 0.0)) {
-    return fail("speed_mps", speed_mps, "> 0 (or NaN: speed free)");
   }
   if (guesses.empty()) {
-    if (why != nullptr) *why = "TrimOptions: guesses is empty, must hold at least one guess";
+    if (why != nullptr) *why = "TrimOptions: field 'guesses': is empty, must hold at least one guess";
     return false;
   }
-  for (std::size_t g = 0; g < guesses.size(); ++g) {
-    const std::string at = "guesses[" + std::to_string(g) + "].";
-    if (!(std::isfinite(guesses[g].speed_mps) && guesses[g].speed_mps > 0.0)) {
-      return fail(at + "speed_mps", guesses[g].speed_mps, "> 0");
-    }
-    if (!(std::isfinite(guesses[g].flight_path_deg) && std::abs(guesses[g].flight_path_deg) < 90)) {
-      return fail(at + "flight_path_deg", guesses[g].flight_path_deg, "in (-90, 90)");
-    }
-    if (!(std::isfinite(guesses[g].pitch_deg) && std::abs(guesses[g].pitch_deg) < 90.0)) {
-      return fail(at + "pitch_deg", guesses[g].pitch_deg, "in (-90, 90)");
-    }
-  }
-  if (coarse_max_iterations < 1) {
-    return fail("coarse_max_iterations", coarse_max_iterations, ">= 1");
-  }
-  if (!(std::isfinite(coarse_time_step_s) && coarse_time_step_s >= 0.0 &&
-        coarse_time_step_s <= 1e-2)) {
-    return fail("coarse_time_step_s", coarse_time_step_s, "in [0, 0.01]");
-  }
-  if (!(std::isfinite(coarse_residual_tolerance) && coarse_residual_tolerance > 0.0)) {
-    return fail("coarse_residual_tolerance", coarse_residual_tolerance, "> 0");
-  }
-  return shooting.IsValid(why);
+  return true;
 }
 
 TrimSummary Trim(const PlantModel& model, const PlantOptions& options,

@@ -52,6 +52,7 @@
 #include <vector>
 
 #include "common/eigen_types.h"
+#include "common/fields.h"
 #include "common/termination.h"
 #include "plant/plant_model.h"
 
@@ -87,8 +88,17 @@ struct ShootingOptions {
   /// step by diag(JᵀJ)/radius. 1e4 (Ceres's default) is safe from a far guess; near the orbit
   /// a large radius (1e10) takes full Newton steps and converges quadratically.
   double initial_trust_region_radius = 1e4;
-  /// True if usable; else false and "ShootingOptions: <field> = <value>, must be <rule>".
+  /// True if usable; else false and "ShootingOptions: field '<field>': <problem>".
   bool IsValid(std::string* why) const;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("residual_tolerance", &residual_tolerance).Positive()
+                 .Doc("converged when max |r| is at most this"));
+    a->Visit(Field("max_iterations", &max_iterations).AtLeast(1)
+                 .Doc("Levenberg-Marquardt iterations"));
+    a->Visit(Field("initial_trust_region_radius", &initial_trust_region_radius).Positive());
+  }
 };
 
 /// What SolveShooting did.
@@ -159,6 +169,14 @@ struct TrimOptions {
     double speed_mps = 4.8;
     double flight_path_deg = -54.0;
     double pitch_deg = -26.0;
+
+    template <typename Archive>
+    void Serialize(Archive* a) {
+      a->Visit(Field("speed_mps", &speed_mps).Positive().Unit("m/s"));
+      a->Visit(Field("flight_path_deg", &flight_path_deg).Above(-90.0).Below(90.0)
+                   .Unit("deg").Doc("climb positive"));
+      a->Visit(Field("pitch_deg", &pitch_deg).Above(-90.0).Below(90.0).Unit("deg"));
+    }
   };
   /// Guesses tried in turn until a coarse solve converges (at least one). The first is near
   /// the Aerobat's orbit with the bounded demand (4.8 m/s, -54°, pitch -26° at crank -90°); the
@@ -180,8 +198,21 @@ struct TrimOptions {
   int coarse_max_iterations = 30;
   /// Also compute the monodromy and its multipliers.
   bool floquet = true;
-  /// True if usable; else false and "TrimOptions: <field> = <value>, must be <rule>".
+  /// True if usable; else false and "TrimOptions: field '<field>': <problem>".
   bool IsValid(std::string* why) const;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("speed_mps", &speed_mps).Positive().AllowNan().Unit("m/s")
+                 .Doc("fixed flight speed; null: free"));
+    a->Visit(Field("guesses", &guesses).Doc("initial guesses, tried in turn (at least one)"));
+    a->Visit(Field("shooting", &shooting));
+    a->Visit(Field("coarse_time_step_s", &coarse_time_step_s).InRange(0.0, 1e-2).Unit("s")
+                 .Doc("RK4 step of the first, coarse solve; 0: none"));
+    a->Visit(Field("coarse_residual_tolerance", &coarse_residual_tolerance).Positive());
+    a->Visit(Field("coarse_max_iterations", &coarse_max_iterations).AtLeast(1));
+    a->Visit(Field("floquet", &floquet).Doc("also compute the Floquet multipliers"));
+  }
 };
 
 /// One Floquet mode.

@@ -28,7 +28,7 @@ TEST_F(TrimCommandTest, HelpAndBadInput) {
   EXPECT_NE(speed.err.find("--speed = -1, must be > 0"), std::string::npos) << speed.err;
   const auto pitch = Primer({"trim", "--guess-pitch", "95"});
   EXPECT_EQ(pitch.code, kExitBadInput);
-  EXPECT_NE(pitch.err.find("pitch_deg = 95"), std::string::npos) << pitch.err;
+  EXPECT_NE(pitch.err.find("pitch_deg': must be < 90, got 95"), std::string::npos) << pitch.err;
   // A bad plant file names file, line and field.
   const std::string bad = Write("bad.yaml", "name: x\nmechanism: aerobat\nbody: 3\n");
   const auto file = Primer({"trim", "--plant", bad});

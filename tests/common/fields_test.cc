@@ -171,6 +171,34 @@ TEST(FieldsTest, CheckFieldsFindsTheFirstViolation) {
   EXPECT_EQ(why, "field 'step': must be > 0, got 0");
 }
 
+struct WithUnset {
+  double speed = std::nan("");
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("speed", &speed).Positive().AllowNan());
+  }
+};
+
+TEST(FieldsTest, AllowNanMeansNotSetAndKeepsTheOtherRules) {
+  WithUnset w;
+  std::string why;
+  EXPECT_TRUE(CheckFields(w, &why));
+  EXPECT_TRUE(FieldsToJson(w)["speed"].is_null());
+  w.speed = 3.0;
+  FieldsFromJson(nlohmann::json::parse(R"({"speed": null})"), "j", &w);
+  EXPECT_TRUE(std::isnan(w.speed));
+  ReadFields(ParseYaml("speed: ~\n", "w.yaml"), "w.yaml", "", &w);
+  EXPECT_TRUE(std::isnan(w.speed));
+  w.speed = -1.0;
+  EXPECT_FALSE(CheckFields(w, &why));
+  EXPECT_EQ(why, "field 'speed': must be > 0, got -1");
+  EXPECT_THROW(ReadFields(ParseYaml("speed: 0\n", "w.yaml"), "w.yaml", "", &w), Error);
+  // Without AllowNan a NaN is never accepted.
+  Outer o;
+  o.step = std::nan("");
+  EXPECT_FALSE(CheckFields(o, &why));
+}
+
 TEST(FieldsTest, ListFieldsDescribesTheSchema) {
   const std::vector<FieldInfo> fields = ListFields<Outer>();
   std::vector<std::string> paths;

@@ -153,14 +153,38 @@ TEST(TrimOptions, NamesTheBrokenField) {
   EXPECT_TRUE(o.IsValid(&why)) << why;
   o.speed_mps = -1.0;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_NE(why.find("speed_mps = -1"), std::string::npos) << why;
+  EXPECT_EQ(why, "TrimOptions: field 'speed_mps': must be > 0, got -1");
   o = TrimOptions();
   o.guesses[1].pitch_deg = 95.0;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_NE(why.find("guesses[1].pitch_deg = 95"), std::string::npos) << why;
+  EXPECT_EQ(why, "TrimOptions: field 'guesses[1].pitch_deg': must be < 90, got 95");
+  o = TrimOptions();
+  o.shooting.max_iterations = 0;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "TrimOptions: field 'shooting.max_iterations': must be >= 1, got 0");
   o = TrimOptions();
   o.guesses.clear();
   EXPECT_FALSE(o.IsValid(&why));
+}
+
+TEST(TrimOptions, FieldListRoundTripsThroughJsonAndYaml) {
+  TrimOptions o;
+  o.speed_mps = 4.25;
+  o.guesses = {{3.5, -41.0, -12.5}};
+  o.shooting.max_iterations = 7;
+  o.floquet = false;
+  const nlohmann::json json = FieldsToJson(o);
+  TrimOptions from_json;
+  FieldsFromJson(json, "trim options", &from_json);
+  EXPECT_EQ(FieldsToJson(from_json), json);
+  EXPECT_EQ(from_json.guesses[0].pitch_deg, -12.5);
+  TrimOptions from_yaml;
+  ReadFields(ParseYaml(json.dump(), "t.yaml"), "t.yaml", "", &from_yaml);
+  EXPECT_EQ(FieldsToJson(from_yaml), json);
+  // The default's free speed (NaN) survives as null.
+  TrimOptions free_speed;
+  FieldsFromJson(FieldsToJson(TrimOptions()), "trim options", &free_speed);
+  EXPECT_TRUE(std::isnan(free_speed.speed_mps));
 }
 
 const PlantModel& Aerobat() {
