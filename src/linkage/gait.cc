@@ -11,21 +11,10 @@
 namespace primer::linkage {
 
 bool GaitOptions::IsValid(std::string* why) const {
-  auto fail = [why](const std::string& message) {
-    if (why) *why = message;
-    return false;
-  };
-  if (num_samples < 2) {
-    return fail(::primer::internal::Concatenate("GaitOptions: num_samples = ", num_samples,
-                                                ", must be >= 2"));
-  }
-  if (!std::isfinite(start_crank_angle)) {
-    return fail("GaitOptions: start_crank_angle must be finite");
-  }
-  if (!std::isfinite(crank_rate) || !std::isfinite(crank_acceleration)) {
-    return fail("GaitOptions: crank_rate and crank_acceleration must be finite");
-  }
-  return true;
+  std::string problem;
+  if (CheckFields(*this, &problem)) return true;
+  if (why != nullptr) *why = "GaitOptions: " + problem;
+  return false;
 }
 
 GaitSummary ComputeGait(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,

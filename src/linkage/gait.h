@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/eigen_types.h"
+#include "common/fields.h"
 #include "common/termination.h"
 #include "linkage/linkage.h"
 
@@ -25,7 +26,18 @@ struct GaitOptions {
   /// Also compute d(angle)/dp and d(rate)/dp for every parameter.
   bool parameter_derivatives = true;
 
+  /// True if usable; else false and "GaitOptions: field '<field>': <problem>".
   bool IsValid(std::string* why) const;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("num_samples", &num_samples).AtLeast(2).Doc("samples per cycle"));
+    a->Visit(Field("start_crank_angle", &start_crank_angle).Unit("rad").Doc("first crank angle"));
+    a->Visit(Field("crank_rate", &crank_rate).Unit("rad/s"));
+    a->Visit(Field("crank_acceleration", &crank_acceleration).Unit("rad/s^2"));
+    a->Visit(Field("parameter_derivatives", &parameter_derivatives)
+                 .Doc("also d(angle)/dp and d(rate)/dp for every parameter"));
+  }
 };
 
 /// The gait over one cycle. na = Linkage::num_angles(), np = Linkage::num_parameters().

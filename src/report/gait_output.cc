@@ -51,6 +51,7 @@ nlohmann::json GaitSummaryJson(const Linkage& linkage, const Gait& gait,
   j["samples_solved"] = summary.num_samples_solved;
   j["frequency_hz"] = info.frequency_hz;
   j["start_crank_deg"] = RadiansToDegrees(options.start_crank_angle);
+  j["options"] = FieldsToJson(options);  // every option in effect, from its field list
   if (summary.failed_sample >= 0) {
     j["failed_sample"] = summary.failed_sample;
     j["failed_crank_deg"] = summary.failed_crank_deg;

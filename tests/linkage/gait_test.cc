@@ -111,7 +111,7 @@ TEST(Gait, InvalidOptionsThrow) {
     ComputeGait(linkage, linkage.nominal_parameters(), options, &ws, &gait);
     FAIL();
   } catch (const Error& e) {
-    EXPECT_STREQ(e.what(), "GaitOptions: num_samples = 1, must be >= 2");
+    EXPECT_STREQ(e.what(), "GaitOptions: field 'num_samples': must be >= 2, got 1");
   }
 }
 
