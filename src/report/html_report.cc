@@ -272,22 +272,12 @@ bool Table::IsValid(std::string* why) const {
 }
 
 bool HtmlReportOptions::IsValid(std::string* why) const {
-  if (!plot.IsValid(why)) return false;
-  if (max_plot_table_rows < 2) {
-    if (why != nullptr) {
-      *why = internal::Concatenate("HtmlReportOptions: max_plot_table_rows = ", max_plot_table_rows,
-                                   ", must be >= 2");
-    }
+  std::string problem;
+  if (!CheckFields(*this, &problem)) {
+    if (why != nullptr) *why = "HtmlReportOptions: " + problem;
     return false;
   }
-  if (max_heat_map_table_columns < 2) {
-    if (why != nullptr) {
-      *why = internal::Concatenate("HtmlReportOptions: max_heat_map_table_columns = ",
-                                   max_heat_map_table_columns, ", must be >= 2");
-    }
-    return false;
-  }
-  return true;
+  return plot.IsValid(why);  // its cross-field rule (a program name)
 }
 
 std::string HtmlReportSummary::BriefReport() const {

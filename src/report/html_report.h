@@ -51,6 +51,14 @@ struct HtmlReportOptions {
 
   /// True if usable; otherwise false with the field, value and rule in `*why`.
   bool IsValid(std::string* why) const;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("plot", &plot));
+    a->Visit(Field("max_plot_table_rows", &max_plot_table_rows).AtLeast(2)
+                 .Doc("rows of the data table under each plot"));
+    a->Visit(Field("max_heat_map_table_columns", &max_heat_map_table_columns).AtLeast(2));
+  }
 };
 
 /// What rendering a report did.

@@ -378,11 +378,9 @@ bool Plot::IsValid(std::string* why) const {
 }
 
 bool PlotOptions::IsValid(std::string* why) const {
-  if (gnuplot.empty()) return SetWhy(why, "PlotOptions: gnuplot is empty, must name a program");
-  if (!(std::isfinite(timeout_s) && timeout_s > 0)) {
-    return SetWhy(why,
-                  internal::Concatenate("PlotOptions: timeout_s = ", timeout_s, ", must be > 0"));
-  }
+  std::string problem;
+  if (!CheckFields(*this, &problem)) return SetWhy(why, "PlotOptions: " + problem);
+  if (gnuplot.empty()) return SetWhy(why, "PlotOptions: field 'gnuplot': is empty, must name a program");
   return true;
 }
 

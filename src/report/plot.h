@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "common/eigen_types.h"
+#include "common/fields.h"
 
 namespace primer::report {
 
@@ -91,6 +92,14 @@ struct PlotOptions {
 
   /// True if the options are usable; otherwise false with the reason in `*why`.
   bool IsValid(std::string* why) const;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("gnuplot", &gnuplot).Doc("the gnuplot program (PATH lookup for a bare name)"));
+    a->Visit(Field("timeout_s", &timeout_s).Positive().Unit("s").Doc("limit for one gnuplot run"));
+    a->Visit(Field("work_directory", &work_directory)
+                 .Doc("where gnuplot's scratch directories are made; empty: the system's"));
+  }
 };
 
 /// The outcome of drawing one plot.

@@ -427,7 +427,7 @@ TEST_F(HtmlReportTest, BadBlocksAndOptionsThrowNamingTheField) {
     FAIL() << "no exception";
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()),
-              "HtmlReport::Render: HtmlReportOptions: max_plot_table_rows = 1, must be >= 2");
+              "HtmlReport::Render: HtmlReportOptions: field 'max_plot_table_rows': must be >= 2, got 1");
   }
 }
 

@@ -319,7 +319,7 @@ TEST(Plot, InconsistentDescriptionThrowsNamingTheField) {
   PlotOptions options;
   options.timeout_s = 0;
   EXPECT_FALSE(options.IsValid(&why));
-  EXPECT_EQ(why, "PlotOptions: timeout_s = 0, must be > 0");
+  EXPECT_EQ(why, "PlotOptions: field 'timeout_s': must be > 0, got 0");
 }
 
 TEST(Plot, StyleNamesRoundTrip) {
