@@ -55,13 +55,11 @@ CirculationDemand CirculationDemandFromString(std::string_view text) {
 }
 
 bool AeroOptions::IsValid(std::string* why) const {
-  if (!(std::isfinite(regularization_speed_mps) && regularization_speed_mps > 0.0)) {
-    return Fail(why, "AeroOptions: regularization_speed_mps = ", regularization_speed_mps,
-                ", must be finite and > 0");
-  }
+  std::string problem;
+  if (!CheckFields(*this, &problem)) return Fail(why, "AeroOptions: ", problem);
   std::string inner;
   if (!UnsteadyOptionsOf(*this).IsValid(&inner)) {
-    // Density, lift slope, root chord and wagner.* are checked there, under the same names.
+    // The cross-field rule on wagner.a1 + wagner.a2, under the same names.
     return Fail(why, "AeroOptions: ", inner.substr(inner.find(": ") + 2));
   }
   return true;

@@ -95,8 +95,27 @@ struct AeroOptions {
   /// The Wagner approximation (R.T. Jones by default).
   WagnerCoefficients wagner;
 
-  /// True if usable; otherwise false and "AeroOptions: <field> = <value>, must be <rule>".
+  /// True if usable; otherwise false and "AeroOptions: field '<field>': <problem>".
   bool IsValid(std::string* why) const;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    using QS = QuasiSteadyModel;
+    using CD = CirculationDemand;
+    a->Visit(Field("quasi_steady_model", &quasi_steady_model)
+                 .Enum({QS::kDickinson1999, QS::kAerobatLoadCell},
+                       [](QS m) { return ToString(m); }));
+    a->Visit(Field("unsteady_lift", &unsteady_lift).Doc("lift from the unsteady model"));
+    a->Visit(Field("circulation_demand", &circulation_demand)
+                 .Enum({CD::kLinearLiftSlope, CD::kQuasiSteadyLift, CD::kNormalVelocity},
+                       [](CD d) { return ToString(d); }));
+    a->Visit(Field("air_density_kgpm3", &air_density_kgpm3).Positive().Unit("kg/m^3"));
+    a->Visit(Field("lift_slope_per_rad", &lift_slope_per_rad).Positive().Unit("1/rad"));
+    a->Visit(Field("root_chord_m", &root_chord_m).Positive().Unit("m"));
+    a->Visit(Field("regularization_speed_mps", &regularization_speed_mps).Positive()
+                 .Unit("m/s"));
+    a->Visit(Field("wagner", &wagner));
+  }
 };
 
 /// Immutable model: strips, lifting-line stations and the factored unsteady model.

@@ -63,30 +63,8 @@ bool LiftingLineGeometry::IsValid(std::string* why) const {
 }
 
 bool UnsteadyLiftOptions::IsValid(std::string* why) const {
-  if (!(std::isfinite(lift_slope_per_rad) && lift_slope_per_rad > 0.0)) {
-    return Fail(why, "UnsteadyLiftOptions: lift_slope_per_rad = ", lift_slope_per_rad,
-                ", must be finite and > 0");
-  }
-  if (!(std::isfinite(air_density_kgpm3) && air_density_kgpm3 > 0.0)) {
-    return Fail(why, "UnsteadyLiftOptions: air_density_kgpm3 = ", air_density_kgpm3,
-                ", must be finite and > 0");
-  }
-  if (!(std::isfinite(root_chord_m) && root_chord_m > 0.0)) {
-    return Fail(why, "UnsteadyLiftOptions: root_chord_m = ", root_chord_m,
-                ", must be finite and > 0");
-  }
-  if (!(std::isfinite(wagner.a1) && wagner.a1 >= 0.0)) {
-    return Fail(why, "UnsteadyLiftOptions: wagner.a1 = ", wagner.a1, ", must be >= 0");
-  }
-  if (!(std::isfinite(wagner.a2) && wagner.a2 >= 0.0)) {
-    return Fail(why, "UnsteadyLiftOptions: wagner.a2 = ", wagner.a2, ", must be >= 0");
-  }
-  if (!(std::isfinite(wagner.eps1) && wagner.eps1 > 0.0)) {
-    return Fail(why, "UnsteadyLiftOptions: wagner.eps1 = ", wagner.eps1, ", must be > 0");
-  }
-  if (!(std::isfinite(wagner.eps2) && wagner.eps2 > 0.0)) {
-    return Fail(why, "UnsteadyLiftOptions: wagner.eps2 = ", wagner.eps2, ", must be > 0");
-  }
+  std::string problem;
+  if (!CheckFields(*this, &problem)) return Fail(why, "UnsteadyLiftOptions: ", problem);
   // Φ(0) in [0, 1): the step response starts between nothing and the full steady value.
   if (!(wagner.psi0() >= 0.0 && wagner.psi0() < 1.0)) {
     return Fail(why, "UnsteadyLiftOptions: wagner.a1 + wagner.a2 = ", wagner.a1 + wagner.a2,

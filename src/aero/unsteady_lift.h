@@ -73,6 +73,7 @@
 
 #include "common/eigen_types.h"
 #include "common/error.h"
+#include "common/fields.h"
 #include "common/units.h"
 
 namespace primer::aero {
@@ -92,6 +93,14 @@ struct WagnerCoefficients {
   double psi0() const { return 1.0 - a1 - a2; }
   /// Φ(s) (dimensionless) at s semichords.
   double Phi(double s) const;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("a1", &a1).NonNegative().Doc("amplitude of the slow term"));
+    a->Visit(Field("eps1", &eps1).Positive().Unit("1/semichord"));
+    a->Visit(Field("a2", &a2).NonNegative().Doc("amplitude of the fast term"));
+    a->Visit(Field("eps2", &eps2).Positive().Unit("1/semichord"));
+  }
 };
 
 /// Where the lifting-line stations are and what they carry. One station per strip.
@@ -123,8 +132,16 @@ struct UnsteadyLiftOptions {
   /// The Wagner approximation; R.T. Jones by default.
   WagnerCoefficients wagner;
 
-  /// True if usable; otherwise false and a message naming the field, value and rule.
+  /// True if usable; otherwise false and "UnsteadyLiftOptions: field '<field>': <problem>".
   bool IsValid(std::string* why) const;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("lift_slope_per_rad", &lift_slope_per_rad).Positive().Unit("1/rad"));
+    a->Visit(Field("air_density_kgpm3", &air_density_kgpm3).Positive().Unit("kg/m^3"));
+    a->Visit(Field("root_chord_m", &root_chord_m).Positive().Unit("m"));
+    a->Visit(Field("wagner", &wagner));
+  }
 };
 
 /// Immutable unsteady lifting-line model: the geometry-dependent matrices of the file

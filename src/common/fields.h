@@ -134,6 +134,12 @@ class FieldRef {
     for (const auto& [text, value] : table) enum_table_.emplace_back(std::string(text), value);
     return *this;
   }
+  /// The enum's values with their texts from the enum's own ToString (one list of names).
+  template <typename ToText>
+  FieldRef& Enum(std::initializer_list<Element> values, ToText to_text) {
+    for (const Element& value : values) enum_table_.emplace_back(std::string(to_text(value)), value);
+    return *this;
+  }
   FieldRef& Required() {
     required_ = true;
     return *this;

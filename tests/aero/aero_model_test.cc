@@ -171,20 +171,20 @@ TEST(AeroOptions, BadOptionsNameTheField) {
   EXPECT_TRUE(o.IsValid(&why)) << why;
   o.air_density_kgpm3 = 0.0;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_EQ(why, "AeroOptions: air_density_kgpm3 = 0, must be finite and > 0");
+  EXPECT_EQ(why, "AeroOptions: field 'air_density_kgpm3': must be > 0, got 0");
   o = AeroOptions{};
   o.regularization_speed_mps = -1e-3;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_EQ(why, "AeroOptions: regularization_speed_mps = -0.001, must be finite and > 0");
+  EXPECT_EQ(why, "AeroOptions: field 'regularization_speed_mps': must be > 0, got -0.001");
   o = AeroOptions{};
   o.wagner.a1 = -0.2;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_EQ(why, "AeroOptions: wagner.a1 = -0.2, must be >= 0");
+  EXPECT_EQ(why, "AeroOptions: field 'wagner.a1': must be >= 0, got -0.2");
   try {
     AeroModel(WingPlanform{}, o);
     ADD_FAILURE() << "no throw";
   } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), "AeroOptions: wagner.a1 = -0.2, must be >= 0");
+    EXPECT_EQ(std::string(e.what()), "AeroOptions: field 'wagner.a1': must be >= 0, got -0.2");
   }
   WingPlanform p;
   p.proximal.num_strips = -2;

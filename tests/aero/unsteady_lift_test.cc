@@ -374,14 +374,14 @@ TEST(UnsteadyLift, BadGeometryAndOptionsNameTheField) {
   UnsteadyLiftOptions o;
   o.wagner.eps2 = 0.0;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_NE(why.find("wagner.eps2 = 0, must be > 0"), std::string::npos) << why;
+  EXPECT_NE(why.find("field 'wagner.eps2': must be > 0, got 0"), std::string::npos) << why;
   o = UnsteadyLiftOptions{};
   o.air_density_kgpm3 = -1.0;
   try {
     UnsteadyLiftModel(EllipticWing(4, 1.0, 0.1), o);
     ADD_FAILURE() << "no throw";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("air_density_kgpm3 = -1, must be finite and > 0"),
+    EXPECT_NE(std::string(e.what()).find("field 'air_density_kgpm3': must be > 0, got -1"),
               std::string::npos)
         << e.what();
   }

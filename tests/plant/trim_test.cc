@@ -139,7 +139,7 @@ TEST(Shooting, RejectsBadOptions) {
     SolveShooting(problem, o, &z);
     FAIL() << "no throw";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("residual_tolerance = 0, must be > 0"),
+    EXPECT_NE(std::string(e.what()).find("field 'residual_tolerance': must be > 0, got 0"),
               std::string::npos)
         << e.what();
   }
