@@ -4,14 +4,17 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include "common/yaml_reader.h"
 #include "common/units.h"
 #include "linkage/linkage.h"
+#include "linkage/mechanism_io.h"
 #include "plant/plant_dynamics.h"
 #include "plant/plant_io.h"
 #include "support/derivative_check.h"
@@ -361,6 +364,132 @@ TEST(RankSites, ASyntheticBestSiteRanksFirstAndTheOthersStayApart) {
   EXPECT_EQ(v[4].rank, -1);
   EXPECT_EQ(v[5].rank, -1);
   EXPECT_EQ(v[5].rank_angle, 1);
+}
+
+// A synthetic mechanism whose best site is known by construction. The rocker's rod-4 pin of the
+// Aerobat moves, for a parameter K entering it as pin += K (-cos ψ, sin ψ), along a direction ψ
+// between L5a's (ψ = 0) and L5b's (ψ = 90°). The linkage's derivatives are linear in that
+// motion, so K's load and roll derivative are exactly F_K(φ) = cos ψ F_L5a(φ) + sin ψ F_L5b(φ)
+// and a_K = cos ψ a_L5a + sin ψ a_L5b, and its work W(ψ) = M_req F̂(F_K) / |a_K| is known from
+// the two screened sites alone. "Kbest" is built at the ψ* that minimizes W(ψ) (a tiny M_req,
+// so the re-solved cycles at p0 ± s_k carry the nominal loads to O(s_k)); it must rank first,
+// ahead of L5a, L5b and two sites 25° either side. L3c (plant geometry by name) is made to move
+// the pin exactly as Kbest does (the humerus bend reads a copy, Lbend = 6 mm), so it is as good and
+// feasible, yet never ranked; "Kzero" enters the pin as K - K and moves nothing: dropped.
+TEST(RankSites, ASyntheticMechanismsBestSiteByConstructionRanksFirst) {
+  SensitivityOptions options;
+  options.num_samples = 60;
+  options.large_signal_points = 0;
+  options.keep_series = true;
+  options.requirement_nm = 1e-7;  // s_k ~ 1e-4 mm: the p0 ± s_k loads are the nominal ones
+  options.actuator.rated_force_n = 1e4;  // force is ranked, not a filter, in this test
+  const SensitivityResult base = Screen(Sites({"L5a", "L5b"}, Side::kLeft), options);
+  const SiteSensitivity& fa = base.sites[0];
+  const SiteSensitivity& fb = base.sites[1];
+  const double m_req = base.requirement.roll_moment_nm;
+  auto model_work = [&](double psi) {
+    const VectorX f = std::cos(psi) * fa.load + std::sin(psi) * fb.load;
+    VectorX three(3 * f.size());
+    three << f, f, f;  // the cycle at p0 and at p0 ± s_k
+    const double a = std::cos(psi) * fa.wrench_per_unit[kRoll] + std::sin(psi) * fb.wrench_per_unit[kRoll];
+    return m_req * SmoothPeak(three, options.peak_sharpness) / std::abs(a * fa.per_si);
+  };
+  double best_psi = 0.0, best_w = model_work(0.0);
+  for (int i = 1; i < 3600; ++i) {
+    const double psi = kPi * i / 3600.0;
+    const double w = model_work(psi);
+    if (w < best_w) {
+      best_w = w;
+      best_psi = psi;
+    }
+  }
+  const double side_step = DegreesToRadians(25.0);
+  // The construction is not degenerate: the optimum is strictly better than both pins' own
+  // directions and its neighbours.
+  for (double w : {model_work(0.0), model_work(kPi / 2), model_work(best_psi + side_step),
+                   model_work(best_psi - side_step)}) {
+    ASSERT_GT(w, best_w * (1.0 + 1e-3));
+  }
+
+  std::string text = ReadTextFile(PRIMER_SOURCE_DIR "/studies/mechanisms/aerobat.yaml", "mechanism");
+  auto replace = [&](const std::string& from, const std::string& to, bool all) {
+    std::size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    do {
+      text.replace(at, from.size(), to);
+      at = text.find(from, at + to.size());
+    } while (all && at != std::string::npos);
+  };
+  auto num = [](double v) {
+    std::ostringstream s;
+    s.precision(17);
+    s << "(" << v << ")";
+    return s.str();
+  };
+  auto term = [&](const std::string& name, double psi, bool x) {
+    return " + " + num(x ? -std::cos(psi) : std::sin(psi)) + "*" + name;
+  };
+  std::string px = "-L5a", py = "L5b";
+  for (const auto& [name, psi] : std::vector<std::pair<std::string, double>>{
+           {"Kbest", best_psi}, {"Kplus", best_psi + side_step}, {"Kminus", best_psi - side_step},
+           {"(L3c - Lbend)", best_psi}}) {
+    px += term(name, psi, true);
+    py += term(name, psi, false);
+  }
+  px += " + Kzero - Kzero";
+  replace("rod4_pin: [\"-L5a\", L5b]", "rod4_pin: [\"" + px + "\", \"" + py + "\"]", false);
+  replace("L3c*", "Lbend*", true);  // the humerus bend no longer reads L3c
+  replace("  Ltip:", "  Kbest: {value: 0, unit: mm}\n  Kplus: {value: 0, unit: mm}\n"
+                     "  Kminus: {value: 0, unit: mm}\n  Kzero: {value: 0, unit: mm}\n"
+                     "  Lbend: {value: 6.0, unit: mm}\n  Ltip:", false);
+  plant::PlantParameters parameters = plant::LoadPlant("aerobat");
+  parameters.mechanism = linkage::ParseMechanism(text, "synthetic.yaml");
+  const plant::PlantModel plant(parameters);
+  const SensitivityModel model(plant);
+  SensitivityResult r;
+  ASSERT_TRUE(ScreenSites(model,
+                          ParseSites(model.linkage(), "L5a,L5b,Kplus,Kminus,L3c,Kzero,Kbest,Ltip",
+                                     {Side::kLeft}),
+                          options, &r)
+                  .IsUsable());
+  auto site = [&](const std::string& name) -> const SiteSensitivity& {
+    for (const SiteSensitivity& s : r.sites) {
+      if (s.name == name) return s;
+    }
+    ADD_FAILURE() << name;
+    return r.sites.front();
+  };
+  const SiteSensitivity& kbest = site("Kbest");
+  EXPECT_EQ(kbest.rank, 1) << kbest.verdict;
+  EXPECT_TRUE(kbest.feasible);
+  EXPECT_EQ(kbest.site_class, SiteClass::kPinSlider);
+  // The screened figures are the constructed ones: the linkage is linear in the pin motion.
+  EXPECT_NEAR(kbest.work_j, best_w, 1e-4 * best_w);
+  EXPECT_NEAR(site("L5a").work_j, model_work(0.0), 1e-4 * best_w);
+  EXPECT_NEAR(site("Kplus").work_j, model_work(best_psi + side_step), 1e-4 * best_w);
+  int ranked = 0;
+  for (const SiteSensitivity& s : r.sites) {
+    if (s.rank > 0) {
+      ++ranked;
+      if (s.rank > 1) {
+        EXPECT_GT(s.work_j, kbest.work_j * (1.0 + 1e-3)) << s.name << " rank " << s.rank;
+      }
+    }
+  }
+  EXPECT_EQ(ranked, 5);  // Kbest, L5a, L5b, Kplus, Kminus
+  const SiteSensitivity& l3c = site("L3c");
+  EXPECT_EQ(l3c.site_class, SiteClass::kPlantGeometry);
+  EXPECT_TRUE(l3c.feasible) << l3c.verdict;
+  EXPECT_NEAR(l3c.work_j, kbest.work_j, 1e-9 * kbest.work_j) << "moves the pin as Kbest does";
+  EXPECT_EQ(l3c.rank, -1) << "plant geometry is never ranked";
+  EXPECT_EQ(l3c.rank_angle, -1);
+  const SiteSensitivity& kzero = site("Kzero");
+  EXPECT_EQ(kzero.site_class, SiteClass::kPinSlider) << "it is in a joint point";
+  EXPECT_FALSE(kzero.moves);
+  EXPECT_EQ(kzero.gait_rms_rad_per_unit, 0.0);
+  EXPECT_EQ(kzero.rank, -1) << "a site that moves nothing is dropped";
+  EXPECT_NE(kzero.verdict.find("moves nothing"), std::string::npos) << kzero.verdict;
+  EXPECT_EQ(site("Ltip").rank, -1);
 }
 
 TEST(ScreenSites, WorkPerCorrectionIsInvariantToTheStrokeSetting) {
