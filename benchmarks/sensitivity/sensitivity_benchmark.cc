@@ -4,9 +4,10 @@
 // one wing (Args({0, ...})) and for every mechanism parameter on one wing (Args({1, ...})). The
 // second argument ("linear_range", the name the tracker's filter uses) switches the
 // large-signal and linearity parts on (1: the two re-solved cycles at p0 ± s_k per site and an
-// 11-point large-signal curve) or off (0). BM_ScreenDesignAtStroke: the p0 ± s_k cycles
-// without the large-signal curve. DESIGN.md target: <= 1 ms for the three sites with the
-// large-signal and linearity parts.
+// 11-point large-signal curve) or off (0), at the report's settings (120 samples, every figure).
+// BM_ScreenDesignAtStroke: the p0 ± s_k cycles without the large-signal curve.
+// BM_ScreenDesignOptimizer: the optimizer's settings; the DESIGN.md target (<= 1 ms for the
+// three sites with the large-signal and linearity parts) applies to it.
 
 #include <memory>
 #include <string>
@@ -79,14 +80,22 @@ BENCHMARK_REGISTER_F(ScreenFixture, BM_ScreenDesignAtStroke)
     ->Unit(benchmark::kMicrosecond);
 
 // The optimizer's settings (sensitivity_test "OptimizerSettings..." bounds their error against
-// the defaults): 60 samples per cycle, 36 per re-solved cycle. Second argument: 0 neither part,
-// 1 the linearity part (the p0 ± s_k cycles: linearity, F̂ over the correction, feasibility),
-// 2 that and a 5-point large-signal curve.
+// the defaults): 60 samples per cycle, 36 per cycle at p0 ± s_k, 20 per large-signal cycle.
+// Second argument: 0 neither part, 1 the linearity part (the two cycles at p0 ± s_k per site:
+// linearity, F̂ over the correction, feasibility), 2 that and a 5-point large-signal curve.
+// Third: lean (1) — no verdict text, the curve at the range ends, p0 and p0 ± s_k (only the
+// two ends re-solved, derivative-free, no F̂ there: large_signal_at_correction,
+// large_signal_force off) — or the full figures (0: 5 even points, each re-solved with its
+// load). The DESIGN.md target (<= 1 ms for the three sites with both parts) is parts:2/lean:1.
 BENCHMARK_DEFINE_F(ScreenFixture, BM_ScreenDesignOptimizer)(benchmark::State& state) {
   options_.num_samples = 60;
   options_.stroke_samples = 36;
+  options_.large_signal_samples = 20;
   options_.at_stroke = state.range(1) >= 1;
   options_.large_signal_points = state.range(1) >= 2 ? 5 : 0;
+  options_.large_signal_force = state.range(2) == 0;
+  options_.verdicts = state.range(2) == 0;
+  options_.large_signal_at_correction = state.range(2) != 0;
   for (auto _ : state) {
     const DesignFigures figures = ScreenDesign(*model_, p_, sites_, options_);
     benchmark::DoNotOptimize(figures.sites.data());
@@ -94,10 +103,11 @@ BENCHMARK_DEFINE_F(ScreenFixture, BM_ScreenDesignOptimizer)(benchmark::State& st
   }
 }
 BENCHMARK_REGISTER_F(ScreenFixture, BM_ScreenDesignOptimizer)
-    ->ArgNames({"all_sites", "parts"})
-    ->Args({0, 0})
-    ->Args({0, 1})
-    ->Args({0, 2})
+    ->ArgNames({"all_sites", "parts", "lean"})
+    ->Args({0, 0, 1})
+    ->Args({0, 1, 1})
+    ->Args({0, 2, 1})
+    ->Args({0, 2, 0})
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -437,6 +438,9 @@ bool SensitivityOptions::IsValid(std::string* why) const {
     m << "stiffness_tolerance = " << stiffness_tolerance << ", must be in (0, 1]";
   } else if (stroke_samples != 0 && stroke_samples < 16) {
     m << "stroke_samples = " << stroke_samples << ", must be 0 (num_samples) or >= 16";
+  } else if (large_signal_samples != 0 && large_signal_samples < 16) {
+    m << "large_signal_samples = " << large_signal_samples
+      << ", must be 0 (stroke_samples) or >= 16";
   } else if (large_signal_points == 1 || large_signal_points < 0 || large_signal_points > 1000) {
     m << "large_signal_points = " << large_signal_points << ", must be 0 or in [2, 1000]";
   } else if (!(actuator.rated_force_n > 0 && actuator.max_speed_mps > 0 &&
@@ -891,6 +895,9 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
   std::vector<double> sum_j2(ns, 0.0), sum_tip2(ns, 0.0), sum_f2(ns, 0.0);
   std::vector<Wrench> sum_dw(ns, Wrench::Zero());
   Wrench side_wrench[2] = {Wrench::Zero(), Wrench::Zero()};
+  // Per sample, each screened side's own wrench (the baseline of re-solved cycles at fewer
+  // samples that divide num_samples is read from it, not re-solved).
+  Eigen::Matrix<double, 6, Eigen::Dynamic> sample_wrench[2];
   bool side_used[2] = {false, false};
   for (const PrimerSite& s : sites) side_used[SideIndex(s.side)] = true;
 
@@ -957,6 +964,8 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
         G.row(c) = w_j[c].v.transpose();
       }
       if (!side_used[side]) continue;
+      if (sample_wrench[side].cols() != n) sample_wrench[side].resize(6, n);
+      for (int c = 0; c < 6; ++c) sample_wrench[side](c, i) = w_j[c].a;
       double q[2] = {q_j[0].a, q_j[1].a};
       InertiaGravityLoad(pm, ref, sigma, th, thd, thdd, q);
       r.joint_load[side](i, 0) = q[0];
@@ -1015,44 +1024,71 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
   // Samples of the re-solved cycles; differences are taken against the nominal wing at the same
   // samples.
   const int ns_stroke = options.stroke_samples > 0 ? options.stroke_samples : n;
-  Wrench stroke_nominal[2] = {side_wrench[0], side_wrench[1]};
-  if (ns_stroke != n) {
-    linkage::LinkageWorkspace nw(L);
+  const int ns_large = options.large_signal_samples > 0 ? options.large_signal_samples : ns_stroke;
+  // The nominal wing at `samples` samples (the baseline of the re-solved cycles at as many):
+  // the nominal pass itself, its every (n / samples)-th sample where samples divides n, else one
+  // more cycle.
+  // The nominal pass's workspace serves the baselines and the cycles at p0 ± s_k too (one
+  // parameter's derivatives at a time), and one more the large-signal curves: a site's figures
+  // at p0 ± s_k then follow the same solves whatever the curves' ranges (a workspace's last
+  // solve can move the next one's result in its last bits).
+  linkage::LinkageWorkspace& sw = lw;
+  std::optional<linkage::LinkageWorkspace> curve_workspace;
+  if (options.large_signal_points >= 2) curve_workspace.emplace(L);
+  auto baseline = [&](int samples, Wrench out[2]) -> bool {
     for (int side = 0; side < 2; ++side) {
-      if (!side_used[side]) continue;
-      const WingCycle c = WingCycleImpl(model, side == 0 ? Side::kLeft : Side::kRight, p0,
-                                        ns_stroke, -1, &nw);
+      out[side] = side_wrench[side];
+      if (!side_used[side] || samples == n) continue;
+      if (n % samples == 0) {
+        const int stride = n / samples;
+        out[side].setZero();
+        for (int i = 0; i < n; i += stride) out[side] += sample_wrench[side].col(i);
+        out[side] /= samples;
+        continue;
+      }
+      const WingCycle c =
+          WingCycleImpl(model, side == 0 ? Side::kLeft : Side::kRight, p0, samples, -1, &sw);
       // The nominal cycle closed at num_samples; at these other samples it must too (a
       // baseline taken at other samples would bias every stroke moment and linearity).
       if (c.termination != Termination::kConverged) {
         summary.termination = c.termination;
-        summary.message = "the nominal cycle at stroke_samples = " + std::to_string(ns_stroke) +
-                          " did not close (" + c.message + ")";
-        return summary;
+        summary.message = "the nominal cycle at " + std::to_string(samples) +
+                          " samples (stroke_samples or large_signal_samples) did not close (" +
+                          c.message + ")";
+        return false;
       }
-      stroke_nominal[side] = c.wrench;
+      out[side] = c.wrench;
     }
+    return true;
+  };
+  Wrench stroke_nominal[2], large_nominal[2];
+  if (!baseline(ns_stroke, stroke_nominal)) return summary;
+  if (ns_large == ns_stroke) {
+    large_nominal[0] = stroke_nominal[0];
+    large_nominal[1] = stroke_nominal[1];
+  } else if (options.large_signal_points >= 2 && !baseline(ns_large, large_nominal)) {
+    return summary;
   }
   for (int k = 0; k < ns; ++k) {
     SiteSensitivity& s = r.sites[k];
     const int pk = s.site.parameter;
     const int side = SideIndex(s.site.side);
     const double s_si = s.stroke_needed / s.per_si;
-    linkage::LinkageWorkspace sw(L);
     sw.SetDerivativeParameters({pk});
     std::vector<double> all(s.load.data(), s.load.data() + n);
     s.closes_at_stroke = false;
+    // The cycles at p0 + s_k (0) and p0 - s_k (1), if re-solved.
+    bool reach[2] = {false, false};
+    WingCycle c[2];
     if (options.at_stroke && s.moves && std::isfinite(s_si)) {
       // The states a correction reaches: p0 ± s_k within the primer range (both without a
       // range); both, for information, if s_k exceeds the range either way.
       const linkage::Parameter& par = mech.parameters[pk];
-      bool reach[2];
       for (int j = 0; j < 2; ++j) {
         const double v = p0[pk] + (j == 0 ? s_si : -s_si);
         reach[j] = !par.has_primer() || (v >= *par.primer_min && v <= *par.primer_max);
       }
       if (!reach[0] && !reach[1]) reach[0] = reach[1] = true;
-      WingCycle c[2];
       bool ok = true;
       for (int j = 0; j < 2; ++j) {
         if (!reach[j]) continue;
@@ -1114,19 +1150,57 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
     // Large signal.
     if (options.large_signal_points >= 2 && s.moves) {
       const auto [lo, hi] = model.Range(pk, options);
-      s.large_signal.resize(options.large_signal_points);
       // The other wing at nominal; this wing's nominal at the same samples as the curve, so
       // that the curve passes through the nominal wrench at p0.
-      const Wrench offset = side_wrench[side] + side_wrench[1 - side] - stroke_nominal[side];
-      for (int j = 0; j < options.large_signal_points; ++j) {
+      const Wrench offset = side_wrench[side] + side_wrench[1 - side] - large_nominal[side];
+      // The curve's F̂ needs the primer load (the linkage's derivatives); without it, a
+      // derivative-free solve.
+      const int load_k = options.large_signal_force ? pk : -1;
+      if (load_k >= 0) curve_workspace->SetDerivativeParameters({pk});
+      // The parameter values of the curve (SI), and for each the cycle it reuses: -1 none
+      // (re-solved), 0/1 the cycle at p0 ± s_k, 2 the nominal pass.
+      std::vector<std::pair<double, int>> values;
+      if (options.large_signal_at_correction) {
+        values = {{lo, -1}, {hi, -1}};
+        if (p0[pk] > lo && p0[pk] < hi) values.push_back({p0[pk], 2});
+        for (int j = 0; j < 2; ++j) {
+          const double v = p0[pk] + (j == 0 ? s_si : -s_si);
+          if (reach[j] && v > lo && v < hi) values.push_back({v, j});
+        }
+        std::sort(values.begin(), values.end());
+      } else {
+        for (int j = 0; j < options.large_signal_points; ++j) {
+          values.push_back({lo + (hi - lo) * j / (options.large_signal_points - 1), -1});
+        }
+      }
+      s.large_signal.resize(values.size());
+      for (std::size_t j = 0; j < values.size(); ++j) {
         LargeSignalPoint& lp = s.large_signal[j];
-        p[pk] = lo + (hi - lo) * j / (options.large_signal_points - 1);
+        const int reused = values[j].second;
+        p[pk] = values[j].first;
         lp.value = p[pk] * s.per_si;
-        const WingCycle c = WingCycleImpl(model, s.site.side, p, ns_stroke, pk, &sw);
-        lp.closes = c.termination == Termination::kConverged;
+        if (reused == 2) {
+          lp.closes = true;
+          lp.wrench = r.nominal_wrench;
+          lp.peak_force_n = SmoothPeak(s.load, options.peak_sharpness);
+          continue;
+        }
+        if (reused >= 0) {
+          lp.closes = c[reused].termination == Termination::kConverged;
+          if (lp.closes) {
+            lp.wrench = c[reused].wrench + side_wrench[side] + side_wrench[1 - side] -
+                        stroke_nominal[side];
+            lp.peak_force_n = SmoothPeak(c[reused].load, options.peak_sharpness);
+          }
+          continue;
+        }
+        const WingCycle cycle =
+            WingCycleImpl(model, s.site.side, p, ns_large, load_k, &*curve_workspace);
+        lp.closes = cycle.termination == Termination::kConverged;
         if (lp.closes) {
-          lp.wrench = c.wrench + offset;
-          lp.peak_force_n = SmoothPeak(c.load, options.peak_sharpness);
+          lp.wrench = cycle.wrench + offset;
+          lp.peak_force_n = load_k >= 0 ? SmoothPeak(cycle.load, options.peak_sharpness)
+                                        : SiteSensitivity::kNaN;
         }
       }
       p[pk] = p0[pk];
@@ -1137,7 +1211,7 @@ SensitivitySummary ScreenSitesAt(const SensitivityModel& model, const Eigen::Ref
   RankSites(&r.sites);
   summary.num_feasible = 0;
   for (SiteSensitivity& s : r.sites) {
-    s.verdict = Verdict(s, r.requirement, act, options.linearity_tolerance);
+    if (options.verdicts) s.verdict = Verdict(s, r.requirement, act, options.linearity_tolerance);
     summary.num_feasible += s.feasible && (s.rank > 0 || s.rank_angle > 0) ? 1 : 0;
   }
   // Series for the report: tip paths at the range ends and nominal, the linkage drawing.

@@ -203,6 +203,23 @@ struct SensitivityOptions {
   /// samples (one more cycle if it differs); the large-signal curve is shifted to pass through
   /// the nominal wrench at p0. Fewer samples make an optimizer's screening cheaper.
   int stroke_samples = 0;
+  /// Samples per crank cycle of the large-signal cycles, >= 16, or 0: those of the re-solved
+  /// cycles (stroke_samples). Their changes are taken against the nominal wing at the same
+  /// samples (read from the nominal pass where they divide num_samples, else one more cycle).
+  int large_signal_samples = 0;
+  /// The large-signal curve's F̂ per point (LargeSignalPoint::peak_force_n). Off (NaN there):
+  /// its cycles are solved without the linkage's derivatives, which costs about half; the
+  /// curve's wrench and every per-site figure are unchanged.
+  bool large_signal_force = true;
+  /// The large-signal curve's points (with large_signal_points >= 2): false, large_signal_points
+  /// values evenly over the range; true, the range ends, p0 and the states p0 ± s_k a
+  /// correction reaches (those inside the range, with at_stroke), sorted. The last three reuse
+  /// the nominal pass and the cycles at p0 ± s_k (their samples and loads), so only the two
+  /// ends are re-solved: an optimizer's curve at a fifth of the cycles of an 11-point one.
+  bool large_signal_at_correction = false;
+  /// The verdicts in words (SiteSensitivity::verdict); off for an optimizer, which reads the
+  /// figures (empty verdicts).
+  bool verdicts = true;
   /// The actuator class feasibility and power refer to (default: the built-in micro_servo).
   ActuatorClass actuator = DefaultActuator();
   /// Keep the per-sample series of each site (gait change, load, roll moment density), the

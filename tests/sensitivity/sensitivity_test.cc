@@ -576,18 +576,23 @@ TEST(ScreenSites, LargeSignalMomentAtASmallStepMatchesTheLinearAuthority) {
   }
 }
 
-// The optimizer's cheaper settings (the benchmark's BM_ScreenDesignOptimizer: 60 samples,
-// 36 per re-solved cycle) keep the paper's sites' figures close to the defaults': A_k within
-// 1 %, F̂ and W within 5 %, the linearity within 0.02 and the same feasibility verdicts.
+// The optimizer's cheaper settings (the benchmark's BM_ScreenDesignOptimizer: 60 samples, 30
+// per re-solved cycle, 20 per large-signal cycle, no curve F̂, no verdicts) keep the figures
+// close to the defaults': A_k within 1 %, F̂ and W within 5 %, the linearity within 0.02, the
+// same feasibility verdicts, and the 5-point large-signal roll moment within 2 % of M_req... of
+// the defaults' curve at every point.
 TEST(ScreenSites, OptimizerSettingsStayCloseToTheDefaults) {
   SensitivityOptions fine, cheap;
   fine.keep_series = cheap.keep_series = false;
-  fine.large_signal_points = 0;
-  cheap.large_signal_points = 0;
+  fine.large_signal_points = cheap.large_signal_points = 5;
   cheap.num_samples = 60;
   cheap.stroke_samples = 36;
+  cheap.large_signal_samples = 20;
+  cheap.large_signal_force = false;
+  cheap.verdicts = false;
   const std::vector<PrimerSite> sites = Sites({"L3b", "L5a", "L5b", "L6", "L5d"}, Side::kLeft);
   const SensitivityResult a = Screen(sites, fine), b = Screen(sites, cheap);
+  const double m_req = a.requirement.roll_moment_nm;
   for (std::size_t k = 0; k < sites.size(); ++k) {
     const SiteSensitivity& x = a.sites[k];
     const SiteSensitivity& y = b.sites[k];
@@ -599,6 +604,76 @@ TEST(ScreenSites, OptimizerSettingsStayCloseToTheDefaults) {
       EXPECT_NEAR(y.linearity, x.linearity, 0.02) << x.name;
     }
     EXPECT_EQ(y.feasible, x.feasible) << x.name;
+    EXPECT_TRUE(y.verdict.empty());
+    ASSERT_EQ(y.large_signal.size(), 5u);
+    for (int j = 0; j < 5; ++j) {
+      const LargeSignalPoint& u = x.large_signal[j];
+      const LargeSignalPoint& v = y.large_signal[j];
+      ASSERT_EQ(u.closes, v.closes) << x.name << " point " << j;
+      if (!u.closes) continue;
+      const double change = std::abs(u.wrench[kRoll] - a.nominal_wrench[kRoll]);
+      EXPECT_NEAR(v.wrench[kRoll], u.wrench[kRoll], 0.02 * std::max(m_req, change))
+          << x.name << " point " << j;
+      EXPECT_NEAR(v.wrench[kLift], u.wrench[kLift], 0.01 * std::abs(u.wrench[kLift]))
+          << x.name << " point " << j;
+      EXPECT_TRUE(std::isnan(v.peak_force_n));
+      EXPECT_GT(u.peak_force_n, 0.0);
+    }
+  }
+}
+
+// The optimizer's curve (large_signal_at_correction): the range ends re-solved as the even
+// curve's ends, p0 the nominal pass and p0 ± s_k the correction's own cycles, sorted.
+TEST(ScreenSites, LargeSignalAtCorrectionReusesTheNominalAndCorrectionCycles) {
+  SensitivityOptions even, reuse;
+  even.keep_series = reuse.keep_series = false;
+  even.large_signal_points = reuse.large_signal_points = 5;
+  reuse.large_signal_at_correction = true;
+  const std::vector<PrimerSite> sites = Sites({"L3b", "L5a", "L5b", "L6"}, Side::kLeft);
+  const SensitivityResult a = Screen(sites, even), b = Screen(sites, reuse);
+  for (std::size_t k = 0; k < sites.size(); ++k) {
+    const SiteSensitivity& x = a.sites[k];
+    const SiteSensitivity& y = b.sites[k];
+    ASSERT_GE(y.large_signal.size(), 3u) << y.name;
+    for (std::size_t j = 1; j < y.large_signal.size(); ++j) {
+      EXPECT_LT(y.large_signal[j - 1].value, y.large_signal[j].value) << y.name;
+    }
+    for (int end : {0, 1}) {
+      const LargeSignalPoint& u = end == 0 ? x.large_signal.front() : x.large_signal.back();
+      const LargeSignalPoint& v = end == 0 ? y.large_signal.front() : y.large_signal.back();
+      EXPECT_DOUBLE_EQ(v.value, u.value) << y.name;
+      ASSERT_EQ(v.closes, u.closes) << y.name;
+      if (!u.closes) continue;
+      for (int c = 0; c < 6; ++c) {
+        EXPECT_NEAR(v.wrench[c], u.wrench[c], 1e-12 * u.wrench.cwiseAbs().maxCoeff()) << y.name;
+      }
+      EXPECT_NEAR(v.peak_force_n, u.peak_force_n, 1e-12 * u.peak_force_n) << y.name;
+    }
+    int found = 0;
+    for (const LargeSignalPoint& v : y.large_signal) {
+      if (std::abs(v.value - y.value) < 1e-12 * y.value) {
+        ++found;
+        EXPECT_EQ(v.wrench, b.nominal_wrench) << y.name;
+      }
+      for (int sign : {1, -1}) {
+        const double moment = sign > 0 ? y.moment_plus_nm : y.moment_minus_nm;
+        if (std::isnan(moment) || std::abs(v.value - (y.value + sign * y.stroke_needed)) >
+                                      1e-9 * y.stroke_needed) {
+          continue;
+        }
+        ++found;
+        EXPECT_NEAR(v.wrench[kRoll] - b.nominal_wrench[kRoll], moment, 1e-15) << y.name;
+      }
+    }
+    // p0 and every state of the correction inside the range.
+    int expected = 1;
+    for (int sign : {1, -1}) {
+      const double v = y.value + sign * y.stroke_needed;
+      const double moment = sign > 0 ? y.moment_plus_nm : y.moment_minus_nm;
+      expected += !std::isnan(moment) && v > y.range_min && v < y.range_max ? 1 : 0;
+    }
+    EXPECT_EQ(found, expected) << y.name;
+    EXPECT_EQ(y.large_signal.size(), 2u + expected) << y.name;
   }
 }
 
