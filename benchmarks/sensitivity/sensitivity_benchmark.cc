@@ -88,14 +88,14 @@ BENCHMARK_REGISTER_F(ScreenFixture, BM_ScreenDesignAtStroke)
 // large_signal_force off) — or the full figures (0: 5 even points, each re-solved with its
 // load). The DESIGN.md target (<= 1 ms for the three sites with both parts) is parts:2/lean:1.
 BENCHMARK_DEFINE_F(ScreenFixture, BM_ScreenDesignOptimizer)(benchmark::State& state) {
-  options_.num_samples = 60;
-  options_.stroke_samples = 36;
-  options_.large_signal_samples = 20;
+  options_ = SensitivityOptions::Optimizer();
   options_.at_stroke = state.range(1) >= 1;
   options_.large_signal_points = state.range(1) >= 2 ? 5 : 0;
-  options_.large_signal_force = state.range(2) == 0;
-  options_.verdicts = state.range(2) == 0;
-  options_.large_signal_at_correction = state.range(2) != 0;
+  if (state.range(2) == 0) {  // the full figures at the same sample counts
+    options_.large_signal_force = true;
+    options_.verdicts = true;
+    options_.large_signal_at_correction = false;
+  }
   for (auto _ : state) {
     const DesignFigures figures = ScreenDesign(*model_, p_, sites_, options_);
     benchmark::DoNotOptimize(figures.sites.data());

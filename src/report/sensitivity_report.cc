@@ -76,7 +76,11 @@ std::vector<std::pair<std::string, std::string>> Definitions(const SensitivityRe
           "F_hat = (1/rho) ln sum_i (exp(rho F_i) + exp(-rho F_i)), rho = "
        << o.peak_sharpness
        << " / RMS(F). It bounds the sampled maximum from above (by at most RMS(F) ln(2N) / "
-       << o.peak_sharpness << ") and converges to it as the sharpness grows; differentiable.";
+       << o.peak_sharpness << ") and converges to it as the sharpness grows; differentiable. "
+          "A state outside the primer range is left out when the other is inside: that wing's "
+          "primer then only moves the other way (the mirror wing's primer gives the opposite "
+          "roll), so it never holds the load there. Where the linkage cannot close at a state "
+          "reached, or the correction cycles are off, the cycle at p0 only.";
   std::ostringstream feasible;
   feasible << "Feasible site: s_k within its stroke available; the linkage closes over the cycle "
               "at the states reached; linearity lambda_k <= "

@@ -417,6 +417,19 @@ const ActuatorClass& SensitivityOptions::DefaultActuator() {
   return kServo;
 }
 
+SensitivityOptions SensitivityOptions::Optimizer() {
+  SensitivityOptions o;
+  o.num_samples = 60;
+  o.stroke_samples = 36;
+  o.large_signal_samples = 20;
+  o.large_signal_points = 5;
+  o.large_signal_at_correction = true;
+  o.large_signal_force = false;
+  o.verdicts = false;
+  o.keep_series = false;
+  return o;
+}
+
 bool SensitivityOptions::IsValid(std::string* why) const {
   std::ostringstream m;
   m << "SensitivityOptions: ";

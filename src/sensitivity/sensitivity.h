@@ -66,6 +66,15 @@
 ///   e^{-ρF_i}), ρ = κ / RMS(F), κ = peak_sharpness). It bounds the sampled maximum from above
 ///   by at most RMS(F)·ln(2N)/κ, converges to it as κ grows and is differentiable. Without the
 ///   reached cycles (at_stroke off, or a linkage that cannot close there) only the p0 cycle.
+///   Relation to DESIGN.md ("over the cycle and over p0 ± s_k"): that is what is computed when
+///   both states lie within the primer range (and always without a range). A state outside the
+///   range is left out when the other is inside, on purpose: each wing's primer then only ever
+///   moves the other way (the mirror wing's primer, moving the same way, gives the opposite
+///   roll), so the primer never holds the load there — and the linkage may not even close
+///   there. The price: F̂_k (and W_k) can jump where p0 + s_k or p0 - s_k crosses a range end,
+///   as the feasibility does there; an optimizer should treat those as the constraint edges
+///   they are. The states in between (p0 + t s_k, 0 < |t| < 1) are not sampled: the load is
+///   taken at the correction's ends.
 /// - Work per correction W_k = s_k · F̂_k = M_req · F̂_k / A_k (J): what sizes a primer that
 ///   mostly holds a length and moves now and then; independent of any stroke setting; lower
 ///   is better.
@@ -229,6 +238,12 @@ struct SensitivityOptions {
 
   /// The built-in micro_servo class (cached).
   static const ActuatorClass& DefaultActuator();
+  /// An optimizer's settings (ScreenDesign as an objective; the benchmark's
+  /// BM_ScreenDesignOptimizer parts:2/lean:1, ~0.8 ms for three sites): 60 samples, 36 per
+  /// cycle at p0 ± s_k, 20 per large-signal cycle, the curve at the range ends, p0 and p0 ± s_k
+  /// without F̂ at the ends, no verdicts, no series. sensitivity_test bounds their error
+  /// against the defaults (A_k 1 %, F̂ and W 5 %, linearity 0.02, the same feasibility).
+  static SensitivityOptions Optimizer();
   /// True if usable; else false with "SensitivityOptions: <field> = <value>, must be <rule>".
   bool IsValid(std::string* why) const;
 };

@@ -576,20 +576,17 @@ TEST(ScreenSites, LargeSignalMomentAtASmallStepMatchesTheLinearAuthority) {
   }
 }
 
-// The optimizer's cheaper settings (the benchmark's BM_ScreenDesignOptimizer: 60 samples, 30
-// per re-solved cycle, 20 per large-signal cycle, no curve F̂, no verdicts) keep the figures
-// close to the defaults': A_k within 1 %, F̂ and W within 5 %, the linearity within 0.02, the
-// same feasibility verdicts, and the 5-point large-signal roll moment within 2 % of M_req... of
-// the defaults' curve at every point.
+// The optimizer's cheaper settings (SensitivityOptions::Optimizer(): 60 samples, 36 per cycle at
+// p0 ± s_k, 20 per large-signal cycle, no curve F̂, no verdicts) keep the figures close to the
+// defaults': A_k within 1 %, F̂ and W within 5 %, the linearity within 0.02, the same
+// feasibility, and the large-signal roll moment change within 2 % (of itself or of M_req,
+// whichever is larger) and the lift within 1 % at every point of a 5-point curve.
 TEST(ScreenSites, OptimizerSettingsStayCloseToTheDefaults) {
-  SensitivityOptions fine, cheap;
-  fine.keep_series = cheap.keep_series = false;
-  fine.large_signal_points = cheap.large_signal_points = 5;
-  cheap.num_samples = 60;
-  cheap.stroke_samples = 36;
-  cheap.large_signal_samples = 20;
-  cheap.large_signal_force = false;
-  cheap.verdicts = false;
+  SensitivityOptions fine, cheap = SensitivityOptions::Optimizer();
+  fine.keep_series = false;
+  fine.large_signal_points = 5;
+  cheap.large_signal_at_correction = false;  // the same 5 even points, compared one by one
+                                             // (the reused curve: the next test)
   const std::vector<PrimerSite> sites = Sites({"L3b", "L5a", "L5b", "L6", "L5d"}, Side::kLeft);
   const SensitivityResult a = Screen(sites, fine), b = Screen(sites, cheap);
   const double m_req = a.requirement.roll_moment_nm;
@@ -675,6 +672,52 @@ TEST(ScreenSites, LargeSignalAtCorrectionReusesTheNominalAndCorrectionCycles) {
     EXPECT_EQ(found, expected) << y.name;
     EXPECT_EQ(y.large_signal.size(), 2u + expected) << y.name;
   }
+}
+
+// F̂_k is the smooth peak over the nominal cycle and the cycles at p0 ± s_k (DESIGN.md), a
+// state outside the primer range left out when the other is inside (sensitivity.h): rebuilt
+// here from EvaluateWingCycle's loads, for sites with and without a range.
+TEST(ScreenSites, PeakForceIsOverTheCycleAndTheCorrectionStates) {
+  SensitivityOptions options;
+  options.large_signal_points = 0;
+  options.requirement_nm = 1.5e-2;  // large enough that some s_k leave their range
+  const SensitivityResult r = Screen(Sites(CheckedSites(), Side::kLeft), options);
+  const linkage::Mechanism& mech = Model().linkage().mechanism();
+  int one_state = 0, two_states = 0;
+  for (const SiteSensitivity& s : r.sites) {
+    if (!std::isfinite(s.stroke_needed) || !s.moves) continue;
+    const int pk = s.site.parameter;
+    const linkage::Parameter& par = mech.parameters[pk];
+    const VectorX& p0 = Model().linkage().nominal_parameters();
+    bool reach[2];
+    for (int j = 0; j < 2; ++j) {
+      const double v = p0[pk] + (j == 0 ? 1 : -1) * s.stroke_needed / s.per_si;
+      reach[j] = !par.has_primer() || (v >= *par.primer_min && v <= *par.primer_max);
+    }
+    if (!reach[0] && !reach[1]) reach[0] = reach[1] = true;
+    std::vector<double> all(s.load.data(), s.load.data() + s.load.size());
+    bool closes = true;
+    std::vector<double> extra;
+    for (int j = 0; j < 2; ++j) {
+      if (!reach[j]) continue;
+      VectorX p = p0;
+      p[pk] += (j == 0 ? 1 : -1) * s.stroke_needed / s.per_si;
+      const WingCycle c = EvaluateWingCycle(Model(), Side::kLeft, p, options.num_samples, pk);
+      closes &= c.termination == Termination::kConverged;
+      if (closes) extra.insert(extra.end(), c.load.data(), c.load.data() + c.load.size());
+    }
+    EXPECT_EQ(s.closes_at_stroke, closes) << s.name;
+    if (closes) all.insert(all.end(), extra.begin(), extra.end());
+    (reach[0] && reach[1] ? two_states : one_state) += closes ? 1 : 0;
+    const Eigen::Map<const VectorX> loads(all.data(), static_cast<Eigen::Index>(all.size()));
+    EXPECT_NEAR(s.peak_force_n, SmoothPeak(loads, options.peak_sharpness),
+                1e-12 * s.peak_force_n) << s.name;
+    const double max_abs = loads.cwiseAbs().maxCoeff();
+    EXPECT_GE(s.peak_force_n, max_abs * (1 - 1e-12)) << s.name;
+    EXPECT_NEAR(s.sampled_peak_force_n, max_abs, 1e-12 * max_abs) << s.name;
+  }
+  EXPECT_GT(two_states, 0);
+  EXPECT_GT(one_state, 0) << "no site had one state out of its range: raise requirement_nm";
 }
 
 TEST(SmoothPeak, BoundsTheSampledMaximumAndConvergesAsSharpnessGrows) {
