@@ -11,6 +11,7 @@
 #include "common/error.h"
 #include "common/output.h"
 #include "common/units.h"
+#include "aero/aero_model.h"
 #include "linkage/mechanism_io.h"
 #include "plant/plant_io.h"
 #include "plant/plant_model.h"
@@ -116,7 +117,8 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
       po::value(&options.large_signal_points)->default_value(options.large_signal_points),
       "re-solved cycles over each site's range for the large-signal curves (0 off, else >= 2)")(
       "no-robustness", po::bool_switch(&no_robustness),
-      "skip the robustness screenings (other mass set, reference speed -+20 %)");
+      "skip the robustness screenings (the other built-in mass set, reference speed -+20 %, "
+      "the plant's other circulation demand laws)");
   po::variables_map vm;
   po::store(ParseCommandLine(args, desc), vm);
   if (vm.count("help")) {
@@ -222,9 +224,28 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
       info.variants.push_back(ScreenVariant(name.str(), what.str(), std::move(p), site_list,
                                             sides, options));
     }
-    info.variants.push_back(report::RankVariant{
-        "demand law", "the unsteady lift's circulation demand law has no effect here: the "
-                      "screening is quasi-steady (not re-run)", {}});
+    // The plant's other circulation demand laws, each screened with its steady-limit lift
+    // (sensitivity.h "Lift law"); a plant with quasi-steady lift has none to offer.
+    const aero::AeroOptions& aero_options = parameters.aero;
+    if (aero_options.unsteady_lift) {
+      for (aero::CirculationDemand law :
+           {aero::CirculationDemand::kQuasiSteadyLift, aero::CirculationDemand::kNormalVelocity,
+            aero::CirculationDemand::kLinearLiftSlope}) {
+        if (law == aero_options.circulation_demand) continue;
+        plant::PlantParameters p = LoadPlantWith(plant_source, mechanism_source);
+        p.aero.circulation_demand = law;
+        const std::string name = "demand " + std::string(aero::ToString(law));
+        info.variants.push_back(ScreenVariant(
+            name,
+            "circulation demand law '" + std::string(aero::ToString(law)) +
+                "': the strips' lift at its steady limit (isolated strips, no induced downwash)",
+            std::move(p), site_list, sides, options));
+      }
+    } else {
+      info.variants.push_back(report::RankVariant{
+          "demand law", "not screened: this plant's lift is quasi-steady (unsteady_lift: false), "
+                        "so its circulation demand law changes no force", {}});
+    }
   }
   run_dir.Write("sensitivity.json",
                 report::SensitivityJson(model, result, summary, options, info).dump(2) + "\n");

@@ -414,6 +414,7 @@ nlohmann::json SensitivityJson(const SensitivityModel& model, const SensitivityR
        "except the site's"},
       {"aerodynamics",
        "quasi-steady blade elements on every strip (no unsteady Wagner/lifting-line states)"},
+      {"lift_law", ref.lift_law},
       {"quasi_steady_model", std::string(aero::ToString(ao.quasi_steady_model))},
       {"air_density_kgpm3", ao.air_density_kgpm3},
       {"samples_per_cycle", options.num_samples},
@@ -907,8 +908,10 @@ HtmlReport SensitivityHtmlReport(const SensitivityModel& model, const Sensitivit
       << " samples per cycle. Aerodynamics: quasi-steady blade elements on every strip ("
       << aero::ToString(model.plant().aero().options().quasi_steady_model)
       << " coefficients, air density " << Num(model.plant().aero().options().air_density_kgpm3)
-      << " kg/m^3); the plant's unsteady Wagner/lifting-line states are not used here. The "
-         "trimmed periodic orbit as the reference is a later option.";
+      << " kg/m^3); lift: " << ref.lift_law
+      << "; the plant's unsteady Wagner/lifting-line states are not used here. The trimmed "
+         "periodic orbit as the reference is not offered yet (primer trim finds it; the "
+         "screening still holds the body at the plant file's condition).";
     page.AddParagraph(s.str());
     const double weight = model.plant().total_mass_kg() * model.plant().parameters().gravity_mps2;
     std::ostringstream w;

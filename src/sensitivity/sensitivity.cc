@@ -43,6 +43,33 @@ Vector3<T> Perp(const Vector3<T>& v) {
 using plant::internal::Cross;
 using plant::internal::Dot;
 
+// The strip force of the screening (file comment, "Lift law"): aero::QuasiSteadyStripForce
+// with the lift coefficient of the plant's circulation demand law in steady flow where the
+// plant's lift is unsteady. For the fit demand (the default) and for a quasi-steady plant this
+// is QuasiSteadyStripForce operation for operation (the same roundoff).
+template <typename T>
+Vector3<T> ScreeningStripForce(const aero::AeroOptions& o, double area_m2, const Vector3<T>& v_S) {
+  using std::sin;
+  const aero::StripFlow<T> flow = aero::ClassifyStripFlow(v_S, o.regularization_speed_mps);
+  T cl(0.0), cd(0.0);
+  aero::QuasiSteadyCoefficients(o.quasi_steady_model, flow.fit_alpha, &cl, &cd);
+  if (o.unsteady_lift) {
+    switch (o.circulation_demand) {
+      case aero::CirculationDemand::kQuasiSteadyLift:
+        break;
+      case aero::CirculationDemand::kNormalVelocity:
+        cl = o.lift_slope_per_rad * sin(flow.fit_alpha);
+        break;
+      case aero::CirculationDemand::kLinearLiftSlope:
+        cl = o.lift_slope_per_rad * flow.fit_alpha;
+        break;
+    }
+  }
+  cl *= flow.lift_sign;
+  const T k = (0.5 * o.air_density_kgpm3 * area_m2) * flow.speed;
+  return Vector3<T>(k * (-cl * v_S[2] - cd * v_S[0]), T(0.0), k * (cl * v_S[0] - cd * v_S[2]));
+}
+
 // One wing's quasi-steady aerodynamics at one instant, body held (ω = 0, air at rest):
 // wrench (lift, thrust, side; roll, pitch, yaw) and the generalized forces on (θ5, θ6).
 // sigma = +1 left, -1 right (body y mirrored). Same geometry and frames as
@@ -88,8 +115,7 @@ void WingAero(const plant::PlantModel& pm, const ReferenceCondition& ref, double
     const T& c = cs[seg];
     const T& s = sn[seg];
     const Vector3<T> v_S(v_B[0], sigma * c * v_B[1] + s * v_B[2], -sigma * s * v_B[1] + c * v_B[2]);
-    const Vector3<T> f_S = aero::QuasiSteadyStripForce<T>(
-        o.quasi_steady_model, o.air_density_kgpm3, st.area_m2, v_S, o.regularization_speed_mps);
+    const Vector3<T> f_S = ScreeningStripForce<T>(o, st.area_m2, v_S);
     const Vector3<T> f_B(f_S[0], sigma * (c * f_S[1] - s * f_S[2]), s * f_S[1] + c * f_S[2]);
     // Reversed flow: the force acts at the other quarter chord (aero/quasi_steady.h StripFlow).
     if (aero::IsReversedFlow(v_S)) {
@@ -476,6 +502,23 @@ SensitivityModel::SensitivityModel(const plant::PlantModel& plant) : plant_(plan
   reference_.forward_speed_mps = ic.forward_speed_mps;
   reference_.pitch_rad = DegreesToRadians(ic.pitch_deg);
   reference_.frequency_hz = par.flapping_frequency_hz;
+  {
+    const aero::AeroOptions& ao = plant.aero().options();
+    const bool fit = !ao.unsteady_lift ||
+                     ao.circulation_demand == aero::CirculationDemand::kQuasiSteadyLift;
+    reference_.lift_law =
+        !ao.unsteady_lift
+            ? "quasi-steady lift CL(alpha) of the " +
+                  std::string(aero::ToString(ao.quasi_steady_model)) + " fit (the plant's own)"
+        : fit ? "the steady limit of the plant's circulation demand 'quasi_steady_lift': CL(alpha) "
+                "of the " + std::string(aero::ToString(ao.quasi_steady_model)) + " fit"
+              : "the steady limit of the plant's circulation demand '" +
+                    std::string(aero::ToString(ao.circulation_demand)) + "': CL = a0 " +
+                    (ao.circulation_demand == aero::CirculationDemand::kNormalVelocity
+                         ? "sin(alpha)"
+                         : "alpha") +
+                    ", a0 = " + Fmt(ao.lift_slope_per_rad, 4) + "/rad";
+  }
   reference_.start_crank_rad = DegreesToRadians(ic.crank_deg);
   reference_.R_WB =
       plant::RotationFromQuaternion(plant::QuaternionFromAttitude(0.0, reference_.pitch_rad, 0.0));

@@ -18,7 +18,12 @@
 /// force F = ½ ρ U² A (CL(α) l + CD(α) d) (aero/quasi_steady.h, the plant's coefficient fit,
 /// density and regularization speed), so the screening has no aerodynamic memory; the
 /// Wagner/lifting-line states of the plant are left out (the plant's closed-loop validation
-/// includes them). Segment geometry (shoulder pivot, elbow offset, segment centres of mass,
+/// includes them). Lift law: where the plant's lift is unsteady, CL is the steady limit of its
+/// circulation demand law (aero_model.h; an isolated strip in steady flow, no induced
+/// downwash): the fit's CL(α) for quasi_steady_lift (the default, identical to the
+/// quasi-steady force), a0 sin α for normal_velocity, a0 α for linear_lift_slope (α the fit
+/// angle, signed as the fit's lift in reversed flow); where it is quasi-steady, the fit.
+/// So the plant's demand-law variants screen differently (the robustness table). Segment geometry (shoulder pivot, elbow offset, segment centres of mass,
 /// planform, masses) is the plant's and is held fixed: a site acts through the joint angles
 /// θ5, θ6 and their rates only. Sites that the plant itself takes as fixed geometry (P5x,
 /// P5y, L3a, L3c, alpha3, L7a) are flagged `changes_plant_geometry`: their numbers count the
@@ -252,6 +257,8 @@ struct SensitivityOptions {
 struct ReferenceCondition {
   /// How the body is held, in words ("wind tunnel, body held").
   std::string label = "wind tunnel, body held";
+  /// The strips' lift coefficient, in words (file comment, "Lift law").
+  std::string lift_law;
   double forward_speed_mps = 0.0;  ///< world x
   double pitch_rad = 0.0;          ///< nose-up positive
   double frequency_hz = 0.0;       ///< crank rate 2π f

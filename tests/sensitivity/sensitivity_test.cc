@@ -720,6 +720,41 @@ TEST(ScreenSites, PeakForceIsOverTheCycleAndTheCorrectionStates) {
   EXPECT_GT(one_state, 0) << "no site had one state out of its range: raise requirement_nm";
 }
 
+// The lift law follows the plant's circulation demand (sensitivity.h "Lift law"): with
+// normal_velocity or linear_lift_slope the strip lift is a0 times a function of α, so the
+// cycle-mean wrench is affine in a0 (equal second differences over a0 = 1, 2, 3 /rad) and moves
+// with it; with the fit demand a0 plays no part.
+TEST(EvaluateWingCycle, LiftFollowsThePlantsCirculationDemandLaw) {
+  const VectorX p0 = Model().linkage().nominal_parameters();
+  auto wrench = [&](aero::CirculationDemand law, double a0, std::string* label) {
+    plant::PlantParameters parameters = plant::LoadPlant("aerobat");
+    parameters.aero.unsteady_lift = true;
+    parameters.aero.circulation_demand = law;
+    parameters.aero.lift_slope_per_rad = a0;
+    const plant::PlantModel pm(parameters);
+    const SensitivityModel model(pm);
+    if (label != nullptr) *label = model.reference().lift_law;
+    return Wrench(EvaluateWingCycle(model, Side::kLeft, p0, 60).wrench);
+  };
+  for (aero::CirculationDemand law :
+       {aero::CirculationDemand::kNormalVelocity, aero::CirculationDemand::kLinearLiftSlope}) {
+    std::string label;
+    const Wrench w1 = wrench(law, 1.0, &label), w2 = wrench(law, 2.0, nullptr),
+                 w3 = wrench(law, 3.0, nullptr);
+    EXPECT_NE(label.find(std::string(aero::ToString(law))), std::string::npos) << label;
+    const double scale = w3.cwiseAbs().maxCoeff();
+    EXPECT_GT((w2 - w1).cwiseAbs().maxCoeff(), 1e-3 * scale) << aero::ToString(law);
+    EXPECT_LT((w3 - 2 * w2 + w1).cwiseAbs().maxCoeff(), 1e-12 * scale) << aero::ToString(law);
+  }
+  std::string label;
+  const Wrench f1 = wrench(aero::CirculationDemand::kQuasiSteadyLift, 1.0, &label);
+  EXPECT_EQ(f1, wrench(aero::CirculationDemand::kQuasiSteadyLift, 3.0, nullptr));
+  EXPECT_NE(label.find("quasi_steady_lift"), std::string::npos) << label;
+  // The default plant's lift is the fit (the screening as before: the plant's own quasi-steady
+  // wrench, BothWingsMatchThePlantsAeroWrenchWithQuasiSteadyLift).
+  EXPECT_EQ(f1, Wrench(EvaluateWingCycle(Model(), Side::kLeft, p0, 60).wrench));
+}
+
 TEST(SmoothPeak, BoundsTheSampledMaximumAndConvergesAsSharpnessGrows) {
   VectorX x(50);
   for (int i = 0; i < x.size(); ++i) x[i] = std::sin(0.37 * i) * (1.0 + 0.1 * i) - 0.3;
