@@ -38,6 +38,12 @@ bool IsPaperSite(const std::string& name) {
   return std::find(paper.begin(), paper.end(), name) != paper.end();
 }
 
+// "st", "nd", "rd" or "th" after n.
+const char* Ordinal(std::size_t n) {
+  if (n % 100 >= 11 && n % 100 <= 13) return "th";
+  return n % 10 == 1 ? "st" : n % 10 == 2 ? "nd" : n % 10 == 3 ? "rd" : "th";
+}
+
 bool Rankable(const SiteSensitivity& s) {
   return s.moves && s.site_class != SiteClass::kPlantGeometry &&
          s.site_class != SiteClass::kNotAJoint;
@@ -624,6 +630,44 @@ HtmlReport SensitivityHtmlReport(const SensitivityModel& model, const Sensitivit
         << best.verdict;
     }
     page.AddParagraph(t.str());
+    // Where the paper's sites stand: their place by W_k among the joint length sites (feasible
+    // or not) and what keeps each out of the ranking.
+    std::vector<const SiteSensitivity*> by_work;
+    for (const SiteSensitivity& s : result.sites) {
+      if (Rankable(s) && !s.is_angle && std::isfinite(s.work_j)) by_work.push_back(&s);
+    }
+    std::stable_sort(by_work.begin(), by_work.end(),
+                     [](const SiteSensitivity* a, const SiteSensitivity* b) {
+                       return a->work_j < b->work_j;
+                     });
+    std::ostringstream q;
+    for (std::size_t i = 0; i < by_work.size(); ++i) {
+      const SiteSensitivity& s = *by_work[i];
+      if (!IsPaperSite(s.name)) continue;
+      q << (q.tellp() > 0 ? " " : "") << "Paper site " << SiteKey(s) << ": " << i + 1
+        << Ordinal(i + 1) << " of " << by_work.size()
+        << " joint length sites by W_k alone (" << Num(s.work_j) << " J = " << Num(s.stroke_needed)
+        << " " << s.unit << " x " << Num(s.peak_force_n) << " N); ";
+      if (s.rank > 0) {
+        q << "ranked " << s.rank << ".";
+      } else {
+        std::vector<std::string> why;
+        if (!s.fits_stroke) why.push_back("s_k exceeds its stroke");
+        if (s.fits_stroke && !s.closes_at_stroke) why.push_back("the linkage cannot close at p0 +- s_k");
+        if (s.closes_at_stroke && !s.fits_linear) {
+          why.push_back("linearity " + Num(s.linearity) + " > " + Num(options.linearity_tolerance));
+        }
+        if (!s.fits_force) why.push_back("F_hat over the " + act.name + "'s rating or stroke");
+        q << "not ranked: ";
+        for (std::size_t w = 0; w < why.size(); ++w) q << (w ? ", " : "") << why[w];
+        q << ".";
+      }
+      if (std::isfinite(s.large_signal_stroke)) {
+        q << " Re-solved over its range, |dMx| first reaches M_req " << Num(s.large_signal_stroke)
+          << " " << s.unit << " from nominal.";
+      }
+    }
+    if (q.tellp() > 0) page.AddParagraph(q.str());
   }
 
   page.AddSection("The linkage and its sites");

@@ -58,6 +58,25 @@ TEST_F(SensitivityCommand, WritesJsonCsvAndReportForThePaperSitesOnBothSides) {
   EXPECT_EQ(j["actuator"]["name"], "micro_servo");
   EXPECT_TRUE(j["definitions"].contains("work_per_correction"));
   EXPECT_GE(j["robustness"].size(), 3u);
+  // The plant's other two circulation demand laws are screened (not only stated), each with a
+  // rank entry per site.
+  int demand_laws = 0;
+  for (const auto& v : j["robustness"]) {
+    const std::string name = v["name"];
+    if (name.rfind("demand ", 0) != 0) continue;
+    ++demand_laws;
+    EXPECT_NE(name, "demand quasi_steady_lift") << "the plant's own law is the run itself";
+    EXPECT_EQ(v["sites"].size(), 8u) << name;
+  }
+  EXPECT_EQ(demand_laws, 2);
+  // The report says where each paper site stands by W_k and what keeps it out of the ranking.
+  const std::string page = Read(Path("o/report.html"));
+  for (const char* site : {"L3b (left)", "L5a (left)", "L5b (right)"}) {
+    EXPECT_NE(page.find(std::string("Paper site ") + site + ": "), std::string::npos) << site;
+  }
+  EXPECT_NE(page.find("joint length sites by W_k alone"), std::string::npos);
+  EXPECT_NE(j["reference_condition"]["lift_law"].get<std::string>().find("quasi_steady_lift"),
+            std::string::npos);
   // Mirror: a site's left and right roll sensitivities have opposite signs.
   double roll_left = 0, roll_right = 0;
   for (const auto& s : j["sites"]) {
