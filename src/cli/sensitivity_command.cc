@@ -1,6 +1,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <ostream>
 #include <sstream>
 
@@ -15,6 +16,7 @@
 #include "linkage/mechanism_io.h"
 #include "plant/plant_io.h"
 #include "plant/plant_model.h"
+#include "plant/trim.h"
 #include "report/html_report.h"
 #include "report/sensitivity_report.h"
 #include "sensitivity/sensitivity.h"
@@ -53,15 +55,18 @@ plant::PlantParameters LoadPlantWith(const std::string& plant_source,
   return parameters;
 }
 
-// Ranks of the same sites under a plant variant (no series, no large signal).
+// Ranks of the same sites under a plant variant (no series, no large signal), the body held
+// at `held` (nullopt: the variant plant file's own condition).
 report::RankVariant ScreenVariant(const std::string& name, const std::string& description,
                                   plant::PlantParameters parameters,
                                   const std::string& site_list,
                                   const std::vector<sensitivity::Side>& sides,
-                                  sensitivity::SensitivityOptions options) {
+                                  sensitivity::SensitivityOptions options,
+                                  const std::optional<sensitivity::HeldFlight>& held) {
   report::RankVariant v{name, description, {}};
   const plant::PlantModel plant(std::move(parameters));
-  const sensitivity::SensitivityModel model(plant);
+  const sensitivity::SensitivityModel model(
+      plant, held ? *held : sensitivity::HeldFlight::FromPlant(plant));
   options.keep_series = false;
   options.large_signal_points = 0;
   sensitivity::SensitivityResult result;
@@ -85,6 +90,7 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
   sensitivity::SensitivityOptions options;
   double default_stroke_mm = MetresToMillimetres(options.default_stroke_m);
   bool no_robustness = false;
+  std::string reference_arg = "held";
   po::options_description desc(
       "primer sensitivity: rank primer sites (mechanism parameters on one wing) by the work per\n"
       "correction W_k = s_k * F_hat_k among the sites feasible for an actuator class, at the\n"
@@ -116,6 +122,9 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
       "large-signal-points",
       po::value(&options.large_signal_points)->default_value(options.large_signal_points),
       "re-solved cycles over each site's range for the large-signal curves (0 off, else >= 2)")(
+      "reference", po::value(&reference_arg)->default_value("held"),
+      "held: the body held at the plant file's flight condition; trim: held at the trimmed "
+      "orbit's cycle-mean speed, flight path and pitch (primer trim's orbit, found first)")(
       "no-robustness", po::bool_switch(&no_robustness),
       "skip the robustness screenings (the other built-in mass set, reference speed -+20 %, "
       "the plant's other circulation demand laws)");
@@ -151,6 +160,8 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
                         "', must be left, right or both");
     sides = {sensitivity::SideFromString(side_arg)};
   }
+  PRIMER_THROW_UNLESS(reference_arg == "held" || reference_arg == "trim", "--reference = '",
+                      reference_arg, "', must be held or trim");
   options.default_stroke_m = MillimetresToMetres(default_stroke_mm);
   options.actuator = sensitivity::LoadActuator(actuator_source);
 
@@ -166,7 +177,18 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
   RunDirectory run_dir(out_dir, "sensitivity",
                        {"sensitivity.json", "sensitivity.csv", "report.html"}, &plan);
   const plant::PlantModel plant(parameters);
-  const sensitivity::SensitivityModel model(plant);
+  sensitivity::HeldFlight held = sensitivity::HeldFlight::FromPlant(plant);
+  if (reference_arg == "trim") {
+    // A plant held in a wind tunnel has no free-flight trim (primer trim refuses it too).
+    const plant::TrimSummary trim = plant::Trim(plant, plant::PlantOptions(), plant::TrimOptions());
+    if (!trim.IsUsable()) {
+      err << "error: --reference trim: no trimmed orbit (" << trim.BriefReport()
+          << "); nothing written\n";
+      return kExitFailedRun;
+    }
+    held = sensitivity::HeldFlight::FromTrim(trim);
+  }
+  const sensitivity::SensitivityModel model(plant, held);
   std::string site_list = sites_arg;
   site_list.erase(std::remove(site_list.begin(), site_list.end(), ' '), site_list.end());
   const std::vector<sensitivity::PrimerSite> sites =
@@ -207,22 +229,27 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
   }
   report::SensitivityRunInfo info{plant_source, mechanism_source, sites_arg, side_arg, {}};
   if (!no_robustness) {
+    // Under --reference trim the variants keep this run's trimmed condition (not re-trimmed);
+    // under held, each variant plant's own file condition (the same for the built-ins).
+    const std::optional<sensitivity::HeldFlight> same_held =
+        reference_arg == "trim" ? std::optional<sensitivity::HeldFlight>(held) : std::nullopt;
     const std::string other = plant_source == "aerobat"       ? "aerobat_cad"
                               : plant_source == "aerobat_cad" ? "aerobat"
                                                               : "";
     if (!other.empty()) {
       info.variants.push_back(ScreenVariant(
           other + " mass set", "the built-in plant '" + other + "' (other masses and inertias)",
-          LoadPlantWith(other, mechanism_source), site_list, sides, options));
+          LoadPlantWith(other, mechanism_source), site_list, sides, options, same_held));
     }
     for (double factor : {0.8, 1.2}) {
-      plant::PlantParameters p = LoadPlantWith(plant_source, mechanism_source);
-      p.initial.forward_speed_mps *= factor;
+      sensitivity::HeldFlight h = held;
+      h.speed_mps *= factor;
       std::ostringstream name, what;
       name << "speed x" << factor;
-      what << "reference forward speed " << p.initial.forward_speed_mps << " m/s";
-      info.variants.push_back(ScreenVariant(name.str(), what.str(), std::move(p), site_list,
-                                            sides, options));
+      what << "reference speed " << h.speed_mps << " m/s (" << h.label << ")";
+      info.variants.push_back(ScreenVariant(name.str(), what.str(),
+                                            LoadPlantWith(plant_source, mechanism_source),
+                                            site_list, sides, options, h));
     }
     // The plant's other circulation demand laws, each screened with its steady-limit lift
     // (sensitivity.h "Lift law"); a plant with quasi-steady lift has none to offer.
@@ -239,7 +266,7 @@ int RunSensitivity(const std::vector<std::string>& args, std::ostream& out, std:
             name,
             "circulation demand law '" + std::string(aero::ToString(law)) +
                 "': the strips' lift at its steady limit (isolated strips, no induced downwash)",
-            std::move(p), site_list, sides, options));
+            std::move(p), site_list, sides, options, same_held));
       }
     } else {
       info.variants.push_back(report::RankVariant{

@@ -408,6 +408,7 @@ nlohmann::json SensitivityJson(const SensitivityModel& model, const SensitivityR
   j["reference_condition"] = {
       {"label", ref.label},
       {"forward_speed_mps", ref.forward_speed_mps},
+      {"climb_speed_mps", ref.climb_speed_mps},
       {"pitch_deg", RadiansToDegrees(ref.pitch_rad)},
       {"roll_deg", 0.0},
       {"yaw_deg", 0.0},
@@ -943,9 +944,14 @@ HtmlReport SensitivityHtmlReport(const SensitivityModel& model, const Sensitivit
   page.AddSection("Reference condition");
   {
     std::ostringstream s;
-    s << "Wind tunnel, body held: the body is held at the plant file's flight condition for one "
-         "crank cycle: forward speed "
-      << Num(ref.forward_speed_mps) << " m/s, pitch " << Num(RadiansToDegrees(ref.pitch_rad))
+    const bool trimmed = ref.label.find("trim") != std::string::npos;
+    s << (trimmed ? "The trimmed orbit's cycle-mean flight condition, body held: the body is held "
+                    "at the mean velocity and pitch of primer trim's periodic orbit (its periodic "
+                    "body motion is not followed)"
+                  : "Wind tunnel, body held: the body is held at the plant file's flight "
+                    "condition")
+      << " for one crank cycle: forward speed " << Num(ref.forward_speed_mps) << " m/s, climb "
+      << Num(ref.climb_speed_mps) << " m/s, pitch " << Num(RadiansToDegrees(ref.pitch_rad))
       << " deg nose-up, no roll, yaw or body rotation, air at rest. The crank turns at "
       << Num(ref.frequency_hz) << " Hz, held at constant speed by its motor, from "
       << Num(RadiansToDegrees(ref.start_crank_rad)) << " deg; " << options.num_samples
@@ -953,9 +959,9 @@ HtmlReport SensitivityHtmlReport(const SensitivityModel& model, const Sensitivit
       << aero::ToString(model.plant().aero().options().quasi_steady_model)
       << " coefficients, air density " << Num(model.plant().aero().options().air_density_kgpm3)
       << " kg/m^3); lift: " << ref.lift_law
-      << "; the plant's unsteady Wagner/lifting-line states are not used here. The trimmed "
-         "periodic orbit as the reference is not offered yet (primer trim finds it; the "
-         "screening still holds the body at the plant file's condition).";
+      << "; the plant's unsteady Wagner/lifting-line states are not used here."
+      << (trimmed ? "" : " primer sensitivity --reference trim holds it at the trimmed orbit's "
+                         "cycle-mean condition instead.");
     page.AddParagraph(s.str());
     const double weight = model.plant().total_mass_kg() * model.plant().parameters().gravity_mps2;
     std::ostringstream w;

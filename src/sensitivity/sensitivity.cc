@@ -1,6 +1,7 @@
 #include "sensitivity/sensitivity.h"
 
 #include "plant/plant_dynamics.h"
+#include "plant/trim.h"
 
 #include <algorithm>
 #include <chrono>
@@ -493,14 +494,42 @@ bool SensitivityOptions::IsValid(std::string* why) const {
   return false;
 }
 
-SensitivityModel::SensitivityModel(const plant::PlantModel& plant) : plant_(plant) {
+HeldFlight HeldFlight::FromPlant(const plant::PlantModel& plant) {
+  const plant::InitialConditions& ic = plant.parameters().initial;
+  HeldFlight h;
+  h.speed_mps = ic.forward_speed_mps;
+  h.flight_path_rad = 0.0;
+  h.pitch_rad = DegreesToRadians(ic.pitch_deg);
+  return h;
+}
+
+HeldFlight HeldFlight::FromTrim(const plant::TrimSummary& trim) {
+  PRIMER_THROW_UNLESS(trim.IsUsable(), "HeldFlight::FromTrim: the trim is not usable (",
+                      trim.BriefReport(), ")");
+  HeldFlight h;
+  h.label = "trimmed orbit's cycle-mean flight condition, body held";
+  h.speed_mps = trim.mean_speed_mps;
+  h.flight_path_rad = DegreesToRadians(trim.flight_path_deg);
+  h.pitch_rad = DegreesToRadians(trim.mean_pitch_deg);
+  return h;
+}
+
+SensitivityModel::SensitivityModel(const plant::PlantModel& plant)
+    : SensitivityModel(plant, HeldFlight::FromPlant(plant)) {}
+
+SensitivityModel::SensitivityModel(const plant::PlantModel& plant, const HeldFlight& held)
+    : plant_(plant) {
   const plant::PlantParameters& par = plant.parameters();
   const plant::InitialConditions& ic = par.initial;
-  PRIMER_THROW_UNLESS(std::isfinite(ic.forward_speed_mps) && std::isfinite(ic.pitch_deg) &&
-                          std::isfinite(ic.crank_deg),
-                      "SensitivityModel: the plant's initial condition is not finite");
-  reference_.forward_speed_mps = ic.forward_speed_mps;
-  reference_.pitch_rad = DegreesToRadians(ic.pitch_deg);
+  PRIMER_THROW_UNLESS(std::isfinite(held.speed_mps) && std::isfinite(held.pitch_rad) &&
+                          std::isfinite(held.flight_path_rad) && std::isfinite(ic.crank_deg),
+                      "SensitivityModel: the held flight condition (speed ", held.speed_mps,
+                      " m/s, flight path ", held.flight_path_rad, " rad, pitch ", held.pitch_rad,
+                      " rad) or the plant's initial crank angle is not finite");
+  reference_.label = held.label;
+  reference_.forward_speed_mps = held.speed_mps * std::cos(held.flight_path_rad);
+  reference_.climb_speed_mps = held.speed_mps * std::sin(held.flight_path_rad);
+  reference_.pitch_rad = held.pitch_rad;
   reference_.frequency_hz = par.flapping_frequency_hz;
   {
     const aero::AeroOptions& ao = plant.aero().options();
@@ -522,7 +551,8 @@ SensitivityModel::SensitivityModel(const plant::PlantModel& plant) : plant_(plan
   reference_.start_crank_rad = DegreesToRadians(ic.crank_deg);
   reference_.R_WB =
       plant::RotationFromQuaternion(plant::QuaternionFromAttitude(0.0, reference_.pitch_rad, 0.0));
-  reference_.v_B_mps = reference_.R_WB.transpose() * Vector3d(ic.forward_speed_mps, 0.0, 0.0);
+  reference_.v_B_mps = reference_.R_WB.transpose() *
+                       Vector3d(reference_.forward_speed_mps, 0.0, reference_.climb_speed_mps);
   reference_.g_B_mps2 = reference_.R_WB.transpose() * Vector3d(0.0, 0.0, -par.gravity_mps2);
   const linkage::Mechanism& mech = plant.linkage().mechanism();
   const int distal = mech.LinkIndex("distal");

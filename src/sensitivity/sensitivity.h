@@ -27,8 +27,10 @@
 /// planform, masses) is the plant's and is held fixed: a site acts through the joint angles
 /// θ5, θ6 and their rates only. Sites that the plant itself takes as fixed geometry (P5x,
 /// P5y, L3a, L3c, alpha3, L7a) are flagged `changes_plant_geometry`: their numbers count the
-/// gait change only. The trimmed periodic orbit as the reference (the plant-flight-condition
-/// issue) is a later option: ReferenceCondition is where it goes.
+/// gait change only. Alternate reference (HeldFlight::FromTrim, `primer sensitivity --reference
+/// trim`): the body held at the trimmed orbit's cycle-mean velocity (mean speed along the mean
+/// flight path) and mean pitch; the orbit's periodic body motion (rates, attitude and speed
+/// oscillation) is not followed.
 ///
 /// Definitions, as implemented (p_k a site's parameter, SI inside; "per unit" = per mm for
 /// lengths, per degree for angles, the parameter's file unit):
@@ -136,6 +138,10 @@
 #include "linkage/linkage.h"
 #include "plant/plant_model.h"
 #include "sensitivity/actuator.h"
+
+namespace primer::plant {
+struct TrimSummary;
+}  // namespace primer::plant
 
 namespace primer::sensitivity {
 
@@ -260,12 +266,28 @@ struct ReferenceCondition {
   /// The strips' lift coefficient, in words (file comment, "Lift law").
   std::string lift_law;
   double forward_speed_mps = 0.0;  ///< world x
+  double climb_speed_mps = 0.0;    ///< world z (0 at the plant file's condition)
   double pitch_rad = 0.0;          ///< nose-up positive
   double frequency_hz = 0.0;       ///< crank rate 2π f
   double start_crank_rad = 0.0;    ///< φ_0
   Matrix3d R_WB = Matrix3d::Identity();  ///< body attitude
   Vector3d v_B_mps = Vector3d::Zero();   ///< body velocity in body axes
   Vector3d g_B_mps2 = Vector3d::Zero();  ///< gravity in body axes
+};
+
+/// The flight condition the body is held at (ReferenceCondition): the plant file's initial
+/// condition (FromPlant: forward speed, level, its pitch), or the trimmed orbit's cycle means
+/// (FromTrim: mean speed |Δp|/T along the mean flight path, mean pitch) — the body still held
+/// at that constant velocity and attitude, its periodic motion over the orbit left out.
+struct HeldFlight {
+  std::string label = "wind tunnel, body held";  ///< ReferenceCondition::label
+  double speed_mps = 0.0;        ///< along the flight path
+  double flight_path_rad = 0.0;  ///< climb positive (world x forward, z up)
+  double pitch_rad = 0.0;        ///< nose-up positive
+  /// The plant file's initial condition.
+  static HeldFlight FromPlant(const plant::PlantModel& plant);
+  /// The trim's cycle means (plant/trim.h TrimSummary). @throws primer::Error if unusable.
+  static HeldFlight FromTrim(const plant::TrimSummary& trim);
 };
 
 /// One dyad's geometry as the closure margin reads it (from the mechanism's points and joints).
@@ -287,6 +309,9 @@ class SensitivityModel {
   /// @throws primer::Error if the distal link has no point named "elbow", or the plant's
   ///   initial condition is not finite.
   explicit SensitivityModel(const plant::PlantModel& plant);
+  /// The same with the body held at `held` (HeldFlight::FromTrim: the trimmed orbit's means).
+  /// @throws primer::Error as above, or for a non-finite held condition.
+  SensitivityModel(const plant::PlantModel& plant, const HeldFlight& held);
 
   const plant::PlantModel& plant() const { return plant_; }
   const linkage::Linkage& linkage() const { return plant_.linkage(); }

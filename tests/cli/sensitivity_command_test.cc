@@ -144,6 +144,7 @@ TEST_F(SensitivityCommand, BadOptionsExit2) {
       {"sensitivity", "--requirement", "-1", "--out", Path("o")},
       {"sensitivity", "--large-signal-points", "1", "--out", Path("o")},
       {"sensitivity", "--roll-rate", "0", "--out", Path("o")},
+      {"sensitivity", "--reference", "trimmed", "--out", Path("o")},
       {"sensitivity", "--bogus", "--out", Path("o")},
       {"sensitivity", "positional", "--out", Path("o")},
       {"sensitivity", "--sites", "L3b"},

@@ -17,6 +17,7 @@
 #include "linkage/mechanism_io.h"
 #include "plant/plant_dynamics.h"
 #include "plant/plant_io.h"
+#include "plant/trim.h"
 #include "support/derivative_check.h"
 
 namespace primer::sensitivity {
@@ -753,6 +754,40 @@ TEST(EvaluateWingCycle, LiftFollowsThePlantsCirculationDemandLaw) {
   // The default plant's lift is the fit (the screening as before: the plant's own quasi-steady
   // wrench, BothWingsMatchThePlantsAeroWrenchWithQuasiSteadyLift).
   EXPECT_EQ(f1, Wrench(EvaluateWingCycle(Model(), Side::kLeft, p0, 60).wrench));
+}
+
+// The held flight condition: the plant file's (the default model's, bit for bit) or a trim's
+// cycle means, the body velocity along the flight path seen in body axes.
+TEST(SensitivityModel, HoldsTheBodyAtAGivenFlightCondition) {
+  const HeldFlight file = HeldFlight::FromPlant(Aerobat());
+  const SensitivityModel same(Aerobat(), file);
+  EXPECT_EQ(same.reference().v_B_mps, Model().reference().v_B_mps);
+  EXPECT_EQ(same.reference().climb_speed_mps, 0.0);
+  plant::TrimSummary trim;
+  EXPECT_THROW(HeldFlight::FromTrim(trim), Error) << "an unusable trim";
+  trim.termination = Termination::kConverged;
+  trim.orbit_residual = 1e-10;
+  trim.mean_speed_mps = 2.5;
+  trim.flight_path_deg = -10.0;
+  trim.mean_pitch_deg = 5.0;
+  const HeldFlight held = HeldFlight::FromTrim(trim);
+  const SensitivityModel model(Aerobat(), held);
+  const ReferenceCondition& ref = model.reference();
+  EXPECT_NE(ref.label.find("trim"), std::string::npos);
+  EXPECT_NEAR(ref.pitch_rad, DegreesToRadians(5.0), 1e-15);
+  const Vector3d v_W = ref.R_WB * ref.v_B_mps;
+  const double g = DegreesToRadians(-10.0);
+  EXPECT_NEAR(v_W[0], 2.5 * std::cos(g), 1e-14);
+  EXPECT_NEAR(v_W[1], 0.0, 1e-14);
+  EXPECT_NEAR(v_W[2], 2.5 * std::sin(g), 1e-14);  // descending
+  EXPECT_NEAR(ref.forward_speed_mps, 2.5 * std::cos(g), 1e-14);
+  // It is what the wings see: another condition, another wrench.
+  const VectorX& p0 = Model().linkage().nominal_parameters();
+  EXPECT_NE(EvaluateWingCycle(model, Side::kLeft, p0, 36).wrench,
+            EvaluateWingCycle(Model(), Side::kLeft, p0, 36).wrench);
+  HeldFlight bad = held;
+  bad.speed_mps = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(SensitivityModel(Aerobat(), bad), Error);
 }
 
 TEST(SmoothPeak, BoundsTheSampledMaximumAndConvergesAsSharpnessGrows) {
