@@ -53,12 +53,16 @@
 /// (tests/linkage), the difference's own truncation error.
 ///
 /// Jets. The linkage solve is double-only. The T path builds first-order Jets for every
-/// linkage quantity q(φ, p) ∈ {θ, h_φ, h_φφ, h_φp, h_p} from its value and its slopes:
-/// θ's slopes are the analytic h_φ and h_p; h_φ's are the analytic h_φφ and h_φp; the slopes
-/// of h_φφ, h_φp and h_p are central differences of the analytic values (steps 1e-4 rad and
-/// 1e-6 m; error ~1e-9 relative). The primer-curvature term's Jet is its double value plus the
+/// linkage quantity q(φ, p) ∈ {θ, h_φ, h_φφ, h_φp, h_p} from its value and its slopes
+/// (internal::ReadLinkageSlopes): θ's slopes are the analytic h_φ and h_p; h_φ's the analytic
+/// h_φφ and h_φp; ∂h_p/∂φ = h_φp; the parameter slopes of h_p and h_φp are the analytic second
+/// derivatives h_pp and (h_φ)_pp (linkage::SolveCurvature by polarization; only while the
+/// wing's primers move, since they multiply ṗ and p̈ alone); the third crank derivatives
+/// ∂h_φφ/∂φ and ∂h_φp/∂φ = ∂h_φφ/∂p are fourth-order central differences of the analytic values
+/// along φ (step 1e-3 rad, ~1e-12 relative; the linkage has no third crank derivative). No
+/// difference in p remains. The primer-curvature term's Jet is its double value plus the
 /// partial derivatives above times the slopes of φ, p and ṗ. So the Jet's derivative is that
-/// of the double function to finite-difference accuracy, and its value is the double value
+/// of the double function (to the φ-difference's ~1e-12), and its value is the double value
 /// exactly (the same solves, in the same order, feed both).
 
 #include <cmath>
@@ -174,6 +178,95 @@ inline bool ReadPrimerCurvature(const PlantModel& model, const double* pdot, boo
       const int p = model.site_parameter(k);
       out->d_pdot[j][k] = 2.0 * lw->d_angle_along(angle[j])[p];
       out->d_p[j][k] = lw->d_curvature(angle[j])[p];
+    }
+  }
+  return true;
+}
+
+// The slopes of the linkage quantities for the Jet path (file comment, "Jets"): dphi[i] =
+// ∂q_i/∂φ and dp[k][i] = ∂q_i/∂p_k, with lq from the last ReadLinkage with derivatives on lw
+// at (phi, params). Call after ReadPrimerCurvature (this re-solves lw). Analytic:
+// ∂θ = (h_φ, h_p), ∂h_φ = (h_φφ, h_φp), ∂h_p/∂φ = h_φp; and while the wing's primers move,
+// ∂h_p/∂p = h_pp and ∂h_φp/∂p = (h_φ)_pp by polarization of SolveCurvature's quadratic forms
+// vᵀ h_pp v and vᵀ (h_φ)_pp v (values only, along e_k and e_k + e_l; exact, the forms are
+// quadratic in v). At rest those two multiply ṗ = p̈ = 0 only and are left 0. The third crank
+// derivatives ∂h_φφ/∂φ and ∂h_φp/∂φ (= ∂h_φφ/∂p by symmetry of mixed partials) are
+// fourth-order central differences of the analytic h_φφ and h_φp along φ (step 1e-3 rad,
+// truncation ~h⁴/30 of the fifth derivative, round-off ~1e-13 relative): the linkage has no
+// third crank derivative. False if a solve fails.
+inline bool ReadLinkageSlopes(const PlantModel& model, const VectorX& params, double phi,
+                              const LinkageQuantities& lq, bool moving,
+                              linkage::LinkageWorkspace* lw, double* dphi,
+                              double (*dp)[kMaxLinkageQuantities]) {
+  const int ns = model.num_sites();
+  const int nq = lq.size();
+  const int angle[2] = {model.shoulder_angle(), model.distal_angle()};
+  for (int i = 0; i < nq; ++i) {
+    dphi[i] = 0.0;
+    for (int k = 0; k < ns; ++k) dp[k][i] = 0.0;
+  }
+  for (int j = 0; j < 2; ++j) {
+    dphi[LinkageQuantities::Theta(j)] = lq.q[LinkageQuantities::Jphi(j)];
+    dphi[LinkageQuantities::Jphi(j)] = lq.q[LinkageQuantities::Aphi(j)];
+    for (int k = 0; k < ns; ++k) {
+      dp[k][LinkageQuantities::Theta(j)] = lq.q[lq.H(j, k)];
+      dp[k][LinkageQuantities::Jphi(j)] = lq.q[lq.B(j, k)];
+      dphi[lq.H(j, k)] = lq.q[lq.B(j, k)];
+    }
+  }
+  if (moving) {
+    double v[kMaxPrimerSites] = {};
+    double diag_h[2][kMaxPrimerSites], diag_r[2][kMaxPrimerSites];
+    const Eigen::Map<const VectorX> direction(v, ns);
+    // Diagonals (v = e_k) first, then the pairs (v = e_k + e_l, l > k).
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int k = 0; k < ns; ++k) {
+        for (int l = pass == 0 ? k : k + 1; l < (pass == 0 ? k + 1 : ns); ++l) {
+          v[k] = 1.0;
+          v[l] = 1.0;
+          if (linkage::SolveCurvature(model.linkage(), direction, lw,
+                                      /*with_gradients=*/false) != Termination::kConverged) {
+            return false;
+          }
+          v[k] = 0.0;
+          v[l] = 0.0;
+          for (int j = 0; j < 2; ++j) {
+            const double qh = lw->curvature(angle[j]), qr = lw->curvature_rate(angle[j]);
+            if (pass == 0) {
+              diag_h[j][k] = dp[k][lq.H(j, k)] = qh;
+              diag_r[j][k] = dp[k][lq.B(j, k)] = qr;
+            } else {
+              // (e_k + e_l)ᵀ Q (e_k + e_l) = Q_kk + 2 Q_kl + Q_ll.
+              const double hkl = 0.5 * (qh - diag_h[j][k] - diag_h[j][l]);
+              const double rkl = 0.5 * (qr - diag_r[j][k] - diag_r[j][l]);
+              dp[l][lq.H(j, k)] = dp[k][lq.H(j, l)] = hkl;
+              dp[l][lq.B(j, k)] = dp[k][lq.B(j, l)] = rkl;
+            }
+          }
+        }
+      }
+    }
+  }
+  // Diagonals first: reorder so that every (k, l > k) pair sees both diagonals.
+  constexpr double kStep = 1e-3;
+  constexpr double kOffset[4] = {-2.0, -1.0, 1.0, 2.0};
+  constexpr double kWeight[4] = {1.0, -8.0, 8.0, -1.0};
+  double d_a[2] = {0.0, 0.0};
+  double d_b[2][kMaxPrimerSites] = {};
+  LinkageQuantities l;
+  for (int s = 0; s < 4; ++s) {
+    if (!ReadLinkage(model, params, phi + kOffset[s] * kStep, true, lw, &l)) return false;
+    const double w = kWeight[s] / (12.0 * kStep);
+    for (int j = 0; j < 2; ++j) {
+      d_a[j] += w * l.q[LinkageQuantities::Aphi(j)];
+      for (int k = 0; k < ns; ++k) d_b[j][k] += w * l.q[l.B(j, k)];
+    }
+  }
+  for (int j = 0; j < 2; ++j) {
+    dphi[LinkageQuantities::Aphi(j)] = d_a[j];
+    for (int k = 0; k < ns; ++k) {
+      dphi[lq.B(j, k)] = d_b[j][k];
+      dp[k][LinkageQuantities::Aphi(j)] = d_b[j][k];
     }
   }
   return true;
@@ -446,36 +539,14 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       for (int i = 0; i < nq; ++i) qT[i] = lq.q[i];
       for (int j = 0; j < 2; ++j) hpp[j] = curvature.value[j];
     } else {
-      // Slopes: dq/dφ and dq/dp_k, analytic for θ and h_φ, central differences otherwise.
+      // Slopes dq/dφ and dq/dp_k (file comment, "Jets"): analytic except the third crank
+      // derivatives, which difference the analytic h_φφ and h_φp along φ.
       double dphi[internal::kMaxLinkageQuantities];
       double dp[kMaxPrimerSites][internal::kMaxLinkageQuantities];
-      LinkageQuantities lp, lm;
-      constexpr double kPhiStep = 1e-4, kLengthStep = 1e-6;
-      bool ok = internal::ReadLinkage(model, params, phi_value + kPhiStep, true, lw, &lp) &&
-                internal::ReadLinkage(model, params, phi_value - kPhiStep, true, lw, &lm);
-      for (int i = 0; ok && i < nq; ++i) dphi[i] = (lp.q[i] - lm.q[i]) / (2.0 * kPhiStep);
-      for (int k = 0; ok && k < ns; ++k) {
-        const int pi = model.site_parameter(k);
-        const double p0 = params[pi];
-        params[pi] = p0 + kLengthStep;
-        ok = internal::ReadLinkage(model, params, phi_value, true, lw, &lp);
-        params[pi] = p0 - kLengthStep;
-        ok = ok && internal::ReadLinkage(model, params, phi_value, true, lw, &lm);
-        params[pi] = p0;
-        for (int i = 0; ok && i < nq; ++i) dp[k][i] = (lp.q[i] - lm.q[i]) / (2.0 * kLengthStep);
-      }
-      if (!ok) {
+      if (!internal::ReadLinkageSlopes(model, params, phi_value, lq, moving[side], lw, dphi, dp)) {
         ws->failure = (side == 0 ? "left wing (derivatives): " : "right wing (derivatives): ") +
                       lw->failure();
         return false;
-      }
-      for (int j = 0; j < 2; ++j) {
-        dphi[LinkageQuantities::Theta(j)] = lq.q[LinkageQuantities::Jphi(j)];
-        dphi[LinkageQuantities::Jphi(j)] = lq.q[LinkageQuantities::Aphi(j)];
-        for (int k = 0; k < ns; ++k) {
-          dp[k][LinkageQuantities::Theta(j)] = lq.q[lq.H(j, k)];
-          dp[k][LinkageQuantities::Jphi(j)] = lq.q[lq.B(j, k)];
-        }
       }
       const T delta_phi = phi - T(phi_value);
       T delta_p[kMaxPrimerSites];
