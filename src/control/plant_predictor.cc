@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <ceres/jet.h>
 
 #include "common/error.h"
@@ -12,13 +14,33 @@ namespace primer::control {
 
 using Jet = ceres::Jet<double, kJetChunk>;
 using Jet4 = ceres::Jet<double, 4>;
+using JetFast = ceres::Jet<double, kPredictorJetWidth>;
+
+namespace {
+
+// The state variables that enter f nonlinearly: attitude, velocity, body rate, crank angle and
+// rate, primer lengths — x[3, 3 + count) (StateLayout). The position does not enter f; the
+// aerodynamic states enter linearly (file comment of plant_predictor.h).
+constexpr int kFirstNonlinearState = plant::StateLayout::kAttitude;
+int NonlinearStateCount(const plant::PlantModel& model) {
+  return plant::StateLayout::kPrimers + 2 * model.num_sites() - kFirstNonlinearState;
+}
+
+}  // namespace
 
 struct PlantPredictor::Workspaces {
   explicit Workspaces(const plant::PlantModel& model)
-      : scalar(model), jet(model), x(model.nx()), u(model.nu()), x_dot(model.nx()) {}
+      : scalar(model), jet(model), fast(model), x(model.nx()), u(model.nu()),
+        x_dot(model.nx()), fast_x(model.nx()), fast_u(model.nu()), fast_x_dot(model.nx()),
+        lift_rhs(7, model.aero().num_strips()), scaled_induction(model.aero().num_strips(),
+                                                                 model.aero().num_strips()) {}
   plant::DynamicsWorkspace<double> scalar;
   plant::DynamicsWorkspace<Jet> jet;
+  plant::DynamicsWorkspace<JetFast> fast;
   plant::VectorXT<Jet> x, u, x_dot;
+  plant::VectorXT<JetFast> fast_x, fast_u, fast_x_dot;
+  // ∂rhs/∂G̃ (7 × N) and W K (N × N) of the aerodynamic block.
+  MatrixX lift_rhs, scaled_induction;
 };
 
 bool PredictorCost::IsValid(std::string* why) const {
@@ -57,13 +79,145 @@ int PlantPredictor::nr() const { return 12 + model_.nu(); }
 void PlantPredictor::Dynamics(double, const Eigen::Ref<const VectorX>& x,
                               const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> f,
                               MatrixX* f_x, MatrixX* f_u) {
-  const int nx = model_.nx(), nu = model_.nu(), n = nx + nu;
   if (f_x == nullptr && f_u == nullptr) {
     if (!plant::EvaluateDynamics<double>(model_, options_, x, u, false, &ws_->scalar, f)) {
       f.setConstant(std::numeric_limits<double>::quiet_NaN());
     }
     return;
   }
+  if (!UsesStructuredJacobian()) {
+    ReferenceDynamics(x, u, f, f_x, f_u);
+    return;
+  }
+  Workspaces& w = *ws_;
+  const int nx = model_.nx(), nu = model_.nu();
+  const int n_state = NonlinearStateCount(model_);
+  auto fail = [&] {
+    f.setConstant(std::numeric_limits<double>::quiet_NaN());
+    if (f_x) f_x->setConstant(std::numeric_limits<double>::quiet_NaN());
+    if (f_u) f_u->setConstant(std::numeric_limits<double>::quiet_NaN());
+  };
+  // One Jet pass over the variables that enter nonlinearly; the aerodynamic states ride along
+  // as constants.
+  for (int i = 0; i < nx; ++i) {
+    w.fast_x[i] = JetFast(x[i]);
+    const int lane = i - kFirstNonlinearState;
+    if (lane >= 0 && lane < n_state) w.fast_x[i].v[lane] = 1.0;
+  }
+  for (int i = 0; i < nu; ++i) w.fast_u[i] = JetFast(u[i], n_state + i);
+  if (!plant::EvaluateDynamics<JetFast>(model_, options_, w.fast_x, w.fast_u, false, &w.fast,
+                                        w.fast_x_dot)) {
+    fail();
+    return;
+  }
+  for (int r = 0; r < nx; ++r) f[r] = w.fast_x_dot[r].a;
+  if (f_u) {
+    for (int c = 0; c < nu; ++c) {
+      for (int r = 0; r < nx; ++r) (*f_u)(r, c) = w.fast_x_dot[r].v[n_state + c];
+    }
+  }
+  if (f_x == nullptr) return;
+  f_x->setZero();
+  for (int c = 0; c < n_state; ++c) {
+    double* column = f_x->col(kFirstNonlinearState + c).data();
+    for (int r = 0; r < nx; ++r) column[r] = w.fast_x_dot[r].v[c];
+  }
+  if (options_.aerodynamics) FillAerodynamicColumns(x, f_x);
+}
+
+bool PlantPredictor::UsesStructuredJacobian() const {
+  return NonlinearStateCount(model_) + model_.nu() <= kPredictorJetWidth;
+}
+
+void PlantPredictor::FillAerodynamicColumns(const Eigen::Ref<const VectorX>& x, MatrixX* f_x) {
+  Workspaces& w = *ws_;
+  const aero::AeroModel& am = model_.aero();
+  const aero::UnsteadyLiftModel& lifting = am.unsteady();
+  const aero::WagnerCoefficients& wagner = lifting.options().wagner;
+  const int n = am.num_strips();
+  const int a0 = model_.layout().aero;
+  const MatrixX& P = lifting.collocation_inverse();
+  const MatrixX& K = lifting.induction();
+  const MatrixX& S = lifting.sine();
+  MatrixX& J = *f_x;
+  // ξ̇ = A(U) ξ + B(U) q (unsteady_lift.h, Eq. 8) with U the strip speeds of this evaluation.
+  for (int j = 0; j < n; ++j) {
+    const double rate = w.fast.aero.speed[j].a / lifting.semichord()[j];
+    const double l1 = wagner.eps1 * rate, l2 = wagner.eps2 * rate;
+    const double weight = wagner.a1 * l1 + wagner.a2 * l2;
+    for (int m = 0; m < n; ++m) {
+      J(a0 + n + j, a0 + m) = -l1 * K(j, m);
+      J(a0 + 2 * n + j, a0 + m) = -l2 * K(j, m);
+      w.scaled_induction(j, m) = weight * K(j, m);
+    }
+    J(a0 + n + j, a0 + n + j) = -l1;
+    J(a0 + 2 * n + j, a0 + 2 * n + j) = -l2;
+    for (int i = 0; i < n; ++i) {
+      J(a0 + i, a0 + n + j) = -wagner.a1 * l1 * P(i, j);
+      J(a0 + i, a0 + 2 * n + j) = -wagner.a2 * l2 * P(i, j);
+    }
+  }
+  J.block(a0, a0, n, n).noalias() = -P * w.scaled_induction;
+  if (!am.options().unsteady_lift) return;  // the mechanics see the quasi-steady lift only
+  // The mechanics: L_j = ρ w_j U_j (S G)_j with G = ψ0 P q + G̃, so ∂L_j/∂G̃ = ρ w_j U_j S_j·;
+  // one newton of lift on strip j adds g_j = [F; p × F; jv · F] to the right-hand side of (K4).
+  const double rho = lifting.options().air_density_kgpm3;
+  const auto& width = lifting.geometry().width_m;
+  w.lift_rhs.setZero();
+  for (int j = 0; j < n; ++j) {
+    const Vector3d force = w.fast.strip_lift_direction_B.col(j);
+    Vector3d p, jv;
+    for (int k = 0; k < 3; ++k) {
+      p[k] = w.fast.strip_p(k, j).a;
+      jv[k] = w.fast.strip_jv(k, j).a;
+    }
+    const double c = rho * width[j] * w.fast.aero.speed[j].a;
+    Eigen::Matrix<double, 7, 1> g;
+    g << force, p.cross(force), jv.dot(force);
+    g *= c;
+    for (int m = 0; m < n; ++m) w.lift_rhs.col(m) += g * S(j, m);
+  }
+  // ∂ẇ'/∂G̃ on the free rows of (K4) (plant_dynamics.h): M_ff⁻¹ ∂rhs_f; prescribed rows 0.
+  bool prescribed[7];
+  for (int i = 0; i < 6; ++i) prescribed[i] = options_.stand.Holds(i);
+  prescribed[6] = options_.crank_mode == plant::CrankMode::kRegulated;
+  int free_rows[7];
+  int n_free = 0;
+  for (int i = 0; i < 7; ++i) {
+    if (!prescribed[i]) free_rows[n_free++] = i;
+  }
+  using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 7, 7>;
+  SmallMatrix mf(n_free, n_free);
+  for (int a = 0; a < n_free; ++a) {
+    for (int b = 0; b < n_free; ++b) mf(a, b) = w.fast.mass_matrix(free_rows[a], free_rows[b]).a;
+  }
+  const Eigen::LLT<SmallMatrix> llt(mf);
+  Eigen::Matrix<double, 7, 1> rhs;
+  // R_WB from q/|q| (the plant's formula).
+  using L = plant::StateLayout;
+  Eigen::Quaterniond q(x[L::kAttitude], x[L::kAttitude + 1], x[L::kAttitude + 2],
+                       x[L::kAttitude + 3]);
+  q.normalize();
+  const Matrix3d R = q.toRotationMatrix();
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 7, 1> b(n_free);
+  for (int m = 0; m < n; ++m) {
+    for (int a = 0; a < n_free; ++a) b[a] = w.lift_rhs(free_rows[a], m);
+    b = llt.solve(b);
+    rhs.setZero();
+    for (int a = 0; a < n_free; ++a) rhs[free_rows[a]] = b[a];
+    const Vector3d a_w = R * rhs.head<3>();
+    for (int k = 0; k < 3; ++k) {
+      J(L::kVelocity + k, a0 + m) = a_w[k];
+      J(L::kBodyRate + k, a0 + m) = rhs[3 + k];
+    }
+    J(L::kCrankRate, a0 + m) = rhs[6];
+  }
+}
+
+void PlantPredictor::ReferenceDynamics(const Eigen::Ref<const VectorX>& x,
+                                       const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> f,
+                                       MatrixX* f_x, MatrixX* f_u) {
+  const int nx = model_.nx(), nu = model_.nu(), n = nx + nu;
   Workspaces& w = *ws_;
   for (int start = 0; start < n; start += kJetChunk) {
     for (int i = 0; i < nx; ++i) {

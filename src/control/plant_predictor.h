@@ -8,14 +8,23 @@
 ///   residual  r = [√c1 vec(R_WB(q) - I); √c2 ω_B; √c_u (u - u_nominal)],
 ///             so ½‖r‖² = ½(c1‖R - I‖²_F + c2‖ω‖² + c_u‖u - u_nominal‖²) per node.
 ///
-/// ## Derivatives (this version)
-/// ∂f/∂(x, u) by forward-mode Jets over all nx + nu inputs, in chunks of kJetChunk directions
-/// (three passes of 25 for the Aerobat's 69 + 6), so the plant's own Jet path gives every entry.
-/// This is exact to the plant's Jet accuracy (its header: the linkage slopes are central
-/// differences of analytic values, ~1e-9 relative) and is the reference for the faster
-/// predictor the issue asks for — Jets over the ~24 variables that enter nonlinearly, with the
-/// 48 aerodynamic states' columns (which enter linearly) filled from the aero model's matrices —
-/// which is NOT done here (see the report of issue 11). ∂r by Jets over q (4) and directly.
+/// ## Derivatives
+/// ∂f/∂(x, u) by one forward-mode pass with fixed-size Jets (ceres::Jet<double,
+/// kPredictorJetWidth>) over only the variables that enter f nonlinearly — attitude (4),
+/// velocity (3), body rate (3), crank angle and rate (2), primer lengths (2 ns) and commands
+/// (2 ns): 24 for the Aerobat's 3 sites — plus the columns the structure gives:
+/// - position (3): zero (f does not depend on where the body is);
+/// - aerodynamic states ξ = [G̃; g_1; g_2] (3N, aero/unsteady_lift.h): f is linear in ξ with
+///   coefficients that depend on the strip speeds U only. Their rows of ξ̇ are the model's
+///   A(U) of Eq. (8) (-P W K, -a1 P Λ1, -a2 P Λ2; -Λ_i K, -Λ_i; W = a1 Λ1 + a2 Λ2); with
+///   unsteady lift, the lift L_j = ρ w_j U_j (S G)_j moves the mechanics by ∂L/∂G̃ = C's first
+///   block, mapped through the strip's generalized force (plant_dynamics.h, K4) and the free
+///   rows' mass matrix, M_ff⁻¹ ∂rhs_f; g_1 and g_2 do not enter the mechanics.
+/// The plant's Jet path supplies the linkage slopes analytically except the third crank
+/// derivatives (plant_dynamics.h, "Jets"). ReferenceDynamics keeps the all-input chunked Jet
+/// Jacobian (three passes of kJetChunk = 25) as the reference the structured one is tested
+/// and benchmarked against; models with more than kPredictorJetWidth nonlinear inputs (more
+/// than 3 sites) use it. ∂r by Jets over q (4) and directly.
 /// A failed plant evaluation (a linkage that cannot close, a mass matrix that is not positive
 /// definite) returns NaN in f, which the solvers report as a numerical failure or backtrack on.
 
@@ -42,8 +51,11 @@ struct PredictorCost {
   bool IsValid(std::string* why) const;
 };
 
-/// Jet chunk width of the predictor's Jacobian.
+/// Jet chunk width of the reference (all-input) Jacobian, PlantPredictor::ReferenceDynamics.
 inline constexpr int kJetChunk = 25;
+/// Jet width of the structured Jacobian: the nonlinear inputs of a plant with up to 3 primer
+/// sites per wing (12 + 4 ns).
+inline constexpr int kPredictorJetWidth = 24;
 
 /// The plant model as the MPC's prediction problem. Holds a reference to `model`, which must
 /// outlive it. Not thread-safe (it owns workspaces).
@@ -64,7 +76,20 @@ class PlantPredictor : public OptimalControlProblem {
                      const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> r, MatrixX* r_x,
                      MatrixX* r_u) override;
 
+  /// The reference Jacobian: f and ∂f/∂(x, u) by Jets over all nx + nu inputs in chunks of
+  /// kJetChunk (what Dynamics computed before the structured path; ~13× slower for the
+  /// Aerobat). Same contract as Dynamics with f_x or f_u non-null.
+  void ReferenceDynamics(const Eigen::Ref<const VectorX>& x, const Eigen::Ref<const VectorX>& u,
+                         Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u);
+
+  /// True if Dynamics differentiates by the structured path (at most kPredictorJetWidth
+  /// nonlinear inputs), false if it falls back to ReferenceDynamics.
+  bool UsesStructuredJacobian() const;
+
  private:
+  // The aerodynamic states' columns of ∂f/∂x after a structured Jet pass (file comment).
+  void FillAerodynamicColumns(const Eigen::Ref<const VectorX>& x, MatrixX* f_x);
+
   struct Workspaces;
   const plant::PlantModel& model_;
   plant::PlantOptions options_;

@@ -295,6 +295,7 @@ class DynamicsWorkspace {
         strip_jv(3, model.aero().num_strips()),
         strip_d5(3, model.aero().num_strips()),
         strip_d6(3, model.aero().num_strips()),
+        strip_lift_direction_B(3, model.aero().num_strips()),
         aero_state(model.aero().num_states()) {
     params[0] = model.linkage().nominal_parameters();
     params[1] = model.linkage().nominal_parameters();
@@ -309,6 +310,7 @@ class DynamicsWorkspace {
     strip_jv.setZero();
     strip_d5.setZero();
     strip_d6.setZero();
+    strip_lift_direction_B.setZero();
   }
 
   // ---- Results of the last EvaluateDynamics (valid when it returned true). ----
@@ -349,6 +351,11 @@ class DynamicsWorkspace {
   VectorX params[2];
   aero::AeroWorkspace<T> aero;
   aero::Matrix3XT<T> v_S, strip_force_B, strip_p, strip_jv, strip_d5, strip_d6;
+  /// Per strip (with aerodynamics; filled by the Jet path only, T ≠ double), the body-frame
+  /// force of one newton of lift along the strip's lift direction (values): the column
+  /// ∂F_B/∂L_j that maps the lifting line's linear dependence on its states into the mechanics
+  /// (control/plant_predictor.cc).
+  Eigen::Matrix3Xd strip_lift_direction_B;
   VectorXT<T> aero_state;
   Eigen::Matrix<T, 7, 7> mass_matrix;
   Eigen::Matrix<T, 7, 1> rhs;
@@ -749,6 +756,13 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       // F_B = R_BS F_S.
       const Vector3<T> f(fx, sigma * (cc * fy - ss * fz), ss * fy + cc * fz);
       ws->strip_force_B.col(jx) = f;
+      if constexpr (!kIsDouble) {
+        // l_S = (-vz, 0, vx)/U (aero_model.h), rotated to B like the force.
+        const double inv_u = 1.0 / Value(ws->aero.speed[jx]);
+        const double lx = -Value(ws->v_S(2, jx)) * inv_u, lz = Value(ws->v_S(0, jx)) * inv_u;
+        const double c = Value(cc), s_ = Value(ss);
+        ws->strip_lift_direction_B.col(jx) = Vector3d(lx, -sigma * s_ * lz, c * lz);
+      }
       // Reversed flow: the force acts at the other quarter chord, a shift along segment x =
       // body x, the joint axis, so only the point moves (its Jacobians are unchanged).
       ws->strip_p(0, jx) += ws->aero.force_offset_x_m[jx];

@@ -1,6 +1,8 @@
 #include "control/plant_predictor.h"
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -82,6 +84,121 @@ TEST(PlantPredictor, DynamicsJacobianMatchesFiniteDifferences) {
   check.absolute_tolerance = 1e-5;
   EXPECT_TRUE(primer::testing::JacobianMatches(rhs, xu.cwiseQuotient(scale),
                                                jacobian * scale.asDiagonal(), check));
+}
+
+// The cases the structured Jacobian must cover: free flight with the primers moving (the
+// flight above) and at rest (commands = lengths), the unregulated crank, a roll gimbal in the
+// wind tunnel (held rows, freestream), quasi-steady lift (ξ does not reach the mechanics), no
+// aerodynamics (ξ does not enter at all), and primers moving fast enough that one site's rate
+// saturates (p̈ = 0 there, not parallel to ṗ).
+struct Case {
+  std::string name;
+  plant::PlantOptions options;
+  const plant::PlantModel* model;
+  Flight flight;
+};
+
+const plant::PlantModel& QuasiSteadyAerobat() {
+  static const plant::PlantModel* model = [] {
+    plant::PlantParameters parameters = plant::LoadPlant("aerobat");
+    parameters.aero.unsteady_lift = false;
+    return new plant::PlantModel(parameters);
+  }();
+  return *model;
+}
+
+std::vector<Case> Cases() {
+  const plant::PlantModel& model = Aerobat();
+  std::vector<Case> cases;
+  const Flight moving = MakeFlight();
+  cases.push_back({"moving primers", plant::PlantOptions{}, &model, moving});
+  Flight rest = moving;
+  rest.u = rest.x.segment(StateLayout::kPrimers, model.nu());
+  cases.push_back({"primers at rest", plant::PlantOptions{}, &model, rest});
+  Flight saturated = moving;
+  // Commands inside the stroke (the clamp's kinks are not differentiable) but farther than
+  // τ r from the lengths: those sites' rates saturate.
+  const int right0 = model.num_sites();
+  const double linear_range =
+      model.parameters().primer_time_constant_s * model.parameters().primer_rate_limit_mps;
+  for (int i : {1, right0}) {
+    const int k = i % model.num_sites();
+    const double p = saturated.x[StateLayout::kPrimers + i];
+    const double end = model.site_max(k) - p > p - model.site_min(k) ? model.site_max(k)
+                                                                      : model.site_min(k);
+    saturated.u[i] = p + 0.9 * (end - p);
+    EXPECT_GT(std::abs(saturated.u[i] - p), 1.2 * linear_range) << "site " << i;
+  }
+  cases.push_back({"one rate saturated", plant::PlantOptions{}, &model, saturated});
+  plant::PlantOptions unregulated;
+  unregulated.crank_mode = plant::CrankMode::kUnregulated;
+  cases.push_back({"unregulated crank", unregulated, &model, moving});
+  plant::PlantOptions gimbal;
+  gimbal.stand.kind = plant::StandKind::kWindTunnel;
+  gimbal.stand.freestream_speed_mps = 2.08;
+  gimbal.stand.free_rotations = {true, false, false};
+  cases.push_back({"roll gimbal in the wind tunnel", gimbal, &model, moving});
+  plant::PlantOptions no_aero;
+  no_aero.aerodynamics = false;
+  cases.push_back({"no aerodynamics", no_aero, &model, moving});
+  cases.push_back({"quasi-steady lift", plant::PlantOptions{}, &QuasiSteadyAerobat(), moving});
+  return cases;
+}
+
+MatrixX StackJacobian(const MatrixX& f_x, const MatrixX& f_u) {
+  MatrixX jacobian(f_x.rows(), f_x.cols() + f_u.cols());
+  jacobian << f_x, f_u;
+  return jacobian;
+}
+
+// The structured Jacobian (one 24-wide Jet pass, the aerodynamic block from the model's
+// matrices) against the all-input chunked Jets (every column by the plant's Jet path): the
+// same derivatives by two routes, to 1e-9 relative per entry (absolute floor 1e-9 of the
+// largest entry, ~1e4).
+TEST(PlantPredictor, StructuredJacobianEqualsTheAllJetReference) {
+  for (const Case& c : Cases()) {
+    PlantPredictor predictor(*c.model, c.options, PredictorCost{});
+    ASSERT_TRUE(predictor.UsesStructuredJacobian());
+    const int nx = c.model->nx(), nu = c.model->nu();
+    VectorX f(nx), f_ref(nx);
+    MatrixX f_x(nx, nx), f_u(nx, nu), f_x_ref(nx, nx), f_u_ref(nx, nu);
+    predictor.Dynamics(0.0, c.flight.x, c.flight.u, f, &f_x, &f_u);
+    predictor.ReferenceDynamics(c.flight.x, c.flight.u, f_ref, &f_x_ref, &f_u_ref);
+    EXPECT_EQ((f - f_ref).lpNorm<Eigen::Infinity>(), 0.0) << c.name;
+    const MatrixX jacobian = StackJacobian(f_x, f_u);
+    const MatrixX reference = StackJacobian(f_x_ref, f_u_ref);
+    primer::testing::DerivativeCheckOptions check;
+    check.relative_tolerance = 1e-9;
+    check.absolute_tolerance = 1e-9 * reference.lpNorm<Eigen::Infinity>();
+    EXPECT_TRUE(primer::testing::MatricesMatch(jacobian, reference, check)) << c.name;
+  }
+}
+
+// ... and against central differences of Dynamics' double path (the shared checker), in every
+// case; the primer lengths in millimetres as above.
+TEST(PlantPredictor, StructuredJacobianMatchesFiniteDifferencesInEveryCase) {
+  for (const Case& c : Cases()) {
+    PlantPredictor predictor(*c.model, c.options, PredictorCost{});
+    const int nx = c.model->nx(), nu = c.model->nu();
+    VectorX xu(nx + nu);
+    xu << c.flight.x, c.flight.u;
+    VectorX f(nx);
+    MatrixX f_x(nx, nx), f_u(nx, nu);
+    predictor.Dynamics(0.0, c.flight.x, c.flight.u, f, &f_x, &f_u);
+    const VectorX scale = PrimerScale(*c.model);
+    auto rhs = [&](const VectorX& v) {
+      const VectorX si = v.cwiseProduct(scale);
+      VectorX out(nx);
+      predictor.Dynamics(0.0, si.head(nx), si.tail(nu), out, nullptr, nullptr);
+      return out;
+    };
+    primer::testing::DerivativeCheckOptions check;
+    check.absolute_tolerance = 1e-5;
+    EXPECT_TRUE(primer::testing::JacobianMatches(rhs, xu.cwiseQuotient(scale),
+                                                 StackJacobian(f_x, f_u) * scale.asDiagonal(),
+                                                 check))
+        << c.name;
+  }
 }
 
 TEST(PlantPredictor, ResidualJacobianMatchesFiniteDifferences) {
