@@ -330,21 +330,69 @@ BENCHMARK(BM_MpcSolvePlant_Converge)->Name("BM_MpcSolvePlant/Converge")->Unit(be
 // (IPOPT on the plant problem took 27 s and did not converge either (340 iterations), so it
 // is not registered; see the report of issue 11.)
 
-// One plant right-hand side with its full Jacobian (∂f/∂x, ∂f/∂u) as the predictor forms it.
+// One plant right-hand side with its full Jacobian (∂f/∂x, ∂f/∂u) as the predictor forms it,
+// at the MPC benchmark's state (the Aerobat after 25 ms with a 6 rad/s roll kick).
+// path: 0 = the structured Jacobian (Dynamics: one 24-wide Jet pass, the aerodynamic block
+// from the model's matrices), 1 = the all-input chunked Jets (ReferenceDynamics, what Dynamics
+// did before). primers: 0 = at rest (commands = lengths), 1 = moving (commands 0.1-0.15 mm
+// from the lengths, in the actuator's linear range: the linkage's second derivatives and the
+// primer-curvature term enter). aero: 1 = the plant's aerodynamics, 0 = none (a diagnostic of
+// where the Jet pass spends its time).
 void BM_PredictorJacobian(benchmark::State& state) {
   PlantMpc& mpc = Plant();
-  const int nx = mpc.model->nx(), nu = mpc.model->nu();
+  const bool reference = state.range(0) == 1;
+  const bool moving = state.range(1) == 1;
+  const bool aero = state.range(2) == 1;
+  const plant::PlantModel& model = *mpc.model;
+  const int nx = model.nx(), nu = model.nu();
+  plant::PlantOptions options;
+  options.aerodynamics = aero;
+  PlantPredictor predictor(model, options, PredictorCost{});
   const VectorX x = mpc.constraints.x_initial;
-  const VectorX u = mpc.model->NominalCommands();
+  VectorX u = x.segment(plant::StateLayout::kPrimers, nu);
+  if (moving) {
+    for (int i = 0; i < nu; ++i) u[i] += i % 2 ? 1e-4 : -1.5e-4;
+  }
   VectorX f(nx);
   MatrixX f_x(nx, nx), f_u(nx, nu);
   for (auto _ : state) {
-    mpc.predictor->Dynamics(0.0, x, u, f, &f_x, &f_u);
+    if (reference) {
+      predictor.ReferenceDynamics(x, u, f, &f_x, &f_u);
+    } else {
+      predictor.Dynamics(0.0, x, u, f, &f_x, &f_u);
+    }
     benchmark::DoNotOptimize(f_x.data());
     benchmark::ClobberMemory();
   }
 }
-BENCHMARK(BM_PredictorJacobian)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_PredictorJacobian)
+    ->ArgNames({"reference", "moving", "aero"})
+    ->Args({0, 0, 1})
+    ->Args({0, 1, 1})
+    ->Args({1, 0, 1})
+    ->Args({1, 1, 1})
+    ->Args({0, 0, 0})
+    ->Unit(benchmark::kMicrosecond);
+
+// One double right-hand side at the same states (the floor a Jacobian is measured against).
+void BM_PredictorRightHandSide(benchmark::State& state) {
+  PlantMpc& mpc = Plant();
+  const plant::PlantModel& model = *mpc.model;
+  const int nx = model.nx(), nu = model.nu();
+  PlantPredictor predictor(model, plant::PlantOptions{}, PredictorCost{});
+  const VectorX x = mpc.constraints.x_initial;
+  VectorX u = x.segment(plant::StateLayout::kPrimers, nu);
+  if (state.range(0) == 1) {
+    for (int i = 0; i < nu; ++i) u[i] += i % 2 ? 1e-4 : -1.5e-4;
+  }
+  VectorX f(nx);
+  for (auto _ : state) {
+    predictor.Dynamics(0.0, x, u, f, nullptr, nullptr);
+    benchmark::DoNotOptimize(f.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK(BM_PredictorRightHandSide)->ArgName("moving")->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 }  // namespace primer::control

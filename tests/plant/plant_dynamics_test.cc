@@ -120,6 +120,100 @@ TEST(PlantDynamics, JetRightHandSideEqualsDoubleAndMatchesFiniteDifferences) {
   }
 }
 
+// The linkage part of the Jet path is exact, not a difference in p: the joint angles, rates
+// and accelerations (with the primer-curvature term ṗᵀ h_pp ṗ and the slopes of h_φφ, h_φp,
+// h_p) as functions of the crank angle and rate, the primer lengths and the commands, against
+// the shared checker at 1e-10 relative — two orders tighter than the whole right-hand side's
+// check, beyond what the former p-differences (step 1e-6 m, ~1e-9) could pass. The regulated
+// crank's φ̈ depends on φ̇ only, so these outputs are the kinematics alone. Primers moving
+// (commands off the lengths) at three random states.
+TEST(PlantDynamics, JetLinkageKinematicsAreExactToTheChecker) {
+  const PlantModel& model = Model();
+  const int ns = model.num_sites(), nu = model.nu();
+  constexpr int kInputs = 2 + 4 * 3;
+  ASSERT_EQ(2 + 2 * nu, kInputs);
+  using JetK = ceres::Jet<double, kInputs>;
+  PlantOptions options;
+  auto rng = MakeRng();
+  std::uniform_real_distribution<double> uni(-1.0, 1.0);
+  for (int trial = 0; trial < 3; ++trial) {
+    VectorX x, u;
+    RandomState(model, &x, &u);
+    x[StateLayout::kCrank] = 2.0 * uni(rng);  // anywhere in the cycle
+    // z = (φ, φ̇, p (mm), u (mm)): the checker's step suits variables of order one.
+    VectorX z(kInputs);
+    z[0] = x[StateLayout::kCrank];
+    z[1] = x[StateLayout::kCrankRate];
+    z.segment(2, nu) = 1e3 * x.segment(StateLayout::kPrimers, nu);
+    z.tail(nu) = 1e3 * u;
+    auto kinematics = [&](const VectorX& zz) {
+      VectorX xx = x, uu = zz.tail(nu) * 1e-3;
+      xx[StateLayout::kCrank] = zz[0];
+      xx[StateLayout::kCrankRate] = zz[1];
+      xx.segment(StateLayout::kPrimers, nu) = zz.segment(2, nu) * 1e-3;
+      DynamicsWorkspace<double> ws(model);
+      VectorX x_dot(model.nx());
+      EXPECT_TRUE(EvaluateDynamics<double>(model, options, xx, uu, false, &ws, x_dot));
+      VectorX out(12);
+      for (int side = 0; side < 2; ++side) {
+        for (int j = 0; j < 2; ++j) {
+          out[6 * side + j] = ws.joint_angle[side][j];
+          out[6 * side + 2 + j] = ws.joint_rate[side][j];
+          out[6 * side + 4 + j] = ws.joint_acceleration[side][j];
+        }
+      }
+      return out;
+    };
+    VectorXT<JetK> xj(model.nx()), uj(nu), fj(model.nx());
+    for (int i = 0; i < model.nx(); ++i) xj[i] = JetK(x[i]);
+    xj[StateLayout::kCrank] = JetK(x[StateLayout::kCrank], 0);
+    xj[StateLayout::kCrankRate] = JetK(x[StateLayout::kCrankRate], 1);
+    for (int i = 0; i < nu; ++i) {
+      xj[StateLayout::kPrimers + i] = JetK(x[StateLayout::kPrimers + i], 2 + i);
+      uj[i] = JetK(u[i], 2 + nu + i);
+    }
+    DynamicsWorkspace<JetK> wsj(model);
+    ASSERT_TRUE(EvaluateDynamics<JetK>(model, options, xj, uj, false, &wsj, fj)) << wsj.failure;
+    MatrixX jacobian(12, kInputs);
+    for (int side = 0; side < 2; ++side) {
+      for (int j = 0; j < 2; ++j) {
+        jacobian.row(6 * side + j) = wsj.joint_angle[side][j].v.transpose();
+        jacobian.row(6 * side + 2 + j) = wsj.joint_rate[side][j].v.transpose();
+        jacobian.row(6 * side + 4 + j) = wsj.joint_acceleration[side][j].v.transpose();
+      }
+    }
+    VectorX scale = VectorX::Ones(kInputs);
+    scale.tail(2 * nu).setConstant(1e-3);
+    jacobian = jacobian * scale.asDiagonal();
+    // The shared checker (second-order central differences, step cbrt(eps) max(1, |z|)) at
+    // its own resolution here: 1-2e-10 relative on the φ̇, p and u columns (measured worst
+    // 2.1e-10), and on the φ column its round-off, ~2e-16 · 1e4 rad/s² / 6e-6 rad ~ 3e-7
+    // (measured 2.9e-7), hence relative 5e-10 with an absolute floor of 5e-7.
+    testing::DerivativeCheckOptions check;
+    check.relative_tolerance = 5e-10;
+    check.absolute_tolerance = 5e-7;
+    EXPECT_TRUE(testing::JacobianMatches(kinematics, z, jacobian, check)) << "trial " << trial;
+    // Exact to 1e-10: against Richardson-extrapolated central differences (fourth order,
+    // steps h and h/2 with h = 1e-4 max(1, |z|), 2e-3 rad on φ where round-off dominates)
+    // through the same checker's comparison rule.
+    MatrixX numeric(12, kInputs);
+    for (int c = 0; c < kInputs; ++c) {
+      const double h = (c == 0 ? 2e-3 : 1e-4) * std::max(1.0, std::abs(z[c]));
+      auto central = [&](double step) {
+        VectorX zp = z, zm = z;
+        zp[c] += step;
+        zm[c] -= step;
+        return VectorX((kinematics(zp) - kinematics(zm)) / (2.0 * step));
+      };
+      numeric.col(c) = (4.0 * central(0.5 * h) - central(h)) / 3.0;
+    }
+    check.relative_tolerance = 1e-10;
+    check.absolute_tolerance = 1e-8;
+    EXPECT_TRUE(testing::MatricesMatch(jacobian, numeric, check)) << "trial " << trial;
+    (void)ns;
+  }
+}
+
 TEST(PlantDynamics, JacobianCheckRejectsAWrongJacobian) {
   const PlantModel& model = Model();
   PlantOptions options;
