@@ -338,17 +338,39 @@ BENCHMARK(BM_MpcSolvePlant_Converge)->Name("BM_MpcSolvePlant/Converge")->Unit(be
 // from the lengths, in the actuator's linear range: the linkage's second derivatives and the
 // primer-curvature term enter). aero: 1 = the plant's aerodynamics, 0 = none (a diagnostic of
 // where the Jet pass spends its time).
+// The state without the MPC fixture's set-up (its warm-start solves would also call Dynamics,
+// which benchmarks/track counts).
+struct PredictorFixture {
+  std::unique_ptr<plant::PlantModel> model;
+  VectorX x;
+};
+const PredictorFixture& PredictorState() {
+  static const PredictorFixture* fixture = [] {
+    auto* p = new PredictorFixture;
+    p->model = std::make_unique<plant::PlantModel>(plant::LoadPlant("aerobat"));
+    plant::PlantWorkspace ws(*p->model);
+    p->x = p->model->InitialState();
+    p->x[plant::StateLayout::kBodyRate] = 6.0;
+    const VectorX u = p->model->NominalCommands();
+    for (int i = 0; i < 250; ++i) {
+      plant::Step(*p->model, plant::PlantOptions{}, u, 1e-4, false, p->x, &ws);
+    }
+    return p;
+  }();
+  return *fixture;
+}
+
 void BM_PredictorJacobian(benchmark::State& state) {
-  PlantMpc& mpc = Plant();
+  const PredictorFixture& fixture = PredictorState();
   const bool reference = state.range(0) == 1;
   const bool moving = state.range(1) == 1;
   const bool aero = state.range(2) == 1;
-  const plant::PlantModel& model = *mpc.model;
+  const plant::PlantModel& model = *fixture.model;
   const int nx = model.nx(), nu = model.nu();
   plant::PlantOptions options;
   options.aerodynamics = aero;
   PlantPredictor predictor(model, options, PredictorCost{});
-  const VectorX x = mpc.constraints.x_initial;
+  const VectorX x = fixture.x;
   VectorX u = x.segment(plant::StateLayout::kPrimers, nu);
   if (moving) {
     for (int i = 0; i < nu; ++i) u[i] += i % 2 ? 1e-4 : -1.5e-4;
@@ -376,11 +398,11 @@ BENCHMARK(BM_PredictorJacobian)
 
 // One double right-hand side at the same states (the floor a Jacobian is measured against).
 void BM_PredictorRightHandSide(benchmark::State& state) {
-  PlantMpc& mpc = Plant();
-  const plant::PlantModel& model = *mpc.model;
+  const PredictorFixture& fixture = PredictorState();
+  const plant::PlantModel& model = *fixture.model;
   const int nx = model.nx(), nu = model.nu();
   PlantPredictor predictor(model, plant::PlantOptions{}, PredictorCost{});
-  const VectorX x = mpc.constraints.x_initial;
+  const VectorX x = fixture.x;
   VectorX u = x.segment(plant::StateLayout::kPrimers, nu);
   if (state.range(0) == 1) {
     for (int i = 0; i < nu; ++i) u[i] += i % 2 ? 1e-4 : -1.5e-4;

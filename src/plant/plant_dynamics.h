@@ -59,10 +59,11 @@
 /// derivatives h_pp and (h_φ)_pp (linkage::SolveCurvature by polarization; only while the
 /// wing's primers move, since they multiply ṗ and p̈ alone); the third crank derivatives
 /// ∂h_φφ/∂φ and ∂h_φp/∂φ = ∂h_φφ/∂p are fourth-order central differences of the analytic values
-/// along φ (step 1e-3 rad, ~1e-12 relative; the linkage has no third crank derivative). No
+/// along φ (step 1e-3 rad; the linkage has no third crank derivative): the joint kinematics'
+/// Jets agree with 4th-order Richardson differences to 1e-10 relative (tests/plant). No
 /// difference in p remains. The primer-curvature term's Jet is its double value plus the
 /// partial derivatives above times the slopes of φ, p and ṗ. So the Jet's derivative is that
-/// of the double function (to the φ-difference's ~1e-12), and its value is the double value
+/// of the double function (to the φ-difference's round-off), and its value is the double value
 /// exactly (the same solves, in the same order, feed both).
 
 #include <cmath>
@@ -192,7 +193,7 @@ inline bool ReadPrimerCurvature(const PlantModel& model, const double* pdot, boo
 // quadratic in v). At rest those two multiply ṗ = p̈ = 0 only and are left 0. The third crank
 // derivatives ∂h_φφ/∂φ and ∂h_φp/∂φ (= ∂h_φφ/∂p by symmetry of mixed partials) are
 // fourth-order central differences of the analytic h_φφ and h_φp along φ (step 1e-3 rad,
-// truncation ~h⁴/30 of the fifth derivative, round-off ~1e-13 relative): the linkage has no
+// truncation ~h⁴/30 of the fifth derivative; round-off ~1e-15 |h_φφ| / h): the linkage has no
 // third crank derivative. False if a solve fails.
 inline bool ReadLinkageSlopes(const PlantModel& model, const VectorX& params, double phi,
                               const LinkageQuantities& lq, bool moving,
