@@ -32,8 +32,10 @@ struct PlantPredictor::Workspaces {
   explicit Workspaces(const plant::PlantModel& model)
       : scalar(model), jet(model), fast(model), x(model.nx()), u(model.nu()),
         x_dot(model.nx()), fast_x(model.nx()), fast_u(model.nu()), fast_x_dot(model.nx()),
-        lift_rhs(7, model.aero().num_strips()), scaled_induction(model.aero().num_strips(),
-                                                                 model.aero().num_strips()) {}
+        lift_rhs(7, model.aero().num_strips()),
+        scaled_induction(model.aero().num_strips(), model.aero().num_strips()),
+        plant_x(model.nx()), plant_f(model.nx()), plant_f_x(model.nx(), model.nx()),
+        plant_f_u(model.nx(), model.nu()) {}
   plant::DynamicsWorkspace<double> scalar;
   plant::DynamicsWorkspace<Jet> jet;
   plant::DynamicsWorkspace<JetFast> fast;
@@ -41,6 +43,9 @@ struct PlantPredictor::Workspaces {
   plant::VectorXT<JetFast> fast_x, fast_u, fast_x_dot;
   // ∂rhs/∂G̃ (7 × N) and W K (N × N) of the aerodynamic block.
   MatrixX lift_rhs, scaled_induction;
+  // kReduced: the plant state, its f and Jacobians.
+  VectorX plant_x, plant_f;
+  MatrixX plant_f_x, plant_f_u;
 };
 
 bool PredictorCost::IsValid(std::string* why) const {
@@ -62,9 +67,9 @@ bool PredictorCost::IsValid(std::string* why) const {
 }
 
 PlantPredictor::PlantPredictor(const plant::PlantModel& model, const plant::PlantOptions& options,
-                               const PredictorCost& cost)
+                               const PredictorCost& cost, PredictorStates states)
     : model_(model), options_(options), cost_(cost), nominal_u_(model.NominalCommands()),
-      ws_(std::make_unique<Workspaces>(model)) {
+      states_(states), ws_(std::make_unique<Workspaces>(model)) {
   std::string why;
   PRIMER_THROW_UNLESS(options.IsValid(&why), why);
   PRIMER_THROW_UNLESS(cost.IsValid(&why), why);
@@ -72,13 +77,130 @@ PlantPredictor::PlantPredictor(const plant::PlantModel& model, const plant::Plan
 
 PlantPredictor::~PlantPredictor() = default;
 
-int PlantPredictor::nx() const { return model_.nx(); }
+int PlantPredictor::nx() const {
+  return states_ == PredictorStates::kFull ? model_.nx() : model_.nx() - model_.aero().num_strips();
+}
+
+VectorX PlantPredictor::PredictorState(const Eigen::Ref<const VectorX>& plant_state) const {
+  PRIMER_THROW_UNLESS(plant_state.size() == model_.nx(),
+                      ::primer::internal::Concatenate("PlantPredictor::PredictorState: size ",
+                                                      plant_state.size(), ", must be ",
+                                                      model_.nx()));
+  if (states_ == PredictorStates::kFull) return plant_state;
+  const int a0 = model_.layout().aero, n = model_.aero().num_strips();
+  VectorX x(nx());
+  x << plant_state.head(a0), plant_state.tail(2 * n);
+  return x;
+}
+
+VectorX PlantPredictor::PlantState(const Eigen::Ref<const VectorX>& predictor_state) const {
+  PRIMER_THROW_UNLESS(predictor_state.size() == nx(),
+                      ::primer::internal::Concatenate("PlantPredictor::PlantState: size ",
+                                                      predictor_state.size(), ", must be ", nx()));
+  if (states_ == PredictorStates::kFull) return predictor_state;
+  ws_->plant_x.setZero();
+  Expand(predictor_state);
+  return ws_->plant_x;
+}
+
+double PlantPredictor::AeroInvariantResidual(const Eigen::Ref<const VectorX>& plant_state) const {
+  const aero::UnsteadyLiftModel& lifting = model_.aero().unsteady();
+  const aero::WagnerCoefficients& wagner = lifting.options().wagner;
+  const int a0 = model_.layout().aero, n = lifting.num_stations();
+  const VectorX lag = wagner.a1 * plant_state.segment(a0 + n, n) +
+                      wagner.a2 * plant_state.segment(a0 + 2 * n, n);
+  return (plant_state.segment(a0, n) - lifting.collocation_inverse() * lag)
+      .lpNorm<Eigen::Infinity>();
+}
+
+void PlantPredictor::Expand(const Eigen::Ref<const VectorX>& x) const {
+  const aero::UnsteadyLiftModel& lifting = model_.aero().unsteady();
+  const aero::WagnerCoefficients& wagner = lifting.options().wagner;
+  const int a0 = model_.layout().aero, n = lifting.num_stations();
+  VectorX& p = ws_->plant_x;
+  p.head(a0) = x.head(a0);
+  p.tail(2 * n) = x.tail(2 * n);
+  const MatrixX& P = lifting.collocation_inverse();
+  for (int i = 0; i < n; ++i) {
+    double s = 0.0;
+    for (int j = 0; j < n; ++j) {
+      s += P(i, j) * (wagner.a1 * x[a0 + j] + wagner.a2 * x[a0 + n + j]);
+    }
+    p[a0 + i] = s;
+  }
+}
+
+void PlantPredictor::Reduce(Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u,
+                            bool with_jacobians) const {
+  const aero::UnsteadyLiftModel& lifting = model_.aero().unsteady();
+  const aero::WagnerCoefficients& wagner = lifting.options().wagner;
+  const int a0 = model_.layout().aero, n = lifting.num_stations();
+  const Workspaces& w = *ws_;
+  // Rows and columns of the predictor = the plant's without [a0, a0 + n).
+  auto plant_index = [a0, n](int i) { return i < a0 ? i : i + n; };
+  const int nr = nx();
+  for (int i = 0; i < nr; ++i) f[i] = w.plant_f[plant_index(i)];
+  if (!with_jacobians) return;
+  if (f_u) {
+    for (int c = 0; c < model_.nu(); ++c) {
+      for (int i = 0; i < nr; ++i) (*f_u)(i, c) = w.plant_f_u(plant_index(i), c);
+    }
+  }
+  if (f_x == nullptr) return;
+  for (int c = 0; c < nr; ++c) {
+    for (int i = 0; i < nr; ++i) (*f_x)(i, c) = w.plant_f_x(plant_index(i), plant_index(c));
+  }
+  // Chain rule through G̃ = P (a1 g_1 + a2 g_2): column g_k,j gains Σ_m ∂f/∂G̃_m a_k P(m, j).
+  const MatrixX& P = lifting.collocation_inverse();
+  for (int j = 0; j < n; ++j) {
+    for (int m = 0; m < n; ++m) {
+      const double pmj = P(m, j);
+      if (pmj == 0.0) continue;
+      const double* dg = w.plant_f_x.col(a0 + m).data();
+      double* c1 = f_x->col(a0 + j).data();
+      double* c2 = f_x->col(a0 + n + j).data();
+      for (int i = 0; i < nr; ++i) {
+        const double d = dg[plant_index(i)] * pmj;
+        c1[i] += wagner.a1 * d;
+        c2[i] += wagner.a2 * d;
+      }
+    }
+  }
+}
 int PlantPredictor::nu() const { return model_.nu(); }
 int PlantPredictor::nr() const { return 12 + model_.nu(); }
 
 void PlantPredictor::Dynamics(double, const Eigen::Ref<const VectorX>& x,
                               const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> f,
                               MatrixX* f_x, MatrixX* f_u) {
+  if (states_ == PredictorStates::kFull) {
+    FullDynamics(x, u, f, f_x, f_u);
+    return;
+  }
+  Workspaces& w = *ws_;
+  Expand(x);
+  const bool with_jacobians = f_x != nullptr || f_u != nullptr;
+  FullDynamics(w.plant_x, u, w.plant_f, with_jacobians ? &w.plant_f_x : nullptr,
+               with_jacobians ? &w.plant_f_u : nullptr);
+  Reduce(f, f_x, f_u, with_jacobians);
+}
+
+void PlantPredictor::ReferenceDynamics(const Eigen::Ref<const VectorX>& x,
+                                       const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> f,
+                                       MatrixX* f_x, MatrixX* f_u) {
+  if (states_ == PredictorStates::kFull) {
+    FullReferenceDynamics(x, u, f, f_x, f_u);
+    return;
+  }
+  Workspaces& w = *ws_;
+  Expand(x);
+  FullReferenceDynamics(w.plant_x, u, w.plant_f, &w.plant_f_x, &w.plant_f_u);
+  Reduce(f, f_x, f_u, true);
+}
+
+void PlantPredictor::FullDynamics(const Eigen::Ref<const VectorX>& x,
+                                  const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> f,
+                                  MatrixX* f_x, MatrixX* f_u) {
   if (f_x == nullptr && f_u == nullptr) {
     if (!plant::EvaluateDynamics<double>(model_, options_, x, u, false, &ws_->scalar, f)) {
       f.setConstant(std::numeric_limits<double>::quiet_NaN());
@@ -86,7 +208,7 @@ void PlantPredictor::Dynamics(double, const Eigen::Ref<const VectorX>& x,
     return;
   }
   if (!UsesStructuredJacobian()) {
-    ReferenceDynamics(x, u, f, f_x, f_u);
+    FullReferenceDynamics(x, u, f, f_x, f_u);
     return;
   }
   Workspaces& w = *ws_;
@@ -214,9 +336,9 @@ void PlantPredictor::FillAerodynamicColumns(const Eigen::Ref<const VectorX>& x, 
   }
 }
 
-void PlantPredictor::ReferenceDynamics(const Eigen::Ref<const VectorX>& x,
-                                       const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> f,
-                                       MatrixX* f_x, MatrixX* f_u) {
+void PlantPredictor::FullReferenceDynamics(const Eigen::Ref<const VectorX>& x,
+                                           const Eigen::Ref<const VectorX>& u,
+                                           Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u) {
   const int nx = model_.nx(), nu = model_.nu(), n = nx + nu;
   Workspaces& w = *ws_;
   for (int start = 0; start < n; start += kJetChunk) {

@@ -51,6 +51,18 @@ struct PredictorCost {
   bool IsValid(std::string* why) const;
 };
 
+/// Which aerodynamic states the predictor's state vector carries.
+enum class PredictorStates {
+  /// All of the plant's: x is the plant state (nx = model.nx(), 69 for the Aerobat).
+  kFull,
+  /// Without the 16 mode-amplitude states G̃, which the lifting line's linear invariant
+  /// G̃ = P (a1 g_1 + a2 g_2) (aero/unsteady_lift.h, Eq. 7) determines: x = [plant state up to
+  /// the aerodynamic states; g_1; g_2] (nx = model.nx() - N, 53 for the Aerobat). Exact for
+  /// every plant state on the invariant — ξ = 0, a steady or trimmed ξ, and anything RK4
+  /// integrates from those (PlantPredictor::AeroInvariantResidual checks a state).
+  kReduced,
+};
+
 /// Jet chunk width of the reference (all-input) Jacobian, PlantPredictor::ReferenceDynamics.
 inline constexpr int kJetChunk = 25;
 /// Jet width of the structured Jacobian: the nonlinear inputs of a plant with up to 3 primer
@@ -63,7 +75,7 @@ class PlantPredictor : public OptimalControlProblem {
  public:
   /// @throws primer::Error if options or cost are invalid.
   PlantPredictor(const plant::PlantModel& model, const plant::PlantOptions& options,
-                 const PredictorCost& cost);
+                 const PredictorCost& cost, PredictorStates states = PredictorStates::kFull);
   ~PlantPredictor() override;
 
   int nx() const override;
@@ -76,9 +88,22 @@ class PlantPredictor : public OptimalControlProblem {
                      const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> r, MatrixX* r_x,
                      MatrixX* r_u) override;
 
-  /// The reference Jacobian: f and ∂f/∂(x, u) by Jets over all nx + nu inputs in chunks of
-  /// kJetChunk (what Dynamics computed before the structured path; ~13× slower for the
-  /// Aerobat). Same contract as Dynamics with f_x or f_u non-null.
+  /// The state vector this predictor works in.
+  PredictorStates states() const { return states_; }
+  /// The predictor's state (size nx()) of a plant state (size model.nx()): the plant state
+  /// itself, or in kReduced without G̃.
+  VectorX PredictorState(const Eigen::Ref<const VectorX>& plant_state) const;
+  /// The plant state (size model.nx()) of a predictor state (size nx()); in kReduced G̃ from
+  /// the invariant.
+  VectorX PlantState(const Eigen::Ref<const VectorX>& predictor_state) const;
+  /// max |G̃ - P (a1 g_1 + a2 g_2)| (m²/s) of a plant state: 0 to round-off where kReduced is
+  /// exact. Its time derivative is identically 0 under the plant's dynamics.
+  double AeroInvariantResidual(const Eigen::Ref<const VectorX>& plant_state) const;
+
+  /// The reference Jacobian: f and ∂f/∂(x, u) by Jets over all plant inputs in chunks of
+  /// kJetChunk (what Dynamics computed before the structured path; ~3× slower for the
+  /// Aerobat), reduced like Dynamics in kReduced. Same contract as Dynamics with f_x or f_u
+  /// non-null.
   void ReferenceDynamics(const Eigen::Ref<const VectorX>& x, const Eigen::Ref<const VectorX>& u,
                          Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u);
 
@@ -89,12 +114,23 @@ class PlantPredictor : public OptimalControlProblem {
  private:
   // The aerodynamic states' columns of ∂f/∂x after a structured Jet pass (file comment).
   void FillAerodynamicColumns(const Eigen::Ref<const VectorX>& x, MatrixX* f_x);
+  // Dynamics and ReferenceDynamics on the plant state (full sizes).
+  void FullDynamics(const Eigen::Ref<const VectorX>& x, const Eigen::Ref<const VectorX>& u,
+                    Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u);
+  void FullReferenceDynamics(const Eigen::Ref<const VectorX>& x,
+                             const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> f,
+                             MatrixX* f_x, MatrixX* f_u);
+  // kReduced: the plant state of x into the workspace, and the plant's f and Jacobians (in the
+  // workspace) onto the predictor's.
+  void Expand(const Eigen::Ref<const VectorX>& x) const;
+  void Reduce(Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u, bool with_jacobians) const;
 
   struct Workspaces;
   const plant::PlantModel& model_;
   plant::PlantOptions options_;
   PredictorCost cost_;
   VectorX nominal_u_;
+  PredictorStates states_;
   std::unique_ptr<Workspaces> ws_;
 };
 

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include "aero/unsteady_lift.h"
+#include "common/error.h"
 #include "control/hermite_simpson.h"
 #include "plant/plant_dynamics.h"
 #include "plant/plant_io.h"
@@ -199,6 +201,80 @@ TEST(PlantPredictor, StructuredJacobianMatchesFiniteDifferencesInEveryCase) {
                                                  check))
         << c.name;
   }
+}
+
+// The 16 mode-amplitude states are redundant: G̃ - P (a1 g_1 + a2 g_2) has zero rate under
+// the plant's dynamics at any state (also off the invariant), and a flown state sits on it.
+TEST(PlantPredictor, ModeAmplitudeStatesAreALinearInvariant) {
+  const plant::PlantModel& model = Aerobat();
+  const aero::UnsteadyLiftModel& lifting = model.aero().unsteady();
+  const int a0 = model.layout().aero, n = lifting.num_stations();
+  const double a1 = lifting.options().wagner.a1, a2 = lifting.options().wagner.a2;
+  PlantPredictor predictor(model, plant::PlantOptions{}, PredictorCost{});
+  const Flight flight = MakeFlight();
+  EXPECT_LT(predictor.AeroInvariantResidual(flight.x), 1e-12);
+  Flight off = flight;
+  off.x.segment(a0, n).array() += 0.01;  // off the invariant: still a zero rate
+  EXPECT_GT(predictor.AeroInvariantResidual(off.x), 1e-3);
+  for (const Flight* state : {&flight, static_cast<const Flight*>(&off)}) {
+    VectorX f(model.nx());
+    predictor.Dynamics(0.0, state->x, state->u, f, nullptr, nullptr);
+    const VectorX rate = f.segment(a0, n) - lifting.collocation_inverse() *
+                                                (a1 * f.segment(a0 + n, n) +
+                                                 a2 * f.segment(a0 + 2 * n, n));
+    EXPECT_LT(rate.lpNorm<Eigen::Infinity>(), 1e-12 * f.segment(a0, 3 * n).lpNorm<Eigen::Infinity>());
+  }
+}
+
+// The reduced predictor (without G̃): its state maps back to the plant's exactly on the
+// invariant, its f is the plant's without the G̃ rows, and its Jacobian (chain rule through
+// G̃ = P (a1 g_1 + a2 g_2)) matches central differences of its own f and the reference.
+TEST(PlantPredictor, ReducedPredictorIsThePlantOnTheInvariant) {
+  const plant::PlantModel& model = Aerobat();
+  const int a0 = model.layout().aero, n = model.aero().num_strips();
+  PlantPredictor full(model, plant::PlantOptions{}, PredictorCost{});
+  PlantPredictor reduced(model, plant::PlantOptions{}, PredictorCost{}, PredictorStates::kReduced);
+  ASSERT_EQ(reduced.nx(), model.nx() - n);
+  EXPECT_EQ(reduced.states(), PredictorStates::kReduced);
+  const Flight flight = MakeFlight();
+  const VectorX x = reduced.PredictorState(flight.x);
+  EXPECT_LT((reduced.PlantState(x) - flight.x).lpNorm<Eigen::Infinity>(), 1e-13);
+  const int nx = reduced.nx(), nu = model.nu();
+  VectorX f_full(model.nx()), f(nx), f_ref(nx);
+  full.Dynamics(0.0, flight.x, flight.u, f_full, nullptr, nullptr);
+  MatrixX f_x(nx, nx), f_u(nx, nu), f_x_ref(nx, nx), f_u_ref(nx, nu);
+  reduced.Dynamics(0.0, x, flight.u, f, &f_x, &f_u);
+  VectorX expected(nx);
+  expected << f_full.head(a0), f_full.tail(2 * n);
+  EXPECT_LT((f - expected).lpNorm<Eigen::Infinity>(), 1e-12 * expected.lpNorm<Eigen::Infinity>());
+  reduced.ReferenceDynamics(x, flight.u, f_ref, &f_x_ref, &f_u_ref);
+  const MatrixX reference = StackJacobian(f_x_ref, f_u_ref);
+  primer::testing::DerivativeCheckOptions tight;
+  tight.relative_tolerance = 1e-9;
+  tight.absolute_tolerance = 1e-9 * reference.lpNorm<Eigen::Infinity>();
+  EXPECT_TRUE(primer::testing::MatricesMatch(StackJacobian(f_x, f_u), reference, tight));
+  VectorX scale = VectorX::Ones(nx + nu);
+  scale.segment(StateLayout::kPrimers, nu).setConstant(1e-3);
+  scale.tail(nu).setConstant(1e-3);
+  VectorX xu(nx + nu);
+  xu << x, flight.u;
+  auto rhs = [&](const VectorX& v) {
+    const VectorX si = v.cwiseProduct(scale);
+    VectorX out(nx);
+    reduced.Dynamics(0.0, si.head(nx), si.tail(nu), out, nullptr, nullptr);
+    return out;
+  };
+  primer::testing::DerivativeCheckOptions check;
+  check.absolute_tolerance = 1e-5;
+  EXPECT_TRUE(primer::testing::JacobianMatches(rhs, xu.cwiseQuotient(scale),
+                                               StackJacobian(f_x, f_u) * scale.asDiagonal(),
+                                               check));
+  // The residual sees only attitude and rates: the same in both.
+  VectorX r(full.nr()), r_reduced(reduced.nr());
+  full.StageResidual(0.0, flight.x, flight.u, r, nullptr, nullptr);
+  reduced.StageResidual(0.0, x, flight.u, r_reduced, nullptr, nullptr);
+  EXPECT_EQ((r - r_reduced).lpNorm<Eigen::Infinity>(), 0.0);
+  EXPECT_THROW(reduced.PlantState(flight.x), primer::Error);
 }
 
 TEST(PlantPredictor, ResidualJacobianMatchesFiniteDifferences) {
