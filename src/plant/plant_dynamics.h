@@ -395,19 +395,41 @@ bool CholeskySolve(Eigen::Matrix<T, 7, 7>* a, Eigen::Matrix<T, 7, 1>* b, int n) 
   return true;
 }
 
-// Adds one rigid part to M and rhs (K4). jw: ∂ω_rel,x/∂φ̇; w_rel, aw_bias: relative angular
+// I v for an inertia with x as a principal axis (every part's: the body's is diagonal, the
+// segments turn about x): I(0, 1) = I(0, 2) = I(1, 0) = I(2, 0) = 0.
+template <typename T>
+Vector3<T> MultiplyInertia(const Matrix3<T>& inertia, const Vector3<T>& v) {
+  return Vector3<T>(inertia(0, 0) * v[0], inertia(1, 1) * v[1] + inertia(1, 2) * v[2],
+                    inertia(2, 1) * v[1] + inertia(2, 2) * v[2]);
+}
+
+// Adds the body (at the origin, no joint motion, diagonal inertia) to M and rhs (K4): AddPart
+// with r = jv = v_rel = a_bias = 0, jw = w_rel = aw_bias = 0.
+template <typename T>
+void AddBody(double m, const Vector3d& inertia, const Vector3<T>& force, const Vector3<T>& omega,
+             Eigen::Matrix<T, 7, 7>* mm, Eigen::Matrix<T, 7, 1>* rhs) {
+  const Vector3<T> i_omega(inertia[0] * omega[0], inertia[1] * omega[1], inertia[2] * omega[2]);
+  const Vector3<T> g = -Cross(omega, i_omega);
+  for (int k = 0; k < 3; ++k) {
+    (*rhs)[k] += force[k];
+    (*rhs)[3 + k] += g[k];
+    (*mm)(k, k) += m;
+    (*mm)(3 + k, 3 + k) += inertia[k];
+  }
+}
+
+// Adds one rigid part to M and rhs (K4). The inertia has x as a principal axis. jw: ∂ω_rel,x/∂φ̇; w_rel, aw_bias: relative angular
 // velocity and bias acceleration about body x.
 template <typename T>
 void AddPart(double m, const Matrix3<T>& inertia, const Vector3<T>& r, const Vector3<T>& jv,
              const Vector3<T>& v_rel, const Vector3<T>& a_bias, const T& jw, const T& w_rel,
              const T& aw_bias, const Vector3<T>& force, const Vector3<T>& omega,
              Eigen::Matrix<T, 7, 7>* mm, Eigen::Matrix<T, 7, 1>* rhs) {
-  const Vector3<T> c =
-      Cross(omega, Cross(omega, r)) + T(2.0) * Cross(omega, v_rel) + a_bias;
+  const Vector3<T> c = Cross(omega, Cross(omega, r)) + 2.0 * Cross(omega, v_rel) + a_bias;
   const Vector3<T> omega_i(omega[0] + w_rel, omega[1], omega[2]);
   const Vector3<T> d(aw_bias, omega[2] * w_rel, -omega[1] * w_rel);  // ω × (w_rel x̂) + aw x̂
-  const Vector3<T> i_omega = inertia * omega_i;
-  const Vector3<T> g = -(inertia * d) - Cross(omega_i, i_omega);
+  const Vector3<T> i_omega = MultiplyInertia(inertia, omega_i);
+  const Vector3<T> g = -MultiplyInertia(inertia, d) - Cross(omega_i, i_omega);
   const Vector3<T> h = force - m * c;
   const Vector3<T> rh = Cross(r, h);
   for (int k = 0; k < 3; ++k) {
@@ -433,7 +455,8 @@ void AddPart(double m, const Matrix3<T>& inertia, const Vector3<T>& r, const Vec
     }
   }
   const Vector3<T> rj = Cross(r, jv);
-  for (int a = 0; a < 3; ++a) M(3 + a, 6) += m * rj[a] + jw * inertia(a, 0);
+  M(3, 6) += m * rj[0] + jw * inertia(0, 0);  // x is principal: inertia(1, 0) = inertia(2, 0) = 0
+  for (int a = 1; a < 3; ++a) M(3 + a, 6) += m * rj[a];
   M(6, 6) += m * Dot(jv, jv) + jw * jw * inertia(0, 0);
 }
 
@@ -598,13 +621,8 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
   auto& rhs = ws->rhs;
   M.setConstant(T(0.0));
   rhs.setConstant(T(0.0));
-  {
-    Matrix3<T> ib = Matrix3<T>::Zero();
-    for (int k = 0; k < 3; ++k) ib(k, k) = T(par.body.inertia_kgm2[k]);
-    const Vector3<T> zero = Vector3<T>::Zero();
-    internal::AddPart<T>(par.body.mass_kg, ib, zero, zero, zero, zero, T(0.0), T(0.0), T(0.0),
-                         T(par.body.mass_kg) * g_B, omega, &M, &rhs);
-  }
+  internal::AddBody<T>(par.body.mass_kg, par.body.inertia_kgm2, par.body.mass_kg * g_B, omega,
+                       &M, &rhs);
   const Vector3d& s0 = model.shoulder_B();
   const Vector3d& e0 = model.elbow_H();
   // Rotated vector Rx(θ) v for v = (v0, v1, v2) given cos/sin.
@@ -612,7 +630,9 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     return Vector3<T>(T(v[0]), cs * v[1] - sn * v[2], sn * v[1] + cs * v[2]);
   };
   auto perp = [](const Vector3<T>& v) { return Vector3<T>(T(0.0), -v[2], v[1]); };  // x̂ × v
-  auto mirror = [](double sigma, Vector3<T>* v) { (*v)[1] *= sigma; };
+  auto mirror = [](double sigma, Vector3<T>* v) {
+    if (sigma < 0.0) (*v)[1] = -(*v)[1];
+  };
   internal::PointMotion<T> com[2][2];  // per wing, segment (0 humerus, 1 radius)
   Matrix3<T> inertia_B[2][2];
   T cs[2][2], sn[2][2];
@@ -675,7 +695,7 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       const T aw = sigma * thdd_b[side][seg];
       const internal::PointMotion<T>& pm = com[side][seg];
       internal::AddPart<T>(mp.mass_kg, I, pm.p, pm.jv, pm.v_rel, pm.a_bias, jw, w_rel, aw,
-                           T(mp.mass_kg) * g_B, omega, &M, &rhs);
+                           mp.mass_kg * g_B, omega, &M, &rhs);
     }
     // Joint damping (internal torques: crank row only).
     if (options.joint_damping) {
@@ -705,6 +725,12 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
   const int nxi = am.num_states();
   for (int i = 0; i < nxi; ++i) ws->aero_state[i] = x[lay.aero + i];
   if (options.aerodynamics) {
+    // The elbow's offset and its ∂/∂θ5 per wing (left-wing frame), shared by the distal strips.
+    Vector3<T> elbow[2], elbow_d5[2];
+    for (int side = 0; side < 2; ++side) {
+      elbow[side] = rot(cs[side][0], sn[side][0], e0);
+      elbow_d5[side] = perp(elbow[side]);
+    }
     for (int jx = 0; jx < n_strips; ++jx) {
       const int side = am.wing_of_strip(jx);
       const aero::Strip& st = am.strip(jx);
@@ -721,9 +747,8 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
         d5 = perp(w2);
         d6.setConstant(T(0.0));
       } else {
-        const Vector3<T> w1 = rot(cs[side][0], sn[side][0], e0);
-        p += w1;
-        d5 = perp(w1);
+        p += elbow[side];
+        d5 = elbow_d5[side];
         d6 = perp(w2);
       }
       Vector3<T> v_rel = d5 * thd[side][0] + d6 * thd[side][1];
