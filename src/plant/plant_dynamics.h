@@ -53,12 +53,17 @@
 /// (tests/linkage), the difference's own truncation error.
 ///
 /// Jets. The linkage solve is double-only. The T path builds first-order Jets for every
-/// linkage quantity q(φ, p) ∈ {θ, h_φ, h_φφ, h_φp, h_p} from its value and its slopes:
-/// θ's slopes are the analytic h_φ and h_p; h_φ's are the analytic h_φφ and h_φp; the slopes
-/// of h_φφ, h_φp and h_p are central differences of the analytic values (steps 1e-4 rad and
-/// 1e-6 m; error ~1e-9 relative). The primer-curvature term's Jet is its double value plus the
+/// linkage quantity q(φ, p) ∈ {θ, h_φ, h_φφ, h_φp, h_p} from its value and its slopes
+/// (internal::ReadLinkageSlopes): θ's slopes are the analytic h_φ and h_p; h_φ's the analytic
+/// h_φφ and h_φp; ∂h_p/∂φ = h_φp; the parameter slopes of h_p and h_φp are the analytic second
+/// derivatives h_pp and (h_φ)_pp (linkage::SolveCurvature by polarization; only while the
+/// wing's primers move, since they multiply ṗ and p̈ alone); the third crank derivatives
+/// ∂h_φφ/∂φ and ∂h_φp/∂φ = ∂h_φφ/∂p are fourth-order central differences of the analytic values
+/// along φ (step 1e-3 rad; the linkage has no third crank derivative): the joint kinematics'
+/// Jets agree with 4th-order Richardson differences to 1e-10 relative (tests/plant). No
+/// difference in p remains. The primer-curvature term's Jet is its double value plus the
 /// partial derivatives above times the slopes of φ, p and ṗ. So the Jet's derivative is that
-/// of the double function to finite-difference accuracy, and its value is the double value
+/// of the double function (to the φ-difference's round-off), and its value is the double value
 /// exactly (the same solves, in the same order, feed both).
 
 #include <cmath>
@@ -179,6 +184,95 @@ inline bool ReadPrimerCurvature(const PlantModel& model, const double* pdot, boo
   return true;
 }
 
+// The slopes of the linkage quantities for the Jet path (file comment, "Jets"): dphi[i] =
+// ∂q_i/∂φ and dp[k][i] = ∂q_i/∂p_k, with lq from the last ReadLinkage with derivatives on lw
+// at (phi, params). Call after ReadPrimerCurvature (this re-solves lw). Analytic:
+// ∂θ = (h_φ, h_p), ∂h_φ = (h_φφ, h_φp), ∂h_p/∂φ = h_φp; and while the wing's primers move,
+// ∂h_p/∂p = h_pp and ∂h_φp/∂p = (h_φ)_pp by polarization of SolveCurvature's quadratic forms
+// vᵀ h_pp v and vᵀ (h_φ)_pp v (values only, along e_k and e_k + e_l; exact, the forms are
+// quadratic in v). At rest those two multiply ṗ = p̈ = 0 only and are left 0. The third crank
+// derivatives ∂h_φφ/∂φ and ∂h_φp/∂φ (= ∂h_φφ/∂p by symmetry of mixed partials) are
+// fourth-order central differences of the analytic h_φφ and h_φp along φ (step 1e-3 rad,
+// truncation ~h⁴/30 of the fifth derivative; round-off ~1e-15 |h_φφ| / h): the linkage has no
+// third crank derivative. False if a solve fails.
+inline bool ReadLinkageSlopes(const PlantModel& model, const VectorX& params, double phi,
+                              const LinkageQuantities& lq, bool moving,
+                              linkage::LinkageWorkspace* lw, double* dphi,
+                              double (*dp)[kMaxLinkageQuantities]) {
+  const int ns = model.num_sites();
+  const int nq = lq.size();
+  const int angle[2] = {model.shoulder_angle(), model.distal_angle()};
+  for (int i = 0; i < nq; ++i) {
+    dphi[i] = 0.0;
+    for (int k = 0; k < ns; ++k) dp[k][i] = 0.0;
+  }
+  for (int j = 0; j < 2; ++j) {
+    dphi[LinkageQuantities::Theta(j)] = lq.q[LinkageQuantities::Jphi(j)];
+    dphi[LinkageQuantities::Jphi(j)] = lq.q[LinkageQuantities::Aphi(j)];
+    for (int k = 0; k < ns; ++k) {
+      dp[k][LinkageQuantities::Theta(j)] = lq.q[lq.H(j, k)];
+      dp[k][LinkageQuantities::Jphi(j)] = lq.q[lq.B(j, k)];
+      dphi[lq.H(j, k)] = lq.q[lq.B(j, k)];
+    }
+  }
+  if (moving) {
+    double v[kMaxPrimerSites] = {};
+    double diag_h[2][kMaxPrimerSites], diag_r[2][kMaxPrimerSites];
+    const Eigen::Map<const VectorX> direction(v, ns);
+    // Diagonals (v = e_k) first, then the pairs (v = e_k + e_l, l > k).
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int k = 0; k < ns; ++k) {
+        for (int l = pass == 0 ? k : k + 1; l < (pass == 0 ? k + 1 : ns); ++l) {
+          v[k] = 1.0;
+          v[l] = 1.0;
+          if (linkage::SolveCurvature(model.linkage(), direction, lw,
+                                      /*with_gradients=*/false) != Termination::kConverged) {
+            return false;
+          }
+          v[k] = 0.0;
+          v[l] = 0.0;
+          for (int j = 0; j < 2; ++j) {
+            const double qh = lw->curvature(angle[j]), qr = lw->curvature_rate(angle[j]);
+            if (pass == 0) {
+              diag_h[j][k] = dp[k][lq.H(j, k)] = qh;
+              diag_r[j][k] = dp[k][lq.B(j, k)] = qr;
+            } else {
+              // (e_k + e_l)ᵀ Q (e_k + e_l) = Q_kk + 2 Q_kl + Q_ll.
+              const double hkl = 0.5 * (qh - diag_h[j][k] - diag_h[j][l]);
+              const double rkl = 0.5 * (qr - diag_r[j][k] - diag_r[j][l]);
+              dp[l][lq.H(j, k)] = dp[k][lq.H(j, l)] = hkl;
+              dp[l][lq.B(j, k)] = dp[k][lq.B(j, l)] = rkl;
+            }
+          }
+        }
+      }
+    }
+  }
+  // Diagonals first: reorder so that every (k, l > k) pair sees both diagonals.
+  constexpr double kStep = 1e-3;
+  constexpr double kOffset[4] = {-2.0, -1.0, 1.0, 2.0};
+  constexpr double kWeight[4] = {1.0, -8.0, 8.0, -1.0};
+  double d_a[2] = {0.0, 0.0};
+  double d_b[2][kMaxPrimerSites] = {};
+  LinkageQuantities l;
+  for (int s = 0; s < 4; ++s) {
+    if (!ReadLinkage(model, params, phi + kOffset[s] * kStep, true, lw, &l)) return false;
+    const double w = kWeight[s] / (12.0 * kStep);
+    for (int j = 0; j < 2; ++j) {
+      d_a[j] += w * l.q[LinkageQuantities::Aphi(j)];
+      for (int k = 0; k < ns; ++k) d_b[j][k] += w * l.q[l.B(j, k)];
+    }
+  }
+  for (int j = 0; j < 2; ++j) {
+    dphi[LinkageQuantities::Aphi(j)] = d_a[j];
+    for (int k = 0; k < ns; ++k) {
+      dphi[lq.B(j, k)] = d_b[j][k];
+      dp[k][LinkageQuantities::Aphi(j)] = d_b[j][k];
+    }
+  }
+  return true;
+}
+
 // Kinematics of a point fixed on a wing segment, body frame: position, ∂p/∂θ5, ∂p/∂θ6,
 // ∂p/∂φ, the relative velocity and the relative acceleration without the φ̈ term.
 template <typename T>
@@ -202,6 +296,7 @@ class DynamicsWorkspace {
         strip_jv(3, model.aero().num_strips()),
         strip_d5(3, model.aero().num_strips()),
         strip_d6(3, model.aero().num_strips()),
+        strip_lift_direction_B(3, model.aero().num_strips()),
         aero_state(model.aero().num_states()) {
     params[0] = model.linkage().nominal_parameters();
     params[1] = model.linkage().nominal_parameters();
@@ -216,6 +311,7 @@ class DynamicsWorkspace {
     strip_jv.setZero();
     strip_d5.setZero();
     strip_d6.setZero();
+    strip_lift_direction_B.setZero();
   }
 
   // ---- Results of the last EvaluateDynamics (valid when it returned true). ----
@@ -256,6 +352,11 @@ class DynamicsWorkspace {
   VectorX params[2];
   aero::AeroWorkspace<T> aero;
   aero::Matrix3XT<T> v_S, strip_force_B, strip_p, strip_jv, strip_d5, strip_d6;
+  /// Per strip (with aerodynamics; filled by the Jet path only, T ≠ double), the body-frame
+  /// force of one newton of lift along the strip's lift direction (values): the column
+  /// ∂F_B/∂L_j that maps the lifting line's linear dependence on its states into the mechanics
+  /// (control/plant_predictor.cc).
+  Eigen::Matrix3Xd strip_lift_direction_B;
   VectorXT<T> aero_state;
   Eigen::Matrix<T, 7, 7> mass_matrix;
   Eigen::Matrix<T, 7, 1> rhs;
@@ -294,19 +395,41 @@ bool CholeskySolve(Eigen::Matrix<T, 7, 7>* a, Eigen::Matrix<T, 7, 1>* b, int n) 
   return true;
 }
 
-// Adds one rigid part to M and rhs (K4). jw: ∂ω_rel,x/∂φ̇; w_rel, aw_bias: relative angular
+// I v for an inertia with x as a principal axis (every part's: the body's is diagonal, the
+// segments turn about x): I(0, 1) = I(0, 2) = I(1, 0) = I(2, 0) = 0.
+template <typename T>
+Vector3<T> MultiplyInertia(const Matrix3<T>& inertia, const Vector3<T>& v) {
+  return Vector3<T>(inertia(0, 0) * v[0], inertia(1, 1) * v[1] + inertia(1, 2) * v[2],
+                    inertia(2, 1) * v[1] + inertia(2, 2) * v[2]);
+}
+
+// Adds the body (at the origin, no joint motion, diagonal inertia) to M and rhs (K4): AddPart
+// with r = jv = v_rel = a_bias = 0, jw = w_rel = aw_bias = 0.
+template <typename T>
+void AddBody(double m, const Vector3d& inertia, const Vector3<T>& force, const Vector3<T>& omega,
+             Eigen::Matrix<T, 7, 7>* mm, Eigen::Matrix<T, 7, 1>* rhs) {
+  const Vector3<T> i_omega(inertia[0] * omega[0], inertia[1] * omega[1], inertia[2] * omega[2]);
+  const Vector3<T> g = -Cross(omega, i_omega);
+  for (int k = 0; k < 3; ++k) {
+    (*rhs)[k] += force[k];
+    (*rhs)[3 + k] += g[k];
+    (*mm)(k, k) += m;
+    (*mm)(3 + k, 3 + k) += inertia[k];
+  }
+}
+
+// Adds one rigid part to M and rhs (K4). The inertia has x as a principal axis. jw: ∂ω_rel,x/∂φ̇; w_rel, aw_bias: relative angular
 // velocity and bias acceleration about body x.
 template <typename T>
 void AddPart(double m, const Matrix3<T>& inertia, const Vector3<T>& r, const Vector3<T>& jv,
              const Vector3<T>& v_rel, const Vector3<T>& a_bias, const T& jw, const T& w_rel,
              const T& aw_bias, const Vector3<T>& force, const Vector3<T>& omega,
              Eigen::Matrix<T, 7, 7>* mm, Eigen::Matrix<T, 7, 1>* rhs) {
-  const Vector3<T> c =
-      Cross(omega, Cross(omega, r)) + T(2.0) * Cross(omega, v_rel) + a_bias;
+  const Vector3<T> c = Cross(omega, Cross(omega, r)) + 2.0 * Cross(omega, v_rel) + a_bias;
   const Vector3<T> omega_i(omega[0] + w_rel, omega[1], omega[2]);
   const Vector3<T> d(aw_bias, omega[2] * w_rel, -omega[1] * w_rel);  // ω × (w_rel x̂) + aw x̂
-  const Vector3<T> i_omega = inertia * omega_i;
-  const Vector3<T> g = -(inertia * d) - Cross(omega_i, i_omega);
+  const Vector3<T> i_omega = MultiplyInertia(inertia, omega_i);
+  const Vector3<T> g = -MultiplyInertia(inertia, d) - Cross(omega_i, i_omega);
   const Vector3<T> h = force - m * c;
   const Vector3<T> rh = Cross(r, h);
   for (int k = 0; k < 3; ++k) {
@@ -332,7 +455,8 @@ void AddPart(double m, const Matrix3<T>& inertia, const Vector3<T>& r, const Vec
     }
   }
   const Vector3<T> rj = Cross(r, jv);
-  for (int a = 0; a < 3; ++a) M(3 + a, 6) += m * rj[a] + jw * inertia(a, 0);
+  M(3, 6) += m * rj[0] + jw * inertia(0, 0);  // x is principal: inertia(1, 0) = inertia(2, 0) = 0
+  for (int a = 1; a < 3; ++a) M(3 + a, 6) += m * rj[a];
   M(6, 6) += m * Dot(jv, jv) + jw * jw * inertia(0, 0);
 }
 
@@ -446,36 +570,14 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       for (int i = 0; i < nq; ++i) qT[i] = lq.q[i];
       for (int j = 0; j < 2; ++j) hpp[j] = curvature.value[j];
     } else {
-      // Slopes: dq/dφ and dq/dp_k, analytic for θ and h_φ, central differences otherwise.
+      // Slopes dq/dφ and dq/dp_k (file comment, "Jets"): analytic except the third crank
+      // derivatives, which difference the analytic h_φφ and h_φp along φ.
       double dphi[internal::kMaxLinkageQuantities];
       double dp[kMaxPrimerSites][internal::kMaxLinkageQuantities];
-      LinkageQuantities lp, lm;
-      constexpr double kPhiStep = 1e-4, kLengthStep = 1e-6;
-      bool ok = internal::ReadLinkage(model, params, phi_value + kPhiStep, true, lw, &lp) &&
-                internal::ReadLinkage(model, params, phi_value - kPhiStep, true, lw, &lm);
-      for (int i = 0; ok && i < nq; ++i) dphi[i] = (lp.q[i] - lm.q[i]) / (2.0 * kPhiStep);
-      for (int k = 0; ok && k < ns; ++k) {
-        const int pi = model.site_parameter(k);
-        const double p0 = params[pi];
-        params[pi] = p0 + kLengthStep;
-        ok = internal::ReadLinkage(model, params, phi_value, true, lw, &lp);
-        params[pi] = p0 - kLengthStep;
-        ok = ok && internal::ReadLinkage(model, params, phi_value, true, lw, &lm);
-        params[pi] = p0;
-        for (int i = 0; ok && i < nq; ++i) dp[k][i] = (lp.q[i] - lm.q[i]) / (2.0 * kLengthStep);
-      }
-      if (!ok) {
+      if (!internal::ReadLinkageSlopes(model, params, phi_value, lq, moving[side], lw, dphi, dp)) {
         ws->failure = (side == 0 ? "left wing (derivatives): " : "right wing (derivatives): ") +
                       lw->failure();
         return false;
-      }
-      for (int j = 0; j < 2; ++j) {
-        dphi[LinkageQuantities::Theta(j)] = lq.q[LinkageQuantities::Jphi(j)];
-        dphi[LinkageQuantities::Jphi(j)] = lq.q[LinkageQuantities::Aphi(j)];
-        for (int k = 0; k < ns; ++k) {
-          dp[k][LinkageQuantities::Theta(j)] = lq.q[lq.H(j, k)];
-          dp[k][LinkageQuantities::Jphi(j)] = lq.q[lq.B(j, k)];
-        }
       }
       const T delta_phi = phi - T(phi_value);
       T delta_p[kMaxPrimerSites];
@@ -519,13 +621,8 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
   auto& rhs = ws->rhs;
   M.setConstant(T(0.0));
   rhs.setConstant(T(0.0));
-  {
-    Matrix3<T> ib = Matrix3<T>::Zero();
-    for (int k = 0; k < 3; ++k) ib(k, k) = T(par.body.inertia_kgm2[k]);
-    const Vector3<T> zero = Vector3<T>::Zero();
-    internal::AddPart<T>(par.body.mass_kg, ib, zero, zero, zero, zero, T(0.0), T(0.0), T(0.0),
-                         T(par.body.mass_kg) * g_B, omega, &M, &rhs);
-  }
+  internal::AddBody<T>(par.body.mass_kg, par.body.inertia_kgm2, par.body.mass_kg * g_B, omega,
+                       &M, &rhs);
   const Vector3d& s0 = model.shoulder_B();
   const Vector3d& e0 = model.elbow_H();
   // Rotated vector Rx(θ) v for v = (v0, v1, v2) given cos/sin.
@@ -533,7 +630,9 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     return Vector3<T>(T(v[0]), cs * v[1] - sn * v[2], sn * v[1] + cs * v[2]);
   };
   auto perp = [](const Vector3<T>& v) { return Vector3<T>(T(0.0), -v[2], v[1]); };  // x̂ × v
-  auto mirror = [](double sigma, Vector3<T>* v) { (*v)[1] *= sigma; };
+  auto mirror = [](double sigma, Vector3<T>* v) {
+    if (sigma < 0.0) (*v)[1] = -(*v)[1];
+  };
   internal::PointMotion<T> com[2][2];  // per wing, segment (0 humerus, 1 radius)
   Matrix3<T> inertia_B[2][2];
   T cs[2][2], sn[2][2];
@@ -596,7 +695,7 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       const T aw = sigma * thdd_b[side][seg];
       const internal::PointMotion<T>& pm = com[side][seg];
       internal::AddPart<T>(mp.mass_kg, I, pm.p, pm.jv, pm.v_rel, pm.a_bias, jw, w_rel, aw,
-                           T(mp.mass_kg) * g_B, omega, &M, &rhs);
+                           mp.mass_kg * g_B, omega, &M, &rhs);
     }
     // Joint damping (internal torques: crank row only).
     if (options.joint_damping) {
@@ -626,6 +725,12 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
   const int nxi = am.num_states();
   for (int i = 0; i < nxi; ++i) ws->aero_state[i] = x[lay.aero + i];
   if (options.aerodynamics) {
+    // The elbow's offset and its ∂/∂θ5 per wing (left-wing frame), shared by the distal strips.
+    Vector3<T> elbow[2], elbow_d5[2];
+    for (int side = 0; side < 2; ++side) {
+      elbow[side] = rot(cs[side][0], sn[side][0], e0);
+      elbow_d5[side] = perp(elbow[side]);
+    }
     for (int jx = 0; jx < n_strips; ++jx) {
       const int side = am.wing_of_strip(jx);
       const aero::Strip& st = am.strip(jx);
@@ -642,9 +747,8 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
         d5 = perp(w2);
         d6.setConstant(T(0.0));
       } else {
-        const Vector3<T> w1 = rot(cs[side][0], sn[side][0], e0);
-        p += w1;
-        d5 = perp(w1);
+        p += elbow[side];
+        d5 = elbow_d5[side];
         d6 = perp(w2);
       }
       Vector3<T> v_rel = d5 * thd[side][0] + d6 * thd[side][1];
@@ -678,6 +782,13 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       // F_B = R_BS F_S.
       const Vector3<T> f(fx, sigma * (cc * fy - ss * fz), ss * fy + cc * fz);
       ws->strip_force_B.col(jx) = f;
+      if constexpr (!kIsDouble) {
+        // l_S = (-vz, 0, vx)/U (aero_model.h), rotated to B like the force.
+        const double inv_u = 1.0 / Value(ws->aero.speed[jx]);
+        const double lx = -Value(ws->v_S(2, jx)) * inv_u, lz = Value(ws->v_S(0, jx)) * inv_u;
+        const double c = Value(cc), s_ = Value(ss);
+        ws->strip_lift_direction_B.col(jx) = Vector3d(lx, -sigma * s_ * lz, c * lz);
+      }
       // Reversed flow: the force acts at the other quarter chord, a shift along segment x =
       // body x, the joint axis, so only the point moves (its Jacobians are unchanged).
       ws->strip_p(0, jx) += ws->aero.force_offset_x_m[jx];
