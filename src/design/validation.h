@@ -1,0 +1,169 @@
+#pragma once
+
+/// @file
+/// Validation of a finalist (issue 12, deliverable 3): the candidate's own plant (built by
+/// DesignProblem::BuildPlantParameters) flies each scenario in closed loop with a controller
+/// from a factory, and the metrics come from the plant, not the screening.
+///
+/// A scenario, as implemented:
+/// - Stand: a roll gimbal in the wind tunnel (body translation held, only roll free, the
+///   freestream at the plant's forward speed) or free flight.
+/// - Initial state: the plant file's initial condition (`trim` off) or the trimmed periodic
+///   orbit of the candidate's plant (plant/trim.h, free flight; `trim` on), then the kick: the
+///   body rates (p, q, r) += kick_radps (the seed's 6 rad/s roll kick by default), the stand's
+///   held coordinates zeroed (ApplyStand).
+/// - Flight: `cycles` flapping periods at the plant's step, the controller called every
+///   controller period. An undisturbed run (same start without the kick, nominal commands) is
+///   flown alongside as the reference of the pitch attitude.
+/// Metrics:
+/// - Roll-rate settle cycles: f × the earliest time after which |p| < rate_band_radps to the end
+///   (the plant summary's definition with this band); -1 if never.
+/// - Attitude settle cycles: f × the earliest time after which |roll| and |yaw - yaw_0| are
+///   within attitude_band_deg, |pitch - pitch_ref(t)| within attitude_band_deg (pitch_ref the
+///   undisturbed run at the same time; free rotations only) and |p|, |r| within rate_band_radps,
+///   to the end; -1 if never.
+/// - Peak attitude error (deg): the largest of those attitude deviations over the run.
+/// - Primer work (J): Σ over sites, wings and samples of |F_k Δp_k| (F_k the primer force at the
+///   sample, Δp_k the length change to the next sample, trapezoid mean of F).
+/// - Peak primer force (N): max over samples, sites and wings of |F_k|, F_k = -τᵀ ∂θ/∂p_k at the
+///   sample's crank angle and primer lengths (τ the plant's joint constraint torques, ∂θ/∂p from
+///   the linkage): the force the primer holds by virtual work, from the plant's own loads.
+/// - Controller call times (s): 50th, 90th, 99th percentile and max of the wall time of each
+///   controller call; solver failures from the controller's own counter (0 if it has none) and
+///   exceptions it threw.
+/// Status: kConverged if every scenario flew its duration without tumbling and settled
+/// (attitude); otherwise the first failure's Termination and a reason naming the scenario.
+/// A design never throws out of ValidateDesign for a numerical outcome (no assembly, a trim that
+/// fails, a diverging plant, a failing controller): they are statuses with reasons.
+
+#include <functional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/termination.h"
+#include "design/design.h"
+#include "plant/plant_model.h"
+#include "plant/simulate.h"
+
+namespace primer::design {
+
+/// A controller made for one validation flight.
+struct ControllerHandle {
+  std::string name;              ///< e.g. "pd", "mpc"
+  plant::Controller controller;  ///< required
+  /// Solver failures so far (e.g. the MPC's log), or empty if the controller has no solver.
+  std::function<int()> failures;
+};
+
+/// What a factory knows about the flight it makes a controller for.
+struct ControllerContext {
+  const plant::PlantModel* model = nullptr;      ///< the candidate's plant
+  const plant::PlantOptions* options = nullptr;  ///< the flight's plant options (stand, step)
+  const Evaluation* evaluation = nullptr;        ///< the candidate's screening (site signs)
+};
+
+/// Makes a controller for a flight; may throw primer::Error (recorded as a failure).
+using ControllerFactory = std::function<ControllerHandle(const ControllerContext& context)>;
+
+/// Options of the PD baseline factory.
+struct PdFactoryOptions {
+  /// Gain as a multiple of the one-wingbeat gain: kp = gain_factor · s_1 / ω0 (m per rad/s),
+  /// s_1 the first site's stroke needed and ω0 the requirement's roll rate, the sign that of
+  /// the site's ∂M̄x/∂p; restores the roll rate with a time constant of about one wingbeat in
+  /// the cycle-mean linear estimate. > 0.
+  double gain_factor = 1.0;
+  double kd_m_per_radps2 = 0.0;  ///< >= 0
+  /// True if usable; else false and "PdFactoryOptions: <field> = <value>, must be <rule>".
+  bool IsValid(std::string* why) const;
+};
+
+/// The roll-rate PD baseline (plant::MakeRollRatePd) on the candidate's first site, gain and
+/// sign from its screening (PdFactoryOptions).
+/// @throws primer::Error for invalid options.
+ControllerFactory MakePdFactory(const PdFactoryOptions& options = {});
+
+/// Where a scenario flies.
+enum class ScenarioStand { kRollGimbal, kFree };
+/// "roll_gimbal" / "free".
+std::string_view ToString(ScenarioStand stand);
+/// @throws primer::Error naming the text and the valid values.
+ScenarioStand ScenarioStandFromString(std::string_view text);
+
+/// One disturbance flight (file comment).
+struct Scenario {
+  std::string name = "roll_kick";
+  ScenarioStand stand = ScenarioStand::kRollGimbal;
+  /// Start from the trimmed orbit (free flight only; a roll gimbal starts from the plant's
+  /// initial condition).
+  bool trim = false;
+  /// Body-rate kick (p, q, r) added to the start (rad/s), finite.
+  double roll_kick_radps = 6.0;
+  double pitch_kick_radps = 0.0;
+  double yaw_kick_radps = 0.0;
+  /// Flapping periods flown, > 0.
+  double cycles = 5.0;
+};
+
+/// Options of ValidateDesign.
+struct ValidationOptions {
+  /// The default: the 6 rad/s roll kick on the roll gimbal and in free flight from trim.
+  std::vector<Scenario> scenarios = {
+      {"roll_gimbal_kick", ScenarioStand::kRollGimbal, false, 6.0, 0.0, 0.0, 5.0},
+      {"free_flight_kick", ScenarioStand::kFree, true, 6.0, 0.0, 0.0, 5.0}};
+  double attitude_band_deg = 2.0;  ///< > 0
+  double rate_band_radps = 0.5;    ///< > 0
+  /// RK4 step (s) and controller period (s) of the flights (PlantOptions).
+  double time_step_s = 1e-4;
+  double controller_period_s = 5e-3;
+  /// Trim settings (coarse solve and guesses as plant::TrimOptions; Floquet off).
+  bool trim_floquet = false;
+  /// True if usable; else false and "ValidationOptions: <field> = <value>, must be <rule>".
+  bool IsValid(std::string* why) const;
+};
+
+/// One scenario's metrics (file comment; sentinels -1).
+struct ScenarioResult {
+  std::string name;
+  Termination status = Termination::kNotRun;
+  std::string reason;
+  double duration_s = -1.0;
+  double roll_rate_settle_cycles = -1.0;
+  double attitude_settle_cycles = -1.0;
+  double peak_attitude_error_deg = -1.0;
+  double primer_work_j = -1.0;
+  double peak_primer_force_n = -1.0;
+  double solve_time_p50_s = -1.0, solve_time_p90_s = -1.0, solve_time_p99_s = -1.0,
+         solve_time_max_s = -1.0;
+  int controller_calls = 0;
+  int solver_failures = 0;
+  bool tumbled = false;
+  double trim_orbit_residual = -1.0;  ///< if started from trim
+  double wall_time_s = -1.0;
+};
+
+/// What ValidateDesign found.
+struct ValidationResult {
+  Termination status = Termination::kNotRun;  ///< file comment
+  std::string reason;
+  std::string controller;  ///< ControllerHandle::name
+  std::vector<ScenarioResult> scenarios;
+  /// Worst over the scenarios (the largest settle cycles, errors, work and force; -1 if a
+  /// scenario did not settle).
+  double worst_attitude_settle_cycles = -1.0;
+  double worst_peak_attitude_error_deg = -1.0;
+  double total_primer_work_j = -1.0;
+  double peak_primer_force_n = -1.0;
+  double wall_time_s = -1.0;
+  bool IsUsable() const { return status == Termination::kConverged; }
+  std::string BriefReport() const;
+};
+
+/// Validates a candidate (file comment); evaluates its screening first (for the factory).
+/// @throws primer::Error for invalid options, a malformed candidate (DesignProblem::Evaluate) or
+///   an empty factory.
+ValidationResult ValidateDesign(const DesignProblem& problem, const Candidate& candidate,
+                                const ValidationOptions& options,
+                                const ControllerFactory& factory);
+
+}  // namespace primer::design
