@@ -15,8 +15,8 @@
 ///   k = sites_per_wing of them when `mirrored` (the same sites on both wings, the right wing the
 ///   mirror image), 2k when independent (left k, then right k).
 /// Every other mechanism parameter keeps the baseline mechanism's value. A candidate site
-/// without a primer range in the mechanism gets [p0 - site_half_range, p0 + site_half_range]
-/// (DesignSpace) so that a plant can be built with it.
+/// without a primer range in the mechanism gets [p0 - h, p0 + h] (h: DesignSpace::
+/// site_half_range_mm, or the actuator's stroke) so that a plant can be built with it.
 ///
 /// ## Figures of one candidate (Evaluate), as implemented
 /// The screening (sensitivity.h: ScreenSitesAt with the problem's SensitivityOptions, series
@@ -102,8 +102,10 @@ struct DesignSpace {
   int sites_per_wing = 1;                    ///< k, in [1, candidate_sites.size()]
   /// true: the same sites on both wings (mirror image); false: left and right chosen apart.
   bool mirrored = true;
-  /// Half-width (mm, > 0) of the primer range given to a candidate site without one.
-  double site_half_range_mm = 2.0;
+  /// Half-width (mm, >= 0) of the primer range given to a candidate site without one; 0: the
+  /// actuator class's stroke, which is what the screening takes as the stroke available of a
+  /// length site without a range (so the plant's range and the screening agree).
+  double site_half_range_mm = 0.0;
 
   /// True if usable (names are checked against a mechanism by DesignProblem); else false and
   /// "DesignSpace: <field> = <value>, must be <rule>".
@@ -331,10 +333,11 @@ struct OptimizerRun {
   int start_index = -1;
   std::vector<int> sites;
   std::vector<double> start;  ///< starting geometry (file units)
-  /// kConverged (stopped on a tolerance with the best point feasible), kIterationLimit
-  /// (max_evaluations), kNoProgress (roundoff limited, or a tolerance met while the best point
-  /// is infeasible), kNumericalFailure (NLopt failure or an exception), kInfeasible (no feasible
-  /// evaluation at all), kNotRun.
+  /// MapNloptResult of NLopt's result: kConverged (stopped on a tolerance with a feasible best
+  /// point), kIterationLimit (max_evaluations reached with a feasible best point), kNoProgress
+  /// (roundoff limited), kNumericalFailure (NLopt failure, invalid arguments, out of memory),
+  /// kInfeasible (stopped on a tolerance or the limit with no feasible evaluation at all),
+  /// kNotRun.
   Termination termination = Termination::kNotRun;
   std::string message;
   std::string backend_status;  ///< NLopt's result code name ("NLOPT_XTOL_REACHED", ...)
@@ -351,15 +354,21 @@ struct OptimizerRun {
   std::string BriefReport() const;
 };
 
-/// Maps an NLopt result code (nlopt_result as int) to Termination, given whether the best
-/// point is feasible (file comment and OptimizerRun::termination).
+/// Maps an NLopt result code (nlopt_result as int; the C++ exceptions nlopt::roundoff_limited,
+/// forced_stop, std::invalid_argument, std::bad_alloc and std::runtime_error are caught and
+/// mapped through their codes) to Termination, given whether a feasible evaluation was found:
+/// SUCCESS, STOPVAL, FTOL, XTOL → kConverged; MAXEVAL, MAXTIME, FORCED_STOP (the driver stops
+/// NLopt at max_evaluations hook calls) → kIterationLimit; those two groups → kInfeasible
+/// without a feasible evaluation; ROUNDOFF_LIMITED → kNoProgress; FAILURE, INVALID_ARGS,
+/// OUT_OF_MEMORY and unknown codes → kNumericalFailure.
 Termination MapNloptResult(int nlopt_result, bool best_feasible);
 /// NLopt's name of a result code ("NLOPT_SUCCESS", "NLOPT_ROUNDOFF_LIMITED", ...).
 std::string NloptResultName(int nlopt_result);
 
 /// One start (start_index in [0, options.starts)) of the optimizer over the box for one site
 /// choice; every evaluation goes through `evaluate`. Deterministic (file comment). A box with
-/// no variables evaluates its start once.
+/// no variables evaluates its start once. An exception thrown by `evaluate` stops NLopt and is
+/// rethrown.
 /// @throws primer::Error for invalid options, a malformed box or start_index < 0.
 OptimizerRun RunOptimizer(const SearchBox& box, const std::vector<int>& sites,
                           const OptimizerOptions& options, int start_index,

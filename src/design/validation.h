@@ -18,10 +18,11 @@
 /// Metrics:
 /// - Roll-rate settle cycles: f × the earliest time after which |p| < rate_band_radps to the end
 ///   (the plant summary's definition with this band); -1 if never.
-/// - Attitude settle cycles: f × the earliest time after which |roll| and |yaw - yaw_0| are
-///   within attitude_band_deg, |pitch - pitch_ref(t)| within attitude_band_deg (pitch_ref the
-///   undisturbed run at the same time; free rotations only) and |p|, |r| within rate_band_radps,
-///   to the end; -1 if never.
+/// - Attitude settle cycles: f × the earliest time after which the bank |roll| is within
+///   attitude_band_deg of 0 and |p| within rate_band_radps and, in free flight, |pitch -
+///   pitch_ref(t)| within attitude_band_deg (pitch_ref: the undisturbed run at the same time) and
+///   the yaw rate |r| within rate_band_radps, to the end; -1 if never. The heading itself is not
+///   held (it is neutral: Floquet multiplier 1, and no primer controller acts on it).
 /// - Peak attitude error (deg): the largest of those attitude deviations over the run.
 /// - Primer work (J): Σ over sites, wings and samples of |F_k Δp_k| (F_k the primer force at the
 ///   sample, Δp_k the length change to the next sample, trapezoid mean of F).
@@ -31,8 +32,9 @@
 /// - Controller call times (s): 50th, 90th, 99th percentile and max of the wall time of each
 ///   controller call; solver failures from the controller's own counter (0 if it has none) and
 ///   exceptions it threw.
-/// Status: kConverged if every scenario flew its duration without tumbling and settled
-/// (attitude); otherwise the first failure's Termination and a reason naming the scenario.
+/// Status: kConverged if every scenario flew its duration without tumbling, its roll rate
+/// settled and (require_attitude_settle) its attitude settled; otherwise the first failure's
+/// Termination (kNoProgress for "did not settle") and a reason naming the scenario.
 /// A design never throws out of ValidateDesign for a numerical outcome (no assembly, a trim that
 /// fails, a diverging plant, a failing controller): they are statuses with reasons.
 
@@ -61,6 +63,7 @@ struct ControllerContext {
   const plant::PlantModel* model = nullptr;      ///< the candidate's plant
   const plant::PlantOptions* options = nullptr;  ///< the flight's plant options (stand, step)
   const Evaluation* evaluation = nullptr;        ///< the candidate's screening (site signs)
+  double roll_rate_radps = 0.0;  ///< ω0 of the requirement (DesignOptions)
 };
 
 /// Makes a controller for a flight; may throw primer::Error (recorded as a failure).
@@ -74,12 +77,17 @@ struct PdFactoryOptions {
   /// the cycle-mean linear estimate. > 0.
   double gain_factor = 1.0;
   double kd_m_per_radps2 = 0.0;  ///< >= 0
+  /// a (1/s, >= 0): the law becomes δ = -kp (p + a·roll) - kd ṗ (roll = atan2(R_WB(2,1),
+  /// R_WB(2,2)), the bank), so the roll angle returns too; 0.25 f gives critical damping of the
+  /// cycle-mean loop with the one-wingbeat rate gain. 0: exactly plant::MakeRollRatePd (rate
+  /// only, which stops the roll but leaves the bank it reached).
+  double roll_angle_gain_per_s = 2.5;
   /// True if usable; else false and "PdFactoryOptions: <field> = <value>, must be <rule>".
   bool IsValid(std::string* why) const;
 };
 
-/// The roll-rate PD baseline (plant::MakeRollRatePd) on the candidate's first site, gain and
-/// sign from its screening (PdFactoryOptions).
+/// The PD baseline on the candidate's first site, gain and sign from its screening
+/// (PdFactoryOptions); plant::MakeRollRatePd itself when roll_angle_gain_per_s = 0.
 /// @throws primer::Error for invalid options.
 ControllerFactory MakePdFactory(const PdFactoryOptions& options = {});
 
@@ -116,8 +124,9 @@ struct ValidationOptions {
   /// RK4 step (s) and controller period (s) of the flights (PlantOptions).
   double time_step_s = 1e-4;
   double controller_period_s = 5e-3;
-  /// Trim settings (coarse solve and guesses as plant::TrimOptions; Floquet off).
-  bool trim_floquet = false;
+  /// A scenario that does not settle in attitude fails validation (the roll rate must settle
+  /// always).
+  bool require_attitude_settle = true;
   /// True if usable; else false and "ValidationOptions: <field> = <value>, must be <rule>".
   bool IsValid(std::string* why) const;
 };

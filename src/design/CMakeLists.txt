@@ -1,0 +1,6 @@
+primer_add_library(design
+  SOURCES
+    design.cc
+    validation.cc
+  PUBLIC_DEPS primer::common primer::linkage primer::plant primer::sensitivity Eigen3::Eigen
+  PRIVATE_DEPS NLopt::nlopt)
