@@ -733,6 +733,8 @@ class Driver {
     Evaluation e;
     try {
       e = evaluate_(c, index);
+    } catch (const nlopt::roundoff_limited&) {
+      throw;  // NLopt's own outcome (an objective may signal it): kNoProgress
     } catch (...) {
       hook_error_ = std::current_exception();
       throw nlopt::forced_stop();
@@ -749,7 +751,9 @@ class Driver {
                 std::to_string(m_)));
       throw nlopt::forced_stop();
     }
-    if (e.feasible && (run_->best_index < 0 || e.objective < run_->best.objective)) {
+    const bool feasible = Feasible(e);
+    run_->history_feasible.back() = feasible;
+    if (feasible && (run_->best_index < 0 || e.objective < run_->best.objective)) {
       run_->best_index = index;
       run_->best = e;
     } else if (run_->best_index < 0 && ViolationOf(e) < least_violation_) {
@@ -769,6 +773,15 @@ class Driver {
     return Call(u);
   }
 
+  // The driver's own judgement (OptimizerOptions::constraint_tolerance), not the hook's flag.
+  bool Feasible(const Evaluation& e) const {
+    if (e.status != Termination::kConverged || !std::isfinite(e.objective)) return false;
+    for (double c : e.constraints) {
+      if (!(c <= options_.constraint_tolerance)) return false;
+    }
+    return true;
+  }
+
   static double ViolationOf(const Evaluation& e) {
     double v = 0.0;
     for (double c : e.constraints) v += std::max(0.0, c) * std::max(0.0, c);
@@ -782,7 +795,7 @@ class Driver {
     if (!TakesConstraints(options_.algorithm)) {
       double pen = 0.0;
       for (double c : e.constraints) {
-        const double v = std::max(0.0, c - options_.constraint_tolerance);
+        const double v = std::max(0.0, c);
         pen += v * v;
       }
       f += options_.penalty_weight * pen;

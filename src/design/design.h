@@ -309,14 +309,19 @@ struct OptimizerOptions {
   /// NLopt's stopping tolerances (> 0; relative on f and on u, the unit box).
   double relative_f_tolerance = 1e-6;
   double relative_x_tolerance = 1e-6;
-  /// Constraint tolerance (>= 0): c_j ≤ this counts as satisfied (NLopt and the final check).
-  double constraint_tolerance = 1e-6;
+  /// Constraint tolerance (>= 0): c_j ≤ this counts as satisfied, for NLopt's native
+  /// constraints and for the driver's own feasibility judgement (the best point, the history),
+  /// which does not read Evaluation::feasible. The constraints are O(1)-scaled, so 1e-4 is e.g.
+  /// 0.002° of a 21.5° transmission angle; the penalty formulation's minimizer sits outside a
+  /// constraint by about |∇f| / (2 penalty_weight |∇c|), inside 1e-4 at the default weight.
+  double constraint_tolerance = 1e-4;
   /// Central-difference step in u (relative to each variable's range), in (0, 0.1].
   double gradient_step = 1e-4;
   /// Objective NLopt sees for a failed evaluation (finite, > 0; in units of objective_scale).
   double failure_objective = 1e3;
-  /// Weight of the quadratic constraint penalty for algorithms without constraints (>= 0).
-  double penalty_weight = 1e3;
+  /// Weight of the quadratic constraint penalty for algorithms without constraints (>= 0):
+  /// f + penalty_weight Σ_j max(0, c_j)².
+  double penalty_weight = 1e4;
   /// Local optimizer of G_MLSL_LDS: evaluations per local search (> 0).
   int local_max_evaluations = 50;
 
@@ -368,7 +373,8 @@ std::string NloptResultName(int nlopt_result);
 /// One start (start_index in [0, options.starts)) of the optimizer over the box for one site
 /// choice; every evaluation goes through `evaluate`. Deterministic (file comment). A box with
 /// no variables evaluates its start once. An exception thrown by `evaluate` stops NLopt and is
-/// rethrown.
+/// rethrown, except nlopt::roundoff_limited, which ends the run as NLopt's own outcome
+/// (kNoProgress, as when NLopt raises it).
 /// @throws primer::Error for invalid options, a malformed box or start_index < 0.
 OptimizerRun RunOptimizer(const SearchBox& box, const std::vector<int>& sites,
                           const OptimizerOptions& options, int start_index,
