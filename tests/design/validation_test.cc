@@ -1,1 +1,137 @@
+#include "design/validation.h"
+
+#include <cmath>
+#include <limits>
+#include <string>
+
 #include <gtest/gtest.h>
+
+#include "common/error.h"
+#include "plant/plant_io.h"
+#include "sensitivity/sensitivity.h"
+
+namespace primer::design {
+namespace {
+
+DesignSpace Space() {
+  DesignSpace s;
+  s.geometry = {{"L4", 30.0, 38.0}};
+  s.candidate_sites = {"L3b", "L5a", "L5b"};
+  return s;
+}
+
+const DesignProblem& Problem() {
+  static const DesignProblem problem(plant::LoadPlant("aerobat"), Space(), DesignOptions{});
+  return problem;
+}
+
+ValidationOptions Gimbal(double cycles, double kick) {
+  ValidationOptions o;
+  o.scenarios = {{"roll_gimbal", ScenarioStand::kRollGimbal, false, kick, 0.0, 0.0, cycles}};
+  return o;
+}
+
+TEST(ValidateDesign, PlantPrimerForceMatchesTheScreening) {
+  // Undisturbed on the roll gimbal the robot flaps symmetrically, so the PD commands nominal
+  // lengths and the primer force the plant's joint torques demand (virtual work) is the
+  // screening's nominal-cycle load: the same peak to the difference between the plant's
+  // unsteady and the screening's quasi-steady aerodynamics (measured 1.9 % for L5a).
+  constexpr double kAeroModelGap = 0.05;
+  const sensitivity::SensitivityModel model(Problem().baseline_plant());
+  sensitivity::SensitivityOptions so;
+  so.at_stroke = false;
+  so.num_samples = 360;
+  for (int site : {1, 2}) {
+    const Candidate c{{36.0}, {site}};
+    const ValidationResult r = ValidateDesign(Problem(), c, Gimbal(2.0, 0.0), MakePdFactory());
+    ASSERT_EQ(r.status, Termination::kConverged) << r.BriefReport();
+    ASSERT_EQ(r.scenarios.size(), 1u);
+    const ScenarioResult& s = r.scenarios[0];
+    const std::string name = Problem().space().candidate_sites[site];
+    const sensitivity::DesignFigures f = sensitivity::ScreenDesign(
+        model, model.linkage().nominal_parameters(),
+        {{model.linkage().ParameterIndex(name), sensitivity::Side::kLeft}}, so);
+    EXPECT_NEAR(s.peak_primer_force_n, f.sites[0].sampled_peak_force_n,
+                kAeroModelGap * f.sites[0].sampled_peak_force_n)
+        << name;
+    EXPECT_EQ(s.primer_work_j, 0.0) << "the primers never moved";
+    EXPECT_EQ(s.roll_rate_settle_cycles, 0.0);
+    EXPECT_EQ(s.attitude_settle_cycles, 0.0);
+    EXPECT_LT(s.peak_attitude_error_deg, 1e-9);
+    EXPECT_EQ(r.controller, "pd");
+    // One call at t = 0 and one per 5 ms controller period over 0.2 s.
+    EXPECT_EQ(s.controller_calls, 40);
+    EXPECT_GT(s.solve_time_p50_s, 0.0);
+    EXPECT_LE(s.solve_time_p50_s, s.solve_time_p99_s);
+    EXPECT_LE(s.solve_time_p99_s, s.solve_time_max_s);
+  }
+}
+
+TEST(ValidateDesign, SmallKickIsDampedOnTheGimbal) {
+  // A 0.5 rad/s roll kick: the roll rate falls into its band within the first wingbeat and the
+  // primers work against it.
+  const ValidationResult r = ValidateDesign(Problem(), {{36.0}, {1}}, Gimbal(3.0, 0.5), MakePdFactory());
+  ASSERT_EQ(r.scenarios.size(), 1u);
+  const ScenarioResult& s = r.scenarios[0];
+  EXPECT_GE(s.roll_rate_settle_cycles, 0.0) << r.BriefReport();
+  EXPECT_LT(s.roll_rate_settle_cycles, 1.0) << r.BriefReport();
+  EXPECT_GT(s.primer_work_j, 0.0);
+  EXPECT_GT(s.peak_attitude_error_deg, 0.0);
+  EXPECT_EQ(r.total_primer_work_j, s.primer_work_j);
+}
+
+TEST(ValidateDesign, FreeFlightComparesPitchWithTheUndisturbedRun) {
+  // Free flight from the plant file's condition without a kick is the reference run itself:
+  // no attitude error, whatever the (untrimmed) robot does.
+  ValidationOptions o;
+  o.scenarios = {{"free", ScenarioStand::kFree, false, 0.0, 0.0, 0.0, 1.0}};
+  o.require_attitude_settle = false;
+  const ValidationResult r = ValidateDesign(Problem(), {{36.0}, {1}}, o, MakePdFactory());
+  ASSERT_EQ(r.scenarios.size(), 1u) << r.BriefReport();
+  EXPECT_LT(r.scenarios[0].peak_attitude_error_deg, 1e-9) << r.BriefReport();  // round-off
+  EXPECT_EQ(r.status, Termination::kConverged) << r.BriefReport();
+}
+
+TEST(ValidateDesign, FailuresAreStatusesWithReasons) {
+  // A candidate that cannot close.
+  const ValidationResult closed = ValidateDesign(Problem(), {{20.0}, {1}}, Gimbal(1.0, 6.0),
+                                                 MakePdFactory());
+  EXPECT_EQ(closed.status, Termination::kInfeasible);
+  EXPECT_NE(closed.reason.find("cannot close"), std::string::npos) << closed.reason;
+  // A factory that throws.
+  const ControllerFactory throwing = [](const ControllerContext&) -> ControllerHandle {
+    throw Error("no MPC here");
+  };
+  const ValidationResult no_controller = ValidateDesign(Problem(), {{36.0}, {1}}, Gimbal(1.0, 6.0), throwing);
+  EXPECT_EQ(no_controller.status, Termination::kNumericalFailure);
+  EXPECT_EQ(no_controller.reason, "roll_gimbal: no controller: no MPC here");
+  // A controller that writes a non-finite command, and one whose solver failed.
+  const ControllerFactory nan = [](const ControllerContext&) {
+    ControllerHandle h;
+    h.name = "nan";
+    h.controller = [](double, const Eigen::Ref<const VectorX>&, Eigen::Ref<VectorX> u) {
+      u.setConstant(std::numeric_limits<double>::quiet_NaN());
+    };
+    h.failures = [] { return 3; };
+    return h;
+  };
+  const ValidationResult bad = ValidateDesign(Problem(), {{36.0}, {1}}, Gimbal(1.0, 6.0), nan);
+  EXPECT_EQ(bad.status, Termination::kNumericalFailure);
+  EXPECT_NE(bad.reason.find("roll_gimbal: the controller failed"), std::string::npos) << bad.reason;
+  // An empty factory and bad options are bad input.
+  EXPECT_THROW(ValidateDesign(Problem(), {{36.0}, {1}}, Gimbal(1.0, 6.0), ControllerFactory{}), Error);
+  ValidationOptions o = Gimbal(0.0, 6.0);
+  std::string why;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "ValidationOptions: scenarios[0].cycles = 0, must be > 0");
+  o = Gimbal(1.0, 6.0);
+  o.scenarios[0].trim = true;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_NE(why.find("must be free flight"), std::string::npos);
+  EXPECT_EQ(ScenarioStandFromString(ToString(ScenarioStand::kRollGimbal)), ScenarioStand::kRollGimbal);
+  EXPECT_EQ(ScenarioStandFromString("free"), ScenarioStand::kFree);
+  EXPECT_THROW(ScenarioStandFromString("gimbal"), Error);
+}
+
+}  // namespace
+}  // namespace primer::design
