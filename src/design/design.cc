@@ -109,31 +109,33 @@ NominalFigures FiguresOf(const sensitivity::SensitivityResult& r, double sharpne
 // Options.
 
 bool DesignSpace::IsValid(std::string* why) const {
+  std::string problem;
   std::ostringstream m;
-  for (size_t i = 0; i < geometry.size(); ++i) {
+  if (!CheckFields(*this, &problem)) {
+    m << "DesignSpace: " << problem;
+  }
+  // Cross-field rules.
+  for (size_t i = 0; i < geometry.size() && m.tellp() == 0; ++i) {
     const GeometryVariable& g = geometry[i];
     if (g.name.empty()) {
-      m << "DesignSpace: geometry[" << i << "].name is empty";
-    } else if (!std::isfinite(g.lower) || !std::isfinite(g.upper) || !(g.lower < g.upper)) {
-      m << "DesignSpace: geometry[" << i << "] (" << g.name << ") bounds [" << g.lower << ", "
-        << g.upper << "], must be finite with lower < upper";
+      m << "DesignSpace: field 'geometry[" << i << "].name' is empty";
+    } else if (!(g.lower < g.upper)) {
+      m << "DesignSpace: field 'geometry[" << i << "]' (" << g.name << ") bounds [" << g.lower
+        << ", " << g.upper << "], must have lower < upper";
     }
     for (size_t j = 0; j < i && m.tellp() == 0; ++j) {
       if (geometry[j].name == g.name) {
         m << "DesignSpace: geometry variable '" << g.name << "' is listed twice";
       }
     }
-    if (m.tellp() != 0) break;
   }
   const int ns = static_cast<int>(candidate_sites.size());
   if (m.tellp() == 0) {
     if (ns == 0) {
-      m << "DesignSpace: candidate_sites is empty, must name at least one site";
-    } else if (sites_per_wing < 1 || sites_per_wing > ns) {
-      m << "DesignSpace: sites_per_wing = " << sites_per_wing << ", must be in [1, " << ns
-        << "] (the number of candidate sites)";
-    } else if (!(site_half_range_mm >= 0.0) || !std::isfinite(site_half_range_mm)) {
-      m << "DesignSpace: site_half_range_mm = " << site_half_range_mm << ", must be >= 0";
+      m << "DesignSpace: field 'candidate_sites' is empty, must name at least one site";
+    } else if (sites_per_wing > ns) {
+      m << "DesignSpace: field 'sites_per_wing' = " << sites_per_wing << ", must be at most "
+        << ns << " (the number of candidate sites)";
     }
   }
   for (int i = 0; i < ns && m.tellp() == 0; ++i) {
@@ -149,36 +151,21 @@ bool DesignSpace::IsValid(std::string* why) const {
 }
 
 bool DesignOptions::IsValid(std::string* why) const {
-  std::ostringstream m;
-  auto bad = [&](const char* field, double value, const char* rule) {
-    if (m.tellp() == 0) m << "DesignOptions: " << field << " = " << value << ", must be " << rule;
-  };
-  if (num_samples < 16) bad("num_samples", num_samples, ">= 16");
-  if (stroke_samples != 0 && stroke_samples < 16) bad("stroke_samples", stroke_samples, "0 or >= 16");
-  if (!(requirement_nm >= 0.0) || !std::isfinite(requirement_nm)) bad("requirement_nm", requirement_nm, ">= 0");
-  if (!(roll_rate_to_stop_radps > 0.0) || !std::isfinite(roll_rate_to_stop_radps)) {
-    bad("roll_rate_to_stop_radps", roll_rate_to_stop_radps, "> 0");
+  std::string problem;
+  if (!CheckFields(*this, &problem)) {
+    if (why != nullptr) *why = "DesignOptions: " + problem;
+    return false;
   }
-  if (!(peak_sharpness > 0.0) || !std::isfinite(peak_sharpness)) bad("peak_sharpness", peak_sharpness, "> 0");
-  if (!(linearity_tolerance > 0.0) || !std::isfinite(linearity_tolerance)) {
-    bad("linearity_tolerance", linearity_tolerance, "> 0");
+  // Cross-field rules.
+  std::string m;
+  if (stroke_samples != 0 && stroke_samples < 16) {
+    m = "DesignOptions: field 'stroke_samples': must be 0 or >= 16, got " +
+        std::to_string(stroke_samples);
+  } else if (actuator.empty()) {
+    m = "DesignOptions: field 'actuator' is empty, must name a class";
   }
-  if (!(min_transmission_deg >= 0.0 && min_transmission_deg < 90.0)) {
-    bad("min_transmission_deg", min_transmission_deg, "in [0, 90)");
-  }
-  if (!(lift_tolerance >= 0.0) || !std::isfinite(lift_tolerance)) bad("lift_tolerance", lift_tolerance, ">= 0");
-  if (!(thrust_tolerance >= 0.0) || !std::isfinite(thrust_tolerance)) {
-    bad("thrust_tolerance", thrust_tolerance, ">= 0");
-  }
-  if (!(gait_tolerance_deg > 0.0) || !std::isfinite(gait_tolerance_deg)) {
-    bad("gait_tolerance_deg", gait_tolerance_deg, "> 0");
-  }
-  if (!(crank_torque_tolerance >= 0.0) || !std::isfinite(crank_torque_tolerance)) {
-    bad("crank_torque_tolerance", crank_torque_tolerance, ">= 0");
-  }
-  if (m.tellp() == 0 && actuator.empty()) m << "DesignOptions: actuator is empty, must name a class";
-  if (why != nullptr) *why = m.str();
-  return m.tellp() == 0;
+  if (why != nullptr) *why = m;
+  return m.empty();
 }
 
 const std::vector<std::string>& ConstraintNames() {
@@ -494,7 +481,11 @@ Evaluation DesignProblem::Evaluate(const Candidate& candidate) const {
   e.constraints[kCrankTorque] = Cap(f.peak_crank_torque_nm / b.peak_crank_torque_nm - 1.0 -
                                     im.options.crank_torque_tolerance);
   e.status = Termination::kConverged;
-  if (!std::isfinite(e.objective)) {
+  if (std::isnan(e.objective)) {
+    e.status = Termination::kNumericalFailure;
+    e.reason = "a non-finite work per correction";
+    e.objective = kInf;
+  } else if (!std::isfinite(e.objective)) {
     e.reason = "a chosen site has no roll authority (W is infinite)";
   } else if (!std::isfinite(e.peak_crank_torque_nm) || !std::isfinite(e.lift_n)) {
     e.status = Termination::kNumericalFailure;
@@ -603,33 +594,20 @@ bool TakesConstraints(Algorithm algorithm) { return Entry(algorithm).constraints
 bool UsesGradient(Algorithm algorithm) { return Entry(algorithm).gradient; }
 
 bool OptimizerOptions::IsValid(std::string* why) const {
-  std::ostringstream m;
-  auto bad = [&](const char* field, double value, const char* rule) {
-    if (m.tellp() == 0) {
-      m << "OptimizerOptions: " << field << " = " << value << ", must be " << rule;
-    }
-  };
+  std::string problem;
+  if (!CheckFields(*this, &problem)) {
+    if (why != nullptr) *why = "OptimizerOptions: " + problem;
+    return false;
+  }
+  // Cross-field rule: MLSL's local optimizer must be a local one.
+  std::string m;
   if (local_algorithm == Algorithm::kGnIsres || local_algorithm == Algorithm::kGnDirectL ||
       local_algorithm == Algorithm::kGnCrs2Lm || local_algorithm == Algorithm::kGMlslLds) {
-    m << "OptimizerOptions: local_algorithm = " << ToString(local_algorithm)
-      << ", must be a local one (LD_* or LN_*)";
+    m = "OptimizerOptions: field 'local_algorithm' = " + std::string(ToString(local_algorithm)) +
+        ", must be a local one (LD_* or LN_*)";
   }
-  if (max_evaluations < 1) bad("max_evaluations", max_evaluations, ">= 1");
-  if (starts < 1) bad("starts", starts, ">= 1");
-  if (seed < 0) bad("seed", static_cast<double>(seed), ">= 0");
-  if (!(relative_f_tolerance > 0.0)) bad("relative_f_tolerance", relative_f_tolerance, "> 0");
-  if (!(relative_x_tolerance > 0.0)) bad("relative_x_tolerance", relative_x_tolerance, "> 0");
-  if (!(constraint_tolerance >= 0.0) || !std::isfinite(constraint_tolerance)) {
-    bad("constraint_tolerance", constraint_tolerance, ">= 0");
-  }
-  if (!(gradient_step > 0.0 && gradient_step <= 0.1)) bad("gradient_step", gradient_step, "in (0, 0.1]");
-  if (!(failure_objective > 0.0) || !std::isfinite(failure_objective)) {
-    bad("failure_objective", failure_objective, "finite and > 0");
-  }
-  if (!(penalty_weight >= 0.0) || !std::isfinite(penalty_weight)) bad("penalty_weight", penalty_weight, ">= 0");
-  if (local_max_evaluations < 1) bad("local_max_evaluations", local_max_evaluations, ">= 1");
-  if (why != nullptr) *why = m.str();
-  return m.tellp() == 0;
+  if (why != nullptr) *why = m;
+  return m.empty();
 }
 
 std::string NloptResultName(int code) {

@@ -81,6 +81,7 @@
 #include <vector>
 
 #include "common/eigen_types.h"
+#include "common/fields.h"
 #include "common/termination.h"
 #include "linkage/mechanism.h"
 #include "plant/plant_model.h"
@@ -93,6 +94,13 @@ struct GeometryVariable {
   std::string name;    ///< mechanism parameter name (e.g. "L2a")
   double lower = 0.0;  ///< lower bound (file unit)
   double upper = 0.0;  ///< upper bound (file unit), > lower
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("name", &name).Required().Doc("mechanism parameter"));
+    a->Visit(Field("lower", &lower).Required().Doc("lower bound (mm or deg, the file's unit)"));
+    a->Visit(Field("upper", &upper).Required().Doc("upper bound (mm or deg), > lower"));
+  }
 };
 
 /// What the optimizer may change.
@@ -107,6 +115,17 @@ struct DesignSpace {
   /// length site without a range (so the plant's range and the screening agree).
   double site_half_range_mm = 0.0;
 
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("geometry", &geometry).Doc("mechanism parameters the optimizer varies"));
+    a->Visit(Field("candidate_sites", &candidate_sites)
+                 .Doc("mechanism length parameters a primer may take"));
+    a->Visit(Field("sites_per_wing", &sites_per_wing).AtLeast(1).Doc("k"));
+    a->Visit(Field("mirrored", &mirrored).Doc("the same sites on both wings"));
+    a->Visit(Field("site_half_range_mm", &site_half_range_mm).NonNegative().Unit("mm")
+                 .Doc("primer range half-width of a site without one; 0: the actuator's stroke"));
+  }
+
   /// True if usable (names are checked against a mechanism by DesignProblem); else false and
   /// "DesignSpace: <field> = <value>, must be <rule>".
   bool IsValid(std::string* why) const;
@@ -117,6 +136,12 @@ struct DesignSpace {
 struct Candidate {
   std::vector<double> geometry;
   std::vector<int> sites;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("geometry", &geometry).Doc("one value per geometry variable (mm or deg)"));
+    a->Visit(Field("sites", &sites).NonNegative().Doc("indices into candidate_sites"));
+  }
 };
 
 /// Objective and constraint settings of a DesignProblem (file comment).
@@ -141,6 +166,29 @@ struct DesignOptions {
   /// Peak crank torque allowed above the baseline's, relative (>= 0).
   double crank_torque_tolerance = 0.1;
 
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("num_samples", &num_samples).AtLeast(16).Doc("screening samples per cycle"));
+    a->Visit(Field("stroke_samples", &stroke_samples).NonNegative()
+                 .Doc("samples of the re-solved cycles at p0 ± s; 0: num_samples"));
+    a->Visit(Field("requirement_nm", &requirement_nm).NonNegative().Unit("N*m")
+                 .Doc("M_req; 0: from the baseline's roll inertia"));
+    a->Visit(Field("roll_rate_to_stop_radps", &roll_rate_to_stop_radps).Positive().Unit("rad/s"));
+    a->Visit(Field("peak_sharpness", &peak_sharpness).Positive());
+    a->Visit(Field("linearity_tolerance", &linearity_tolerance).Positive());
+    a->Visit(Field("actuator", &actuator).Doc("actuator class: built-in name or file"));
+    a->Visit(Field("min_transmission_deg", &min_transmission_deg).AtLeast(0.0).Below(90.0)
+                 .Unit("deg").Doc("least transmission angle; 0: the baseline's"));
+    a->Visit(Field("lift_tolerance", &lift_tolerance).NonNegative()
+                 .Doc("lift shortfall allowed, fraction of the weight"));
+    a->Visit(Field("thrust_tolerance", &thrust_tolerance).NonNegative()
+                 .Doc("thrust shortfall allowed, fraction of the weight"));
+    a->Visit(Field("gait_tolerance_deg", &gait_tolerance_deg).Positive().Unit("deg")
+                 .Doc("shoulder stroke and fold within this of the baseline"));
+    a->Visit(Field("crank_torque_tolerance", &crank_torque_tolerance).NonNegative()
+                 .Doc("peak crank torque allowed above the baseline's, relative"));
+  }
+
   /// True if usable; else false and "DesignOptions: <field> = <value>, must be <rule>".
   bool IsValid(std::string* why) const;
 };
@@ -158,6 +206,22 @@ struct SiteFigures {
   double linearity = -1.0;              ///< λ_i
   bool feasible = false;                ///< the screening's verdict for the actuator class
   std::string verdict;                  ///< in words
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("name", &name));
+    a->Visit(Field("side", &side).Enum({{"left", sensitivity::Side::kLeft},
+                                        {"right", sensitivity::Side::kRight}}));
+    a->Visit(Field("work_j", &work_j).AllowInfinity().AllowNan().Unit("J"));
+    a->Visit(Field("authority_nm_per_mm", &authority_nm_per_mm).AllowInfinity().AllowNan().Unit("N*m/mm"));
+    a->Visit(Field("roll_per_mm", &roll_per_mm).AllowInfinity().AllowNan().Unit("N*m/mm"));
+    a->Visit(Field("stroke_needed_mm", &stroke_needed_mm).AllowInfinity().AllowNan().Unit("mm"));
+    a->Visit(Field("stroke_available_mm", &stroke_available_mm).AllowInfinity().AllowNan().Unit("mm"));
+    a->Visit(Field("peak_force_n", &peak_force_n).AllowInfinity().AllowNan().Unit("N"));
+    a->Visit(Field("linearity", &linearity).AllowInfinity().AllowNan());
+    a->Visit(Field("feasible", &feasible));
+    a->Visit(Field("verdict", &verdict));
+  }
 };
 
 /// Pareto figures (file comment).
@@ -165,6 +229,13 @@ struct ParetoFigures {
   double authority_nm_per_mm = -1.0;  ///< Σ_i A_i, higher is better
   double peak_force_n = -1.0;         ///< max_i F̂_i, lower is better
   double gait_deviation_deg = -1.0;   ///< RMS change of θ5, θ6 from the baseline, lower is better
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("authority_nm_per_mm", &authority_nm_per_mm).AllowInfinity().AllowNan().Unit("N*m/mm"));
+    a->Visit(Field("peak_force_n", &peak_force_n).AllowInfinity().AllowNan().Unit("N"));
+    a->Visit(Field("gait_deviation_deg", &gait_deviation_deg).AllowInfinity().AllowNan().Unit("deg"));
+  }
 };
 
 /// The result of evaluating one candidate. Never thrown for a candidate that cannot be built
@@ -191,6 +262,35 @@ struct Evaluation {
   double peak_crank_torque_nm = 0.0;  ///< T̂
   double requirement_nm = 0.0;        ///< M_req used
   double time_s = -1.0;               ///< wall time of the evaluation
+
+  /// Every field, for the results store (FieldsToJson / FieldsFromJson round-trip exactly:
+  /// what a resumed study feeds the driver is what it recorded).
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("candidate", &candidate));
+    a->Visit(Field("status", &status).Enum({{"not_run", Termination::kNotRun},
+                                              {"converged", Termination::kConverged},
+                                              {"iteration_limit", Termination::kIterationLimit},
+                                              {"no_progress", Termination::kNoProgress},
+                                              {"numerical_failure", Termination::kNumericalFailure},
+                                              {"infeasible", Termination::kInfeasible}}));
+    a->Visit(Field("reason", &reason));
+    a->Visit(Field("objective", &objective).AllowInfinity().AllowNan().Unit("J")
+                 .Doc("work per correction W"));
+    a->Visit(Field("constraints", &constraints).Doc("c_j <= 0 feasible, ConstraintNames order"));
+    a->Visit(Field("feasible", &feasible));
+    a->Visit(Field("figures", &figures));
+    a->Visit(Field("sites", &sites));
+    a->Visit(Field("closure_margin", &closure_margin).AllowInfinity().AllowNan());
+    a->Visit(Field("min_transmission_deg", &min_transmission_deg).AllowInfinity().AllowNan().Unit("deg"));
+    a->Visit(Field("lift_n", &lift_n).AllowInfinity().AllowNan().Unit("N"));
+    a->Visit(Field("thrust_n", &thrust_n).AllowInfinity().AllowNan().Unit("N"));
+    a->Visit(Field("shoulder_stroke_deg", &shoulder_stroke_deg).AllowInfinity().AllowNan().Unit("deg"));
+    a->Visit(Field("fold_deg", &fold_deg).AllowInfinity().AllowNan().Unit("deg"));
+    a->Visit(Field("peak_crank_torque_nm", &peak_crank_torque_nm).AllowInfinity().AllowNan().Unit("N*m"));
+    a->Visit(Field("requirement_nm", &requirement_nm).AllowInfinity().AllowNan().Unit("N*m"));
+    a->Visit(Field("time_s", &time_s).AllowInfinity().AllowNan().Unit("s"));
+  }
 };
 
 /// Names of the constraints in Evaluation::constraints order (file comment).
@@ -305,7 +405,7 @@ struct OptimizerOptions {
   /// Multi-start: starts per site choice (>= 1); RunMultiStart runs 0..starts-1.
   int starts = 1;
   /// Seed of the start points and of NLopt's generator (>= 0).
-  long long seed = 20240521;
+  int seed = 20240521;
   /// NLopt's stopping tolerances (> 0; relative on f and on u, the unit box).
   double relative_f_tolerance = 1e-6;
   double relative_x_tolerance = 1e-6;
@@ -324,6 +424,43 @@ struct OptimizerOptions {
   double penalty_weight = 1e4;
   /// Local optimizer of G_MLSL_LDS: evaluations per local search (> 0).
   int local_max_evaluations = 50;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("algorithm", &algorithm).Enum({{"GN_ISRES", Algorithm::kGnIsres},
+                                    {"GN_DIRECT_L", Algorithm::kGnDirectL},
+                                    {"GN_CRS2_LM", Algorithm::kGnCrs2Lm},
+                                    {"G_MLSL_LDS", Algorithm::kGMlslLds},
+                                    {"LD_SLSQP", Algorithm::kLdSlsqp},
+                                    {"LD_CCSAQ", Algorithm::kLdCcsaq},
+                                    {"LD_MMA", Algorithm::kLdMma},
+                                    {"LN_COBYLA", Algorithm::kLnCobyla},
+                                    {"LN_BOBYQA", Algorithm::kLnBobyqa}}).Doc("NLopt algorithm"));
+    a->Visit(Field("local_algorithm", &local_algorithm).Enum({{"GN_ISRES", Algorithm::kGnIsres},
+                                    {"GN_DIRECT_L", Algorithm::kGnDirectL},
+                                    {"GN_CRS2_LM", Algorithm::kGnCrs2Lm},
+                                    {"G_MLSL_LDS", Algorithm::kGMlslLds},
+                                    {"LD_SLSQP", Algorithm::kLdSlsqp},
+                                    {"LD_CCSAQ", Algorithm::kLdCcsaq},
+                                    {"LD_MMA", Algorithm::kLdMma},
+                                    {"LN_COBYLA", Algorithm::kLnCobyla},
+                                    {"LN_BOBYQA", Algorithm::kLnBobyqa}})
+                 .Doc("local optimizer of G_MLSL_LDS (LD_* or LN_*)"));
+    a->Visit(Field("max_evaluations", &max_evaluations).AtLeast(1)
+                 .Doc("evaluations per start, gradient probes included"));
+    a->Visit(Field("starts", &starts).AtLeast(1).Doc("multi-start: starts per site choice"));
+    a->Visit(Field("seed", &seed).NonNegative());
+    a->Visit(Field("relative_f_tolerance", &relative_f_tolerance).Positive());
+    a->Visit(Field("relative_x_tolerance", &relative_x_tolerance).Positive()
+                 .Doc("on the unit box"));
+    a->Visit(Field("constraint_tolerance", &constraint_tolerance).NonNegative());
+    a->Visit(Field("gradient_step", &gradient_step).Above(0.0).AtMost(0.1)
+                 .Doc("central-difference step, relative to each variable's range"));
+    a->Visit(Field("failure_objective", &failure_objective).Positive()
+                 .Doc("what NLopt sees for a failed evaluation (units of the baseline's W)"));
+    a->Visit(Field("penalty_weight", &penalty_weight).NonNegative());
+    a->Visit(Field("local_max_evaluations", &local_max_evaluations).AtLeast(1));
+  }
 
   /// True if usable; else false and "OptimizerOptions: <field> = <value>, must be <rule>".
   bool IsValid(std::string* why) const;

@@ -45,16 +45,10 @@ double SettleCycles(const std::vector<bool>& ok, const std::vector<double>& t, d
 }  // namespace
 
 bool PdFactoryOptions::IsValid(std::string* why) const {
-  std::ostringstream m;
-  if (!(gain_factor > 0.0) || !std::isfinite(gain_factor)) {
-    m << "PdFactoryOptions: gain_factor = " << gain_factor << ", must be > 0";
-  } else if (!(kd_m_per_radps2 >= 0.0) || !std::isfinite(kd_m_per_radps2)) {
-    m << "PdFactoryOptions: kd_m_per_radps2 = " << kd_m_per_radps2 << ", must be >= 0";
-  } else if (!(roll_angle_gain_per_s >= 0.0) || !std::isfinite(roll_angle_gain_per_s)) {
-    m << "PdFactoryOptions: roll_angle_gain_per_s = " << roll_angle_gain_per_s << ", must be >= 0";
-  }
-  if (why != nullptr) *why = m.str();
-  return m.tellp() == 0;
+  std::string problem;
+  if (CheckFields(*this, &problem)) return true;
+  if (why != nullptr) *why = "PdFactoryOptions: " + problem;
+  return false;
 }
 
 ControllerFactory MakePdFactory(const PdFactoryOptions& options) {
@@ -127,31 +121,23 @@ ScenarioStand ScenarioStandFromString(std::string_view text) {
 }
 
 bool ValidationOptions::IsValid(std::string* why) const {
+  std::string problem;
+  if (!CheckFields(*this, &problem)) {
+    if (why != nullptr) *why = "ValidationOptions: " + problem;
+    return false;
+  }
+  // Cross-field rules.
   std::ostringstream m;
-  if (scenarios.empty()) m << "ValidationOptions: scenarios is empty, must list at least one";
+  if (scenarios.empty()) m << "ValidationOptions: field 'scenarios' is empty, must list at least one";
   for (size_t i = 0; i < scenarios.size() && m.tellp() == 0; ++i) {
-    const Scenario& s = scenarios[i];
-    if (!(s.cycles > 0.0) || !std::isfinite(s.cycles)) {
-      m << "ValidationOptions: scenarios[" << i << "].cycles = " << s.cycles << ", must be > 0";
-    } else if (!std::isfinite(s.roll_kick_radps) || !std::isfinite(s.pitch_kick_radps) ||
-               !std::isfinite(s.yaw_kick_radps)) {
-      m << "ValidationOptions: scenarios[" << i << "] kicks must be finite";
-    } else if (s.trim && s.stand != ScenarioStand::kFree) {
-      m << "ValidationOptions: scenarios[" << i << "] (" << s.name
-        << ") trim = true, must be free flight (the trim is of free flight)";
+    if (scenarios[i].trim && scenarios[i].stand != ScenarioStand::kFree) {
+      m << "ValidationOptions: field 'scenarios[" << i << "].trim' (" << scenarios[i].name
+        << ") is true, must be free flight (the trim is of free flight)";
     }
   }
-  if (m.tellp() == 0) {
-    if (!(attitude_band_deg > 0.0)) {
-      m << "ValidationOptions: attitude_band_deg = " << attitude_band_deg << ", must be > 0";
-    } else if (!(rate_band_radps > 0.0)) {
-      m << "ValidationOptions: rate_band_radps = " << rate_band_radps << ", must be > 0";
-    } else if (!(time_step_s > 0.0 && time_step_s <= 1e-2)) {
-      m << "ValidationOptions: time_step_s = " << time_step_s << ", must be in (0, 1e-2]";
-    } else if (!(controller_period_s >= time_step_s) || !std::isfinite(controller_period_s)) {
-      m << "ValidationOptions: controller_period_s = " << controller_period_s
-        << ", must be >= time_step_s";
-    }
+  if (m.tellp() == 0 && controller_period_s < time_step_s) {
+    m << "ValidationOptions: field 'controller_period_s' = " << controller_period_s
+      << ", must be >= time_step_s = " << time_step_s;
   }
   if (why != nullptr) *why = m.str();
   return m.tellp() == 0;

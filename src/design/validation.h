@@ -82,6 +82,15 @@ struct PdFactoryOptions {
   /// cycle-mean loop with the one-wingbeat rate gain. 0: exactly plant::MakeRollRatePd (rate
   /// only, which stops the roll but leaves the bank it reached).
   double roll_angle_gain_per_s = 2.5;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("gain_factor", &gain_factor).Positive()
+                 .Doc("multiple of the one-wingbeat roll-rate gain"));
+    a->Visit(Field("kd_m_per_radps2", &kd_m_per_radps2).NonNegative().Unit("m/(rad/s^2)"));
+    a->Visit(Field("roll_angle_gain_per_s", &roll_angle_gain_per_s).NonNegative().Unit("1/s")
+                 .Doc("bank feedback; 0: plant::MakeRollRatePd"));
+  }
   /// True if usable; else false and "PdFactoryOptions: <field> = <value>, must be <rule>".
   bool IsValid(std::string* why) const;
 };
@@ -111,6 +120,18 @@ struct Scenario {
   double yaw_kick_radps = 0.0;
   /// Flapping periods flown, > 0.
   double cycles = 5.0;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("name", &name));
+    a->Visit(Field("stand", &stand).Enum({{"roll_gimbal", ScenarioStand::kRollGimbal},
+                                          {"free", ScenarioStand::kFree}}));
+    a->Visit(Field("trim", &trim).Doc("start from the trimmed orbit (free flight)"));
+    a->Visit(Field("roll_kick_radps", &roll_kick_radps).Unit("rad/s"));
+    a->Visit(Field("pitch_kick_radps", &pitch_kick_radps).Unit("rad/s"));
+    a->Visit(Field("yaw_kick_radps", &yaw_kick_radps).Unit("rad/s"));
+    a->Visit(Field("cycles", &cycles).Positive().Doc("flapping periods flown"));
+  }
 };
 
 /// Options of ValidateDesign.
@@ -127,6 +148,16 @@ struct ValidationOptions {
   /// A scenario that does not settle in attitude fails validation (the roll rate must settle
   /// always).
   bool require_attitude_settle = true;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("scenarios", &scenarios));
+    a->Visit(Field("attitude_band_deg", &attitude_band_deg).Positive().Unit("deg"));
+    a->Visit(Field("rate_band_radps", &rate_band_radps).Positive().Unit("rad/s"));
+    a->Visit(Field("time_step_s", &time_step_s).Above(0.0).AtMost(1e-2).Unit("s"));
+    a->Visit(Field("controller_period_s", &controller_period_s).Positive().Unit("s"));
+    a->Visit(Field("require_attitude_settle", &require_attitude_settle));
+  }
   /// True if usable; else false and "ValidationOptions: <field> = <value>, must be <rule>".
   bool IsValid(std::string* why) const;
 };
@@ -149,6 +180,33 @@ struct ScenarioResult {
   bool tumbled = false;
   double trim_orbit_residual = -1.0;  ///< if started from trim
   double wall_time_s = -1.0;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("name", &name));
+    a->Visit(Field("status", &status).Enum({{"not_run", Termination::kNotRun},
+                                              {"converged", Termination::kConverged},
+                                              {"iteration_limit", Termination::kIterationLimit},
+                                              {"no_progress", Termination::kNoProgress},
+                                              {"numerical_failure", Termination::kNumericalFailure},
+                                              {"infeasible", Termination::kInfeasible}}));
+    a->Visit(Field("reason", &reason));
+    a->Visit(Field("duration_s", &duration_s).AllowInfinity().AllowNan().Unit("s"));
+    a->Visit(Field("roll_rate_settle_cycles", &roll_rate_settle_cycles).AllowInfinity().AllowNan().Doc("-1: never"));
+    a->Visit(Field("attitude_settle_cycles", &attitude_settle_cycles).AllowInfinity().AllowNan().Doc("-1: never"));
+    a->Visit(Field("peak_attitude_error_deg", &peak_attitude_error_deg).AllowInfinity().AllowNan().Unit("deg"));
+    a->Visit(Field("primer_work_j", &primer_work_j).AllowInfinity().AllowNan().Unit("J"));
+    a->Visit(Field("peak_primer_force_n", &peak_primer_force_n).AllowInfinity().AllowNan().Unit("N"));
+    a->Visit(Field("solve_time_p50_s", &solve_time_p50_s).AllowInfinity().AllowNan().Unit("s"));
+    a->Visit(Field("solve_time_p90_s", &solve_time_p90_s).AllowInfinity().AllowNan().Unit("s"));
+    a->Visit(Field("solve_time_p99_s", &solve_time_p99_s).AllowInfinity().AllowNan().Unit("s"));
+    a->Visit(Field("solve_time_max_s", &solve_time_max_s).AllowInfinity().AllowNan().Unit("s"));
+    a->Visit(Field("controller_calls", &controller_calls));
+    a->Visit(Field("solver_failures", &solver_failures));
+    a->Visit(Field("tumbled", &tumbled));
+    a->Visit(Field("trim_orbit_residual", &trim_orbit_residual).AllowInfinity().AllowNan());
+    a->Visit(Field("wall_time_s", &wall_time_s).AllowInfinity().AllowNan().Unit("s"));
+  }
 };
 
 /// What ValidateDesign found.
@@ -165,6 +223,24 @@ struct ValidationResult {
   double peak_primer_force_n = -1.0;
   double wall_time_s = -1.0;
   bool IsUsable() const { return status == Termination::kConverged; }
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("status", &status).Enum({{"not_run", Termination::kNotRun},
+                                              {"converged", Termination::kConverged},
+                                              {"iteration_limit", Termination::kIterationLimit},
+                                              {"no_progress", Termination::kNoProgress},
+                                              {"numerical_failure", Termination::kNumericalFailure},
+                                              {"infeasible", Termination::kInfeasible}}));
+    a->Visit(Field("reason", &reason));
+    a->Visit(Field("controller", &controller));
+    a->Visit(Field("scenarios", &scenarios));
+    a->Visit(Field("worst_attitude_settle_cycles", &worst_attitude_settle_cycles).AllowInfinity().AllowNan());
+    a->Visit(Field("worst_peak_attitude_error_deg", &worst_peak_attitude_error_deg).AllowInfinity().AllowNan().Unit("deg"));
+    a->Visit(Field("total_primer_work_j", &total_primer_work_j).AllowInfinity().AllowNan().Unit("J"));
+    a->Visit(Field("peak_primer_force_n", &peak_primer_force_n).AllowInfinity().AllowNan().Unit("N"));
+    a->Visit(Field("wall_time_s", &wall_time_s).AllowInfinity().AllowNan().Unit("s"));
+  }
   std::string BriefReport() const;
 };
 

@@ -166,15 +166,24 @@ TEST(DesignProblem, SpacesThatCannotWorkAreRefused) {
   EXPECT_NE(message(s).find("both a candidate site and a geometry variable"), std::string::npos);
   s = PaperSpace();
   s.sites_per_wing = 4;
-  EXPECT_EQ(message(s), "DesignSpace: sites_per_wing = 4, must be in [1, 3] (the number of candidate sites)");
+  EXPECT_EQ(message(s),
+            "DesignSpace: field 'sites_per_wing' = 4, must be at most 3 (the number of candidate "
+            "sites)");
+  s.sites_per_wing = 0;
+  EXPECT_EQ(message(s), "DesignSpace: field 'sites_per_wing': must be >= 1, got 0");
   s = PaperSpace();
   s.geometry[1].lower = 40.0;
-  EXPECT_NE(message(s).find("must be finite with lower < upper"), std::string::npos);
+  EXPECT_EQ(message(s),
+            "DesignSpace: field 'geometry[1]' (L4) bounds [40, 38], must have lower < upper");
   DesignOptions o;
   o.min_transmission_deg = 95.0;
   std::string why;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_EQ(why, "DesignOptions: min_transmission_deg = 95, must be in [0, 90)");
+  EXPECT_EQ(why, "DesignOptions: field 'min_transmission_deg': must be < 90, got 95");
+  o = DesignOptions{};
+  o.stroke_samples = 8;
+  EXPECT_FALSE(o.IsValid(&why));
+  EXPECT_EQ(why, "DesignOptions: field 'stroke_samples': must be 0 or >= 16, got 8");
 }
 
 TEST(DesignProblem, SiteChoicesAreEveryCombinationInOrder) {
@@ -276,6 +285,69 @@ TEST(DesignProblem, OptimizerImprovesOnTheAerobatBaseline) {
   std::printf("baseline W %.4g J -> %.4g J at L2a %.3f, L4 %.3f (%s)\n", base.objective,
               run.best.objective, run.best.candidate.geometry[0], run.best.candidate.geometry[1],
               run.BriefReport().c_str());
+}
+
+}  // namespace
+}  // namespace primer::design
+
+namespace primer::design {
+namespace {
+
+// JSON -> YAML (YAML reads JSON) -> struct, and JSON -> struct: both give back the same JSON.
+template <typename T>
+void ExpectRoundTrip(const T& original, const char* what) {
+  const nlohmann::json j = FieldsToJson(original);
+  T from_json;
+  FieldsFromJson(j, what, &from_json);
+  EXPECT_EQ(FieldsToJson(from_json), j) << what;
+  T from_yaml;
+  ReadFields(YAML::Load(j.dump()), "test.yaml", "", &from_yaml);
+  EXPECT_EQ(FieldsToJson(from_yaml), j) << what;
+}
+
+TEST(DesignFields, EveryOptionsStructRoundTrips) {
+  DesignSpace s = PaperSpace(2);
+  s.mirrored = false;
+  s.site_half_range_mm = 1.5;
+  ExpectRoundTrip(s, "DesignSpace");
+  DesignOptions o;
+  o.num_samples = 90;
+  o.actuator = "voice_coil";
+  o.min_transmission_deg = 25.0;
+  o.gait_tolerance_deg = 1.25;
+  ExpectRoundTrip(o, "DesignOptions");
+  OptimizerOptions opt;
+  opt.algorithm = Algorithm::kGMlslLds;
+  opt.local_algorithm = Algorithm::kLdSlsqp;
+  opt.seed = 99;
+  opt.starts = 4;
+  ExpectRoundTrip(opt, "OptimizerOptions");
+  EXPECT_EQ(FieldsToJson(opt)["algorithm"], "G_MLSL_LDS");
+  // A YAML study section with an unknown key is refused with the key and the allowed ones.
+  OptimizerOptions bad;
+  try {
+    ReadFields(YAML::Load("algorithm: LN_COBYLA\nmax_evals: 3\n"), "study.yaml", "optimizer", &bad);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("max_evals"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("study.yaml:2"), std::string::npos) << e.what();
+  }
+}
+
+TEST(DesignFields, EvaluationsRoundTripExactly) {
+  // What a resumed study serves the driver must be bitwise what was recorded: a screened
+  // candidate (every figure) and one that cannot close (an infinite objective).
+  for (const Candidate& c : {Candidate{{35.3, 36.7}, {1}}, Candidate{{35.0, 20.0}, {0}}}) {
+    const Evaluation e = Problem().Evaluate(c);
+    const nlohmann::json j = FieldsToJson(e);
+    Evaluation back;
+    FieldsFromJson(nlohmann::json::parse(j.dump()), "evaluation", &back);
+    EXPECT_EQ(FieldsToJson(back), j);
+    EXPECT_EQ(back.objective, e.objective);
+    EXPECT_EQ(back.constraints, e.constraints);
+    EXPECT_EQ(back.status, e.status);
+    EXPECT_EQ(back.candidate.geometry, e.candidate.geometry);
+  }
 }
 
 }  // namespace

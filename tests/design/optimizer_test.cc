@@ -364,13 +364,15 @@ TEST(RunOptimizer, BadInputIsRefusedWithTheField) {
   o.max_evaluations = 0;
   std::string why;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_EQ(why, "OptimizerOptions: max_evaluations = 0, must be >= 1");
+  EXPECT_EQ(why, "OptimizerOptions: field 'max_evaluations': must be >= 1, got 0");
   auto quad = [](const Candidate& c, int) { return Quadratic(c); };
   EXPECT_THROW(RunOptimizer(Box2(1), {0}, o, 0, quad), Error);
   o = OptimizerOptions{};
   o.local_algorithm = Algorithm::kGnIsres;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_NE(why.find("local_algorithm = GN_ISRES"), std::string::npos);
+  EXPECT_EQ(why,
+            "OptimizerOptions: field 'local_algorithm' = GN_ISRES, must be a local one (LD_* or "
+            "LN_*)");
   SearchBox bad = Box2(1);
   bad.start[0] = 5.0;
   EXPECT_THROW(RunOptimizer(bad, {0}, OptimizerOptions{}, 0, quad), Error);

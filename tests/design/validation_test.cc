@@ -123,7 +123,7 @@ TEST(ValidateDesign, FailuresAreStatusesWithReasons) {
   ValidationOptions o = Gimbal(0.0, 6.0);
   std::string why;
   EXPECT_FALSE(o.IsValid(&why));
-  EXPECT_EQ(why, "ValidationOptions: scenarios[0].cycles = 0, must be > 0");
+  EXPECT_EQ(why, "ValidationOptions: field 'scenarios[0].cycles': must be > 0, got 0");
   o = Gimbal(1.0, 6.0);
   o.scenarios[0].trim = true;
   EXPECT_FALSE(o.IsValid(&why));
@@ -131,6 +131,39 @@ TEST(ValidateDesign, FailuresAreStatusesWithReasons) {
   EXPECT_EQ(ScenarioStandFromString(ToString(ScenarioStand::kRollGimbal)), ScenarioStand::kRollGimbal);
   EXPECT_EQ(ScenarioStandFromString("free"), ScenarioStand::kFree);
   EXPECT_THROW(ScenarioStandFromString("gimbal"), Error);
+}
+
+}  // namespace
+}  // namespace primer::design
+
+namespace primer::design {
+namespace {
+
+TEST(ValidationFields, OptionsAndResultsRoundTrip) {
+  ValidationOptions o;
+  o.scenarios.push_back({"pitch", ScenarioStand::kFree, false, 0.0, 2.0, 0.0, 3.0});
+  o.require_attitude_settle = false;
+  const nlohmann::json j = FieldsToJson(o);
+  ValidationOptions back;
+  FieldsFromJson(j, "validation", &back);
+  EXPECT_EQ(FieldsToJson(back), j);
+  ASSERT_EQ(back.scenarios.size(), 3u);
+  EXPECT_EQ(back.scenarios[1].stand, ScenarioStand::kFree);
+  EXPECT_TRUE(back.scenarios[1].trim);
+  PdFactoryOptions pd;
+  pd.roll_angle_gain_per_s = 0.0;
+  PdFactoryOptions pd_back;
+  FieldsFromJson(FieldsToJson(pd), "pd", &pd_back);
+  EXPECT_EQ(pd_back.roll_angle_gain_per_s, 0.0);
+  ValidationResult r;
+  r.status = Termination::kNoProgress;
+  r.reason = "did not settle";
+  r.scenarios.resize(1);
+  r.scenarios[0].solve_time_p99_s = std::numeric_limits<double>::quiet_NaN();
+  ValidationResult r_back;
+  FieldsFromJson(nlohmann::json::parse(FieldsToJson(r).dump()), "validation result", &r_back);
+  EXPECT_EQ(r_back.status, Termination::kNoProgress);
+  EXPECT_TRUE(std::isnan(r_back.scenarios[0].solve_time_p99_s));
 }
 
 }  // namespace
