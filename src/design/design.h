@@ -66,7 +66,9 @@
 /// Gradients (LD_* and a gradient-based local optimizer of G_MLSL_LDS): central differences of
 /// the screening in u with step gradient_step (relative to the variable's range), every probe an
 /// evaluation through the same hook (2n per gradient). No analytic second derivatives of the
-/// linkage are used.
+/// linkage are used (the screening's derivative with respect to geometry would need them); the
+/// central differences were measured against each other at several steps instead
+/// (OptimizerOptions::gradient_step).
 /// Determinism: a run depends only on (box, sites, options, start_index) and the sequence of
 /// Evaluations the hook returns. Start 0 begins at the baseline geometry (clamped into the box),
 /// start s > 0 at a point drawn from std::mt19937_64 seeded by (seed, s); NLopt's own generator
@@ -415,8 +417,11 @@ struct OptimizerOptions {
   /// 0.002° of a 21.5° transmission angle; the penalty formulation's minimizer sits outside a
   /// constraint by about |∇f| / (2 penalty_weight |∇c|), inside 1e-4 at the default weight.
   double constraint_tolerance = 1e-4;
-  /// Central-difference step in u (relative to each variable's range), in (0, 0.1].
-  double gradient_step = 1e-4;
+  /// Central-difference step in u (relative to each variable's range), in (0, 0.1]. Measured
+  /// on the Aerobat (L5a, L2a and L4 over 4 mm ranges): the differences of W and of the
+  /// constraints at steps 1e-4, 1e-5 and 1e-6 agree to 1e-7, 1e-9 and 1e-9 relative (truncation
+  /// error above 1e-5, round-off below 1e-6), so 1e-5.
+  double gradient_step = 1e-5;
   /// Objective NLopt sees for a failed evaluation (finite, > 0; in units of objective_scale).
   double failure_objective = 1e3;
   /// Weight of the quadratic constraint penalty for algorithms without constraints (>= 0):

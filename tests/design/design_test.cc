@@ -252,6 +252,35 @@ TEST(DesignProblem, EvaluateIsThreadSafe) {
   EXPECT_EQ(b, sequential);
 }
 
+TEST(DesignProblem, ScreeningIsSmoothForCentralDifferences) {
+  // The gradient the LD_* algorithms get: central differences of W and of the constraints at
+  // the default step and at ten times it agree to 1e-6 relative (the truncation error of the
+  // larger step; a kink or noise in the screening would break it).
+  constexpr double kAgreement = 1e-6;
+  const DesignProblem& p = Problem();
+  const double step = OptimizerOptions{}.gradient_step;
+  const double range = 4.0;  // mm, both variables
+  auto derivative = [&](int var, double h) {
+    Candidate plus{{35.3, 36.6}, {1}}, minus = plus;
+    plus.geometry[var] += h * range;
+    minus.geometry[var] -= h * range;
+    const Evaluation ep = p.Evaluate(plus), em = p.Evaluate(minus);
+    std::vector<double> d = {(ep.objective - em.objective) / (2 * h)};
+    for (size_t j = 0; j < ep.constraints.size(); ++j) {
+      d.push_back((ep.constraints[j] - em.constraints[j]) / (2 * h));
+    }
+    return d;
+  };
+  for (int var = 0; var < 2; ++var) {
+    const std::vector<double> fine = derivative(var, step), coarse = derivative(var, 10 * step);
+    for (size_t j = 0; j < fine.size(); ++j) {
+      EXPECT_NEAR(fine[j], coarse[j], kAgreement * std::max(1.0, std::abs(fine[j])))
+          << "variable " << var << ", entry " << j;
+    }
+    EXPECT_NE(fine[0], 0.0);
+  }
+}
+
 TEST(DesignProblem, OptimizerImprovesOnTheAerobatBaseline) {
   // With an actuator class strong enough for the paper's L5a site (200 N) and a looser
   // linearity tolerance, the baseline is feasible; COBYLA over (L2a, L4) from it must find a
