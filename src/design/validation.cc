@@ -210,7 +210,8 @@ void PrimerLoads(const plant::PlantModel& model, const plant::Trajectory& traj, 
 ScenarioResult FlyScenario(const plant::PlantModel& model, const Scenario& sc,
                            const ValidationOptions& vo, const ControllerFactory& factory,
                            const Evaluation& evaluation, double roll_rate_radps,
-                           std::string* controller_name) {
+                           std::string* controller_name,
+                           std::unique_ptr<plant::TrimSummary>* trim_cache) {
   const auto t0 = std::chrono::steady_clock::now();
   ScenarioResult res;
   res.name = sc.name;
@@ -234,9 +235,13 @@ ScenarioResult FlyScenario(const plant::PlantModel& model, const Scenario& sc,
   };
   VectorX x0 = model.InitialState();
   if (sc.trim) {
-    plant::TrimOptions to;
-    to.floquet = false;
-    const plant::TrimSummary trim = plant::Trim(model, po, to);
+    // One trim per candidate (free flight at the same step), shared by its scenarios.
+    if (*trim_cache == nullptr) {
+      plant::TrimOptions to;
+      to.floquet = false;
+      *trim_cache = std::make_unique<plant::TrimSummary>(plant::Trim(model, po, to));
+    }
+    const plant::TrimSummary& trim = **trim_cache;
     res.trim_orbit_residual = trim.orbit_residual;
     if (!trim.IsUsable()) {
       return fail(trim.termination == Termination::kConverged ? Termination::kNoProgress
@@ -381,9 +386,11 @@ ValidationResult ValidateDesign(const DesignProblem& problem, const Candidate& c
   out.peak_primer_force_n = 0.0;
   Termination first = Termination::kConverged;
   std::string first_reason;
+  std::unique_ptr<plant::TrimSummary> trim;
   for (const Scenario& sc : options.scenarios) {
     ScenarioResult r = FlyScenario(*model, sc, options, factory, evaluation,
-                                   problem.options().roll_rate_to_stop_radps, &out.controller);
+                                   problem.options().roll_rate_to_stop_radps, &out.controller,
+                                   &trim);
     if (r.status != Termination::kConverged && first == Termination::kConverged) {
       first = r.status;
       first_reason = sc.name + ": " + r.reason;

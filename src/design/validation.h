@@ -9,7 +9,8 @@
 /// - Stand: a roll gimbal in the wind tunnel (body translation held, only roll free, the
 ///   freestream at the plant's forward speed) or free flight.
 /// - Initial state: the plant file's initial condition (`trim` off) or the trimmed periodic
-///   orbit of the candidate's plant (plant/trim.h, free flight; `trim` on), then the kick: the
+///   orbit of the candidate's plant (plant/trim.h, free flight, Floquet off; `trim` on; one trim
+///   per ValidateDesign call, shared by its scenarios), then the kick: the
 ///   body rates (p, q, r) += kick_radps (the seed's 6 rad/s roll kick by default), the stand's
 ///   held coordinates zeroed (ApplyStand).
 /// - Flight: `cycles` flapping periods at the plant's step, the controller called every

@@ -1,0 +1,38 @@
+// Validation in free flight from the candidate's trimmed orbit (labelled slow: one trim).
+
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "design/validation.h"
+#include "plant/plant_io.h"
+
+namespace primer::design {
+namespace {
+
+TEST(ValidateDesign, FreeFlightFromTrimStaysOnTheOrbit) {
+  // Undisturbed, from the trim the robot repeats the orbit: the trim is found (orbit residual
+  // at the 1e-8 the trim promises), the flight is the reference run itself, and the PD
+  // commands nominal lengths. Two scenarios from trim share one trim.
+  DesignSpace space;
+  space.geometry = {{"L4", 30.0, 38.0}};
+  space.candidate_sites = {"L3b", "L5a", "L5b"};
+  const DesignProblem problem(plant::LoadPlant("aerobat"), space, DesignOptions{});
+  ValidationOptions o;
+  o.scenarios = {{"trim_a", ScenarioStand::kFree, true, 0.0, 0.0, 0.0, 1.0},
+                 {"trim_b", ScenarioStand::kFree, true, 0.0, 0.0, 0.0, 0.5}};
+  const ValidationResult r = ValidateDesign(problem, {{36.0}, {1}}, o, MakePdFactory());
+  ASSERT_EQ(r.status, Termination::kConverged) << r.BriefReport();
+  ASSERT_EQ(r.scenarios.size(), 2u);
+  for (const ScenarioResult& s : r.scenarios) {
+    EXPECT_GE(s.trim_orbit_residual, 0.0);
+    EXPECT_LE(s.trim_orbit_residual, 1e-8);
+    EXPECT_LT(s.peak_attitude_error_deg, 1e-9);
+    EXPECT_EQ(s.primer_work_j, 0.0);
+    EXPECT_GT(s.peak_primer_force_n, 0.0);
+  }
+  EXPECT_EQ(r.scenarios[0].trim_orbit_residual, r.scenarios[1].trim_orbit_residual);
+}
+
+}  // namespace
+}  // namespace primer::design
