@@ -549,6 +549,25 @@ plant::PlantParameters DesignProblem::BuildPlantParameters(const Candidate& cand
   return par;
 }
 
+BuiltPlant DesignProblem::BuildPlant(const Candidate& candidate) const {
+  BuiltPlant out;
+  const BuiltMechanism m = BuildMechanism(candidate);  // throws only for a malformed candidate
+  if (m.status != Termination::kConverged) {
+    out.status = m.status;
+    out.reason = m.reason;
+    return out;
+  }
+  try {
+    out.model = std::make_shared<const plant::PlantModel>(BuildPlantParameters(candidate));
+  } catch (const std::exception& ex) {
+    out.status = Termination::kInfeasible;
+    out.reason = std::string("the plant cannot be built: ") + ex.what();
+    return out;
+  }
+  out.status = Termination::kConverged;
+  return out;
+}
+
 // ---------------------------------------------------------------------------------------------
 // Algorithms and result codes.
 

@@ -78,6 +78,7 @@
 /// to Termination (MapNloptResult).
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -315,6 +316,13 @@ struct BuiltMechanism {
   linkage::Mechanism mechanism;
 };
 
+/// A candidate's plant (DesignProblem::BuildPlant).
+struct BuiltPlant {
+  Termination status = Termination::kNotRun;  ///< kConverged or kInfeasible
+  std::string reason;
+  std::shared_ptr<const plant::PlantModel> model;  ///< set when kConverged
+};
+
 /// The problem: a baseline plant, a space and the options. Immutable after construction;
 /// Evaluate is thread-safe (callable from several threads at once).
 class DesignProblem {
@@ -367,6 +375,10 @@ class DesignProblem {
   /// @throws primer::Error if the mechanism cannot be built (call BuildMechanism first for the
   ///   reason without a throw).
   plant::PlantParameters BuildPlantParameters(const Candidate& candidate) const;
+  /// The candidate's plant, built: never throws for a candidate whose mechanism or plant cannot
+  /// be built (status kInfeasible and the reason).
+  /// @throws primer::Error only for a malformed candidate.
+  BuiltPlant BuildPlant(const Candidate& candidate) const;
   /// Site names of a candidate's sites ("L3b", ...), in candidate order.
   std::vector<std::string> SiteNames(const std::vector<int>& sites) const;
 

@@ -372,14 +372,9 @@ ValidationResult ValidateDesign(const DesignProblem& problem, const Candidate& c
   if (evaluation.status != Termination::kConverged) {
     return finish(evaluation.status, "the screening failed: " + evaluation.reason);
   }
-  const BuiltMechanism built = problem.BuildMechanism(candidate);
+  const BuiltPlant built = problem.BuildPlant(candidate);
   if (built.status != Termination::kConverged) return finish(built.status, built.reason);
-  std::unique_ptr<plant::PlantModel> model;
-  try {
-    model = std::make_unique<plant::PlantModel>(problem.BuildPlantParameters(candidate));
-  } catch (const std::exception& ex) {
-    return finish(Termination::kInfeasible, std::string("the plant cannot be built: ") + ex.what());
-  }
+  const plant::PlantModel* model = built.model.get();
   out.worst_attitude_settle_cycles = 0.0;
   out.worst_peak_attitude_error_deg = 0.0;
   out.total_primer_work_j = 0.0;

@@ -120,6 +120,14 @@ TEST(DesignProblem, CandidateThatCannotCloseIsAnEvaluationWithAReason) {
   EXPECT_EQ(m.status, Termination::kInfeasible);
   EXPECT_NE(m.reason.find("cannot be built"), std::string::npos) << m.reason;
   EXPECT_THROW(p.BuildPlantParameters({{35.0, 20.0}, {0}}), Error);
+  BuiltPlant plant;
+  ASSERT_NO_THROW(plant = p.BuildPlant({{35.0, 20.0}, {0}}));
+  EXPECT_EQ(plant.status, Termination::kInfeasible);
+  EXPECT_EQ(plant.reason, m.reason);
+  EXPECT_EQ(plant.model, nullptr);
+  const BuiltPlant good = p.BuildPlant({{35.0, 36.0}, {0}});
+  ASSERT_EQ(good.status, Termination::kConverged) << good.reason;
+  EXPECT_EQ(good.model->site_name(0), "L3b");
   // A non-finite geometry is a failed evaluation too, not a throw.
   const Evaluation nan = p.Evaluate({{std::nan(""), 36.0}, {0}});
   EXPECT_EQ(nan.status, Termination::kNumericalFailure);
