@@ -67,7 +67,19 @@ struct ControllerContext {
   double roll_rate_radps = 0.0;  ///< ω0 of the requirement (DesignOptions)
 };
 
-/// Makes a controller for a flight; may throw primer::Error (recorded as a failure).
+/// Makes a controller for a flight; may throw primer::Error (recorded as a failure). The MPC
+/// (src/control, h-mpc's control::MakeMpcController) plugs in as
+///
+///     ControllerFactory mpc = [options](const ControllerContext& c) {
+///       auto log = std::make_shared<control::MpcLog>();
+///       plant::Controller inner = control::MakeMpcController(*c.model, *c.options, options,
+///                                                            log.get());
+///       return ControllerHandle{"mpc", [inner, log](double t, const Eigen::Ref<const VectorX>& x,
+///                                                   Eigen::Ref<VectorX> u) { inner(t, x, u); },
+///                               [log] { return log->Failures(); }};
+///     };
+///
+/// (the log outlives the flight through the lambdas' shared_ptr).
 using ControllerFactory = std::function<ControllerHandle(const ControllerContext& context)>;
 
 /// Options of the PD baseline factory.
