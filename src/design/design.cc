@@ -856,13 +856,12 @@ void ConstraintThunk(unsigned m, double* result, unsigned n, const double* x, do
   static_cast<Driver*>(data)->C(m, result, n, x, grad);
 }
 
-void Configure(nlopt::opt* opt, Algorithm algorithm, const OptimizerOptions& o, int max_eval) {
+void Configure(nlopt::opt* opt, const OptimizerOptions& o, int max_eval) {
   opt->set_lower_bounds(0.0);
   opt->set_upper_bounds(1.0);
   opt->set_ftol_rel(o.relative_f_tolerance);
   opt->set_xtol_rel(o.relative_x_tolerance);
   opt->set_maxeval(max_eval);
-  (void)algorithm;
 }
 }  // namespace
 
@@ -916,11 +915,11 @@ OptimizerRun RunOptimizer(const SearchBox& box, const std::vector<int>& sites,
 
   const AlgorithmEntry& a = Entry(options.algorithm);
   nlopt::opt opt(a.nlopt, n);
-  Configure(&opt, options.algorithm, options, options.max_evaluations);
+  Configure(&opt, options, options.max_evaluations);
   std::unique_ptr<nlopt::opt> local;
   if (options.algorithm == Algorithm::kGMlslLds) {
     local = std::make_unique<nlopt::opt>(Entry(options.local_algorithm).nlopt, n);
-    Configure(local.get(), options.local_algorithm, options, options.local_max_evaluations);
+    Configure(local.get(), options, options.local_max_evaluations);
     opt.set_local_optimizer(*local);
   }
   opt.set_min_objective(ObjectiveThunk, &driver);

@@ -63,6 +63,10 @@
 /// a failed evaluation, OptimizerOptions::failure_objective. Algorithms that take inequality
 /// constraints (GN_ISRES, LD_SLSQP, LD_CCSAQ, LD_MMA, LN_COBYLA) get them natively; the others
 /// (GN_DIRECT_L, GN_CRS2_LM, G_MLSL_LDS, LN_BOBYQA) minimize f + penalty_weight Σ_j max(0, c_j)².
+/// The run's best is the best evaluation the driver judges feasible (status kConverged, finite
+/// W, every c_j ≤ constraint_tolerance). On an active constraint the penalty algorithms
+/// approach from outside: CRS2, MLSL and BOBYQA end within 1 % of the optimum in the tests,
+/// DIRECT_L's best feasible sample stays ~11 % above it (a global explorer, not a polisher).
 /// Gradients (LD_* and a gradient-based local optimizer of G_MLSL_LDS): central differences of
 /// the screening in u with step gradient_step (relative to the variable's range), every probe an
 /// evaluation through the same hook (2n per gradient). No analytic second derivatives of the

@@ -69,11 +69,13 @@ ControllerFactory MakePdFactory(const PdFactoryOptions& options) {
         options.gain_factor * MillimetresToMetres(s.stroke_needed_mm) / omega0, s.roll_per_mm);
     ControllerHandle h;
     h.name = "pd";
-    if (options.roll_angle_gain_per_s == 0.0) {
+    // plant::MakeRollRatePd's law is δ = kp (target - p) - kd ṗ with kd >= 0: it is this law
+    // when there is no bank term and the derivative term has the sign of kp.
+    if (options.roll_angle_gain_per_s == 0.0 && (options.kd_m_per_radps2 == 0.0 || kp > 0.0)) {
       plant::RollRatePdOptions pd;
       pd.site = s.name;
       pd.kp_m_per_radps = kp;
-      pd.kd_m_per_radps2 = options.kd_m_per_radps2 * (kp < 0 ? -1.0 : 1.0);
+      pd.kd_m_per_radps2 = options.kd_m_per_radps2;
       h.controller = plant::MakeRollRatePd(*ctx.model, pd);
       return h;
     }

@@ -109,7 +109,8 @@ struct PdFactoryOptions {
 };
 
 /// The PD baseline on the candidate's first site, gain and sign from its screening
-/// (PdFactoryOptions); plant::MakeRollRatePd itself when roll_angle_gain_per_s = 0.
+/// (PdFactoryOptions); plant::MakeRollRatePd itself when roll_angle_gain_per_s = 0 (and the
+/// site's sign lets its kd >= 0 act the same way: kd = 0 or kp > 0), else the same law here.
 /// @throws primer::Error for invalid options.
 ControllerFactory MakePdFactory(const PdFactoryOptions& options = {});
 

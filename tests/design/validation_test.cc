@@ -70,14 +70,20 @@ TEST(ValidateDesign, PlantPrimerForceMatchesTheScreening) {
 TEST(ValidateDesign, SmallKickIsDampedOnTheGimbal) {
   // A 0.5 rad/s roll kick: the roll rate falls into its band within the first wingbeat and the
   // primers work against it.
-  const ValidationResult r = ValidateDesign(Problem(), {{36.0}, {1}}, Gimbal(3.0, 0.5), MakePdFactory());
-  ASSERT_EQ(r.scenarios.size(), 1u);
-  const ScenarioResult& s = r.scenarios[0];
-  EXPECT_GE(s.roll_rate_settle_cycles, 0.0) << r.BriefReport();
-  EXPECT_LT(s.roll_rate_settle_cycles, 1.0) << r.BriefReport();
-  EXPECT_GT(s.primer_work_j, 0.0);
-  EXPECT_GT(s.peak_attitude_error_deg, 0.0);
-  EXPECT_EQ(r.total_primer_work_j, s.primer_work_j);
+  // Both forms of the PD: with the bank term, and plant::MakeRollRatePd (rate only).
+  for (double bank_gain : {2.5, 0.0}) {
+    PdFactoryOptions pd;
+    pd.roll_angle_gain_per_s = bank_gain;
+    const ValidationResult r =
+        ValidateDesign(Problem(), {{36.0}, {1}}, Gimbal(3.0, 0.5), MakePdFactory(pd));
+    ASSERT_EQ(r.scenarios.size(), 1u);
+    const ScenarioResult& s = r.scenarios[0];
+    EXPECT_GE(s.roll_rate_settle_cycles, 0.0) << r.BriefReport();
+    EXPECT_LT(s.roll_rate_settle_cycles, 1.0) << r.BriefReport();
+    EXPECT_GT(s.primer_work_j, 0.0);
+    EXPECT_GT(s.peak_attitude_error_deg, 0.0);
+    EXPECT_EQ(r.total_primer_work_j, s.primer_work_j);
+  }
 }
 
 TEST(ValidateDesign, FreeFlightComparesPitchWithTheUndisturbedRun) {
