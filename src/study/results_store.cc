@@ -1,0 +1,313 @@
+#include "study/results_store.h"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <csignal>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <set>
+
+#include "common/error.h"
+#include "common/yaml_reader.h"
+
+namespace primer::study {
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string Errno() { return std::strerror(errno); }
+
+bool WriteAll(int fd, const char* data, std::size_t size) {
+  while (size > 0) {
+    const ssize_t n = ::write(fd, data, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    data += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  return true;
+}
+
+// Test hook (tests/study): PRIMER_TEST_KILL_AT_RECORD=N makes the N-th Append of this process
+// write half of its line and then kill the process with SIGKILL, as `kill -9` mid-write would.
+int KillAtRecord() {
+  const char* at = std::getenv("PRIMER_TEST_KILL_AT_RECORD");
+  return at == nullptr ? -1 : std::atoi(at);
+}
+
+void FsyncDirectory(const std::string& directory) {
+  const int fd = ::open(directory.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd >= 0) {
+    ::fsync(fd);
+    ::close(fd);
+  }
+}
+
+}  // namespace
+
+const char* ToString(RecordKind kind) {
+  return kind == RecordKind::kScreening ? "screening" : "validation";
+}
+
+RecordKind RecordKindFromString(const std::string& text) {
+  if (text == "screening") return RecordKind::kScreening;
+  if (text == "validation") return RecordKind::kValidation;
+  PRIMER_THROW("record kind '", text, "' is not screening or validation");
+}
+
+bool EvaluationRecord::operator==(const EvaluationRecord& o) const {
+  return kind == o.kind && task == o.task && index == o.index && seed == o.seed &&
+         status == o.status && reason == o.reason && design == o.design && result == o.result;
+}
+
+nlohmann::json RecordToJson(const EvaluationRecord& r) {
+  nlohmann::json j;
+  j["kind"] = ToString(r.kind);
+  j["task"] = r.task;
+  j["index"] = r.index;
+  j["seed"] = r.seed;
+  j["status"] = r.status;
+  j["reason"] = r.reason;
+  j["design"] = r.design;
+  j["result"] = r.result;
+  if (!r.timing.is_null()) j["timing"] = r.timing;
+  return j;
+}
+
+EvaluationRecord RecordFromJson(const nlohmann::json& j, const std::string& what) {
+  PRIMER_THROW_UNLESS(j.is_object(), what, ": a record must be a JSON object");
+  static const std::set<std::string> kKeys = {"kind",   "task",   "index",  "seed", "status",
+                                              "reason", "design", "result", "timing"};
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    PRIMER_THROW_UNLESS(kKeys.count(it.key()) != 0, what, ": unknown key '", it.key(), "'");
+  }
+  auto need = [&](const char* key) -> const nlohmann::json& {
+    PRIMER_THROW_UNLESS(j.contains(key), what, ": key '", key, "' is missing");
+    return j.at(key);
+  };
+  EvaluationRecord r;
+  try {
+    r.kind = RecordKindFromString(need("kind").get<std::string>());
+    r.task = need("task").get<int>();
+    r.index = need("index").get<int>();
+    r.seed = need("seed").get<std::uint64_t>();
+    r.status = need("status").get<std::string>();
+    r.reason = need("reason").get<std::string>();
+  } catch (const nlohmann::json::exception& e) {
+    PRIMER_THROW(what, ": ", e.what());
+  }
+  r.design = need("design");
+  r.result = need("result");
+  if (j.contains("timing")) r.timing = j.at("timing");
+  PRIMER_THROW_UNLESS(r.task >= 0 && r.index >= 0, what, ": task = ", r.task, ", index = ",
+                      r.index, ", must be >= 0");
+  return r;
+}
+
+const std::vector<std::string>& ResultsStore::FileNames() {
+  static const std::vector<std::string> kNames = {kLogName, "best.yaml", "summary.json",
+                                                  "report.html"};
+  return kNames;
+}
+
+ResultsStore::ResultsStore(const std::string& directory, OpenMode mode,
+                           const nlohmann::json& fingerprint, OutputPlan* plan,
+                           std::string_view option)
+    : fingerprint_(fingerprint) {
+  const std::string what = std::string(option) + " '" + directory + "'";
+  if (plan != nullptr) plan->AddOutputDirectory(directory, option);
+  directory_ = ResolveOutputPath(directory);
+  const fs::path real(directory_);
+  PRIMER_THROW_UNLESS(real != "/" && !real.filename().empty(), what,
+                      ": not a directory name a study can use");
+  std::error_code ec;
+  const fs::file_status status = fs::status(real, ec);
+  PRIMER_THROW_UNLESS(!fs::exists(status) || fs::is_directory(status), what,
+                      ": it exists and is not a directory");
+  fs::create_directories(real.parent_path(), ec);
+  PRIMER_THROW_UNLESS(!ec, what, ": cannot create its parent: ", ec.message());
+
+  // The same lock RunDirectory takes (common/output.h), beside the directory.
+  const std::string lock_path =
+      (real.parent_path() / ("." + real.filename().string() + ".primer-lock")).string();
+  lock_fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  PRIMER_THROW_UNLESS(lock_fd_ >= 0, what, ": cannot create the lock file '", lock_path, "': ",
+                      Errno());
+  if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
+    ::close(lock_fd_);
+    lock_fd_ = -1;
+    PRIMER_THROW(what, ": another primer run is writing this directory now (it holds '",
+                 lock_path, "'); wait for it to finish or choose another ", option);
+  }
+  try {
+    std::set<std::string> ours(FileNames().begin(), FileNames().end());
+    ours.insert(kMarkerName);
+    std::vector<std::string> present;
+    if (fs::is_directory(real, ec)) {
+      for (fs::directory_iterator it(real, ec), end; !ec && it != end; it.increment(ec)) {
+        const std::string name = it->path().filename().string();
+        // Temporaries of WriteFileAtomically are ours too (a kill while writing an output).
+        const bool temporary = name.find(".primer-tmp-") != std::string::npos;
+        PRIMER_THROW_UNLESS(ours.count(name) != 0 || temporary, what, " holds '", name,
+                            "', which primer study did not write; give a new or empty "
+                            "directory (or remove it)");
+        present.push_back(name);
+      }
+      PRIMER_THROW_UNLESS(!ec, what, ": cannot list it: ", ec.message());
+    }
+    const bool has_marker = fs::exists(real / kMarkerName, ec);
+    PRIMER_THROW_UNLESS(present.empty() || has_marker, what,
+                        " holds primer files but no study marker (", kMarkerName,
+                        "); give a new or empty directory");
+    if (has_marker) {
+      const nlohmann::json marker = ReadMarker(directory_);
+      const bool complete = marker.value("complete", false);
+      if (mode == OpenMode::kFresh) {
+        PRIMER_THROW_UNLESS(complete, what,
+                            " holds an unfinished study; continue it with --resume, or choose "
+                            "another directory (or remove it)");
+        // A finished study of primer's own files is replaced by the new one.
+        for (const std::string& name : present) fs::remove(real / name, ec);
+      } else {
+        PRIMER_THROW_UNLESS(marker.contains("study") && marker["study"] == fingerprint_, what,
+                            " holds a different study (its settings differ from this study "
+                            "file's); --resume continues only the same study");
+        resumed_ = true;
+      }
+    }
+    fs::create_directories(real, ec);
+    PRIMER_THROW_UNLESS(!ec, what, ": cannot create it: ", ec.message());
+    PRIMER_THROW_UNLESS(::access(real.c_str(), W_OK | X_OK) == 0, what, ": not writable");
+    if (resumed_) LoadLog();
+    const std::string log_path = PathOf(kLogName);
+    log_fd_ = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0666);
+    PRIMER_THROW_UNLESS(log_fd_ >= 0, what, ": cannot open '", log_path, "': ", Errno());
+    WriteMarker(false);
+    FsyncDirectory(directory_);
+  } catch (...) {
+    if (log_fd_ >= 0) ::close(log_fd_);
+    ::close(lock_fd_);
+    lock_fd_ = log_fd_ = -1;
+    throw;
+  }
+}
+
+ResultsStore::~ResultsStore() {
+  if (log_fd_ >= 0) ::close(log_fd_);
+  if (lock_fd_ >= 0) ::close(lock_fd_);
+}
+
+std::string ResultsStore::PathOf(const std::string& name) const {
+  return (fs::path(directory_) / name).string();
+}
+
+namespace {
+
+// Splits a log's text into whole lines; `torn` is set if the last line has no newline or does
+// not parse. `parsed_bytes` is the length of the whole, parsed lines.
+std::vector<EvaluationRecord> ParseLog(const std::string& text, const std::string& path,
+                                       bool* torn, std::size_t* parsed_bytes) {
+  std::vector<EvaluationRecord> records;
+  std::set<std::tuple<int, int, int>> keys;
+  *torn = false;
+  std::size_t begin = 0;
+  int line_number = 0;
+  while (begin < text.size()) {
+    ++line_number;
+    const std::size_t end = text.find('\n', begin);
+    const bool last = end == std::string::npos || end + 1 == text.size();
+    const std::string line =
+        text.substr(begin, (end == std::string::npos ? text.size() : end) - begin);
+    const std::string where = path + ":" + std::to_string(line_number);
+    nlohmann::json j = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
+    if (end == std::string::npos || j.is_discarded()) {
+      // Only the last line may be torn (a kill mid-write); anywhere else it is damage.
+      PRIMER_THROW_UNLESS(last, where, ": line does not parse as JSON; the store is damaged "
+                                       "(only a torn last line is dropped on resume)");
+      *torn = true;
+      break;
+    }
+    EvaluationRecord record = RecordFromJson(j, where);
+    PRIMER_THROW_UNLESS(keys.insert(record.Key()).second, where, ": a second record for ",
+                        ToString(record.kind), " task ", record.task, " index ", record.index,
+                        "; the store is damaged");
+    records.push_back(std::move(record));
+    begin = end + 1;
+    *parsed_bytes = begin;
+  }
+  return records;
+}
+
+}  // namespace
+
+void ResultsStore::LoadLog() {
+  const std::string path = PathOf(kLogName);
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return;
+  const std::string text = ReadTextFile(path, "the study's evaluations");
+  std::size_t parsed_bytes = 0;
+  loaded_ = ParseLog(text, path, &dropped_torn_line_, &parsed_bytes);
+  if (dropped_torn_line_) {
+    // Cut the torn line so that the next append starts on a line of its own.
+    PRIMER_THROW_UNLESS(::truncate(path.c_str(), static_cast<off_t>(parsed_bytes)) == 0,
+                        path, ": cannot drop the torn last line: ", Errno());
+  }
+  for (const EvaluationRecord& r : loaded_) keys_[r.Key()] = true;
+}
+
+void ResultsStore::Append(const EvaluationRecord& record) {
+  static std::atomic<int> appends{0};
+  const std::string line = RecordToJson(record).dump() + "\n";
+  std::lock_guard<std::mutex> lock(mutex_);
+  PRIMER_THROW_UNLESS(keys_.emplace(record.Key(), true).second, "results store: ",
+                      ToString(record.kind), " task ", record.task, " index ", record.index,
+                      " is already recorded");
+  const int n = ++appends;
+  if (n == KillAtRecord()) {
+    WriteAll(log_fd_, line.data(), line.size() / 2);
+    ::fsync(log_fd_);
+    ::raise(SIGKILL);
+  }
+  PRIMER_THROW_UNLESS(WriteAll(log_fd_, line.data(), line.size()) && ::fsync(log_fd_) == 0,
+                      PathOf(kLogName), ": cannot append a record: ", Errno());
+}
+
+void ResultsStore::WriteOutput(const std::string& name, std::string_view content) {
+  WriteFileAtomically(PathOf(name), content);
+}
+
+void ResultsStore::WriteMarker(bool complete) {
+  nlohmann::json marker;
+  marker["command"] = "study";
+  marker["complete"] = complete;
+  marker["study"] = fingerprint_;
+  WriteFileAtomically(PathOf(kMarkerName), marker.dump(1) + "\n");
+}
+
+void ResultsStore::MarkComplete() { WriteMarker(true); }
+
+std::vector<EvaluationRecord> ReadLog(const std::string& directory) {
+  const std::string path = (fs::path(directory) / ResultsStore::kLogName).string();
+  const std::string text = ReadTextFile(path, "the study's evaluations");
+  bool torn = false;
+  std::size_t parsed_bytes = 0;
+  return ParseLog(text, path, &torn, &parsed_bytes);
+}
+
+nlohmann::json ReadMarker(const std::string& directory) {
+  const std::string path = (fs::path(directory) / ResultsStore::kMarkerName).string();
+  const std::string text = ReadTextFile(path, "the study marker");
+  nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+  PRIMER_THROW_UNLESS(j.is_object(), path, ": the study marker does not parse");
+  return j;
+}
+
+}  // namespace primer::study

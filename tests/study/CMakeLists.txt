@@ -1,0 +1,2 @@
+primer_add_test(study_results_store_test SOURCES results_store_test.cc DEPS primer::study)
+primer_add_test(study_runner_test SOURCES runner_test.cc DEPS primer::study)
