@@ -23,8 +23,8 @@ constexpr Command kCommands[] = {
     {"simulate", "fly the full plant (trajectory CSV, summary JSON, HTML report)", &RunSimulate},
     {"trim", "periodic orbit and Floquet multipliers of the plant (trim JSON, plant file)",
      &RunTrim},
-    {"study", "run a design study (not implemented yet)", nullptr},
-    {"report", "rebuild a report from results on disk (not implemented yet)", nullptr},
+    {"study", "run a design study (evaluations, best design, summary, HTML report)", &RunStudy},
+    {"report", "rebuild a study's report from its results on disk", &RunReport},
 };
 
 void Usage(std::ostream& out) {

@@ -43,4 +43,14 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
 /// errors for bad input (exit 2); returns kExitFailedRun if no orbit is found.
 int RunTrim(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
 
+/// `primer study STUDY.yaml ...` (args after the command name): a design study, DESIGN.md
+/// "The command line". Throws primer::Error (bad study file: file, line and key) or
+/// boost::program_options errors for bad input (exit 2); returns kExitFailedRun if no design
+/// passed validation.
+int RunStudy(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
+/// `primer report DIR`: rebuilds a study's report.html from the files in DIR. Throws
+/// primer::Error for a directory that is not a finished study (exit 2).
+int RunReport(const std::vector<std::string>& args, std::ostream& out, std::ostream& err);
+
 }  // namespace primer::cli

@@ -54,13 +54,22 @@ void FsyncDirectory(const std::string& directory) {
 }  // namespace
 
 const char* ToString(RecordKind kind) {
-  return kind == RecordKind::kScreening ? "screening" : "validation";
+  switch (kind) {
+    case RecordKind::kScreening:
+      return "screening";
+    case RecordKind::kValidation:
+      return "validation";
+    case RecordKind::kReference:
+      return "reference";
+  }
+  return "?";
 }
 
 RecordKind RecordKindFromString(const std::string& text) {
   if (text == "screening") return RecordKind::kScreening;
   if (text == "validation") return RecordKind::kValidation;
-  PRIMER_THROW("record kind '", text, "' is not screening or validation");
+  if (text == "reference") return RecordKind::kReference;
+  PRIMER_THROW("record kind '", text, "' is not screening, validation or reference");
 }
 
 bool EvaluationRecord::operator==(const EvaluationRecord& o) const {
@@ -113,7 +122,7 @@ EvaluationRecord RecordFromJson(const nlohmann::json& j, const std::string& what
 }
 
 const std::vector<std::string>& ResultsStore::FileNames() {
-  static const std::vector<std::string> kNames = {kLogName, "best.yaml", "summary.json",
+  static const std::vector<std::string> kNames = {kLogName, "best.yaml", "best_plant.yaml", "summary.json",
                                                   "report.html"};
   return kNames;
 }
@@ -155,7 +164,14 @@ ResultsStore::ResultsStore(const std::string& directory, OpenMode mode,
       for (fs::directory_iterator it(real, ec), end; !ec && it != end; it.increment(ec)) {
         const std::string name = it->path().filename().string();
         // Temporaries of WriteFileAtomically are ours too (a kill while writing an output).
-        const bool temporary = name.find(".primer-tmp-") != std::string::npos;
+        // gnuplot's working directories of a report being rendered (report/plot.h) too.
+        const bool temporary = name.find(".primer-tmp-") != std::string::npos ||
+                               name.rfind("primer-plot-", 0) == 0;
+        if (name.rfind("primer-plot-", 0) == 0) {
+          fs::remove_all(it->path(), ec);  // we hold the lock: its run was killed
+          ec.clear();
+          continue;
+        }
         PRIMER_THROW_UNLESS(ours.count(name) != 0 || temporary, what, " holds '", name,
                             "', which primer study did not write; give a new or empty "
                             "directory (or remove it)");

@@ -42,10 +42,11 @@
 
 namespace primer::study {
 
-/// What an evaluation record is: a screening evaluation inside an optimizer task, or the
-/// closed-loop validation of a finalist.
-enum class RecordKind { kScreening, kValidation };
-/// "screening" / "validation".
+/// What an evaluation record is: a screening evaluation inside an optimizer task, the
+/// closed-loop validation of a finalist, or a reference design's evaluation (the paper's
+/// sites: index 0 its screening, 1 its validation).
+enum class RecordKind { kScreening, kValidation, kReference };
+/// "screening" / "validation" / "reference".
 const char* ToString(RecordKind kind);
 /// @throws primer::Error for another text.
 RecordKind RecordKindFromString(const std::string& text);

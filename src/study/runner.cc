@@ -123,6 +123,49 @@ StudyRunner::StudyRunner(ResultsStore* store, RunnerOptions options, Transport* 
   PRIMER_THROW_UNLESS(options_.IsValid(&why), "StudyRunner: ", why);
   PRIMER_THROW_UNLESS(store_ != nullptr || (transport_ != nullptr && transport_->rank() > 0),
                       "StudyRunner: rank 0 needs a results store");
+  const int rank = transport_ != nullptr ? transport_->rank() : 0;
+  const int size = transport_ != nullptr ? transport_->size() : 1;
+  // The records already stored, on every rank (rank 0 read them; the others get them).
+  std::vector<EvaluationRecord> loaded;
+  if (store_ != nullptr) loaded = store_->loaded();
+  if (size > 1) {
+    std::string text;
+    if (rank == 0) {
+      for (const EvaluationRecord& r : loaded) text += RecordToJson(r).dump() + "\n";
+    }
+    text = transport_->Broadcast(text);
+    if (rank > 0) {
+      std::istringstream lines(text);
+      std::string line;
+      while (std::getline(lines, line)) {
+        loaded.push_back(RecordFromJson(nlohmann::json::parse(line), "broadcast record"));
+      }
+    }
+  }
+  for (const EvaluationRecord& r : loaded) {
+    state_->recorded[r.Key()] = r;
+    if (rank == 0) state_->results[r.Key()] = r;
+  }
+  state_->num_loaded = static_cast<int>(loaded.size());
+}
+
+EvaluationRecord StudyRunner::Extra(RecordKind kind, int task, int index, std::uint64_t seed,
+                                    const std::function<EvaluationRecord()>& compute) {
+  PRIMER_THROW_UNLESS(store_ != nullptr, "StudyRunner::Extra: rank 0 only");
+  const EvaluationRecord* stored = Recorded(static_cast<int>(kind), task, index);
+  if (stored != nullptr) return *stored;
+  EvaluationRecord record = compute();
+  record.kind = kind;
+  record.task = task;
+  record.index = index;
+  record.seed = seed;
+  store_->Append(record);
+  {
+    std::lock_guard<std::mutex> lock(state_->mutex);
+    ++state_->num_computed;
+    state_->results[record.Key()] = record;
+  }
+  return record;
 }
 
 const EvaluationRecord* StudyRunner::Recorded(int kind, int task, int index) const {
@@ -213,28 +256,6 @@ RunnerSummary StudyRunner::Run(const std::vector<StudyTask>& tasks, const TaskFu
                         " has id ", tasks[i].id, "; ids must be 0, 1, 2, ... in order");
   }
 
-  // The records already stored, on every rank (rank 0 read them; the others get them).
-  std::vector<EvaluationRecord> loaded;
-  if (store_ != nullptr) loaded = store_->loaded();
-  if (size > 1) {
-    std::string text;
-    if (rank == 0) {
-      for (const EvaluationRecord& r : loaded) text += RecordToJson(r).dump() + "\n";
-    }
-    text = transport_->Broadcast(text);
-    if (rank > 0) {
-      std::istringstream lines(text);
-      std::string line;
-      while (std::getline(lines, line)) {
-        loaded.push_back(RecordFromJson(nlohmann::json::parse(line), "broadcast record"));
-      }
-    }
-  }
-  for (const EvaluationRecord& r : loaded) {
-    state_->recorded[r.Key()] = r;
-    if (rank == 0) state_->results[r.Key()] = r;
-  }
-  state_->num_loaded = static_cast<int>(loaded.size());
   state_->screening_total = static_cast<int>(tasks.size()) * options_.evaluations_per_task;
 
   // This rank's tasks: id % size == rank, a fixed assignment (results do not depend on it).

@@ -134,8 +134,14 @@ struct RunnerSummary {
 class StudyRunner {
  public:
   /// `store` must outlive the runner (null on MPI ranks > 0). `transport` may be null (one
-  /// process). @throws primer::Error if options are invalid.
+  /// process). Collective on MPI: rank 0's stored records are broadcast to every rank here.
+  /// @throws primer::Error if options are invalid.
   StudyRunner(ResultsStore* store, RunnerOptions options, Transport* transport = nullptr);
+
+  /// Rank 0: a record outside the tasks (kind kReference): the stored one if there is one,
+  /// else compute()'s, its key and seed filled in, appended to the store.
+  EvaluationRecord Extra(RecordKind kind, int task, int index, std::uint64_t seed,
+                         const std::function<EvaluationRecord()>& compute);
 
   /// Runs every task (rank r of n runs tasks with id % n == r), then, on rank 0, validates
   /// the top K finalists. @throws primer::Error for a broken store or transport; an

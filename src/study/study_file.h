@@ -36,6 +36,7 @@
 ///       top_k: 3                    # [3] finalists flown in closed loop (0: none)
 ///       controller: pd              # [pd] the controller that flies them
 ///       pd_gain_factor: 1           # [1] PD gain as a multiple of the one-wingbeat gain
+///       pd_roll_angle_gain_per_s: 2.5, pd_kd_m_per_radps2: 0, require_attitude_settle: true
 ///       scenarios:                  # [roll gimbal kick, free-flight kick from trim]
 ///         - {name: roll_gimbal_kick, stand: roll_gimbal, trim: false, roll_kick_radps: 6,
 ///            pitch_kick_radps: 0, yaw_kick_radps: 0, cycles: 5}
@@ -233,6 +234,9 @@ struct ValidationSpec {
   int top_k = 3;
   std::string controller = "pd";
   double pd_gain_factor = 1.0;
+  double pd_roll_angle_gain_per_s = 2.5;
+  double pd_kd_m_per_radps2 = 0.0;
+  bool require_attitude_settle = true;
   std::vector<ScenarioSpec> scenarios = {
       {"roll_gimbal_kick", "roll_gimbal", false, 6.0, 0.0, 0.0, 5.0},
       {"free_flight_kick", "free", true, 6.0, 0.0, 0.0, 5.0}};
@@ -249,6 +253,13 @@ struct ValidationSpec {
     a->Visit(Field("pd_gain_factor", &pd_gain_factor)
                  .Positive()
                  .Doc("PD gain as a multiple of the one-wingbeat gain"));
+    a->Visit(Field("pd_roll_angle_gain_per_s", &pd_roll_angle_gain_per_s)
+                 .NonNegative()
+                 .Unit("1/s")
+                 .Doc("PD: weight of the bank angle beside the roll rate (0: rate only)"));
+    a->Visit(Field("pd_kd_m_per_radps2", &pd_kd_m_per_radps2).NonNegative().Unit("m/(rad/s^2)"));
+    a->Visit(Field("require_attitude_settle", &require_attitude_settle)
+                 .Doc("a flight that does not settle in attitude fails validation"));
     a->Visit(Field("scenarios", &scenarios).Doc("disturbance flights"));
     a->Visit(Field("attitude_band_deg", &attitude_band_deg).Positive().Unit("deg"));
     a->Visit(Field("rate_band_radps", &rate_band_radps).Positive().Unit("rad/s"));

@@ -1,0 +1,419 @@
+#include "report/study_report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "common/error.h"
+#include "report/sensitivity_report.h"
+#include "sensitivity/sensitivity.h"
+
+namespace primer::report {
+
+namespace {
+
+using nlohmann::json;
+
+double D(const json& j) {
+  if (j.is_number()) return j.get<double>();
+  if (j.is_string()) {
+    const std::string t = j.get<std::string>();
+    if (t == "inf") return std::numeric_limits<double>::infinity();
+    if (t == "-inf") return -std::numeric_limits<double>::infinity();
+  }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+double At(const json& j, const char* key) {
+  return j.is_object() && j.contains(key) ? D(j.at(key)) : std::numeric_limits<double>::quiet_NaN();
+}
+
+std::string Num(double v) { return FormatNumber(v, 4); }
+
+std::string Sites(const json& design) {
+  std::string s;
+  if (design.is_object() && design.contains("site_names")) {
+    for (const json& n : design["site_names"]) s += (s.empty() ? "" : ", ") + n.get<std::string>();
+  }
+  return s.empty() ? "-" : s;
+}
+
+std::string Geometry(const json& design, const json& names) {
+  std::string s;
+  if (!design.is_object() || !design.contains("geometry")) return "-";
+  const json& g = design["geometry"];
+  for (std::size_t i = 0; i < g.size(); ++i) {
+    const std::string name = i < names.size() ? names[i].get<std::string>() : "x" + std::to_string(i);
+    s += (s.empty() ? "" : ", ") + name + " = " + Num(D(g[i]));
+  }
+  return s.empty() ? "(no geometry variables)" : s;
+}
+
+// The linkage drawer of the sensitivity report on the drawing a study stored.
+std::string DrawingSvg(const json& picture) {
+  if (!picture.is_object() || !picture.contains("drawing")) return {};
+  const json& d = picture["drawing"];
+  sensitivity::SensitivityResult r;
+  r.drawing.crank_rad = D(d["crank_rad"]);
+  auto point = [](const json& p) { return Vector2d(D(p[0]), D(p[1])); };
+  for (const json& link : d["links"]) {
+    std::vector<Vector2d> poly;
+    for (const json& p : link) poly.push_back(point(p));
+    r.drawing.links.push_back(poly);
+  }
+  r.drawing.link_names = d["link_names"].get<std::vector<std::string>>();
+  for (const json& p : d["ground"]) r.drawing.ground.push_back(point(p));
+  for (const json& a : d["arrows"]) {
+    sensitivity::SiteSensitivity s;
+    s.name = a["site"].get<std::string>();
+    s.work_j = D(a["work_j"]);
+    s.rank = 1;
+    s.feasible = true;
+    r.sites.push_back(s);
+    r.drawing.arrows.push_back(
+        {static_cast<int>(r.sites.size()) - 1, point(a["base"]), point(a["direction"])});
+  }
+  return LinkageSvg(r);
+}
+
+// Two SVG drawings side by side in one <svg>.
+std::string SideBySide(const std::string& left, const std::string& right) {
+  auto width = [](const std::string& svg) {
+    const std::size_t at = svg.find("width=\"");
+    return at == std::string::npos ? 0.0 : std::stod(svg.substr(at + 7));
+  };
+  auto height = [](const std::string& svg) {
+    const std::size_t at = svg.find("height=\"");
+    return at == std::string::npos ? 0.0 : std::stod(svg.substr(at + 8));
+  };
+  const double w1 = width(left), w2 = width(right);
+  const double h = std::max(height(left), height(right));
+  std::string shifted = right;
+  shifted.replace(0, 4, "<svg x=\"" + FormatNumber(w1 + 20, 6) + "\"");
+  std::ostringstream s;
+  s << "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"linkage-pair\" width=\""
+    << FormatNumber(w1 + w2 + 20, 6) << "\" height=\"" << FormatNumber(h, 6) << "\">" << left
+    << shifted << "</svg>";
+  return s.str();
+}
+
+void ValidationRows(const std::string& label, const json& validation, Table* t) {
+  if (!validation.is_object()) return;
+  const json& result = validation.value("result", json::object());
+  if (!result.contains("scenarios") || result["scenarios"].empty()) {
+    t->rows.push_back({label, "-", validation.value("status", "?"), "-", "-", "-", "-", "-",
+                       validation.value("reason", "")});
+    return;
+  }
+  for (const json& s : result["scenarios"]) {
+    t->rows.push_back({label, s.value("name", "?"), s.value("status", "?"),
+                       Num(At(s, "roll_rate_settle_cycles")), Num(At(s, "attitude_settle_cycles")),
+                       Num(At(s, "peak_attitude_error_deg")), Num(At(s, "primer_work_j")),
+                       Num(At(s, "peak_primer_force_n")), s.value("reason", "")});
+  }
+}
+
+}  // namespace
+
+HtmlReport StudyHtmlReport(const json& summary,
+                           const std::vector<study::EvaluationRecord>& records) {
+  PRIMER_THROW_UNLESS(summary.is_object() && summary.contains("study") &&
+                          summary.contains("counts"),
+                      "study report: summary.json lacks 'study' or 'counts'");
+  const json& study = summary["study"];
+  HtmlReport page("Design study '" + study.value("name", std::string("?")) +
+                  "': primer placement and linkage geometry");
+  page.AddMetadata("study file", summary.value("study_file", ""));
+  page.AddMetadata("plant", study.value("plant", ""));
+  page.AddMetadata("description", study.value("description", ""));
+  const json& counts = summary["counts"];
+  page.AddMetadata("evaluations",
+                   std::to_string(counts.value("evaluations", 0)) + " screening (" +
+                       std::to_string(counts.value("feasible", 0)) + " feasible, " +
+                       std::to_string(counts.value("failed", 0)) + " failed), " +
+                       std::to_string(counts.value("finalists", 0)) + " finalists validated, " +
+                       std::to_string(counts.value("tasks", 0)) + " optimizer tasks");
+  page.AddMetadata("parallelism", std::to_string(summary.value("jobs", 1)) + " jobs x " +
+                                      std::to_string(summary.value("ranks", 1)) + " ranks, " +
+                                      Num(At(summary, "wall_time_s")) + " s (this run)");
+  page.AddMetadata("records in evaluations.jsonl", std::to_string(records.size()));
+  const json& names = summary.value("geometry_names", json::array());
+  const json& best = summary.value("best", json());
+  const json& paper = summary.value("paper", json::object());
+
+  page.AddSection("Result");
+  page.AddParagraph(
+      "Objective: the work per correction W = M_req * F_hat / A (J) of the chosen primer sites "
+      "sharing the correction equally (DESIGN.md, design/design.h), at the study's requirement "
+      "M_req = " + Num(At(summary, "requirement_nm")) + " N*m. Lower is better. The best "
+      "design is the best-ranked finalist (by W) that passed closed-loop validation.");
+  if (best.is_null()) {
+    page.AddNote("No design passed validation: there is no best design (see the finalists and "
+                 "the rejection reasons below).");
+  } else {
+    std::ostringstream s;
+    s << "Best design: primer sites " << Sites(best["design"]) << "; geometry "
+      << Geometry(best["design"], names) << ". W = " << Num(At(best, "objective_j")) << " J; "
+      << "the nominal geometry at the same sites: " << Num(At(best, "nominal_objective_j"))
+      << " J; the paper's sites (" << Sites(paper.value("screening", json::object()).value(
+                                          "design", json::object()))
+      << ") at the nominal geometry: " << Num(At(best, "paper_objective_j")) << " J";
+    if (best.contains("paper_over_best")) {
+      s << ", so the best design needs " << Num(At(best, "paper_over_best"))
+        << " times less work per correction than the paper's sites";
+    }
+    s << ".";
+    page.AddParagraph(s.str());
+  }
+
+  // Linkage drawings and gait.
+  const json& pictures = summary.value("pictures", json::object());
+  {
+    const std::string nominal = DrawingSvg(pictures.value("paper", json()));
+    const std::string best_svg = DrawingSvg(pictures.value("best", json()));
+    if (!nominal.empty() && !best_svg.empty()) {
+      page.AddSvgFigure(SideBySide(nominal, best_svg),
+                        "Left: the nominal Aerobat linkage with the paper's primer sites. Right: "
+                        "the best design with its primer sites. Both at the reference crank "
+                        "angle, in the linkage plane (mm).");
+    } else if (!nominal.empty()) {
+      page.AddSvgFigure(nominal, "The nominal Aerobat linkage with the paper's primer sites.");
+    }
+    Plot gait;
+    gait.title = "Gait: nominal and best design";
+    gait.x_label = "crank angle (deg)";
+    gait.y_label = "joint angle (deg)";
+    for (const char* which : {"nominal", "best"}) {
+      const json& p = pictures.value(which, json());
+      if (!p.is_object() || !p.contains("gait")) continue;
+      std::vector<double> x, s5, s6;
+      for (const json& v : p["gait"]["crank_deg"]) x.push_back(D(v));
+      for (const json& v : p["gait"]["shoulder_deg"]) s5.push_back(D(v));
+      for (const json& v : p["gait"]["distal_deg"]) s6.push_back(D(v));
+      if (x.empty() || s5.size() != x.size() || s6.size() != x.size()) continue;
+      gait.series.push_back({std::string("shoulder, ") + which, x, s5});
+      gait.series.push_back({std::string("distal, ") + which, x, s6});
+    }
+    if (!gait.series.empty()) page.AddPlot(gait, "Shoulder (theta5) and distal (theta6) angles "
+                                                 "over one crank cycle.");
+  }
+
+  // Figures of merit.
+  page.AddSection("Figures of merit (screening)");
+  {
+    Table t;
+    t.header = {"design", "sites", "W (J)", "authority (N*m/mm)", "peak force (N)",
+                "gait deviation (deg)", "min transmission (deg)", "lift (N)", "thrust (N)"};
+    auto row = [&](const std::string& label, const std::string& sites, const json& r) {
+      if (!r.is_object()) return;
+      const json& f = r.value("figures", json::object());
+      t.rows.push_back({label, sites, Num(At(r, "objective")), Num(At(f, "authority_nm_per_mm")),
+                        Num(At(f, "peak_force_n")), Num(At(f, "gait_deviation_deg")),
+                        Num(At(r, "min_transmission_deg")), Num(At(r, "lift_n")),
+                        Num(At(r, "thrust_n"))});
+    };
+    if (paper.contains("screening")) {
+      row("paper's sites, nominal geometry", Sites(paper["screening"]["design"]),
+          paper["screening"]["result"]);
+    }
+    if (!best.is_null()) {
+      row("nominal geometry, best's sites", Sites(best["design"]), best["nominal_at_same_sites"]);
+      if (best.contains("screening")) row("best design", Sites(best["design"]), best["screening"]["result"]);
+    }
+    if (!t.rows.empty()) page.AddTable(t);
+  }
+
+  // Closed loop.
+  page.AddSection("Closed-loop validation");
+  page.AddParagraph("Each finalist's own plant flies the study's scenarios with the controller "
+                    "(validation.controller), from the plant's initial condition or its trimmed "
+                    "orbit, after the body-rate kick. Settle cycles: wingbeats until the roll "
+                    "rate (and the attitude) stay within the bands; -1 never. Primer work and "
+                    "peak primer force come from the plant's joint loads, not the screening. "
+                    "The flights' time series are not stored; the metrics are.");
+  {
+    Table t;
+    t.header = {"design", "scenario", "status", "roll-rate settle (cycles)",
+                "attitude settle (cycles)", "peak attitude error (deg)", "primer work (J)",
+                "peak primer force (N)", "reason"};
+    if (paper.contains("validation")) ValidationRows("paper's sites", paper["validation"], &t);
+    const json& finalists = summary.value("finalists", json::array());
+    for (const json& f : finalists) {
+      const int rank = f.value("rank", -1);
+      const bool is_best = rank == summary.value("best_finalist", -2);
+      ValidationRows("finalist " + std::to_string(rank + 1) + (is_best ? " (best)" : "") + ": " +
+                         Sites(f["validation"]["design"]),
+                     f["validation"], &t);
+    }
+    if (t.rows.empty()) {
+      page.AddNote("No design was validated (validation.top_k = 0 or no feasible design).");
+    } else {
+      page.AddTable(t);
+    }
+  }
+
+  // Pareto front.
+  page.AddSection("Pareto front (feasible screening evaluations)");
+  {
+    const json& pareto = summary.value("pareto", json::array());
+    Plot p;
+    p.title = "Pareto front: work per correction against authority";
+    p.x_label = "authority (N*m/mm)";
+    p.y_label = "work per correction W (J)";
+    Series front{"non-dominated", {}, {}, SeriesStyle::kPoints};
+    Series all{"feasible evaluations", {}, {}, SeriesStyle::kPoints};
+    for (const study::EvaluationRecord& r : records) {
+      if (r.kind != study::RecordKind::kScreening || r.status != "ok") continue;
+      if (!r.result.value("feasible", false)) continue;
+      all.x.push_back(At(r.result.value("figures", json::object()), "authority_nm_per_mm"));
+      all.y.push_back(At(r.result, "objective"));
+    }
+    Table t;
+    t.header = {"task", "index", "sites", "W (J)", "authority (N*m/mm)", "peak force (N)",
+                "gait deviation (deg)"};
+    for (const json& e : pareto) {
+      front.x.push_back(At(e, "authority_nm_per_mm"));
+      front.y.push_back(At(e, "objective"));
+      std::string sites;
+      for (const json& n : e.value("site_names", json::array())) {
+        sites += (sites.empty() ? "" : ", ") + n.get<std::string>();
+      }
+      t.rows.push_back({std::to_string(e.value("task", -1)), std::to_string(e.value("index", -1)),
+                        sites, Num(At(e, "objective")), Num(At(e, "authority_nm_per_mm")),
+                        Num(At(e, "peak_force_n")), Num(At(e, "gait_deviation_deg"))});
+    }
+    if (!all.x.empty()) {
+      p.series = {all, front};
+      page.AddPlot(p, "Minimize W, maximize authority, minimize peak force and gait deviation; "
+                      "the non-dominated set over all four is listed below.");
+      page.AddTable(t);
+    } else {
+      page.AddNote("No feasible evaluation: no Pareto front.");
+    }
+  }
+
+  // Convergence.
+  page.AddSection("Convergence history");
+  {
+    Plot p;
+    p.title = "Best feasible W so far, per optimizer task";
+    p.x_label = "evaluation index";
+    p.y_label = "best feasible W (J)";
+    std::map<int, std::string> labels;
+    for (const json& task : summary.value("tasks", json::array())) {
+      std::string sites;
+      for (const json& n : task["description"].value("site_names", json::array())) {
+        sites += (sites.empty() ? "" : "+") + n.get<std::string>();
+      }
+      labels[task.value("id", -1)] =
+          sites + " start " + std::to_string(task["description"].value("start", 0));
+    }
+    std::map<int, Series> by_task;
+    std::map<int, double> best_so_far;
+    for (const study::EvaluationRecord& r : records) {
+      if (r.kind != study::RecordKind::kScreening) continue;
+      // Records are in completion order; per task their indices ascend.
+      Series& s = by_task[r.task];
+      s.name = labels.count(r.task) ? labels[r.task] : "task " + std::to_string(r.task);
+      double& b = best_so_far.try_emplace(r.task, std::numeric_limits<double>::quiet_NaN())
+                      .first->second;
+      if (r.status == "ok" && r.result.value("feasible", false)) {
+        const double w = At(r.result, "objective");
+        if (std::isnan(b) || w < b) b = w;
+      }
+      s.x.push_back(r.index);
+      s.y.push_back(b);
+    }
+    for (auto& [task, s] : by_task) {
+      // Sort by index (completion order may interleave after a resume).
+      std::vector<std::size_t> order(s.x.size());
+      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+      std::sort(order.begin(), order.end(), [&](auto a, auto b) { return s.x[a] < s.x[b]; });
+      Series sorted{s.name, {}, {}, SeriesStyle::kLines};
+      for (std::size_t i : order) {
+        sorted.x.push_back(s.x[i]);
+        sorted.y.push_back(s.y[i]);
+      }
+      if (p.series.size() < 24) p.series.push_back(sorted);
+    }
+    if (!p.series.empty()) {
+      page.AddPlot(p, "Each line is one optimizer task (site choice x start); gaps before the "
+                      "first feasible evaluation.");
+    }
+    Table t;
+    t.header = {"task", "sites", "start", "termination", "NLopt", "evaluations"};
+    for (const json& task : summary.value("tasks", json::array())) {
+      const json& run = task.value("run", json::object());
+      t.rows.push_back({std::to_string(task.value("id", -1)), labels[task.value("id", -1)],
+                        std::to_string(task["description"].value("start", 0)),
+                        run.value("termination", "-"), run.value("backend_status", "-"),
+                        std::to_string(task.value("history", json::array()).size())});
+    }
+    if (!t.rows.empty()) page.AddTable(t);
+  }
+
+  // Finalists and rejections.
+  page.AddSection("Finalists and rejections");
+  {
+    Table t;
+    t.header = {"rank", "sites", "geometry", "W (J)", "validation", "reason"};
+    for (const json& f : summary.value("finalists", json::array())) {
+      const json& v = f["validation"];
+      const json& sc = f.value("screening", json::object());
+      t.rows.push_back({std::to_string(f.value("rank", -1) + 1), Sites(v["design"]),
+                        Geometry(v["design"], names),
+                        Num(At(sc.value("result", json::object()), "objective")),
+                        v["result"].value("passed", false) ? "passed" : "failed: " + v.value("status", "?"),
+                        v.value("reason", "")});
+    }
+    if (!t.rows.empty()) page.AddTable(t);
+    Table r;
+    r.header = {"reason", "evaluations"};
+    for (const json& e : summary.value("rejections", json::array())) {
+      r.rows.push_back({e.value("reason", ""), std::to_string(e.value("count", 0))});
+    }
+    if (r.rows.empty()) {
+      page.AddParagraph("No evaluation was rejected.");
+    } else {
+      r.caption = "Screening evaluations that failed (status: reason) or were infeasible (the "
+                  "constraints they violated).";
+      page.AddTable(r);
+    }
+  }
+
+  page.AddSection("The study in effect");
+  page.AddPreformatted(study.dump(2));
+  return page;
+}
+
+std::string RenderStudyReport(const json& summary,
+                              const std::vector<study::EvaluationRecord>& records,
+                              const std::string& directory) {
+  HtmlReportOptions options;
+  options.plot.work_directory = directory;
+  return StudyHtmlReport(summary, records).Render(options, nullptr);
+}
+
+std::string StudyBriefReport(const json& summary) {
+  std::ostringstream s;
+  const json& counts = summary.value("counts", json::object());
+  s << "study '" << summary["study"].value("name", "?") << "': " << counts.value("evaluations", 0)
+    << " evaluations (" << counts.value("failed", 0) << " failed, " << counts.value("feasible", 0)
+    << " feasible), " << counts.value("finalists", 0) << " finalists validated\n";
+  const json& best = summary.value("best", json());
+  if (best.is_null()) {
+    s << "no design passed validation\n";
+    return s.str();
+  }
+  s << "best design: sites " << Sites(best["design"]) << ", "
+    << Geometry(best["design"], summary.value("geometry_names", json::array())) << "\n"
+    << "  work per correction " << Num(At(best, "objective_j")) << " J (nominal geometry "
+    << Num(At(best, "nominal_objective_j")) << " J, paper's sites "
+    << Num(At(best, "paper_objective_j")) << " J";
+  if (best.contains("paper_over_best")) s << ": " << Num(At(best, "paper_over_best")) << "x less";
+  s << ")\n";
+  return s.str();
+}
+
+}  // namespace primer::report

@@ -1,0 +1,40 @@
+#pragma once
+
+/// @file
+/// The report of a design study (`primer study`, `primer report DIR`): built from the files
+/// of the study directory alone — summary.json and evaluations.jsonl — with no computation of
+/// the design layer (the study writes what the report draws: pictures, histories, figures).
+///
+/// Contents: the best design against the nominal Aerobat at the same sites and the paper's
+/// sites (work per correction and the ratio), the linkage drawings side by side (nominal with
+/// the paper's sites, best with its sites) and the gait overlay, figures of merit, the
+/// closed-loop validation metrics of the finalists and of the paper's sites, the Pareto front,
+/// the convergence history of every task, the finalists and the reasons the other
+/// evaluations were rejected, and the study in effect.
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "report/html_report.h"
+#include "study/results_store.h"
+
+namespace primer::report {
+
+/// The report page. `summary` is summary.json, `records` the log.
+/// @throws primer::Error naming the key for a summary that lacks what the report needs.
+HtmlReport StudyHtmlReport(const nlohmann::json& summary,
+                           const std::vector<study::EvaluationRecord>& records);
+
+/// Renders StudyHtmlReport with gnuplot's working directories inside `directory` (so that a
+/// kill while plotting leaves nothing in /tmp; the results store removes them).
+std::string RenderStudyReport(const nlohmann::json& summary,
+                              const std::vector<study::EvaluationRecord>& records,
+                              const std::string& directory);
+
+/// A few lines for the terminal: the best design, its work per correction against the
+/// paper's sites, and its validation.
+std::string StudyBriefReport(const nlohmann::json& summary);
+
+}  // namespace primer::report
