@@ -8,3 +8,7 @@ add_dependencies(cli_primer_binary_test primer)
 # Two trims of the Aerobat: label "slow" (the ASan stage leaves it out).
 primer_add_test(cli_trim_command_test SOURCES trim_command_test.cc DEPS primer::cli_commands
                 LABELS slow)
+# primer study / primer report on the tiny study (tests/study/data/tiny.yaml): kill -9 and
+# resume, --jobs 2, two MPI ranks (when built with MPI), bad study files.
+primer_add_test(cli_study_command_test SOURCES study_command_test.cc DEPS primer::cli_commands)
+add_dependencies(cli_study_command_test primer)
