@@ -144,6 +144,10 @@ int RunStudy(const std::vector<std::string>& args, std::ostream& out, std::ostre
   runner_options.jobs = jobs;
   runner_options.top_k = file.spec.validation.top_k;
   runner_options.evaluations_per_task = file.spec.optimizer.max_evaluations;
+  // One finalist per primer-site choice: the finalists compare placements.
+  runner_options.finalist_group = [](const study::EvaluationRecord& r) {
+    return r.design.value("sites", nlohmann::json::array()).dump();
+  };
   const bool progress = rank == 0 && ProgressWanted(err);
   if (progress) {
     runner_options.on_progress = [&err](const study::Progress& p) {

@@ -666,6 +666,13 @@ nlohmann::json DesignStudy::Summary(const RunnerSummary& run,
           violated += (violated.empty() ? "" : ", ") + names[i];
         }
       }
+      if (violated.empty()) {
+        // Every constraint within the optimizer's tolerance, but above 0 (design's verdict).
+        for (std::size_t i = 0; i < c.size() && i < names.size(); ++i) {
+          if (ToDouble(c[i], "constraint") > 0) violated += (violated.empty() ? "" : ", ") + names[i];
+        }
+        violated += " (within the optimizer's constraint tolerance)";
+      }
       reasons["infeasible: " + violated]++;
     }
   }

@@ -79,8 +79,9 @@ bool RunnerOptions::IsValid(std::string* why) const {
   return false;
 }
 
-std::vector<EvaluationRecord> SelectFinalists(const std::vector<EvaluationRecord>& screening,
-                                              int top_k) {
+std::vector<EvaluationRecord> SelectFinalists(
+    const std::vector<EvaluationRecord>& screening, int top_k,
+    const std::function<std::string(const EvaluationRecord&)>& group) {
   std::vector<const EvaluationRecord*> feasible;
   for (const EvaluationRecord& r : screening) {
     if (Feasible(r)) feasible.push_back(&r);
@@ -91,11 +92,13 @@ std::vector<EvaluationRecord> SelectFinalists(const std::vector<EvaluationRecord
     return std::make_pair(a->task, a->index) < std::make_pair(b->task, b->index);
   });
   std::vector<EvaluationRecord> finalists;
+  std::vector<std::string> groups;
   for (const EvaluationRecord* r : feasible) {
     if (static_cast<int>(finalists.size()) >= top_k) break;
-    const bool seen = std::any_of(finalists.begin(), finalists.end(),
-                                  [&](const EvaluationRecord& f) { return f.design == r->design; });
-    if (!seen) finalists.push_back(*r);
+    const std::string key = group ? group(*r) : r->design.dump();
+    if (std::find(groups.begin(), groups.end(), key) != groups.end()) continue;
+    groups.push_back(key);
+    finalists.push_back(*r);
   }
   return finalists;
 }
@@ -311,7 +314,7 @@ RunnerSummary StudyRunner::Run(const std::vector<StudyTask>& tasks, const TaskFu
 
   // Validation of the finalists, on rank 0.
   const std::vector<EvaluationRecord> finalists =
-      SelectFinalists(summary.screening, options_.top_k);
+      SelectFinalists(summary.screening, options_.top_k, options_.finalist_group);
   {
     std::lock_guard<std::mutex> lock(state_->mutex);
     state_->validations_total = static_cast<int>(finalists.size());

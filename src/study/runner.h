@@ -109,6 +109,10 @@ struct RunnerOptions {
   int jobs = 1;                     ///< worker threads per process, >= 1
   int top_k = 3;                    ///< finalists validated, >= 0
   int evaluations_per_task = 1;     ///< each task's evaluation budget (progress total), >= 1
+  /// Finalists are distinct by this key of a screening record (one finalist per key, the
+  /// best of its group); empty: the whole design (every distinct design may be a finalist).
+  /// The design study groups by primer-site choice, so that the finalists compare sites.
+  std::function<std::string(const EvaluationRecord&)> finalist_group;
   /// Called (from one thread at a time) after each record, for a progress line; may be empty.
   std::function<void(const Progress&)> on_progress;
 
@@ -162,9 +166,10 @@ class StudyRunner {
   std::shared_ptr<State> state_;
 };
 
-/// The K best distinct feasible screening records of `screening`, in order (objective, task,
-/// index); a design evaluated twice counts once.
-std::vector<EvaluationRecord> SelectFinalists(const std::vector<EvaluationRecord>& screening,
-                                              int top_k);
+/// The K best feasible screening records of `screening`, in order (objective, task, index),
+/// one per group (`group` empty: per distinct design, so a design evaluated twice counts once).
+std::vector<EvaluationRecord> SelectFinalists(
+    const std::vector<EvaluationRecord>& screening, int top_k,
+    const std::function<std::string(const EvaluationRecord&)>& group = {});
 
 }  // namespace primer::study
