@@ -58,6 +58,21 @@ std::optional<Problem> CrossFieldProblem(const StudySpec& s) {
                    "= " + std::to_string(d.sites_per_wing) + ", must be <= the number of "
                    "candidate sites (" + std::to_string(d.candidate_sites.size()) + ")"};
   }
+  {
+    // The number of tasks, before anything enumerates them: C(m, k) site choices (squared when
+    // the wings are independent) times the starts.
+    double choices = 1;
+    const int m = static_cast<int>(d.candidate_sites.size());
+    for (int i = 0; i < d.sites_per_wing; ++i) choices = choices * (m - i) / (i + 1);
+    if (!d.mirrored) choices *= choices;
+    const double tasks = choices * s.optimizer.starts;
+    if (tasks > kMaxStudyTasks) {
+      std::ostringstream m_text;
+      m_text << "= " << d.sites_per_wing << " gives " << tasks << " tasks (site choices x "
+             << "optimizer.starts), more than " << kMaxStudyTasks << "; choose fewer sites";
+      return Problem{{"design_space", "sites_per_wing"}, m_text.str()};
+    }
+  }
   std::set<std::string> names;
   for (std::size_t i = 0; i < d.geometry.size(); ++i) {
     const GeometryVariableSpec& g = d.geometry[i];

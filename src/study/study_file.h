@@ -58,6 +58,9 @@
 
 namespace primer::study {
 
+/// The most optimizer tasks (site choices x starts) a study may ask for.
+inline constexpr double kMaxStudyTasks = 100000;
+
 /// One continuous design variable: a mechanism parameter and its bounds (file unit).
 struct GeometryVariableSpec {
   std::string name;

@@ -73,6 +73,7 @@ primer_add_fuzz_target(expression SOURCES expression_fuzz.cc DEPS primer::linkag
                        DICT dicts/expression.dict)
 primer_add_fuzz_target(plant SOURCES plant_fuzz.cc DEPS primer::plant
                        SEEDS studies/plants DICT dicts/plant.dict)
+primer_add_fuzz_target(study SOURCES study_fuzz.cc DEPS primer::study DICT dicts/study.dict)
 # Not a loader: the output layer (common/output.h) on real paths in a private scratch folder.
 primer_add_fuzz_target(output SOURCES output_fuzz.cc DEPS primer::common)
 
