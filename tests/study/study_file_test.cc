@@ -103,7 +103,7 @@ TEST(StudyFile, BadValuesNameFileLineAndKey) {
       // C(24, 12)^2 tasks: refused before anything enumerates them.
       {"name: a\ndesign_space:\n  candidate_sites: [a, b, c, d, e, f, g, h, i, j, k, l, m, n, "
        "o, p, q, r, s, t, u, v, w, x]\n  sites_per_wing: 12\n  mirrored: false\n",
-       "bad.yaml:5", "design_space.sites_per_wing"},
+       "bad.yaml:4", "design_space.sites_per_wing"},
   };
   for (const Case& c : cases) {
     const std::string e = ErrorOf(c.text);
