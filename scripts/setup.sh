@@ -18,6 +18,9 @@ packages=(
   libmujoco-dev
   # The IPOPT peer of the MPC solver (src/control/ipopt_solver.h; optional at configure time).
   coinor-libipopt-dev
+  # Distributed design studies under mpirun (src/study/mpi_transport.h; optional at configure
+  # time) and the CI test that runs a 2-rank study on loopback.
+  libopenmpi-dev openmpi-bin
 )
 
 "$here/scripts/install-packages.sh" setup "${packages[@]}"

@@ -1,0 +1,27 @@
+# The seed's case: the paper's three primer sites (L3b, L5a, L5b, the shiftable lengths of the
+# group's code) at the nominal Aerobat geometry, each screened alone and all three sharing the
+# correction (the reference), then flown on the roll gimbal after the seed's 6 rad/s roll kick.
+# No geometry is optimized: this is the baseline the other studies are compared with.
+name: paper_primers
+description: >-
+  The paper's primer sites at the nominal Aerobat geometry, screened for the micro_servo class
+  and flown in closed loop (roll gimbal, 6 rad/s roll kick, PD baseline).
+plant: aerobat
+seed: 20240521
+design_space:
+  candidate_sites: [L3b, L5a, L5b]
+  sites_per_wing: 1
+  mirrored: true
+screening:
+  actuator: micro_servo
+optimizer:
+  algorithm: LN_COBYLA
+  max_evaluations: 1
+  starts: 1
+validation:
+  top_k: 3
+  controller: pd
+  require_attitude_settle: false
+  scenarios:
+    - {name: roll_gimbal_kick, stand: roll_gimbal, roll_kick_radps: 6, cycles: 5}
+compare_with_paper: true
