@@ -1,0 +1,1 @@
+primer_add_benchmark(study_benchmark SOURCES study_benchmark.cc DEPS primer::study)
