@@ -38,6 +38,12 @@ bool IsPaperSite(const std::string& name) {
   return std::find(paper.begin(), paper.end(), name) != paper.end();
 }
 
+// "st", "nd", "rd" or "th" after n.
+const char* Ordinal(std::size_t n) {
+  if (n % 100 >= 11 && n % 100 <= 13) return "th";
+  return n % 10 == 1 ? "st" : n % 10 == 2 ? "nd" : n % 10 == 3 ? "rd" : "th";
+}
+
 bool Rankable(const SiteSensitivity& s) {
   return s.moves && s.site_class != SiteClass::kPlantGeometry &&
          s.site_class != SiteClass::kNotAJoint;
@@ -76,7 +82,11 @@ std::vector<std::pair<std::string, std::string>> Definitions(const SensitivityRe
           "F_hat = (1/rho) ln sum_i (exp(rho F_i) + exp(-rho F_i)), rho = "
        << o.peak_sharpness
        << " / RMS(F). It bounds the sampled maximum from above (by at most RMS(F) ln(2N) / "
-       << o.peak_sharpness << ") and converges to it as the sharpness grows; differentiable.";
+       << o.peak_sharpness << ") and converges to it as the sharpness grows; differentiable. "
+          "A state outside the primer range is left out when the other is inside: that wing's "
+          "primer then only moves the other way (the mirror wing's primer gives the opposite "
+          "roll), so it never holds the load there. Where the linkage cannot close at a state "
+          "reached, or the correction cycles are off, the cycle at p0 only.";
   std::ostringstream feasible;
   feasible << "Feasible site: s_k within its stroke available; the linkage closes over the cycle "
               "at the states reached; linearity lambda_k <= "
@@ -398,6 +408,7 @@ nlohmann::json SensitivityJson(const SensitivityModel& model, const SensitivityR
   j["reference_condition"] = {
       {"label", ref.label},
       {"forward_speed_mps", ref.forward_speed_mps},
+      {"climb_speed_mps", ref.climb_speed_mps},
       {"pitch_deg", RadiansToDegrees(ref.pitch_rad)},
       {"roll_deg", 0.0},
       {"yaw_deg", 0.0},
@@ -410,6 +421,7 @@ nlohmann::json SensitivityJson(const SensitivityModel& model, const SensitivityR
        "except the site's"},
       {"aerodynamics",
        "quasi-steady blade elements on every strip (no unsteady Wagner/lifting-line states)"},
+      {"lift_law", ref.lift_law},
       {"quasi_steady_model", std::string(aero::ToString(ao.quasi_steady_model))},
       {"air_density_kgpm3", ao.air_density_kgpm3},
       {"samples_per_cycle", options.num_samples},
@@ -619,6 +631,44 @@ HtmlReport SensitivityHtmlReport(const SensitivityModel& model, const Sensitivit
         << best.verdict;
     }
     page.AddParagraph(t.str());
+    // Where the paper's sites stand: their place by W_k among the joint length sites (feasible
+    // or not) and what keeps each out of the ranking.
+    std::vector<const SiteSensitivity*> by_work;
+    for (const SiteSensitivity& s : result.sites) {
+      if (Rankable(s) && !s.is_angle && std::isfinite(s.work_j)) by_work.push_back(&s);
+    }
+    std::stable_sort(by_work.begin(), by_work.end(),
+                     [](const SiteSensitivity* a, const SiteSensitivity* b) {
+                       return a->work_j < b->work_j;
+                     });
+    std::ostringstream q;
+    for (std::size_t i = 0; i < by_work.size(); ++i) {
+      const SiteSensitivity& s = *by_work[i];
+      if (!IsPaperSite(s.name)) continue;
+      q << (q.tellp() > 0 ? " " : "") << "Paper site " << SiteKey(s) << ": " << i + 1
+        << Ordinal(i + 1) << " of " << by_work.size()
+        << " joint length sites by W_k alone (" << Num(s.work_j) << " J = " << Num(s.stroke_needed)
+        << " " << s.unit << " x " << Num(s.peak_force_n) << " N); ";
+      if (s.rank > 0) {
+        q << "ranked " << s.rank << ".";
+      } else {
+        std::vector<std::string> why;
+        if (!s.fits_stroke) why.push_back("s_k exceeds its stroke");
+        if (s.fits_stroke && !s.closes_at_stroke) why.push_back("the linkage cannot close at p0 +- s_k");
+        if (s.closes_at_stroke && !s.fits_linear) {
+          why.push_back("linearity " + Num(s.linearity) + " > " + Num(options.linearity_tolerance));
+        }
+        if (!s.fits_force) why.push_back("F_hat over the " + act.name + "'s rating or stroke");
+        q << "not ranked: ";
+        for (std::size_t w = 0; w < why.size(); ++w) q << (w ? ", " : "") << why[w];
+        q << ".";
+      }
+      if (std::isfinite(s.large_signal_stroke)) {
+        q << " Re-solved over its range, |dMx| first reaches M_req " << Num(s.large_signal_stroke)
+          << " " << s.unit << " from nominal.";
+      }
+    }
+    if (q.tellp() > 0) page.AddParagraph(q.str());
   }
 
   page.AddSection("The linkage and its sites");
@@ -894,17 +944,24 @@ HtmlReport SensitivityHtmlReport(const SensitivityModel& model, const Sensitivit
   page.AddSection("Reference condition");
   {
     std::ostringstream s;
-    s << "Wind tunnel, body held: the body is held at the plant file's flight condition for one "
-         "crank cycle: forward speed "
-      << Num(ref.forward_speed_mps) << " m/s, pitch " << Num(RadiansToDegrees(ref.pitch_rad))
+    const bool trimmed = ref.label.find("trim") != std::string::npos;
+    s << (trimmed ? "The trimmed orbit's cycle-mean flight condition, body held: the body is held "
+                    "at the mean velocity and pitch of primer trim's periodic orbit (its periodic "
+                    "body motion is not followed)"
+                  : "Wind tunnel, body held: the body is held at the plant file's flight "
+                    "condition")
+      << " for one crank cycle: forward speed " << Num(ref.forward_speed_mps) << " m/s, climb "
+      << Num(ref.climb_speed_mps) << " m/s, pitch " << Num(RadiansToDegrees(ref.pitch_rad))
       << " deg nose-up, no roll, yaw or body rotation, air at rest. The crank turns at "
       << Num(ref.frequency_hz) << " Hz, held at constant speed by its motor, from "
       << Num(RadiansToDegrees(ref.start_crank_rad)) << " deg; " << options.num_samples
       << " samples per cycle. Aerodynamics: quasi-steady blade elements on every strip ("
       << aero::ToString(model.plant().aero().options().quasi_steady_model)
       << " coefficients, air density " << Num(model.plant().aero().options().air_density_kgpm3)
-      << " kg/m^3); the plant's unsteady Wagner/lifting-line states are not used here. The "
-         "trimmed periodic orbit as the reference is a later option.";
+      << " kg/m^3); lift: " << ref.lift_law
+      << "; the plant's unsteady Wagner/lifting-line states are not used here."
+      << (trimmed ? "" : " primer sensitivity --reference trim holds it at the trimmed orbit's "
+                         "cycle-mean condition instead.");
     page.AddParagraph(s.str());
     const double weight = model.plant().total_mass_kg() * model.plant().parameters().gravity_mps2;
     std::ostringstream w;

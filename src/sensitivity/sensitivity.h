@@ -18,12 +18,19 @@
 /// force F = ½ ρ U² A (CL(α) l + CD(α) d) (aero/quasi_steady.h, the plant's coefficient fit,
 /// density and regularization speed), so the screening has no aerodynamic memory; the
 /// Wagner/lifting-line states of the plant are left out (the plant's closed-loop validation
-/// includes them). Segment geometry (shoulder pivot, elbow offset, segment centres of mass,
+/// includes them). Lift law: where the plant's lift is unsteady, CL is the steady limit of its
+/// circulation demand law (aero_model.h; an isolated strip in steady flow, no induced
+/// downwash): the fit's CL(α) for quasi_steady_lift (the default, identical to the
+/// quasi-steady force), a0 sin α for normal_velocity, a0 α for linear_lift_slope (α the fit
+/// angle, signed as the fit's lift in reversed flow); where it is quasi-steady, the fit.
+/// So the plant's demand-law variants screen differently (the robustness table). Segment geometry (shoulder pivot, elbow offset, segment centres of mass,
 /// planform, masses) is the plant's and is held fixed: a site acts through the joint angles
 /// θ5, θ6 and their rates only. Sites that the plant itself takes as fixed geometry (P5x,
 /// P5y, L3a, L3c, alpha3, L7a) are flagged `changes_plant_geometry`: their numbers count the
-/// gait change only. The trimmed periodic orbit as the reference (the plant-flight-condition
-/// issue) is a later option: ReferenceCondition is where it goes.
+/// gait change only. Alternate reference (HeldFlight::FromTrim, `primer sensitivity --reference
+/// trim`): the body held at the trimmed orbit's cycle-mean velocity (mean speed along the mean
+/// flight path) and mean pitch; the orbit's periodic body motion (rates, attitude and speed
+/// oscillation) is not followed.
 ///
 /// Definitions, as implemented (p_k a site's parameter, SI inside; "per unit" = per mm for
 /// lengths, per degree for angles, the parameter's file unit):
@@ -66,6 +73,15 @@
 ///   e^{-ρF_i}), ρ = κ / RMS(F), κ = peak_sharpness). It bounds the sampled maximum from above
 ///   by at most RMS(F)·ln(2N)/κ, converges to it as κ grows and is differentiable. Without the
 ///   reached cycles (at_stroke off, or a linkage that cannot close there) only the p0 cycle.
+///   Relation to DESIGN.md ("over the cycle and over p0 ± s_k"): that is what is computed when
+///   both states lie within the primer range (and always without a range). A state outside the
+///   range is left out when the other is inside, on purpose: each wing's primer then only ever
+///   moves the other way (the mirror wing's primer, moving the same way, gives the opposite
+///   roll), so the primer never holds the load there — and the linkage may not even close
+///   there. The price: F̂_k (and W_k) can jump where p0 + s_k or p0 - s_k crosses a range end,
+///   as the feasibility does there; an optimizer should treat those as the constraint edges
+///   they are. The states in between (p0 + t s_k, 0 < |t| < 1) are not sampled: the load is
+///   taken at the correction's ends.
 /// - Work per correction W_k = s_k · F̂_k = M_req · F̂_k / A_k (J): what sizes a primer that
 ///   mostly holds a length and moves now and then; independent of any stroke setting; lower
 ///   is better.
@@ -122,6 +138,10 @@
 #include "linkage/linkage.h"
 #include "plant/plant_model.h"
 #include "sensitivity/actuator.h"
+
+namespace primer::plant {
+struct TrimSummary;
+}  // namespace primer::plant
 
 namespace primer::sensitivity {
 
@@ -203,6 +223,23 @@ struct SensitivityOptions {
   /// samples (one more cycle if it differs); the large-signal curve is shifted to pass through
   /// the nominal wrench at p0. Fewer samples make an optimizer's screening cheaper.
   int stroke_samples = 0;
+  /// Samples per crank cycle of the large-signal cycles, >= 16, or 0: those of the re-solved
+  /// cycles (stroke_samples). Their changes are taken against the nominal wing at the same
+  /// samples (read from the nominal pass where they divide num_samples, else one more cycle).
+  int large_signal_samples = 0;
+  /// The large-signal curve's F̂ per point (LargeSignalPoint::peak_force_n). Off (NaN there):
+  /// its cycles are solved without the linkage's derivatives, which costs about half; the
+  /// curve's wrench and every per-site figure are unchanged.
+  bool large_signal_force = true;
+  /// The large-signal curve's points (with large_signal_points >= 2): false, large_signal_points
+  /// values evenly over the range; true, the range ends, p0 and the states p0 ± s_k a
+  /// correction reaches (those inside the range, with at_stroke), sorted. The last three reuse
+  /// the nominal pass and the cycles at p0 ± s_k (their samples and loads), so only the two
+  /// ends are re-solved: an optimizer's curve at a fifth of the cycles of an 11-point one.
+  bool large_signal_at_correction = false;
+  /// The verdicts in words (SiteSensitivity::verdict); off for an optimizer, which reads the
+  /// figures (empty verdicts).
+  bool verdicts = true;
   /// The actuator class feasibility and power refer to (default: the built-in micro_servo).
   ActuatorClass actuator = DefaultActuator();
   /// Keep the per-sample series of each site (gait change, load, roll moment density), the
@@ -212,6 +249,12 @@ struct SensitivityOptions {
 
   /// The built-in micro_servo class (cached).
   static const ActuatorClass& DefaultActuator();
+  /// An optimizer's settings (ScreenDesign as an objective; the benchmark's
+  /// BM_ScreenDesignOptimizer parts:2/lean:1, ~0.8 ms for three sites): 60 samples, 36 per
+  /// cycle at p0 ± s_k, 20 per large-signal cycle, the curve at the range ends, p0 and p0 ± s_k
+  /// without F̂ at the ends, no verdicts, no series. sensitivity_test bounds their error
+  /// against the defaults (A_k 1 %, F̂ and W 5 %, linearity 0.02, the same feasibility).
+  static SensitivityOptions Optimizer();
   /// True if usable; else false with "SensitivityOptions: <field> = <value>, must be <rule>".
   bool IsValid(std::string* why) const;
 };
@@ -220,13 +263,31 @@ struct SensitivityOptions {
 struct ReferenceCondition {
   /// How the body is held, in words ("wind tunnel, body held").
   std::string label = "wind tunnel, body held";
+  /// The strips' lift coefficient, in words (file comment, "Lift law").
+  std::string lift_law;
   double forward_speed_mps = 0.0;  ///< world x
+  double climb_speed_mps = 0.0;    ///< world z (0 at the plant file's condition)
   double pitch_rad = 0.0;          ///< nose-up positive
   double frequency_hz = 0.0;       ///< crank rate 2π f
   double start_crank_rad = 0.0;    ///< φ_0
   Matrix3d R_WB = Matrix3d::Identity();  ///< body attitude
   Vector3d v_B_mps = Vector3d::Zero();   ///< body velocity in body axes
   Vector3d g_B_mps2 = Vector3d::Zero();  ///< gravity in body axes
+};
+
+/// The flight condition the body is held at (ReferenceCondition): the plant file's initial
+/// condition (FromPlant: forward speed, level, its pitch), or the trimmed orbit's cycle means
+/// (FromTrim: mean speed |Δp|/T along the mean flight path, mean pitch) — the body still held
+/// at that constant velocity and attitude, its periodic motion over the orbit left out.
+struct HeldFlight {
+  std::string label = "wind tunnel, body held";  ///< ReferenceCondition::label
+  double speed_mps = 0.0;        ///< along the flight path
+  double flight_path_rad = 0.0;  ///< climb positive (world x forward, z up)
+  double pitch_rad = 0.0;        ///< nose-up positive
+  /// The plant file's initial condition.
+  static HeldFlight FromPlant(const plant::PlantModel& plant);
+  /// The trim's cycle means (plant/trim.h TrimSummary). @throws primer::Error if unusable.
+  static HeldFlight FromTrim(const plant::TrimSummary& trim);
 };
 
 /// One dyad's geometry as the closure margin reads it (from the mechanism's points and joints).
@@ -248,6 +309,9 @@ class SensitivityModel {
   /// @throws primer::Error if the distal link has no point named "elbow", or the plant's
   ///   initial condition is not finite.
   explicit SensitivityModel(const plant::PlantModel& plant);
+  /// The same with the body held at `held` (HeldFlight::FromTrim: the trimmed orbit's means).
+  /// @throws primer::Error as above, or for a non-finite held condition.
+  SensitivityModel(const plant::PlantModel& plant, const HeldFlight& held);
 
   const plant::PlantModel& plant() const { return plant_; }
   const linkage::Linkage& linkage() const { return plant_.linkage(); }
