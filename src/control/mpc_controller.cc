@@ -1,0 +1,329 @@
+#include "control/mpc_controller.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "common/error.h"
+#include "control/ceres_reference.h"
+#include "control/hermite_simpson.h"
+#include "control/ipopt_solver.h"
+#include "control/sqp_solver.h"
+
+namespace primer::control {
+
+std::string_view ToString(MpcSolver solver) {
+  switch (solver) {
+    case MpcSolver::kSqp:
+      return "sqp";
+    case MpcSolver::kIpopt:
+      return "ipopt";
+    case MpcSolver::kCeres:
+      return "ceres";
+  }
+  PRIMER_DEMAND(false);
+  return {};
+}
+
+MpcSolver MpcSolverFromString(std::string_view text) {
+  if (text == "sqp") return MpcSolver::kSqp;
+  if (text == "ipopt") return MpcSolver::kIpopt;
+  if (text == "ceres") return MpcSolver::kCeres;
+  PRIMER_THROW("MpcSolver: '", std::string(text), "' is not one of sqp, ipopt, ceres");
+}
+
+std::string_view ToString(MpcMode mode) {
+  switch (mode) {
+    case MpcMode::kRealTime:
+      return "real_time";
+    case MpcMode::kConverge:
+      return "converge";
+  }
+  PRIMER_DEMAND(false);
+  return {};
+}
+
+MpcMode MpcModeFromString(std::string_view text) {
+  if (text == "real_time") return MpcMode::kRealTime;
+  if (text == "converge") return MpcMode::kConverge;
+  PRIMER_THROW("MpcMode: '", std::string(text), "' is not one of real_time, converge");
+}
+
+bool MpcOptions::IsValid(std::string* why) const {
+  using ::primer::internal::Concatenate;
+  auto fail = [why](const std::string& message) {
+    if (why) *why = "MpcOptions: " + message;
+    return false;
+  };
+  if (horizon_nodes < 2) {
+    return fail(Concatenate("horizon_nodes = ", horizon_nodes, ", must be >= 2"));
+  }
+  if (!(node_spacing_s > 0.0) || !std::isfinite(node_spacing_s)) {
+    return fail(Concatenate("node_spacing_s = ", node_spacing_s, ", must be > 0"));
+  }
+  if (real_time_iterations < 1) {
+    return fail(Concatenate("real_time_iterations = ", real_time_iterations, ", must be >= 1"));
+  }
+  if (max_iterations < 1) {
+    return fail(Concatenate("max_iterations = ", max_iterations, ", must be >= 1"));
+  }
+  if (!(max_solve_time_s > 0.0)) {
+    return fail(Concatenate("max_solve_time_s = ", max_solve_time_s, ", must be > 0"));
+  }
+  if (!(constraint_tolerance > 0.0)) {
+    return fail(Concatenate("constraint_tolerance = ", constraint_tolerance, ", must be > 0"));
+  }
+  if (!(std::abs(roll_target_deg) <= 60.0)) {
+    return fail(Concatenate("roll_target_deg = ", roll_target_deg, ", must be in [-60, 60]"));
+  }
+  if (!(actuator_margin > 0.0 && actuator_margin <= 1.0)) {
+    return fail(Concatenate("actuator_margin = ", actuator_margin, ", must be in (0, 1]"));
+  }
+  if (rollout_substeps < 1) {
+    return fail(Concatenate("rollout_substeps = ", rollout_substeps, ", must be >= 1"));
+  }
+  std::string cost_why;
+  if (!cost.IsValid(&cost_why)) return fail(cost_why);
+  return true;
+}
+
+double MpcLog::SolveTimeQuantile(double q) const {
+  if (solves.empty()) return -1.0;
+  std::vector<double> times;
+  times.reserve(solves.size());
+  for (const auto& s : solves) times.push_back(s.summary.solve_time_s);
+  std::sort(times.begin(), times.end());
+  const double rank = std::ceil(std::clamp(q, 0.0, 1.0) * times.size());
+  const size_t index = static_cast<size_t>(std::max(1.0, rank)) - 1;
+  return times[std::min(index, times.size() - 1)];
+}
+
+double MpcLog::MaxDefect() const {
+  double worst = -1.0;
+  for (const auto& s : solves) {
+    const double d = s.summary.max_defect;
+    worst = std::isfinite(d) ? std::max(worst, d) : std::numeric_limits<double>::infinity();
+  }
+  return worst;
+}
+
+int MpcLog::Failures() const {
+  return static_cast<int>(
+      std::count_if(solves.begin(), solves.end(), [](const MpcSolveRecord& s) { return s.failed; }));
+}
+
+double MpcLog::MeanIterations() const {
+  if (solves.empty()) return -1.0;
+  double sum = 0.0;
+  for (const auto& s : solves) sum += s.summary.iterations;
+  return sum / solves.size();
+}
+
+namespace {
+
+OcpConstraints MakeConstraints(const plant::PlantModel& model, const MpcOptions& options,
+                               const MpcProblem& problem) {
+  const int nx = model.nx(), nu = model.nu(), ns = model.num_sites();
+  OcpConstraints c;
+  c.duration = (options.horizon_nodes - 1) * options.node_spacing_s;
+  c.x_initial = problem.ToScaled(model.InitialState());
+  c.u_lower.resize(nu);
+  c.u_upper.resize(nu);
+  for (int side = 0; side < 2; ++side) {
+    for (int k = 0; k < ns; ++k) {
+      c.u_lower[side * ns + k] = model.site_min(k) / MpcProblem::kControlScale;
+      c.u_upper[side * ns + k] = model.site_max(k) / MpcProblem::kControlScale;
+    }
+  }
+  // |u_i - p_i| ≤ margin τ ṗ_max (mm), two rows per command.
+  const auto& par = model.parameters();
+  const double lead =
+      options.actuator_margin * par.primer_time_constant_s * par.primer_rate_limit_mps /
+      MpcProblem::kControlScale;
+  c.path_state = MatrixX::Zero(2 * nu, nx);
+  c.path_control = MatrixX::Zero(2 * nu, nu);
+  c.path_upper = VectorX::Constant(2 * nu, lead);
+  for (int i = 0; i < nu; ++i) {
+    c.path_control(i, i) = 1.0;
+    c.path_state(i, plant::StateLayout::kPrimers + i) = -1.0;
+    c.path_control(nu + i, i) = -1.0;
+    c.path_state(nu + i, plant::StateLayout::kPrimers + i) = 1.0;
+  }
+  return c;
+}
+
+CollocationOptions MakeCollocation(const MpcOptions& options) {
+  CollocationOptions c;
+  c.num_nodes = options.horizon_nodes;
+  c.cost_quadrature = CostQuadrature::kNodes;
+  return c;
+}
+
+}  // namespace
+
+struct MpcController::Impl {
+  Impl(const plant::PlantModel& m, const plant::PlantOptions& plant_options,
+       const MpcOptions& options)
+      : model(m),
+        problem(m, plant_options, options.cost),
+        transcription(&problem, MakeCollocation(options), MakeConstraints(m, options, problem)),
+        sqp(&transcription) {}
+
+  // States from x_0 (in z) forward under z's controls, linear between nodes.
+  void Rollout(VectorX* z, int substeps) {
+    HermiteSimpsonTranscription& t = transcription;
+    const int nx = t.nx(), N = t.num_nodes();
+    VectorX x = z->segment(t.state_offset(0), nx);
+    VectorX k1(nx), k2(nx), k3(nx), k4(nx);
+    const double h = t.Duration(*z) / (N - 1) / substeps;
+    for (int k = 0; k + 1 < N; ++k) {
+      const VectorX u0 = z->segment(t.control_offset(k), t.nu());
+      const VectorX u1 = z->segment(t.control_offset(k + 1), t.nu());
+      auto control = [&](double s) -> VectorX { return u0 + (s / substeps) * (u1 - u0); };
+      for (int s = 0; s < substeps; ++s) {
+        problem.Dynamics(0.0, x, control(s), k1, nullptr, nullptr);
+        problem.Dynamics(0.0, x + 0.5 * h * k1, control(s + 0.5), k2, nullptr, nullptr);
+        problem.Dynamics(0.0, x + 0.5 * h * k2, control(s + 0.5), k3, nullptr, nullptr);
+        problem.Dynamics(0.0, x + h * k3, control(s + 1.0), k4, nullptr, nullptr);
+        x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+      }
+      if (!x.allFinite()) x = z->segment(t.state_offset(k), nx);
+      z->segment(t.state_offset(k + 1), nx) = x;
+    }
+  }
+
+  const plant::PlantModel& model;
+  MpcProblem problem;
+  HermiteSimpsonTranscription transcription;
+  SqpSolver sqp;
+  bool initialized = false;
+  bool restart = true;
+  VectorX command_m;
+};
+
+MpcController::MpcController(const plant::PlantModel& model,
+                             const plant::PlantOptions& plant_options, const MpcOptions& options)
+    : options_(options) {
+  std::string why;
+  PRIMER_THROW_UNLESS(options.IsValid(&why), why);
+  PRIMER_THROW_UNLESS(plant_options.IsValid(&why), why);
+  PRIMER_THROW_UNLESS(options.solver != MpcSolver::kIpopt || HaveIpopt(),
+                      "MpcOptions: solver = ipopt, but this build has no IPOPT");
+  impl_ = std::make_unique<Impl>(model, plant_options, options);
+}
+
+MpcController::~MpcController() = default;
+
+HermiteSimpsonTranscription* MpcController::transcription() { return &impl_->transcription; }
+
+MpcProblem* MpcController::problem() { return &impl_->problem; }
+
+const VectorX& MpcController::Prepare(double time_s, const Eigen::Ref<const VectorX>& x) {
+  Impl& m = *impl_;
+  HermiteSimpsonTranscription& t = m.transcription;
+  const int nx = t.nx(), nu = t.nu(), N = t.num_nodes();
+  PRIMER_THROW_UNLESS(x.size() == nx && x.allFinite(), "MpcController: the state has size ",
+                      x.size(), " (expected ", nx, ") or is not finite");
+  const VectorX x_scaled = m.problem.ToScaled(x);
+  if (!m.initialized) {
+    // The reference attitude: the commanded bank, the first measured pitch and yaw.
+    const Vector3d attitude = plant::AttitudeFromQuaternion(
+        x.segment<4>(plant::StateLayout::kAttitude).normalized());
+    constexpr double kDegToRad = M_PI / 180.0;
+    m.problem.SetReference(plant::RotationFromQuaternion(plant::QuaternionFromAttitude(
+                               options_.roll_target_deg * kDegToRad, attitude[1], attitude[2])),
+                           Vector3d::Zero());
+    m.command_m = x.segment(plant::StateLayout::kPrimers, nu);
+    m.initialized = true;
+  }
+  if (m.restart || z_.size() != t.num_variables() || !z_.allFinite()) {
+    z_ = t.InitialGuess();
+    const VectorX u_rest = x_scaled.segment(plant::StateLayout::kPrimers, nu)
+                               .cwiseMax(t.variable_lower().segment(t.control_offset(0), nu))
+                               .cwiseMin(t.variable_upper().segment(t.control_offset(0), nu));
+    for (int k = 0; k < N; ++k) z_.segment(t.control_offset(k), nu) = u_rest;
+  } else {
+    t.ShiftByOneNode(z_);
+  }
+  t.SetInitialState(x_scaled);
+  t.SetInitialTime(time_s);
+  z_.segment(t.state_offset(0), nx) = x_scaled;
+  m.Rollout(&z_, options_.rollout_substeps);
+  return z_;
+}
+
+void MpcController::Update(double time_s, const Eigen::Ref<const VectorX>& x,
+                           Eigen::Ref<VectorX> u, MpcLog* log) {
+  Impl& m = *impl_;
+  HermiteSimpsonTranscription& t = m.transcription;
+  const int nu = t.nu();
+  PRIMER_THROW_UNLESS(u.size() == nu, "MpcController::Update: u has size ", u.size(),
+                      ", expected ", nu);
+  Prepare(time_s, x);
+
+  SolveSummary summary;
+  const bool converge = options_.mode == MpcMode::kConverge;
+  switch (options_.solver) {
+    case MpcSolver::kSqp: {
+      SqpOptions o;
+      o.mode = converge ? SqpMode::kConverge : SqpMode::kRealTimeIteration;
+      o.max_iterations = converge ? options_.max_iterations : options_.real_time_iterations;
+      o.max_time_s = options_.max_solve_time_s;
+      o.constraint_tolerance = options_.constraint_tolerance;
+      summary = m.sqp.Solve(o, z_);
+      break;
+    }
+    case MpcSolver::kIpopt: {
+      IpoptOptions o;
+      o.constraint_tolerance = options_.constraint_tolerance;
+      o.max_iterations = converge ? options_.max_iterations : options_.real_time_iterations;
+      o.max_time_s = options_.max_solve_time_s;
+      summary = SolveWithIpopt(o, &t, z_);
+      break;
+    }
+    case MpcSolver::kCeres: {
+      CeresReferenceOptions o;
+      o.constraint_tolerance = options_.constraint_tolerance;
+      o.max_rounds = converge ? options_.max_iterations : options_.real_time_iterations;
+      o.max_time_s = options_.max_solve_time_s;
+      summary = SolveWithCeres(o, &t, z_);
+      break;
+    }
+  }
+  const VectorX first = z_.segment(t.control_offset(0), nu);
+  bool failed;
+  if (converge) {
+    failed = !summary.IsUsable();
+  } else {
+    failed = summary.termination != Termination::kConverged &&
+             summary.termination != Termination::kIterationLimit;
+  }
+  failed = failed || !first.allFinite() || !z_.allFinite();
+  m.restart = failed;
+  if (!failed) {
+    const VectorX lower = t.variable_lower().segment(t.control_offset(0), nu);
+    const VectorX upper = t.variable_upper().segment(t.control_offset(0), nu);
+    m.command_m = MpcProblem::kControlScale * first.cwiseMax(lower).cwiseMin(upper);
+  }
+  u = m.command_m;
+  last_summary_ = summary;
+  if (log) {
+    MpcSolveRecord record;
+    record.time_s = time_s;
+    record.summary = std::move(summary);
+    record.summary.log.clear();
+    record.failed = failed;
+    record.command_m = m.command_m;
+    log->solves.push_back(std::move(record));
+  }
+}
+
+plant::Controller MakeMpcController(const plant::PlantModel& model,
+                                    const plant::PlantOptions& plant_options,
+                                    const MpcOptions& options, MpcLog* log) {
+  auto controller = std::make_shared<MpcController>(model, plant_options, options);
+  return [controller, log](double time_s, const Eigen::Ref<const VectorX>& x,
+                           Eigen::Ref<VectorX> u) { controller->Update(time_s, x, u, log); };
+}
+
+}  // namespace primer::control

@@ -1,0 +1,170 @@
+#pragma once
+
+/// @file
+/// The collocation MPC of issue 11 (the seed paper's controller, arXiv 2207.12353 §IV): every
+/// update (5 ms) it solves, from the measured state, the Hermite–Simpson transcription
+/// (hermite_simpson.h) of the plant over a short horizon (5 nodes, 5 ms apart) with the cost of
+/// the seed's Eq. 2 about a reference attitude (mpc_problem.h), and sends the first node's
+/// primer commands to the actuators.
+///
+/// ## The problem of one update
+/// - Decisions: node states (all 69 plant states, primers in mm) and node controls (every primer
+///   command of both wings, mm: the differential and the symmetric modes).
+/// - x_0 = the measured state (all components; the crank, primer and aerodynamic states are
+///   measured, not estimated).
+/// - Controls within the primer stroke ranges, and |u_k - p_k| ≤ actuator_margin · τ ṗ_max at
+///   every node: the actuator ṗ = (u - p)/τ then stays below its rate limit, in its linear
+///   range, where the linearization the SQP steps on is exact (beyond it ∂ṗ/∂u = 0 and a step
+///   sees no authority).
+/// - Cost: Σ_nodes ½(c1‖R_refᵀR - I‖²_F + c2‖ω - ω_ref‖² + c_u‖u - u_nom‖²) (kNodes
+///   quadrature, the seed's Eq. 2). Defaults [choice]: c1 = 1, c2 = 1e-3 s² (a 1 rad/s rate
+///   error costs as much as a 1.8° attitude error), c_u = 1e-6 per mm².
+/// - R_ref: roll = roll_target_deg, pitch and yaw those of the first measured state (on the
+///   roll gimbal they are held anyway), ω_ref = 0.
+///
+/// ## Warm start
+/// The previous solution shifted by one node (HermiteSimpsonTranscription::ShiftByOneNode),
+/// then the states re-integrated from the measured state under the shifted controls (RK4,
+/// rollout_substeps per interval, controls linear between nodes as in the transcription), so
+/// the defects start at the RK4-vs-collocation difference, not at the model mismatch. The first
+/// update starts from the controls equal to the measured primer lengths (actuators at rest).
+///
+/// ## Modes
+/// - kRealTime: real_time_iterations full SQP steps per update (the real-time iteration of
+///   Diehl et al.; the solution improves across updates); its status is kIterationLimit by
+///   design, a failure is a non-finite step or an infeasible QP.
+/// - kConverge: SQP with the ℓ1-merit line search to constraint_tolerance (or IPOPT / Ceres to
+///   theirs); a solve that does not converge is a failure.
+/// On a failure the previous command is held and the next update restarts from a rollout.
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/eigen_types.h"
+#include "control/hermite_simpson.h"
+#include "control/mpc_problem.h"
+#include "control/solve_summary.h"
+#include "plant/plant_model.h"
+#include "plant/simulate.h"
+
+namespace primer::control {
+
+/// Which backend solves each update.
+enum class MpcSolver { kSqp, kIpopt, kCeres };
+/// "sqp" / "ipopt" / "ceres".
+std::string_view ToString(MpcSolver solver);
+/// @throws primer::Error naming the text and the valid values.
+MpcSolver MpcSolverFromString(std::string_view text);
+
+/// How far each update solves.
+enum class MpcMode { kRealTime, kConverge };
+/// "real_time" / "converge".
+std::string_view ToString(MpcMode mode);
+/// @throws primer::Error naming the text and the valid values.
+MpcMode MpcModeFromString(std::string_view text);
+
+/// Options of the MPC (STYLE §3).
+struct MpcOptions {
+  /// Horizon nodes N (>= 2); the horizon is (N - 1) node_spacing_s. The seed's: 5.
+  int horizon_nodes = 5;
+  /// Node spacing h (s, > 0); 5 ms, the seed's update period.
+  double node_spacing_s = 5e-3;
+  MpcSolver solver = MpcSolver::kSqp;
+  MpcMode mode = MpcMode::kRealTime;
+  /// SQP steps per update in kRealTime (>= 1).
+  int real_time_iterations = 1;
+  /// Iteration limit per update in kConverge (>= 1; SQP steps, IPOPT iterations, AL rounds).
+  int max_iterations = 50;
+  /// Wall-time limit per update (s, > 0).
+  double max_solve_time_s = 1.0;
+  /// Defect tolerance in kConverge (> 0; state units, primers in mm).
+  double constraint_tolerance = 1e-8;
+  /// The cost weights (mpc_problem.h).
+  MpcCost cost;
+  /// Commanded bank (deg, |.| <= 60): the roll of the reference attitude.
+  double roll_target_deg = 0.0;
+  /// Fraction of the actuator's linear range τ ṗ_max the commands may lead the primer lengths
+  /// by, in (0, 1]; the primer rates are then at most actuator_margin · ṗ_max. [choice] 0.1
+  /// (10 mm/s on the Aerobat): the joint accelerations hold a term quadratic in ṗ (the primer
+  /// curvature h_pp[ṗ, ṗ], plant_model.h) that the linearization at ṗ ≈ 0 does not see; on the
+  /// roll gimbal after a 6 rad/s kick the converging SQP took 4 steps to 1e-13 at 0.1 and
+  /// cycled without converging at 0.3, and the closed loop (real-time iterations) settled the
+  /// bank within one gait cycle at 0.1.
+  double actuator_margin = 0.1;
+  /// RK4 steps per interval of the warm-start rollout (>= 1).
+  int rollout_substeps = 5;
+
+  /// True if usable; else false and "MpcOptions: <field> = <value>, must be <rule>".
+  bool IsValid(std::string* why) const;
+};
+
+/// One update's record.
+struct MpcSolveRecord {
+  double time_s = 0.0;
+  SolveSummary summary;  ///< without its iteration log
+  bool failed = false;   ///< see the file comment (Modes)
+  VectorX command_m;     ///< the commands sent (m, size nu)
+};
+
+/// The solves of a run, and their statistics.
+struct MpcLog {
+  std::vector<MpcSolveRecord> solves;
+
+  /// The q-quantile (0..1, nearest rank) of the solve times (s); -1 if there are none.
+  double SolveTimeQuantile(double q) const;
+  /// Largest max_defect over the solves (-1 if none).
+  double MaxDefect() const;
+  /// Solves that failed.
+  int Failures() const;
+  /// Mean SQP/IPOPT iterations (or AL rounds) per solve (-1 if none).
+  double MeanIterations() const;
+};
+
+/// The MPC: one instance per run (it keeps the warm start). Not thread-safe. Holds a reference
+/// to `model`, which must outlive it.
+class MpcController {
+ public:
+  /// @throws primer::Error for invalid options, or a backend missing from the build (IPOPT).
+  MpcController(const plant::PlantModel& model, const plant::PlantOptions& plant_options,
+                const MpcOptions& options);
+  ~MpcController();
+
+  /// Solves the update at time t (s) from the measured plant state x (size nx) and writes the
+  /// primer commands (m, size nu). Appends the update's record to `log` if non-null.
+  void Update(double time_s, const Eigen::Ref<const VectorX>& x, Eigen::Ref<VectorX> u,
+              MpcLog* log);
+
+  /// The first half of Update: the reference (first call), the warm start (or the restart
+  /// guess) and the rollout from x; returns the start point of the solve (scaled decision
+  /// vector of transcription()). Update calls it; tests and benchmarks call it to hand the
+  /// identical problem to each backend.
+  const VectorX& Prepare(double time_s, const Eigen::Ref<const VectorX>& x);
+  /// The transcription of the current update (its x_initial is the last prepared state).
+  HermiteSimpsonTranscription* transcription();
+  /// The prediction problem (scaling, reference).
+  MpcProblem* problem();
+
+  /// The last solution (scaled decision vector), for tests.
+  const VectorX& solution() const { return z_; }
+  const SolveSummary& last_summary() const { return last_summary_; }
+  const MpcOptions& options() const { return options_; }
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  MpcOptions options_;
+  VectorX z_;
+  SolveSummary last_summary_;
+};
+
+/// A plant::Controller running an MpcController (shared by the copies of the std::function).
+/// `log` (may be null) receives every update's record and must outlive the controller.
+/// @throws primer::Error as MpcController.
+plant::Controller MakeMpcController(const plant::PlantModel& model,
+                                    const plant::PlantOptions& plant_options,
+                                    const MpcOptions& options, MpcLog* log);
+
+}  // namespace primer::control

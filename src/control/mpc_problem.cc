@@ -1,0 +1,109 @@
+#include "control/mpc_problem.h"
+
+#include <cmath>
+
+#include <ceres/jet.h>
+
+#include "common/error.h"
+
+namespace primer::control {
+
+bool MpcCost::IsValid(std::string* why) const {
+  using ::primer::internal::Concatenate;
+  auto check = [why](double value, const char* name) {
+    if (value >= 0.0 && std::isfinite(value)) return true;
+    if (why) *why = Concatenate("MpcCost: ", name, " = ", value, ", must be finite and >= 0");
+    return false;
+  };
+  return check(attitude_weight, "attitude_weight") && check(rate_weight, "rate_weight") &&
+         check(effort_weight, "effort_weight");
+}
+
+namespace {
+PredictorCost UnusedCost() { return PredictorCost{}; }
+}  // namespace
+
+MpcProblem::MpcProblem(const plant::PlantModel& model, const plant::PlantOptions& options,
+                       const MpcCost& cost)
+    : model_(model), predictor_(model, options, UnusedCost()), cost_(cost) {
+  std::string why;
+  PRIMER_THROW_UNLESS(cost.IsValid(&why), why);
+  state_scale_ = VectorX::Ones(model.nx());
+  state_scale_.segment(plant::StateLayout::kPrimers, model.nu()).setConstant(kControlScale);
+  nominal_u_scaled_ = model.NominalCommands() / kControlScale;
+  x_plant_.resize(model.nx());
+  u_plant_.resize(model.nu());
+}
+
+void MpcProblem::SetReference(const Matrix3d& attitude, const Vector3d& body_rate) {
+  reference_attitude_ = attitude;
+  reference_rate_ = body_rate;
+}
+
+VectorX MpcProblem::ToScaled(const Eigen::Ref<const VectorX>& x) const {
+  return x.cwiseQuotient(state_scale_);
+}
+
+VectorX MpcProblem::FromScaled(const Eigen::Ref<const VectorX>& x_scaled) const {
+  return x_scaled.cwiseProduct(state_scale_);
+}
+
+void MpcProblem::Dynamics(double t, const Eigen::Ref<const VectorX>& x,
+                          const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> f, MatrixX* f_x,
+                          MatrixX* f_u) {
+  x_plant_ = x.cwiseProduct(state_scale_);
+  u_plant_ = kControlScale * u;
+  predictor_.Dynamics(t, x_plant_, u_plant_, f, f_x, f_u);
+  f.array() /= state_scale_.array();
+  if (f_x) {
+    // S⁻¹ f_x S: rows divided, columns multiplied by the scale.
+    f_x->array().colwise() /= state_scale_.array();
+    f_x->array().rowwise() *= state_scale_.transpose().array();
+  }
+  if (f_u) {
+    f_u->array().colwise() /= state_scale_.array();
+    *f_u *= kControlScale;
+  }
+}
+
+void MpcProblem::StageResidual(double, const Eigen::Ref<const VectorX>& x,
+                               const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> r,
+                               MatrixX* r_x, MatrixX* r_u) {
+  using L = plant::StateLayout;
+  using Jet4 = ceres::Jet<double, 4>;
+  const int nu = model_.nu();
+  const double s1 = std::sqrt(cost_.attitude_weight);
+  const double s2 = std::sqrt(cost_.rate_weight);
+  const double su = std::sqrt(cost_.effort_weight);
+  // R(q/|q|), differentiated by Jets over the quaternion; the residual is R_refᵀ R - I.
+  Eigen::Matrix<Jet4, 4, 1> q;
+  for (int i = 0; i < 4; ++i) q[i] = Jet4(x[L::kAttitude + i], i);
+  q /= sqrt(q.squaredNorm());
+  const Jet4 w = q[0], a = q[1], b = q[2], c = q[3];
+  Eigen::Matrix<Jet4, 3, 3> rot;
+  rot << 1.0 - 2.0 * (b * b + c * c), 2.0 * (a * b - w * c), 2.0 * (a * c + w * b),
+      2.0 * (a * b + w * c), 1.0 - 2.0 * (a * a + c * c), 2.0 * (b * c - w * a),
+      2.0 * (a * c - w * b), 2.0 * (b * c + w * a), 1.0 - 2.0 * (a * a + b * b);
+  if (r_x) r_x->setZero();
+  if (r_u) r_u->setZero();
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) {
+      // (R_refᵀ R)(i, j) = Σ_k R_ref(k, i) R(k, j).
+      Jet4 e(0.0);
+      for (int k = 0; k < 3; ++k) e += reference_attitude_(k, i) * rot(k, j);
+      const int row = 3 * j + i;
+      r[row] = s1 * (e.a - (i == j ? 1.0 : 0.0));
+      if (r_x) {
+        for (int k = 0; k < 4; ++k) (*r_x)(row, L::kAttitude + k) = s1 * e.v[k];
+      }
+    }
+  }
+  for (int i = 0; i < 3; ++i) {
+    r[9 + i] = s2 * (x[L::kBodyRate + i] - reference_rate_[i]);
+    if (r_x) (*r_x)(9 + i, L::kBodyRate + i) = s2;
+  }
+  r.tail(nu) = su * (u - nominal_u_scaled_);
+  if (r_u) r_u->bottomRows(nu).diagonal().setConstant(su);
+}
+
+}  // namespace primer::control

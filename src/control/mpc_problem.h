@@ -1,0 +1,85 @@
+#pragma once
+
+/// @file
+/// The MPC's prediction problem: the plant (PlantPredictor's dynamics and Jacobians) in scaled
+/// units, with the seed's cost (its Eq. 2, arXiv 2207.12353) taken about a reference attitude
+/// and rate (the banking-turn form of issue 11):
+///
+///   r = [√c1 vec(R_refᵀ R(q) - I);  √c2 (ω_B - ω_ref);  √c_u (u - u_nominal)],
+///   ½‖r‖² = ½(c1‖R_refᵀR - I‖²_F + c2‖ω - ω_ref‖² + c_u‖u - u_nominal‖²) per node.
+///
+/// ## Scaling
+/// The primer lengths (states) and the primer commands (controls) are in millimetres here
+/// (the plant's are metres): the SQP's tolerances and the QP's interior point then see the
+/// controls at order one, and a defect tolerance of 1e-8 is 1e-8 mm on the primers. Every
+/// other state is in the plant's units (StateLayout). ToScaled / FromScaled convert.
+/// x_s = S⁻¹ x, u_s = 1e3 u, so f_s = S⁻¹ f(S x_s, 1e-3 u_s), ∂f_s/∂x_s = S⁻¹ f_x S,
+/// ∂f_s/∂u_s = 1e-3 S⁻¹ f_u.
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "common/eigen_types.h"
+#include "control/optimal_control_problem.h"
+#include "control/plant_predictor.h"
+#include "plant/plant_model.h"
+
+namespace primer::control {
+
+/// Weights of the MPC cost (the seed's c1, c2 were not published: [choice], documented in
+/// MpcOptions).
+struct MpcCost {
+  /// c1 (>= 0): attitude error ‖R_refᵀR - I‖²_F (≈ 2θ² for a small rotation θ in rad).
+  double attitude_weight = 1.0;
+  /// c2 (s², >= 0): body-rate error ‖ω - ω_ref‖² (rad²/s²).
+  double rate_weight = 1e-3;
+  /// c_u (1/mm², >= 0): primer commands about their nominal lengths (a small regularizer that
+  /// keeps the step's Hessian positive definite in directions the horizon does not see).
+  double effort_weight = 1e-6;
+
+  bool IsValid(std::string* why) const;
+};
+
+/// The plant as the MPC's prediction problem, in the scaled units of the file comment. Holds a
+/// reference to `model`, which must outlive it. Not thread-safe.
+class MpcProblem : public OptimalControlProblem {
+ public:
+  /// @throws primer::Error if options or cost are invalid.
+  MpcProblem(const plant::PlantModel& model, const plant::PlantOptions& options,
+             const MpcCost& cost);
+
+  int nx() const override { return model_.nx(); }
+  int nu() const override { return model_.nu(); }
+  int nr() const override { return 12 + model_.nu(); }
+  bool IsTimeInvariant() const override { return true; }
+  void Dynamics(double t, const Eigen::Ref<const VectorX>& x, const Eigen::Ref<const VectorX>& u,
+                Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u) override;
+  void StageResidual(double t, const Eigen::Ref<const VectorX>& x,
+                     const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> r, MatrixX* r_x,
+                     MatrixX* r_u) override;
+
+  /// The reference attitude R_ref (world from body) and body rate ω_ref (rad/s) of the cost.
+  void SetReference(const Matrix3d& attitude, const Vector3d& body_rate);
+  const Matrix3d& reference_attitude() const { return reference_attitude_; }
+  const Vector3d& reference_rate() const { return reference_rate_; }
+
+  /// Plant state (size nx) to scaled state, and back.
+  VectorX ToScaled(const Eigen::Ref<const VectorX>& x) const;
+  VectorX FromScaled(const Eigen::Ref<const VectorX>& x_scaled) const;
+  /// Scale of each state: x = scale ⊙ x_s (1e-3 on the primer lengths, 1 elsewhere).
+  const VectorX& state_scale() const { return state_scale_; }
+  /// Control unit: u (m) = kControlScale · u_s (mm).
+  static constexpr double kControlScale = 1e-3;
+
+ private:
+  const plant::PlantModel& model_;
+  PlantPredictor predictor_;
+  MpcCost cost_;
+  VectorX state_scale_, nominal_u_scaled_;
+  Matrix3d reference_attitude_ = Matrix3d::Identity();
+  Vector3d reference_rate_ = Vector3d::Zero();
+  VectorX x_plant_, u_plant_;
+};
+
+}  // namespace primer::control

@@ -1,0 +1,193 @@
+// The collocation MPC on the roll-gimbal plant (issue 11): the converged solve of one update,
+// its agreement with the Ceres reference and IPOPT, the warm start, an infeasible boundary
+// condition, and a short closed loop.
+
+#include "control/mpc_controller.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <gtest/gtest.h>
+
+#include "control/ceres_reference.h"
+#include "control/hermite_simpson.h"
+#include "control/ipopt_solver.h"
+#include "control/sqp_solver.h"
+#include "plant/plant_io.h"
+#include "plant/simulate.h"
+
+namespace primer::control {
+namespace {
+
+using plant::StateLayout;
+
+const plant::PlantModel& Aerobat() {
+  static const plant::PlantModel* model = new plant::PlantModel(plant::LoadPlant("aerobat"));
+  return *model;
+}
+
+plant::PlantOptions RollGimbal() {
+  plant::PlantOptions o;
+  o.stand.kind = plant::StandKind::kWindTunnel;
+  o.stand.freestream_speed_mps = Aerobat().parameters().initial.forward_speed_mps;
+  o.stand.free_rotations = {true, false, false};
+  return o;
+}
+
+// The roll gimbal `steps` × 0.1 ms after a 6 rad/s roll kick, primers at nominal.
+VectorX KickedState(const plant::PlantOptions& options, int steps) {
+  const plant::PlantModel& model = Aerobat();
+  VectorX x = model.InitialState();
+  plant::ApplyStand(options.stand, x);
+  x[StateLayout::kBodyRate] = 6.0;
+  plant::PlantWorkspace ws(model);
+  const VectorX u = model.NominalCommands();
+  for (int i = 0; i < steps; ++i) plant::Step(model, options, u, 1e-4, false, x, &ws);
+  return x;
+}
+
+MpcOptions Converging() {
+  MpcOptions options;
+  options.mode = MpcMode::kConverge;
+  options.constraint_tolerance = 1e-10;
+  return options;
+}
+
+// One update converges with the defects satisfied and the rate and stroke limits held; the
+// three backends agree on the optimum of the identical problem. `nodes`: the horizon (the
+// Ceres reference, dense over all of z, takes ~50 s on the 5-node horizon, so its case is 3).
+void ExpectAgreement(int nodes, bool ceres, bool ipopt) {
+  const plant::PlantOptions plant_options = RollGimbal();
+  MpcOptions options = Converging();
+  options.horizon_nodes = nodes;
+  MpcController mpc(Aerobat(), plant_options, options);
+  const VectorX x = KickedState(plant_options, 200);
+  const VectorX start = mpc.Prepare(0.0, x);
+  HermiteSimpsonTranscription* t = mpc.transcription();
+  SqpSolver sqp(t);
+  SqpOptions sqp_options;
+  sqp_options.constraint_tolerance = 1e-10;
+  VectorX z_sqp = start;
+  const SolveSummary s = sqp.Solve(sqp_options, z_sqp);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  EXPECT_LE(s.max_defect, 1e-8);
+  EXPECT_LE(s.max_bound_violation, 1e-9);
+  EXPECT_LT(s.cost, s.initial_cost);
+  // The first control is not the rest command: the MPC moves the primers differentially.
+  const int nu = Aerobat().nu(), ns = Aerobat().num_sites();
+  const VectorX u0 = z_sqp.segment(t->control_offset(0), nu);
+  EXPECT_GT((u0.head(ns) - u0.tail(ns)).lpNorm<Eigen::Infinity>(), 0.05);  // mm
+  if (ceres) {
+    VectorX z_ceres = start;
+    const SolveSummary r = SolveWithCeres(CeresReferenceOptions{}, t, z_ceres);
+    ASSERT_EQ(r.termination, Termination::kConverged) << r.FullReport();
+    EXPECT_LE(r.max_defect, 1e-8);
+    EXPECT_NEAR(s.cost, r.cost, 1e-6 * r.cost) << r.BriefReport() << "\n" << s.BriefReport();
+    EXPECT_NEAR(u0[0], z_ceres[t->control_offset(0)], 1e-4);
+  }
+  if (!ipopt) return;
+  if (!HaveIpopt()) GTEST_SKIP() << "built without IPOPT";
+  VectorX z_ipopt = start;
+  const SolveSummary i = SolveWithIpopt(IpoptOptions{}, t, z_ipopt);
+  ASSERT_EQ(i.termination, Termination::kConverged) << i.FullReport();
+  EXPECT_LE(i.max_defect, 1e-8);
+  EXPECT_NEAR(s.cost, i.cost, 1e-6 * i.cost) << i.BriefReport() << "\n" << s.BriefReport();
+  EXPECT_NEAR(u0[0], z_ipopt[t->control_offset(0)], 1e-4);
+}
+
+TEST(MpcController, ConvergedUpdateAgreesWithIpopt) { ExpectAgreement(5, false, true); }
+
+TEST(MpcController, ConvergedShortHorizonAgreesWithCeres) { ExpectAgreement(3, true, false); }
+
+// Consecutive updates: the second starts from the first's solution shifted. Measured: the
+// converging SQP takes the same number of steps warm or cold (7; its last steps are the
+// tail of Gauss–Newton's convergence either way), but the warm start's first step lands
+// nearer the optimum, which is what a real-time iteration sends to the actuators.
+TEST(MpcController, WarmStartImprovesTheFirstStep) {
+  const plant::PlantModel& model = Aerobat();
+  const plant::PlantOptions plant_options = RollGimbal();
+  MpcController warm(model, plant_options, Converging());
+  VectorX x = KickedState(plant_options, 200);
+  VectorX u(model.nu());
+  warm.Update(0.0, x, u, nullptr);
+  ASSERT_TRUE(warm.last_summary().IsUsable()) << warm.last_summary().FullReport();
+  plant::PlantWorkspace ws(model);
+  for (int i = 0; i < 50; ++i) plant::Step(model, plant_options, u, 1e-4, false, x, &ws);
+  warm.Update(5e-3, x, u, nullptr);
+  const SolveSummary warm_summary = warm.last_summary();
+  MpcController cold(model, plant_options, Converging());
+  cold.Update(5e-3, x, u, nullptr);
+  const SolveSummary& cold_summary = cold.last_summary();
+  ASSERT_TRUE(warm_summary.IsUsable()) << warm_summary.FullReport();
+  ASSERT_TRUE(cold_summary.IsUsable()) << cold_summary.FullReport();
+  EXPECT_LE(warm_summary.iterations, cold_summary.iterations);
+  EXPECT_NEAR(warm_summary.cost, cold_summary.cost, 1e-8 * cold_summary.cost);
+  ASSERT_GE(warm_summary.log.size(), 2u);
+  ASSERT_GE(cold_summary.log.size(), 2u);
+  const double optimum = cold_summary.cost;
+  EXPECT_LT(std::abs(warm_summary.log[1].cost - optimum),
+            0.5 * std::abs(cold_summary.log[1].cost - optimum))
+      << warm_summary.FullReport() << "\n" << cold_summary.FullReport();
+}
+
+// A final roll rate of 50 rad/s 20 ms after a measured 6 rad/s, with the primers' rate held
+// to the actuator, is out of reach: the SQP says kInfeasible (from the QP's certificate).
+TEST(MpcController, UnreachableFinalRollRateIsInfeasible) {
+  const plant::PlantModel& model = Aerobat();
+  const plant::PlantOptions plant_options = RollGimbal();
+  MpcProblem problem(model, plant_options, MpcCost{});
+  const VectorX x = problem.ToScaled(KickedState(plant_options, 200));
+  OcpConstraints c;
+  c.duration = 0.02;
+  c.x_initial = x;
+  c.u_lower = c.u_upper = VectorX::Zero(model.nu());
+  for (int side = 0; side < 2; ++side) {
+    for (int k = 0; k < model.num_sites(); ++k) {
+      c.u_lower[side * model.num_sites() + k] = model.site_min(k) * 1e3;
+      c.u_upper[side * model.num_sites() + k] = model.site_max(k) * 1e3;
+    }
+  }
+  c.x_final = VectorX::Constant(model.nx(), std::numeric_limits<double>::quiet_NaN());
+  c.x_final[StateLayout::kBodyRate] = 50.0;
+  CollocationOptions co;
+  co.cost_quadrature = CostQuadrature::kNodes;
+  HermiteSimpsonTranscription t(&problem, co, c);
+  VectorX z = t.RolloutGuess(x.segment(StateLayout::kPrimers, model.nu()), 5);
+  SqpSolver sqp(&t);
+  const SolveSummary s = sqp.Solve(SqpOptions{}, z);
+  EXPECT_EQ(s.termination, Termination::kInfeasible) << s.FullReport();
+  EXPECT_TRUE(z.allFinite());
+}
+
+// Closed loop on the roll gimbal with real-time iterations: after the 6 rad/s kick the bank
+// (which open loop keeps and grows past 10°) is back within 2° and stays there from 3 gait
+// cycles on; no update fails.
+TEST(MpcController, ClosedLoopRollGimbalSettles) {
+  const plant::PlantModel& model = Aerobat();
+  const plant::PlantOptions plant_options = RollGimbal();
+  VectorX x = model.InitialState();
+  plant::ApplyStand(plant_options.stand, x);
+  x[StateLayout::kBodyRate] = 6.0;
+  MpcLog log;
+  const plant::Controller mpc = MakeMpcController(model, plant_options, MpcOptions{}, &log);
+  plant::Trajectory trajectory;
+  const double duration = 0.35;
+  const plant::SimulationSummary s =
+      plant::Simulate(model, plant_options, x, mpc, duration, &trajectory);
+  ASSERT_TRUE(s.IsUsable()) << s.FullReport();
+  EXPECT_EQ(log.Failures(), 0);
+  EXPECT_EQ(static_cast<int>(log.solves.size()), 70);
+  double late_roll = 0.0;
+  for (const auto& sample : trajectory.samples) {
+    if (sample.time_s >= 0.3) late_roll = std::max(late_roll, std::abs(sample.roll_deg));
+  }
+  EXPECT_LT(late_roll, 2.0);
+  // Open loop the same kick leaves more than 10° of bank.
+  plant::Trajectory open_loop;
+  plant::Simulate(model, plant_options, x, model.NominalCommands(), duration, &open_loop);
+  EXPECT_GT(std::abs(open_loop.samples.back().roll_deg), 10.0);
+}
+
+}  // namespace
+}  // namespace primer::control
