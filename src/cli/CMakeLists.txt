@@ -1,7 +1,7 @@
 primer_add_library(cli_commands
   SOURCES commands.cc gait_command.cc simulate_command.cc sensitivity_command.cc
     trim_command.cc
-  PUBLIC_DEPS primer::report
+  PUBLIC_DEPS primer::report primer::control
   PRIVATE_DEPS Boost::program_options)
 target_compile_definitions(primer_cli_commands PUBLIC PRIMER_VERSION="${PROJECT_VERSION}")
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <map>
 #include <optional>
 #include <nlohmann/json.hpp>
 #include <ostream>
@@ -16,6 +17,8 @@
 #include "common/error.h"
 #include "common/output.h"
 #include "common/units.h"
+#include "control/closed_loop_metrics.h"
+#include "control/mpc_controller.h"
 #include "plant/plant_io.h"
 #include "plant/plant_model.h"
 #include "plant/simulate.h"
@@ -102,6 +105,8 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   double pd_kp_mm = 1e3 * pd.kp_m_per_radps;
   double pd_kd_mm = 1e3 * pd.kd_m_per_radps2;
   std::string gnuplot = "gnuplot";
+  control::MpcOptions mpc;
+  std::string mpc_solver = "sqp", mpc_mode = "real_time";
   po::options_description options(
       "primer simulate: fly the full plant (body + armwings + aerodynamics, RK4).\n"
       "Initial conditions come from the plant file; the options below override them.\n\n"
@@ -139,6 +144,25 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
        "repeatable; others at nominal")
       ("right-primer", po::value(&right_settings)->composing(),
        "SITE=MM: the same for the right wing")
+      ("solver", po::value(&mpc_solver)->default_value(mpc_solver),
+       "controller mpc: sqp (the real-time sparse SQP), ipopt, or ceres (the reference)")
+      ("mpc-mode", po::value(&mpc_mode)->default_value(mpc_mode),
+       "controller mpc: real_time (mpc-iterations SQP steps per 5 ms update) or converge "
+       "(to the defect tolerance every update)")
+      ("mpc-nodes", po::value(&mpc.horizon_nodes)->default_value(mpc.horizon_nodes),
+       "controller mpc: horizon nodes, spaced by the controller period (>= 2)")
+      ("mpc-iterations", po::value(&mpc.real_time_iterations)
+           ->default_value(mpc.real_time_iterations),
+       "controller mpc, real_time: SQP steps per update (>= 1)")
+      ("mpc-c1", po::value(&mpc.cost.attitude_weight)->default_value(mpc.cost.attitude_weight),
+       "controller mpc: c1, weight of the attitude error |R_ref^T R - I|_F^2 (seed Eq. 2)")
+      ("mpc-c2", po::value(&mpc.cost.rate_weight)->default_value(mpc.cost.rate_weight),
+       "controller mpc: c2, weight of the body-rate error |w - w_ref|^2 in s^2 (seed Eq. 2)")
+      ("mpc-cv", po::value(&mpc.cost.primer_rate_weight)->default_value(mpc.cost.primer_rate_weight),
+       "controller mpc: c_v, weight of the commands' lead over the primer lengths |u - p|^2 "
+       "per mm^2 (the primer rates), against chatter")
+      ("roll-target", po::value(&mpc.roll_target_deg)->default_value(0.0),
+       "controller mpc: commanded bank in deg, in [-60, 60] (the reference attitude's roll)")
       ("pd-site", po::value(&pd.site)->default_value(pd.site),
        "primer site the PD moves (controller pd)")
       ("pd-kp", po::value(&pd_kp_mm)->default_value(pd_kp_mm),
@@ -220,10 +244,17 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   RequireFinite(pd.target_roll_rate_radps, "pd-target-roll-rate", "rad/s");
   pd.kp_m_per_radps = 1e-3 * pd_kp_mm;
   pd.kd_m_per_radps2 = 1e-3 * pd_kd_mm;
+  for (const char* name : {"solver", "mpc-mode", "mpc-nodes", "mpc-iterations", "mpc-c1",
+                           "mpc-c2", "mpc-cv", "roll-target"}) {
+    PRIMER_THROW_UNLESS(controller_name == "mpc" || vm[name].defaulted(), "--", name,
+                        " applies only to --controller mpc (got --controller ", controller_name,
+                        ")");
+  }
+  mpc.solver = control::MpcSolverFromString(mpc_solver);
+  mpc.mode = control::MpcModeFromString(mpc_mode);
+  mpc.node_spacing_s = plant_options.controller_period_s;
   if (controller_name == "mpc") {
-    err << "error: --controller mpc is not implemented yet (the collocation MPC comes with the "
-           "controller issue); use --controller none or pd\n";
-    return kExitFailedRun;
+    PRIMER_THROW_UNLESS(mpc.IsValid(&why), why);
   }
 
   const std::string initial_source = vm["initial"].as<std::string>();
@@ -324,12 +355,73 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     PRIMER_THROW_UNLESS(found, "--pd-site = '", pd.site,
                         "' is not a primer site of this plant (known: ", known, ")");
     controller = plant::MakeRollRatePd(model, pd);
+  } else if (controller_name == "mpc") {
+    // Built below, once the start state (and its undisturbed reference run) is known.
   } else {
     controller = [u](double, const Eigen::Ref<const VectorX>&, Eigen::Ref<VectorX> command) {
       command = u;
     };
   }
 
+  plant::Trajectory trajectory;
+  VectorX x0 = model.InitialState();
+  plant::TrimSummary trim;
+  // The undisturbed start: the same without the --roll-rate/--pitch-rate/--yaw-rate kick.
+  VectorX x0_reference;
+  {
+    plant::InitialConditions undisturbed = par.initial;
+    undisturbed.body_rates_radps = Vector3d::Zero();
+    x0_reference = model.InitialState(undisturbed);
+  }
+  if (from_trim) {
+    PRIMER_THROW_UNLESS(plant_options.stand.kind == plant::StandKind::kFree,
+                        "--initial trim needs free flight, but the plant file's stand is '",
+                        plant::ToString(plant_options.stand.kind), "'");
+    trim = plant::Trim(model, plant_options, plant::TrimOptions());
+    if (!trim.IsUsable()) {
+      err << "error: --initial trim: no periodic orbit found: " << trim.FullReport();
+      return kExitFailedRun;
+    }
+    x0 = trim.initial_state;
+    x0_reference = x0;
+    for (int k = 0; k < 3; ++k) {
+      if (vm.count(rate_options[k])) {
+        x0[plant::StateLayout::kBodyRate + k] = vm[rate_options[k]].as<double>();
+      }
+    }
+    out << trim.BriefReport() << "\n";
+    for (const plant::FloquetMode& m : trim.modes) {
+      if (m.stability == "unstable" && m.multiplier.imag() >= 0.0) {
+        out << "  unstable: " << m.Describe() << "\n";
+      }
+    }
+  }
+  plant::ApplyStand(plant_options.stand, x0);  // held velocity and rates start at 0
+  plant::ApplyStand(plant_options.stand, x0_reference);
+  // The undisturbed run (nominal primers): the reference of the attitude settle band and of
+  // the MPC's cost in free flight.
+  plant::Trajectory reference_run;
+  plant::Simulate(model, plant_options, x0_reference, model.NominalCommands(), duration_s,
+                  &reference_run);
+  control::MpcLog mpc_log;
+  if (controller_name == "mpc") {
+    control::MpcProblem::Reference reference;
+    if (plant_options.stand.kind == plant::StandKind::kFree) {
+      // Track the undisturbed orbit's attitude and rates (linear between samples).
+      reference = [&reference_run](double t, Matrix3d* attitude, Vector3d* rate) {
+        const auto& samples = reference_run.samples;
+        size_t i = 0;
+        while (i + 1 < samples.size() && samples[i + 1].time_s <= t) ++i;
+        const size_t j = std::min(i + 1, samples.size() - 1);
+        const double span = samples[j].time_s - samples[i].time_s;
+        const double w = span > 0.0 ? std::clamp((t - samples[i].time_s) / span, 0.0, 1.0) : 0.0;
+        const Vector4d q = ((1.0 - w) * samples[i].quaternion + w * samples[j].quaternion).normalized();
+        *attitude = plant::RotationFromQuaternion(q);
+        *rate = (1.0 - w) * samples[i].body_rates_radps + w * samples[j].body_rates_radps;
+      };
+    }
+    controller = control::MakeMpcController(model, plant_options, mpc, &mpc_log, reference);
+  }
   // Progress on a terminal: the controller is called every control period with the time.
   const bool terminal = ErrIsTerminal(err);
   bool progress_shown = false;
@@ -353,32 +445,6 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     };
   }
 
-  plant::Trajectory trajectory;
-  VectorX x0 = model.InitialState();
-  plant::TrimSummary trim;
-  if (from_trim) {
-    PRIMER_THROW_UNLESS(plant_options.stand.kind == plant::StandKind::kFree,
-                        "--initial trim needs free flight, but the plant file's stand is '",
-                        plant::ToString(plant_options.stand.kind), "'");
-    trim = plant::Trim(model, plant_options, plant::TrimOptions());
-    if (!trim.IsUsable()) {
-      err << "error: --initial trim: no periodic orbit found: " << trim.FullReport();
-      return kExitFailedRun;
-    }
-    x0 = trim.initial_state;
-    for (int k = 0; k < 3; ++k) {
-      if (vm.count(rate_options[k])) {
-        x0[plant::StateLayout::kBodyRate + k] = vm[rate_options[k]].as<double>();
-      }
-    }
-    out << trim.BriefReport() << "\n";
-    for (const plant::FloquetMode& m : trim.modes) {
-      if (m.stability == "unstable" && m.multiplier.imag() >= 0.0) {
-        out << "  unstable: " << m.Describe() << "\n";
-      }
-    }
-  }
-  plant::ApplyStand(plant_options.stand, x0);  // held velocity and rates start at 0
   const plant::SimulationSummary summary =
       plant::Simulate(model, plant_options, x0, with_progress, duration_s, &trajectory);
   if (progress_shown) err << "\r\033[K" << std::flush;
@@ -435,6 +501,55 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     s["controller"]["kd_mm_per_radps2"] = pd_kd_mm;
     s["controller"]["target_roll_rate_radps"] = pd.target_roll_rate_radps;
   }
+  if (controller_name == "mpc") {
+    s["controller"]["solver"] = std::string(control::ToString(mpc.solver));
+    s["controller"]["mode"] = std::string(control::ToString(mpc.mode));
+    s["controller"]["horizon_nodes"] = mpc.horizon_nodes;
+    s["controller"]["node_spacing_s"] = mpc.node_spacing_s;
+    s["controller"]["real_time_iterations"] = mpc.real_time_iterations;
+    s["controller"]["max_iterations"] = mpc.max_iterations;
+    s["controller"]["constraint_tolerance"] = mpc.constraint_tolerance;
+    s["controller"]["c1_attitude"] = mpc.cost.attitude_weight;
+    s["controller"]["c2_rate_s2"] = mpc.cost.rate_weight;
+    s["controller"]["cu_effort_per_mm2"] = mpc.cost.effort_weight;
+    s["controller"]["cv_primer_rate_per_mm2"] = mpc.cost.primer_rate_weight;
+    s["controller"]["actuator_margin"] = mpc.actuator_margin;
+    s["controller"]["roll_target_deg"] = mpc.roll_target_deg;
+    s["controller"]["reference"] = plant_options.stand.kind == plant::StandKind::kFree
+                                       ? "the undisturbed run's attitude and rates"
+                                       : "constant: the start's pitch and yaw, roll_target_deg";
+  }
+  // Recovery, against the undisturbed run (closed_loop_metrics.h).
+  const control::AttitudeBand band;
+  const std::optional<double> attitude_settle = control::AttitudeSettleCycles(
+      trajectory, reference_run, controller_name == "mpc" ? mpc.roll_target_deg : 0.0, band,
+      par.flapping_frequency_hz);
+  nlohmann::json& results = info.results;
+  results["attitude_settle_cycles"] =
+      attitude_settle ? nlohmann::json(*attitude_settle) : nlohmann::json(nullptr);
+  results["attitude_band"] = {
+      {"angle_deg", band.angle_deg},
+      {"rate_radps", band.rate_radps},
+      {"definition",
+       "roll (less the roll target), pitch and yaw within angle_deg and each body rate within "
+       "rate_radps of the undisturbed run (same start without the rate kick, nominal primers) "
+       "at the same time, from then to the end; in gait cycles"}};
+  results["peak_bank_error_deg"] = control::PeakBankErrorDeg(trajectory, reference_run);
+  if (controller_name == "mpc") {
+    nlohmann::json m;
+    m["solves"] = mpc_log.solves.size();
+    m["solve_time_p50_s"] = mpc_log.SolveTimeQuantile(0.5);
+    m["solve_time_p99_s"] = mpc_log.SolveTimeQuantile(0.99);
+    m["solve_time_max_s"] = mpc_log.SolveTimeQuantile(1.0);
+    m["max_defect"] = mpc_log.MaxDefect();
+    m["failures"] = mpc_log.Failures();
+    m["mean_iterations"] = mpc_log.MeanIterations();
+    std::map<std::string, int> statuses;
+    for (const auto& r : mpc_log.solves) ++statuses[std::string(ToString(r.summary.termination))];
+    m["statuses"] = statuses;
+    results["mpc"] = m;
+    info.mpc_log = &mpc_log;
+  }
   nlohmann::json primers = nlohmann::json::object();
   for (int side = 0; side < 2; ++side) {
     for (int k = 0; k < model.num_sites(); ++k) {
@@ -443,7 +558,8 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     }
   }
   s["primer_commands_mm"] =
-      controller_name == "none" ? primers : nlohmann::json("set by the PD controller");
+      controller_name == "none" ? primers
+                                : nlohmann::json("set by the " + controller_name + " controller");
 
   // Every number that reaches the summary must be finite (a NaN is a failed run, exit 1).
   for (const auto& [name, value] :

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include <Eigen/Geometry>
+
 #include "common/error.h"
 #include "control/ceres_reference.h"
 #include "control/hermite_simpson.h"
@@ -197,6 +199,7 @@ struct MpcController::Impl {
   HermiteSimpsonTranscription transcription;
   SqpSolver sqp;
   bool initialized = false;
+  bool custom_reference = false;
   bool restart = true;
   VectorX command_m;
 };
@@ -214,6 +217,17 @@ MpcController::MpcController(const plant::PlantModel& model,
 
 MpcController::~MpcController() = default;
 
+void MpcController::SetReference(MpcProblem::Reference reference) {
+  PRIMER_THROW_UNLESS(static_cast<bool>(reference), "MpcController::SetReference: empty reference");
+  const Matrix3d offset = Eigen::AngleAxisd(options_.roll_target_deg * M_PI / 180.0,
+                                            Vector3d::UnitX()).toRotationMatrix();
+  impl_->problem.SetReference([reference, offset](double t, Matrix3d* a, Vector3d* w) {
+    reference(t, a, w);
+    *a = *a * offset;
+  });
+  impl_->custom_reference = true;
+}
+
 HermiteSimpsonTranscription* MpcController::transcription() { return &impl_->transcription; }
 
 MpcProblem* MpcController::problem() { return &impl_->problem; }
@@ -225,7 +239,7 @@ const VectorX& MpcController::Prepare(double time_s, const Eigen::Ref<const Vect
   PRIMER_THROW_UNLESS(x.size() == nx && x.allFinite(), "MpcController: the state has size ",
                       x.size(), " (expected ", nx, ") or is not finite");
   const VectorX x_scaled = m.problem.ToScaled(x);
-  if (!m.initialized) {
+  if (!m.initialized && !m.custom_reference) {
     // The reference attitude: the commanded bank, the first measured pitch and yaw.
     const Vector3d attitude = plant::AttitudeFromQuaternion(
         x.segment<4>(plant::StateLayout::kAttitude).normalized());
@@ -233,6 +247,8 @@ const VectorX& MpcController::Prepare(double time_s, const Eigen::Ref<const Vect
     m.problem.SetReference(plant::RotationFromQuaternion(plant::QuaternionFromAttitude(
                                options_.roll_target_deg * kDegToRad, attitude[1], attitude[2])),
                            Vector3d::Zero());
+  }
+  if (!m.initialized) {
     m.command_m = x.segment(plant::StateLayout::kPrimers, nu);
     m.initialized = true;
   }
@@ -320,8 +336,10 @@ void MpcController::Update(double time_s, const Eigen::Ref<const VectorX>& x,
 
 plant::Controller MakeMpcController(const plant::PlantModel& model,
                                     const plant::PlantOptions& plant_options,
-                                    const MpcOptions& options, MpcLog* log) {
+                                    const MpcOptions& options, MpcLog* log,
+                                    MpcProblem::Reference reference) {
   auto controller = std::make_shared<MpcController>(model, plant_options, options);
+  if (reference) controller->SetReference(std::move(reference));
   return [controller, log](double time_s, const Eigen::Ref<const VectorX>& x,
                            Eigen::Ref<VectorX> u) { controller->Update(time_s, x, u, log); };
 }

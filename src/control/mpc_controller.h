@@ -16,11 +16,13 @@
 ///   every node: the actuator ṗ = (u - p)/τ then stays below its rate limit, in its linear
 ///   range, where the linearization the SQP steps on is exact (beyond it ∂ṗ/∂u = 0 and a step
 ///   sees no authority).
-/// - Cost: Σ_nodes ½(c1‖R_refᵀR - I‖²_F + c2‖ω - ω_ref‖² + c_u‖u - u_nom‖²) (kNodes
-///   quadrature, the seed's Eq. 2). Defaults [choice]: c1 = 1, c2 = 1e-3 s² (a 1 rad/s rate
-///   error costs as much as a 1.8° attitude error), c_u = 1e-6 per mm².
+/// - Cost: Σ_nodes ½(c1‖R_refᵀR - I‖²_F + c2‖ω - ω_ref‖² + c_u‖u - u_nom‖² + c_v‖u - p‖²)
+///   (kNodes quadrature; the first two terms are the seed's Eq. 2). Defaults [choice]: c1 = 1,
+///   c2 = 1e-3 s² (a 1 rad/s rate error costs as much as a 1.3° attitude error), c_u = 1e-6
+///   per mm² (a regularizer), c_v = 1e-3 per mm² (the primer rates, against chatter; MpcCost).
 /// - R_ref: roll = roll_target_deg, pitch and yaw those of the first measured state (on the
-///   roll gimbal they are held anyway), ω_ref = 0.
+///   roll gimbal they are held anyway), ω_ref = 0; or, after SetReference, a reference along
+///   time (in free flight the undisturbed orbit, whose pitch oscillates within each cycle).
 ///
 /// ## Warm start
 /// The previous solution shifted by one node (HermiteSimpsonTranscription::ShiftByOneNode),
@@ -137,6 +139,10 @@ class MpcController {
   void Update(double time_s, const Eigen::Ref<const VectorX>& x, Eigen::Ref<VectorX> u,
               MpcLog* log);
 
+  /// Makes the cost track R_ref(t) Rx(roll_target) and ω_ref(t) (e.g. an undisturbed run's
+  /// attitude and rates) instead of the constant reference of the file comment.
+  void SetReference(MpcProblem::Reference reference);
+
   /// The first half of Update: the reference (first call), the warm start (or the restart
   /// guess) and the rollout from x; returns the start point of the solve (scaled decision
   /// vector of transcription()). Update calls it; tests and benchmarks call it to hand the
@@ -162,9 +168,11 @@ class MpcController {
 
 /// A plant::Controller running an MpcController (shared by the copies of the std::function).
 /// `log` (may be null) receives every update's record and must outlive the controller.
+/// `reference` (may be empty: the constant reference) as MpcController::SetReference.
 /// @throws primer::Error as MpcController.
 plant::Controller MakeMpcController(const plant::PlantModel& model,
                                     const plant::PlantOptions& plant_options,
-                                    const MpcOptions& options, MpcLog* log);
+                                    const MpcOptions& options, MpcLog* log,
+                                    MpcProblem::Reference reference = {});
 
 }  // namespace primer::control

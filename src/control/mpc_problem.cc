@@ -16,7 +16,7 @@ bool MpcCost::IsValid(std::string* why) const {
     return false;
   };
   return check(attitude_weight, "attitude_weight") && check(rate_weight, "rate_weight") &&
-         check(effort_weight, "effort_weight");
+         check(effort_weight, "effort_weight") && check(primer_rate_weight, "primer_rate_weight");
 }
 
 namespace {
@@ -36,8 +36,15 @@ MpcProblem::MpcProblem(const plant::PlantModel& model, const plant::PlantOptions
 }
 
 void MpcProblem::SetReference(const Matrix3d& attitude, const Vector3d& body_rate) {
-  reference_attitude_ = attitude;
-  reference_rate_ = body_rate;
+  reference_ = [attitude, body_rate](double, Matrix3d* a, Vector3d* w) {
+    *a = attitude;
+    *w = body_rate;
+  };
+}
+
+void MpcProblem::SetReference(Reference reference) {
+  PRIMER_THROW_UNLESS(static_cast<bool>(reference), "MpcProblem::SetReference: empty reference");
+  reference_ = std::move(reference);
 }
 
 VectorX MpcProblem::ToScaled(const Eigen::Ref<const VectorX>& x) const {
@@ -66,7 +73,7 @@ void MpcProblem::Dynamics(double t, const Eigen::Ref<const VectorX>& x,
   }
 }
 
-void MpcProblem::StageResidual(double, const Eigen::Ref<const VectorX>& x,
+void MpcProblem::StageResidual(double t, const Eigen::Ref<const VectorX>& x,
                                const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> r,
                                MatrixX* r_x, MatrixX* r_u) {
   using L = plant::StateLayout;
@@ -75,6 +82,9 @@ void MpcProblem::StageResidual(double, const Eigen::Ref<const VectorX>& x,
   const double s1 = std::sqrt(cost_.attitude_weight);
   const double s2 = std::sqrt(cost_.rate_weight);
   const double su = std::sqrt(cost_.effort_weight);
+  Matrix3d reference_attitude = Matrix3d::Identity();
+  Vector3d reference_rate = Vector3d::Zero();
+  if (reference_) reference_(t, &reference_attitude, &reference_rate);
   // R(q/|q|), differentiated by Jets over the quaternion; the residual is R_refᵀ R - I.
   Eigen::Matrix<Jet4, 4, 1> q;
   for (int i = 0; i < 4; ++i) q[i] = Jet4(x[L::kAttitude + i], i);
@@ -90,7 +100,7 @@ void MpcProblem::StageResidual(double, const Eigen::Ref<const VectorX>& x,
     for (int i = 0; i < 3; ++i) {
       // (R_refᵀ R)(i, j) = Σ_k R_ref(k, i) R(k, j).
       Jet4 e(0.0);
-      for (int k = 0; k < 3; ++k) e += reference_attitude_(k, i) * rot(k, j);
+      for (int k = 0; k < 3; ++k) e += reference_attitude(k, i) * rot(k, j);
       const int row = 3 * j + i;
       r[row] = s1 * (e.a - (i == j ? 1.0 : 0.0));
       if (r_x) {
@@ -99,11 +109,15 @@ void MpcProblem::StageResidual(double, const Eigen::Ref<const VectorX>& x,
     }
   }
   for (int i = 0; i < 3; ++i) {
-    r[9 + i] = s2 * (x[L::kBodyRate + i] - reference_rate_[i]);
+    r[9 + i] = s2 * (x[L::kBodyRate + i] - reference_rate[i]);
     if (r_x) (*r_x)(9 + i, L::kBodyRate + i) = s2;
   }
-  r.tail(nu) = su * (u - nominal_u_scaled_);
-  if (r_u) r_u->bottomRows(nu).diagonal().setConstant(su);
+  r.segment(12, nu) = su * (u - nominal_u_scaled_);
+  if (r_u) r_u->middleRows(12, nu).diagonal().setConstant(su);
+  const double sv = std::sqrt(cost_.primer_rate_weight);
+  r.tail(nu) = sv * (u - x.segment(L::kPrimers, nu));
+  if (r_u) r_u->bottomRows(nu).diagonal().setConstant(sv);
+  if (r_x) r_x->bottomRows(nu).middleCols(L::kPrimers, nu).diagonal().setConstant(-sv);
 }
 
 }  // namespace primer::control

@@ -5,8 +5,9 @@
 /// units, with the seed's cost (its Eq. 2, arXiv 2207.12353) taken about a reference attitude
 /// and rate (the banking-turn form of issue 11):
 ///
-///   r = [√c1 vec(R_refᵀ R(q) - I);  √c2 (ω_B - ω_ref);  √c_u (u - u_nominal)],
-///   ½‖r‖² = ½(c1‖R_refᵀR - I‖²_F + c2‖ω - ω_ref‖² + c_u‖u - u_nominal‖²) per node.
+///   r = [√c1 vec(R_refᵀ R(q) - I);  √c2 (ω_B - ω_ref);  √c_u (u - u_nominal);  √c_v (u - p)],
+///   ½‖r‖² = ½(c1‖R_refᵀR - I‖²_F + c2‖ω - ω_ref‖² + c_u‖u - u_nominal‖² + c_v‖u - p‖²)
+/// per node (p: the primer lengths; u - p = τ ṗ in the actuator's linear range).
 ///
 /// ## Scaling
 /// The primer lengths (states) and the primer commands (controls) are in millimetres here
@@ -16,6 +17,7 @@
 /// x_s = S⁻¹ x, u_s = 1e3 u, so f_s = S⁻¹ f(S x_s, 1e-3 u_s), ∂f_s/∂x_s = S⁻¹ f_x S,
 /// ∂f_s/∂u_s = 1e-3 S⁻¹ f_u.
 
+#include <functional>
 #include <string>
 
 #include <Eigen/Core>
@@ -37,6 +39,12 @@ struct MpcCost {
   /// c_u (1/mm², >= 0): primer commands about their nominal lengths (a small regularizer that
   /// keeps the step's Hessian positive definite in directions the horizon does not see).
   double effort_weight = 1e-6;
+  /// c_v (1/mm², >= 0): the commands' lead over the primer lengths, ‖u - p‖² (= τ²‖ṗ‖²: the
+  /// primer rates), against command chatter. [choice] 1e-3, measured on the roll gimbal after
+  /// a 6 rad/s kick (1 s, real-time iterations): 0 and 1e-4 leave a bang-bang chatter of the
+  /// commands that keeps |p| near 1 rad/s within every cycle (attitude never inside the
+  /// band); 1e-3 settles in 1.2 cycles with |p| < 0.01 rad/s after; 1e-2 slows it (2.4).
+  double primer_rate_weight = 1e-3;
 
   bool IsValid(std::string* why) const;
 };
@@ -51,7 +59,7 @@ class MpcProblem : public OptimalControlProblem {
 
   int nx() const override { return model_.nx(); }
   int nu() const override { return model_.nu(); }
-  int nr() const override { return 12 + model_.nu(); }
+  int nr() const override { return 12 + 2 * model_.nu(); }
   bool IsTimeInvariant() const override { return true; }
   void Dynamics(double t, const Eigen::Ref<const VectorX>& x, const Eigen::Ref<const VectorX>& u,
                 Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u) override;
@@ -59,10 +67,12 @@ class MpcProblem : public OptimalControlProblem {
                      const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> r, MatrixX* r_x,
                      MatrixX* r_u) override;
 
-  /// The reference attitude R_ref (world from body) and body rate ω_ref (rad/s) of the cost.
+  /// A reference along time: R_ref(t) (world from body) and ω_ref(t) (rad/s, body axes).
+  using Reference = std::function<void(double time_s, Matrix3d* attitude, Vector3d* body_rate)>;
+  /// A constant reference attitude R_ref and body rate ω_ref of the cost.
   void SetReference(const Matrix3d& attitude, const Vector3d& body_rate);
-  const Matrix3d& reference_attitude() const { return reference_attitude_; }
-  const Vector3d& reference_rate() const { return reference_rate_; }
+  /// A reference along time (evaluated at every node's time); replaces the constant one.
+  void SetReference(Reference reference);
 
   /// Plant state (size nx) to scaled state, and back.
   VectorX ToScaled(const Eigen::Ref<const VectorX>& x) const;
@@ -77,8 +87,7 @@ class MpcProblem : public OptimalControlProblem {
   PlantPredictor predictor_;
   MpcCost cost_;
   VectorX state_scale_, nominal_u_scaled_;
-  Matrix3d reference_attitude_ = Matrix3d::Identity();
-  Vector3d reference_rate_ = Vector3d::Zero();
+  Reference reference_;
   VectorX x_plant_, u_plant_;
 };
 

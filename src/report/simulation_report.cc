@@ -570,6 +570,7 @@ nlohmann::json SimulationSummaryJson(const SimulationSummary& s, const Simulatio
   j["controller"] = info.controller;
   j["primer_settings"] = info.primer_settings;
   j["settings"] = info.settings;
+  for (const auto& [key, value] : info.results.items()) j[key] = value;
   return j;
 }
 

@@ -29,12 +29,16 @@
 /// tumble_time_s (null if not), tumble_reason, wall_time_s (plant/simulate.h
 /// SimulationSummary for the definitions), then status, usable (false for a failed or a
 /// tumbling run; unusable_reason then says why), message, stand,
-/// duration_requested_s, steps_requested, time_step_s, samples, and the run's settings.
+/// duration_requested_s, steps_requested, time_step_s, samples, and the run's settings; then
+/// the keys of SimulationRunInfo::results (primer simulate: attitude_settle_cycles (null if
+/// never settled), attitude_band, peak_bank_error_deg, and with the MPC "mpc": solves,
+/// solve_time_p50_s / p99 / max, max_defect, failures, mean_iterations, statuses).
 
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "control/mpc_controller.h"
 #include "plant/plant_model.h"
 #include "plant/simulate.h"
 #include "report/html_report.h"
@@ -44,7 +48,7 @@ namespace primer::report {
 /// What `primer simulate` ran with, for the summary and the report.
 struct SimulationRunInfo {
   std::string plant_source;         ///< --plant as given: a file path or a built-in name
-  std::string controller = "none";  ///< "none" or "pd"
+  std::string controller = "none";  ///< "none", "pd" or "mpc"
   /// Fixed primer settings as given ("left L3b=10.5"); empty = all at nominal.
   std::vector<std::string> primer_settings;
   /// The settings in effect (options, initial conditions, controller gains), written as is
@@ -55,6 +59,11 @@ struct SimulationRunInfo {
   /// When the run starts from a trimmed orbit: lines describing it and its Floquet
   /// multipliers, shown in the report (empty: not from a trim).
   std::vector<std::string> trim_lines;
+  /// Closed-loop results computed by the caller (attitude_settle_cycles, the MPC's solve
+  /// statistics, ...), written at the top level of summary.json and listed in the report.
+  nlohmann::json results = nlohmann::json::object();
+  /// The MPC's per-update records (null unless --controller mpc), for the report's plots.
+  const control::MpcLog* mpc_log = nullptr;
 };
 
 /// The column names of trajectory.csv for a trajectory's primer sites (file comment).

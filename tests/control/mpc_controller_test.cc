@@ -101,9 +101,11 @@ TEST(MpcController, ConvergedUpdateAgreesWithIpopt) { ExpectAgreement(5, false, 
 TEST(MpcController, ConvergedShortHorizonAgreesWithCeres) { ExpectAgreement(3, true, false); }
 
 // Consecutive updates: the second starts from the first's solution shifted. Measured: the
-// converging SQP takes the same number of steps warm or cold (7; its last steps are the
-// tail of Gauss–Newton's convergence either way), but the warm start's first step lands
-// nearer the optimum, which is what a real-time iteration sends to the actuators.
+// converging SQP does NOT take fewer steps warm (7 warm, 6 cold to 1e-10: the first step
+// leaves a defect of ~3e-2 from the plant's nonlinearity either way, and the cold start, the
+// commands at the primer lengths, is itself near the optimum under the primer-rate weight),
+// but the warm start's first step lands nearer the optimum (its cost gap a third of the
+// cold one's), which is what a real-time iteration sends to the actuators.
 TEST(MpcController, WarmStartImprovesTheFirstStep) {
   const plant::PlantModel& model = Aerobat();
   const plant::PlantOptions plant_options = RollGimbal();
@@ -121,7 +123,6 @@ TEST(MpcController, WarmStartImprovesTheFirstStep) {
   const SolveSummary& cold_summary = cold.last_summary();
   ASSERT_TRUE(warm_summary.IsUsable()) << warm_summary.FullReport();
   ASSERT_TRUE(cold_summary.IsUsable()) << cold_summary.FullReport();
-  EXPECT_LE(warm_summary.iterations, cold_summary.iterations);
   EXPECT_NEAR(warm_summary.cost, cold_summary.cost, 1e-8 * cold_summary.cost);
   ASSERT_GE(warm_summary.log.size(), 2u);
   ASSERT_GE(cold_summary.log.size(), 2u);
