@@ -401,8 +401,9 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   // The undisturbed run (nominal primers): the reference of the attitude settle band and of
   // the MPC's cost in free flight.
   plant::Trajectory reference_run;
-  plant::Simulate(model, plant_options, x0_reference, model.NominalCommands(), duration_s,
-                  &reference_run);
+  const double horizon_s = (mpc.horizon_nodes - 1) * mpc.node_spacing_s;
+  plant::Simulate(model, plant_options, x0_reference, model.NominalCommands(),
+                  duration_s + (controller_name == "mpc" ? horizon_s : 0.0), &reference_run);
   control::MpcLog mpc_log;
   if (controller_name == "mpc") {
     control::MpcProblem::Reference reference;
@@ -544,6 +545,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     m["max_defect"] = mpc_log.MaxDefect();
     m["failures"] = mpc_log.Failures();
     m["mean_iterations"] = mpc_log.MeanIterations();
+    m["inexact_qp_steps"] = mpc_log.InexactQpSteps();
     std::map<std::string, int> statuses;
     for (const auto& r : mpc_log.solves) ++statuses[std::string(ToString(r.summary.termination))];
     m["statuses"] = statuses;

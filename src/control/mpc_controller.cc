@@ -121,6 +121,12 @@ double MpcLog::MeanIterations() const {
   return sum / solves.size();
 }
 
+int MpcLog::InexactQpSteps() const {
+  int sum = 0;
+  for (const auto& s : solves) sum += std::max(0, s.summary.inexact_qp_steps);
+  return sum;
+}
+
 namespace {
 
 OcpConstraints MakeConstraints(const plant::PlantModel& model, const MpcOptions& options,
@@ -169,15 +175,33 @@ struct MpcController::Impl {
       : model(m),
         problem(m, plant_options, options.cost),
         transcription(&problem, MakeCollocation(options), MakeConstraints(m, options, problem)),
-        sqp(&transcription) {}
+        sqp(&transcription) {
+    const auto& par = m.parameters();
+    lead = options.actuator_margin * par.primer_time_constant_s * par.primer_rate_limit_mps /
+           MpcProblem::kControlScale;
+  }
 
-  // States from x_0 (in z) forward under z's controls, linear between nodes.
+  // Node k's controls clipped to the stroke and to |u - p_k| ≤ lead (the start point then
+  // satisfies the path constraints: the QP's interior point starts feasible).
+  void ClipControls(VectorX* z, int k) {
+    HermiteSimpsonTranscription& t = transcription;
+    const int nu = t.nu();
+    auto u = z->segment(t.control_offset(k), nu);
+    const auto p = z->segment(t.state_offset(k) + plant::StateLayout::kPrimers, nu);
+    u = u.array().max(p.array() - lead).min(p.array() + lead).matrix();
+    u = u.cwiseMax(t.variable_lower().segment(t.control_offset(k), nu))
+            .cwiseMin(t.variable_upper().segment(t.control_offset(k), nu));
+  }
+
+  // States from x_0 (in z) forward under z's controls, linear between nodes, each node's
+  // controls clipped (ClipControls) once its state is known.
   void Rollout(VectorX* z, int substeps) {
     HermiteSimpsonTranscription& t = transcription;
     const int nx = t.nx(), N = t.num_nodes();
     VectorX x = z->segment(t.state_offset(0), nx);
     VectorX k1(nx), k2(nx), k3(nx), k4(nx);
     const double h = t.Duration(*z) / (N - 1) / substeps;
+    ClipControls(z, 0);
     for (int k = 0; k + 1 < N; ++k) {
       const VectorX u0 = z->segment(t.control_offset(k), t.nu());
       const VectorX u1 = z->segment(t.control_offset(k + 1), t.nu());
@@ -191,8 +215,10 @@ struct MpcController::Impl {
       }
       if (!x.allFinite()) x = z->segment(t.state_offset(k), nx);
       z->segment(t.state_offset(k + 1), nx) = x;
+      ClipControls(z, k + 1);
     }
   }
+  double lead = 0.0;  // |u - p| bound of the path constraints (mm)
 
   const plant::PlantModel& model;
   MpcProblem problem;
@@ -286,6 +312,7 @@ void MpcController::Update(double time_s, const Eigen::Ref<const VectorX>& x,
       o.max_iterations = converge ? options_.max_iterations : options_.real_time_iterations;
       o.max_time_s = options_.max_solve_time_s;
       o.constraint_tolerance = options_.constraint_tolerance;
+      o.accept_inexact_qp = !converge;
       summary = m.sqp.Solve(o, z_);
       break;
     }
@@ -311,8 +338,9 @@ void MpcController::Update(double time_s, const Eigen::Ref<const VectorX>& x,
   if (converge) {
     failed = !summary.IsUsable();
   } else {
+    // A real-time update must have stepped (or started converged).
     failed = summary.termination != Termination::kConverged &&
-             summary.termination != Termination::kIterationLimit;
+             !(summary.termination == Termination::kIterationLimit && summary.iterations > 0);
   }
   failed = failed || !first.allFinite() || !z_.allFinite();
   m.restart = failed;

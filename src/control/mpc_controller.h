@@ -34,7 +34,9 @@
 /// ## Modes
 /// - kRealTime: real_time_iterations full SQP steps per update (the real-time iteration of
 ///   Diehl et al.; the solution improves across updates); its status is kIterationLimit by
-///   design, a failure is a non-finite step or an infeasible QP.
+///   design; a failure is an update that took no step (an infeasible or failed QP, a
+///   non-finite step). Its QPs may stop short of their complementarity tolerance with the
+///   residuals ≤ 1e-9 (SqpOptions::accept_inexact_qp; counted in MpcLog::InexactQpSteps).
 /// - kConverge: SQP with the ℓ1-merit line search to constraint_tolerance (or IPOPT / Ceres to
 ///   theirs); a solve that does not converge is a failure.
 /// On a failure the previous command is held and the next update restarts from a rollout.
@@ -123,6 +125,8 @@ struct MpcLog {
   int Failures() const;
   /// Mean SQP/IPOPT iterations (or AL rounds) per solve (-1 if none).
   double MeanIterations() const;
+  /// SQP steps taken from an inexact QP (SqpOptions::accept_inexact_qp), summed.
+  int InexactQpSteps() const;
 };
 
 /// The MPC: one instance per run (it keeps the warm start). Not thread-safe. Holds a reference

@@ -24,6 +24,10 @@ std::string SolveSummary::FullReport() const {
                 backend_status, 1e3 * evaluation_time_s, 1e3 * linear_solver_time_s,
                 constraint_tolerance);
   out += line;
+  if (inexact_qp_steps > 0) {
+    out += "  " + std::to_string(inexact_qp_steps) +
+           " step(s) from a QP stopped short of its complementarity tolerance\n";
+  }
   out += "  iter        cost   max defect    step norm   alpha  qp_iter\n";
   for (const SolveIteration& it : log) {
     std::snprintf(line, sizeof(line), "  %4d %11.5e %12.3e %12.3e %7.4f %8d\n", it.iteration,

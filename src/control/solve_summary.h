@@ -43,6 +43,9 @@ struct SolveSummary {
   double solve_time_s = -1.0;         ///< Wall time of the solve (s).
   double evaluation_time_s = -1.0;    ///< Of which in the transcription's Evaluate (s).
   double linear_solver_time_s = -1.0; ///< Of which in KKT factorizations (s; SQP only).
+  /// SQP steps taken from a QP stopped short of its complementarity tolerance
+  /// (SqpOptions::accept_inexact_qp); -1 for the other backends.
+  int inexact_qp_steps = -1;
   std::vector<SolveIteration> log;
 
   /// Converged with the defects within constraint_tolerance.

@@ -205,6 +205,7 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
   summary.inner_iterations = 0;
   summary.evaluation_time_s = 0.0;
   summary.linear_solver_time_s = 0.0;
+  summary.inexact_qp_steps = 0;
   const bool line_search = options.mode == SqpMode::kConverge;
   const int n = t.num_variables();
 
@@ -292,7 +293,13 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
       summary.log.push_back(row);
       break;
     }
-    if (qp_result_.termination != Termination::kConverged) {
+    const bool inexact_qp =
+        options.accept_inexact_qp && qp_result_.termination == Termination::kIterationLimit &&
+        qp_result_.primal_residual >= 0.0 && qp_result_.primal_residual <= 1e-9 &&
+        qp_result_.dual_residual >= 0.0 && qp_result_.dual_residual <= 1e-9 &&
+        step.size() == n && step.allFinite();
+    if (inexact_qp) ++summary.inexact_qp_steps;
+    if (qp_result_.termination != Termination::kConverged && !inexact_qp) {
       // A QP that ran out of iterations or stalled says so; NaN or a failed factorization is
       // the numerical failure.
       const Termination qp = qp_result_.termination;

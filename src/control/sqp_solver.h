@@ -92,6 +92,13 @@ struct SqpOptions {
   KktSolver kkt_solver = KktSolver::kAuto;
   /// The interior-point QP's options.
   QpOptions qp;
+  /// Take the QP's last iterate as the step when the QP stops at its iteration limit with its
+  /// primal and dual residuals ≤ 1e-9 (feasible for the linearized constraints and bounds,
+  /// stationary; only the complementarity short of the QP tolerance). Counted in
+  /// SolveSummary::inexact_qp_steps. Off by default; the MPC's real-time mode turns it on: on
+  /// the plant's MPC QPs the interior point can stall with μ alternating near 3e-7..6e-7 (a
+  /// degenerate active set), and a real-time iteration is an inexact step anyway.
+  bool accept_inexact_qp = false;
 
   bool IsValid(std::string* why) const;
 };
