@@ -574,6 +574,57 @@ nlohmann::json SimulationSummaryJson(const SimulationSummary& s, const Simulatio
   return j;
 }
 
+// The closed-loop results (SimulationRunInfo::results) and, with the MPC, its updates.
+void AddClosedLoop(const Trajectory& traj, const SimulationRunInfo& info, HtmlReport* report) {
+  if (info.results.empty()) return;
+  report->AddSection("Closed loop");
+  Table t;
+  t.caption = "Recovery and controller results (summary.json)";
+  t.header = {"key", "value"};
+  for (const auto& [key, value] : info.results.items()) {
+    if (value.is_object()) {
+      for (const auto& [sub, v] : value.items()) {
+        t.rows.push_back({key + "." + sub, v.is_string() ? v.get<std::string>() : v.dump()});
+      }
+    } else {
+      t.rows.push_back({key, value.dump()});
+    }
+  }
+  report->AddTable(std::move(t));
+  const int ns = static_cast<int>(traj.site_names.size());
+  if (ns > 0 && !traj.samples.empty()) {
+    const std::vector<std::size_t> idx = PlotIndices(traj.samples.size());
+    report->AddParagraph(
+        "The differential primer mode: left minus right length of each site (mm; the "
+        "seed's Fig. 4 shows both wings' lengths, the Primers section above has them).");
+    Plot plot = TimePlot("Left minus right primer length", "difference (mm)");
+    for (int k = 0; k < ns; ++k) {
+      plot.series.push_back(TimeSeries(traj, idx, traj.site_names[k], [k](const TrajectorySample& s) {
+        return 1e3 * (s.primer_length_m(0, k) - s.primer_length_m(1, k));
+      }));
+    }
+    report->AddPlot(std::move(plot));
+  }
+  if (info.mpc_log == nullptr || info.mpc_log->solves.empty()) return;
+  report->AddParagraph(
+      "Each MPC update (every controller period): its wall time and the largest defect left "
+      "at the point whose first control was sent (real-time iterations leave a defect by "
+      "design; the next update starts from it).");
+  Series time{"solve time", {}, {}}, defect{"max defect", {}, {}};
+  for (const auto& r : info.mpc_log->solves) {
+    time.x.push_back(r.time_s);
+    time.y.push_back(1e3 * r.summary.solve_time_s);
+    defect.x.push_back(r.time_s);
+    defect.y.push_back(r.summary.max_defect);
+  }
+  Plot solve_plot = TimePlot("MPC solve time per update", "wall time (ms)");
+  solve_plot.series.push_back(std::move(time));
+  report->AddPlot(std::move(solve_plot));
+  Plot defect_plot = TimePlot("MPC largest defect per update", "max |defect| (state units)");
+  defect_plot.series.push_back(std::move(defect));
+  report->AddPlot(std::move(defect_plot));
+}
+
 HtmlReport SimulationReport(const PlantModel& model, const Trajectory& trajectory,
                             const SimulationSummary& summary, const SimulationRunInfo& info) {
   const plant::PlantParameters& par = model.parameters();
@@ -630,6 +681,7 @@ HtmlReport SimulationReport(const PlantModel& model, const Trajectory& trajector
       "(the initial flight direction), y left, z up; the body frame B has its origin at the "
       "body's centre of mass, x forward, y left, z up.");
   AddSummaryTable(summary, model, &report);
+  AddClosedLoop(trajectory, info, &report);
 
   if (trajectory.samples.empty()) {
     report.AddNote("No trajectory sample was recorded: there is nothing to plot.");

@@ -284,11 +284,28 @@ TEST_F(SimulateCommand, RollGimbalRunsAndHoldsTheBody) {
   EXPECT_NE(csv.columns.at("stand_my_nm")[3], 0.0);  // the gimbal holds pitch
 }
 
-TEST_F(SimulateCommand, MpcIsNotImplementedYetAndExits1) {
-  const Result r = Primer({"simulate", "--controller", "mpc", "--out", Path("o")});
-  EXPECT_EQ(r.code, 1);
-  EXPECT_NE(r.err.find("--controller mpc is not implemented yet"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(dir_ / "o"));
+// Ten 5 ms MPC updates on the roll gimbal after the seed's kick: every update recorded and
+// none failed, the closed-loop keys in summary.json, the solve plots in the report.
+TEST_F(SimulateCommand, MpcOnTheRollGimbalWritesItsSolveStatistics) {
+  const Result r = Primer({"simulate", "--stand", "wind_tunnel", "--free-rotations", "roll",
+                           "--controller", "mpc", "--roll-rate", "6", "--duration", "0.05",
+                           "--out", Path("o")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
+  EXPECT_EQ(s["controller"], "mpc");
+  EXPECT_EQ(s["settings"]["controller"]["solver"], "sqp");
+  EXPECT_EQ(s["settings"]["controller"]["mode"], "real_time");
+  EXPECT_EQ(s["settings"]["controller"]["horizon_nodes"], 5);
+  EXPECT_EQ(s["mpc"]["solves"], 10);
+  EXPECT_EQ(s["mpc"]["failures"], 0);
+  EXPECT_GT(s["mpc"]["solve_time_p50_s"].get<double>(), 0.0);
+  EXPECT_GE(s["mpc"]["solve_time_p99_s"].get<double>(), s["mpc"]["solve_time_p50_s"].get<double>());
+  EXPECT_GE(s["mpc"]["solve_time_max_s"].get<double>(), s["mpc"]["solve_time_p99_s"].get<double>());
+  EXPECT_TRUE(s.contains("attitude_settle_cycles"));  // null: 50 ms is too short to settle
+  EXPECT_GT(s["peak_bank_error_deg"].get<double>(), 0.5);
+  EXPECT_EQ(s["attitude_band"]["angle_deg"], 2.0);
+  const std::string report = Read(dir_ / "o" / "report.html");
+  EXPECT_NE(report.find("MPC solve time per update"), std::string::npos);
 }
 
 TEST_F(SimulateCommand, BadOptionsExit2NamingThem) {
@@ -303,6 +320,11 @@ TEST_F(SimulateCommand, BadOptionsExit2NamingThem) {
       {{"--duration", "soon"}, "duration"},
       {{"--roll-rate", "nan"}, "roll-rate"},
       {{"--controller", "fuzzy"}, "--controller = 'fuzzy', must be one of: none, pd, mpc"},
+      {{"--solver", "ipopt"}, "--solver applies only to --controller mpc"},
+      {{"--controller", "mpc", "--solver", "fmincon"},
+       "MpcSolver: 'fmincon' is not one of sqp, ipopt, ceres"},
+      {{"--controller", "mpc", "--roll-target", "90"},
+       "MpcOptions: roll_target_deg = 90, must be in [-60, 60]"},
       {{"--left-primer", "L9=3"}, "'L9' is not a primer site of this plant (known: L3b"},
       {{"--left-primer", "L3b=1000"}, "L3b = 1000 mm is outside its stroke range"},
       {{"--right-primer", "L3b"}, "--right-primer 'L3b': expected SITE=MM"},
