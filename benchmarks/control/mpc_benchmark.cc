@@ -4,8 +4,8 @@
 // in evaluation and in the QP (ms per solve) and failures as counters. BM_MpcSolvePlant/* and
 // BM_PredictorJacobian: the plant (see below).
 //
-// BM_MpcSolve's problem is a documented stand-in of the plant MPC's shape (the plant-based MPC
-// does not converge yet, see BM_MpcSolvePlant): 21 states that enter
+// BM_MpcSolve's problem is a documented stand-in of the plant MPC's shape (BM_MpcSolvePlant/*
+// has the plant's own): 21 states that enter
 // nonlinearly (the rigid body, crank and primers), 48 that enter linearly with coefficients
 // that depend on the first 21 (the unsteady-aero block, ξ̇ = -Λ(x1) ξ + E x1), 6 controls with
 // stroke bounds and rate limits, 5 nodes over 20 ms (the seed's 5 ms update), cost at the
@@ -25,6 +25,7 @@
 #include "control/ceres_reference.h"
 #include "control/plant_predictor.h"
 #include "control/ipopt_solver.h"
+#include "control/mpc_controller.h"
 #include "control/sqp_solver.h"
 #include "plant/plant_io.h"
 #include "plant/simulate.h"
@@ -193,6 +194,7 @@ void RunMpc(benchmark::State& state, Backend backend, OptimalControlProblem* pro
   SqpOptions rti;
   rti.mode = SqpMode::kRealTimeIteration;
   rti.max_iterations = 1;
+  rti.accept_inexact_qp = true;  // as the MPC's real-time mode
   SqpOptions converge;
   std::vector<double> times_ms;
   double iterations = 0.0, max_defect = 0.0, failures = 0.0, eval_ms = 0.0, linalg_ms = 0.0;
@@ -233,7 +235,7 @@ void RunMpc(benchmark::State& state, Backend backend, OptimalControlProblem* pro
     if (std::isfinite(optimum)) max_cost_gap = std::max(max_cost_gap, std::abs(s.cost - optimum) / optimum);
     const bool ok = backend == Backend::kRealTime
                         ? (s.termination == Termination::kConverged ||
-                           s.termination == Termination::kIterationLimit)
+                           (s.termination == Termination::kIterationLimit && s.iterations > 0))
                         : s.IsUsable();
     if (!ok) failures += 1.0;
   }
@@ -262,73 +264,82 @@ BENCHMARK(BM_MpcSolve_Converge)->Name("BM_MpcSolve/Converge")->Unit(benchmark::k
 BENCHMARK(BM_MpcSolve_Ipopt)->Name("BM_MpcSolve/Ipopt")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSolve_Ceres)->Name("BM_MpcSolve/Ceres")->Unit(benchmark::kMillisecond);
 
-// The same on the plant itself (PlantPredictor, chunked-Jet Jacobians): the Aerobat after 25 ms
-// of flapping with a 6 rad/s roll kick, primer commands within their stroke ranges, cost of the
-// seed's Eq. 2 (c1 = 1, c2 = 0.01) plus a small effort term, started from an RK4 rollout at
-// nominal commands (defects 3.6e-3). The plant at its current (pre flight-condition) state.
-// The primers are kept in their actuator's linear range by path constraints.
-// KNOWN: the SQP does not converge on it yet (failures counter). The first Gauss–Newton step
-// (no trust region) moves the pitch rate by ~34 rad/s and ω_z by ~5 rad/s for primer steps
-// below 1 mm, taking the defects from 3.6e-3 to ~7 (ω_y), after which the line search stalls
-// near 1; the figures show the cost per iteration on the real Jacobians, not a controller.
+// The same on the plant itself: the problems MpcController solves on the roll gimbal (the
+// Aerobat in the wind tunnel at 2.08 m/s, roll free) in closed loop after the seed's 6 rad/s
+// roll kick, 20 ms into the run: 4 consecutive 5 ms updates, each the controller's own
+// transcription (MpcProblem: primers and commands in mm, the cost of the seed's Eq. 2 with the
+// primer-rate term, commands within 0.1 of the actuator's linear range) and start point
+// (Prepare: the previous solution shifted, re-rolled from the measured state). The plant
+// moves on with each update's converged command. /Ceres solves the same on a 3-node horizon
+// (dense over all of z, ~50 s per solve on 5 nodes).
 struct PlantMpc {
   std::unique_ptr<plant::PlantModel> model;
-  std::unique_ptr<PlantPredictor> predictor;
-  OcpConstraints constraints;
+  std::unique_ptr<MpcController> controller;
   Sequence sequence;
 };
 
-PlantMpc& Plant() {
-  static PlantMpc* mpc = [] {
-    auto* m = new PlantMpc;
-    m->model = std::make_unique<plant::PlantModel>(plant::LoadPlant("aerobat"));
-    PredictorCost cost;
-    cost.effort_weight = 10.0;
-    m->predictor = std::make_unique<PlantPredictor>(*m->model, plant::PlantOptions{}, cost);
-    plant::PlantWorkspace ws(*m->model);
-    VectorX x = m->model->InitialState();
-    x[plant::StateLayout::kBodyRate] = 6.0;
-    const VectorX u = m->model->NominalCommands();
-    for (int i = 0; i < 250; ++i) plant::Step(*m->model, plant::PlantOptions{}, u, 1e-4, false, x, &ws);
-    const int nu = m->model->nu(), sites = m->model->num_sites();
-    m->constraints.duration = 0.02;
-    m->constraints.x_initial = x;
-    m->constraints.u_lower.resize(nu);
-    m->constraints.u_upper.resize(nu);
-    for (int i = 0; i < nu; ++i) {
-      m->constraints.u_lower[i] = m->model->site_min(i % sites);
-      m->constraints.u_upper[i] = m->model->site_max(i % sites);
+PlantMpc MakePlantMpc(int nodes) {
+  PlantMpc m;
+  m.model = std::make_unique<plant::PlantModel>(plant::LoadPlant("aerobat"));
+  plant::PlantOptions options;
+  options.stand.kind = plant::StandKind::kWindTunnel;
+  options.stand.freestream_speed_mps = m.model->parameters().initial.forward_speed_mps;
+  options.stand.free_rotations = {true, false, false};
+  MpcOptions mpc;
+  mpc.horizon_nodes = nodes;
+  mpc.mode = MpcMode::kConverge;
+  mpc.constraint_tolerance = 1e-10;
+  m.controller = std::make_unique<MpcController>(*m.model, options, mpc);
+  plant::PlantWorkspace ws(*m.model);
+  VectorX x = m.model->InitialState();
+  plant::ApplyStand(options.stand, x);
+  x[plant::StateLayout::kBodyRate] = 6.0;
+  VectorX u = m.model->NominalCommands();
+  double t = 0.0;
+  for (int k = 0; k < 8; ++k) {
+    if (k >= 4) {
+      const VectorX& start = m.controller->Prepare(t, x);
+      m.sequence.initial_states.push_back(m.controller->transcription()->constraints().x_initial);
+      m.sequence.warm_starts.push_back(start);
     }
-    // Keep the primers' rate-limited actuator in its linear range (|u - p| / τ ≤ 90 % of its
-    // rate limit: 10 ms, 100 mm/s in the Aerobat file), where the linearization holds.
-    constexpr double kLinearRange = 0.9 * 0.1 * 0.01;
-    m->constraints.path_state = MatrixX::Zero(2 * nu, m->model->nx());
-    m->constraints.path_control = MatrixX::Zero(2 * nu, nu);
-    m->constraints.path_upper = VectorX::Constant(2 * nu, kLinearRange);
-    for (int i = 0; i < nu; ++i) {
-      for (int sign = 0; sign < 2; ++sign) {
-        const double s = sign ? -1.0 : 1.0;
-        m->constraints.path_control(2 * i + sign, i) = s;
-        m->constraints.path_state(2 * i + sign, plant::StateLayout::kPrimers + i) = -s;
-      }
+    m.controller->Update(t, x, u, nullptr);
+    const SolveSummary& s = m.controller->last_summary();
+    if (k >= 4) {
+      m.sequence.optimal_costs.push_back(s.IsUsable() ? s.cost
+                                                      : std::numeric_limits<double>::quiet_NaN());
     }
-    m->sequence = MakeSequence(m->predictor.get(), Options(), m->constraints,
-                               m->model->NominalCommands(), 4);
-    return m;
-  }();
-  return *mpc;
+    for (int i = 0; i < 50; ++i) plant::Step(*m.model, options, u, 1e-4, false, x, &ws);
+    t += 5e-3;
+  }
+  return m;
 }
 
-void RunPlant(benchmark::State& state, Backend backend) {
-  PlantMpc& mpc = Plant();
-  RunMpc(state, backend, mpc.predictor.get(), Options(), mpc.constraints, mpc.sequence);
+PlantMpc& Plant(int nodes) {
+  static PlantMpc* five = new PlantMpc(MakePlantMpc(5));
+  if (nodes == 5) return *five;
+  static PlantMpc* three = new PlantMpc(MakePlantMpc(3));
+  return *three;
 }
-void BM_MpcSolvePlant_RealTime(benchmark::State& state) { RunPlant(state, Backend::kRealTime); }
-void BM_MpcSolvePlant_Converge(benchmark::State& state) { RunPlant(state, Backend::kConverge); }
+
+void RunPlant(benchmark::State& state, Backend backend, int nodes) {
+  PlantMpc& mpc = Plant(nodes);
+  HermiteSimpsonTranscription* t = mpc.controller->transcription();
+  RunMpc(state, backend, mpc.controller->problem(), t->options(), t->constraints(),
+         mpc.sequence);
+}
+void BM_MpcSolvePlant_RealTime(benchmark::State& state) { RunPlant(state, Backend::kRealTime, 5); }
+void BM_MpcSolvePlant_Converge(benchmark::State& state) { RunPlant(state, Backend::kConverge, 5); }
+void BM_MpcSolvePlant_Ipopt(benchmark::State& state) { RunPlant(state, Backend::kIpopt, 5); }
+void BM_MpcSolvePlant_Converge3(benchmark::State& state) { RunPlant(state, Backend::kConverge, 3); }
+void BM_MpcSolvePlant_Ceres3(benchmark::State& state) { RunPlant(state, Backend::kCeres, 3); }
 BENCHMARK(BM_MpcSolvePlant_RealTime)->Name("BM_MpcSolvePlant/RealTime")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSolvePlant_Converge)->Name("BM_MpcSolvePlant/Converge")->Unit(benchmark::kMillisecond);
-// (IPOPT on the plant problem took 27 s and did not converge either (340 iterations), so it
-// is not registered; see the report of issue 11.)
+BENCHMARK(BM_MpcSolvePlant_Ipopt)->Name("BM_MpcSolvePlant/Ipopt")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolvePlant_Converge3)->Name("BM_MpcSolvePlant/Converge/nodes:3")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolvePlant_Ceres3)
+    ->Name("BM_MpcSolvePlant/Ceres/nodes:3")
+    ->Iterations(2)
+    ->Unit(benchmark::kMillisecond);
 
 // One plant right-hand side with its full Jacobian (∂f/∂x, ∂f/∂u) as the predictor forms it,
 // at the MPC benchmark's state (the Aerobat after 25 ms with a 6 rad/s roll kick).
