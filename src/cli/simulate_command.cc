@@ -503,19 +503,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     s["controller"]["target_roll_rate_radps"] = pd.target_roll_rate_radps;
   }
   if (controller_name == "mpc") {
-    s["controller"]["solver"] = std::string(control::ToString(mpc.solver));
-    s["controller"]["mode"] = std::string(control::ToString(mpc.mode));
-    s["controller"]["horizon_nodes"] = mpc.horizon_nodes;
-    s["controller"]["node_spacing_s"] = mpc.node_spacing_s;
-    s["controller"]["real_time_iterations"] = mpc.real_time_iterations;
-    s["controller"]["max_iterations"] = mpc.max_iterations;
-    s["controller"]["constraint_tolerance"] = mpc.constraint_tolerance;
-    s["controller"]["c1_attitude"] = mpc.cost.attitude_weight;
-    s["controller"]["c2_rate_s2"] = mpc.cost.rate_weight;
-    s["controller"]["cu_effort_per_mm2"] = mpc.cost.effort_weight;
-    s["controller"]["cv_primer_rate_per_mm2"] = mpc.cost.primer_rate_weight;
-    s["controller"]["actuator_margin"] = mpc.actuator_margin;
-    s["controller"]["roll_target_deg"] = mpc.roll_target_deg;
+    s["controller"]["options"] = FieldsToJson(mpc);
     s["controller"]["reference"] = plant_options.stand.kind == plant::StandKind::kFree
                                        ? "the undisturbed run's attitude and rates"
                                        : "constant: the start's pitch and yaw, roll_target_deg";

@@ -52,41 +52,10 @@ MpcMode MpcModeFromString(std::string_view text) {
 }
 
 bool MpcOptions::IsValid(std::string* why) const {
-  using ::primer::internal::Concatenate;
-  auto fail = [why](const std::string& message) {
-    if (why) *why = "MpcOptions: " + message;
-    return false;
-  };
-  if (horizon_nodes < 2) {
-    return fail(Concatenate("horizon_nodes = ", horizon_nodes, ", must be >= 2"));
-  }
-  if (!(node_spacing_s > 0.0) || !std::isfinite(node_spacing_s)) {
-    return fail(Concatenate("node_spacing_s = ", node_spacing_s, ", must be > 0"));
-  }
-  if (real_time_iterations < 1) {
-    return fail(Concatenate("real_time_iterations = ", real_time_iterations, ", must be >= 1"));
-  }
-  if (max_iterations < 1) {
-    return fail(Concatenate("max_iterations = ", max_iterations, ", must be >= 1"));
-  }
-  if (!(max_solve_time_s > 0.0)) {
-    return fail(Concatenate("max_solve_time_s = ", max_solve_time_s, ", must be > 0"));
-  }
-  if (!(constraint_tolerance > 0.0)) {
-    return fail(Concatenate("constraint_tolerance = ", constraint_tolerance, ", must be > 0"));
-  }
-  if (!(std::abs(roll_target_deg) <= 60.0)) {
-    return fail(Concatenate("roll_target_deg = ", roll_target_deg, ", must be in [-60, 60]"));
-  }
-  if (!(actuator_margin > 0.0 && actuator_margin <= 1.0)) {
-    return fail(Concatenate("actuator_margin = ", actuator_margin, ", must be in (0, 1]"));
-  }
-  if (rollout_substeps < 1) {
-    return fail(Concatenate("rollout_substeps = ", rollout_substeps, ", must be >= 1"));
-  }
-  std::string cost_why;
-  if (!cost.IsValid(&cost_why)) return fail(cost_why);
-  return true;
+  std::string problem;
+  if (CheckFields(*this, &problem)) return true;
+  if (why) *why = "MpcOptions: " + problem;
+  return false;
 }
 
 double MpcLog::SolveTimeQuantile(double q) const {

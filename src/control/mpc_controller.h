@@ -101,8 +101,40 @@ struct MpcOptions {
   /// RK4 steps per interval of the warm-start rollout (>= 1).
   int rollout_substeps = 5;
 
-  /// True if usable; else false and "MpcOptions: <field> = <value>, must be <rule>".
+  /// True if usable; else false and "MpcOptions: field '<name>': <problem>" (CheckFields).
   bool IsValid(std::string* why) const;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("horizon_nodes", &horizon_nodes).AtLeast(2)
+                 .Doc("horizon nodes N; the horizon is (N - 1) node_spacing_s"));
+    a->Visit(Field("node_spacing_s", &node_spacing_s).Positive().Unit("s")
+                 .Doc("node spacing h (the update period)"));
+    a->Visit(Field("solver", &solver)
+                 .Enum({{"sqp", MpcSolver::kSqp}, {"ipopt", MpcSolver::kIpopt},
+                        {"ceres", MpcSolver::kCeres}})
+                 .Doc("backend of every update"));
+    a->Visit(Field("mode", &mode)
+                 .Enum({{"real_time", MpcMode::kRealTime}, {"converge", MpcMode::kConverge}})
+                 .Doc("real_time: real_time_iterations SQP steps per update; converge: to "
+                      "constraint_tolerance"));
+    a->Visit(Field("real_time_iterations", &real_time_iterations).AtLeast(1)
+                 .Doc("SQP steps per update in real_time mode"));
+    a->Visit(Field("max_iterations", &max_iterations).AtLeast(1)
+                 .Doc("iteration limit per update in converge mode"));
+    a->Visit(Field("max_solve_time_s", &max_solve_time_s).Positive().Unit("s")
+                 .Doc("wall-time limit per update"));
+    a->Visit(Field("constraint_tolerance", &constraint_tolerance).Positive()
+                 .Doc("defect tolerance in converge mode (state units, primers in mm)"));
+    a->Visit(Field("cost", &cost).Doc("the cost weights"));
+    a->Visit(Field("roll_target_deg", &roll_target_deg).InRange(-60.0, 60.0).Unit("deg")
+                 .Doc("commanded bank: the roll of the reference attitude"));
+    a->Visit(Field("actuator_margin", &actuator_margin).Above(0.0).AtMost(1.0)
+                 .Doc("fraction of the actuator's linear range the commands may lead the "
+                      "primer lengths by"));
+    a->Visit(Field("rollout_substeps", &rollout_substeps).AtLeast(1)
+                 .Doc("RK4 steps per interval of the warm-start rollout"));
+  }
 };
 
 /// One update's record.

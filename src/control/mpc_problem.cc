@@ -9,14 +9,10 @@
 namespace primer::control {
 
 bool MpcCost::IsValid(std::string* why) const {
-  using ::primer::internal::Concatenate;
-  auto check = [why](double value, const char* name) {
-    if (value >= 0.0 && std::isfinite(value)) return true;
-    if (why) *why = Concatenate("MpcCost: ", name, " = ", value, ", must be finite and >= 0");
-    return false;
-  };
-  return check(attitude_weight, "attitude_weight") && check(rate_weight, "rate_weight") &&
-         check(effort_weight, "effort_weight") && check(primer_rate_weight, "primer_rate_weight");
+  std::string problem;
+  if (CheckFields(*this, &problem)) return true;
+  if (why) *why = "MpcCost: " + problem;
+  return false;
 }
 
 namespace {

@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 
 #include "common/eigen_types.h"
+#include "common/fields.h"
 #include "control/optimal_control_problem.h"
 #include "control/plant_predictor.h"
 #include "plant/plant_model.h"
@@ -46,7 +47,21 @@ struct MpcCost {
   /// band); 1e-3 settles in 1.2 cycles with |p| < 0.01 rad/s after; 1e-2 slows it (2.4).
   double primer_rate_weight = 1e-3;
 
+  /// CheckFields (common/fields.h): "MpcCost: field '<name>': <problem>".
   bool IsValid(std::string* why) const;
+
+  template <typename Archive>
+  void Serialize(Archive* a) {
+    a->Visit(Field("attitude_weight", &attitude_weight).NonNegative()
+                 .Doc("c1: weight of the attitude error |R_ref^T R - I|_F^2 (seed Eq. 2)"));
+    a->Visit(Field("rate_weight", &rate_weight).NonNegative().Unit("s^2")
+                 .Doc("c2: weight of the body-rate error |w - w_ref|^2 (seed Eq. 2)"));
+    a->Visit(Field("effort_weight", &effort_weight).NonNegative().Unit("1/mm^2")
+                 .Doc("c_u: primer commands about their nominal lengths (a regularizer)"));
+    a->Visit(Field("primer_rate_weight", &primer_rate_weight).NonNegative().Unit("1/mm^2")
+                 .Doc("c_v: the commands' lead over the primer lengths |u - p|^2, against "
+                      "chatter"));
+  }
 };
 
 /// The plant as the MPC's prediction problem, in the scaled units of the file comment. Holds a

@@ -293,9 +293,10 @@ TEST_F(SimulateCommand, MpcOnTheRollGimbalWritesItsSolveStatistics) {
   ASSERT_EQ(r.code, 0) << r.err;
   const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
   EXPECT_EQ(s["controller"], "mpc");
-  EXPECT_EQ(s["settings"]["controller"]["solver"], "sqp");
-  EXPECT_EQ(s["settings"]["controller"]["mode"], "real_time");
-  EXPECT_EQ(s["settings"]["controller"]["horizon_nodes"], 5);
+  EXPECT_EQ(s["settings"]["controller"]["options"]["solver"], "sqp");
+  EXPECT_EQ(s["settings"]["controller"]["options"]["mode"], "real_time");
+  EXPECT_EQ(s["settings"]["controller"]["options"]["horizon_nodes"], 5);
+  EXPECT_EQ(s["settings"]["controller"]["options"]["cost"]["primer_rate_weight"], 1e-3);
   EXPECT_EQ(s["mpc"]["solves"], 10);
   EXPECT_EQ(s["mpc"]["failures"], 0);
   EXPECT_GT(s["mpc"]["solve_time_p50_s"].get<double>(), 0.0);
@@ -324,7 +325,7 @@ TEST_F(SimulateCommand, BadOptionsExit2NamingThem) {
       {{"--controller", "mpc", "--solver", "fmincon"},
        "MpcSolver: 'fmincon' is not one of sqp, ipopt, ceres"},
       {{"--controller", "mpc", "--roll-target", "90"},
-       "MpcOptions: roll_target_deg = 90, must be in [-60, 60]"},
+       "MpcOptions: field 'roll_target_deg'"},
       {{"--left-primer", "L9=3"}, "'L9' is not a primer site of this plant (known: L3b"},
       {{"--left-primer", "L3b=1000"}, "L3b = 1000 mm is outside its stroke range"},
       {{"--right-primer", "L3b"}, "--right-primer 'L3b': expected SITE=MM"},

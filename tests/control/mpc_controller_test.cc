@@ -192,3 +192,33 @@ TEST(MpcController, ClosedLoopRollGimbalSettles) {
 
 }  // namespace
 }  // namespace primer::control
+
+namespace primer::control {
+namespace {
+
+// The options' field list: the rules name the field, and the JSON round trip keeps every value.
+TEST(MpcOptions, FieldsCheckAndRoundTrip) {
+  MpcOptions options;
+  std::string why;
+  EXPECT_TRUE(options.IsValid(&why)) << why;
+  options.horizon_nodes = 1;
+  EXPECT_FALSE(options.IsValid(&why));
+  EXPECT_NE(why.find("horizon_nodes"), std::string::npos) << why;
+  options = MpcOptions{};
+  options.cost.primer_rate_weight = -1.0;
+  EXPECT_FALSE(options.IsValid(&why));
+  EXPECT_NE(why.find("cost.primer_rate_weight"), std::string::npos) << why;
+  options = MpcOptions{};
+  options.solver = MpcSolver::kCeres;
+  options.mode = MpcMode::kConverge;
+  options.roll_target_deg = -12.5;
+  MpcOptions back;
+  FieldsFromJson(FieldsToJson(options), "test", &back);
+  EXPECT_EQ(back.solver, MpcSolver::kCeres);
+  EXPECT_EQ(back.mode, MpcMode::kConverge);
+  EXPECT_EQ(back.roll_target_deg, -12.5);
+  EXPECT_EQ(FieldsToJson(back), FieldsToJson(options));
+}
+
+}  // namespace
+}  // namespace primer::control
