@@ -19,6 +19,7 @@
 #include "common/units.h"
 #include "control/closed_loop_metrics.h"
 #include "control/mpc_controller.h"
+#include "control/roll_rate_pd.h"
 #include "plant/plant_io.h"
 #include "plant/plant_model.h"
 #include "plant/simulate.h"
@@ -101,7 +102,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   std::string out_dir;
   std::vector<std::string> left_settings, right_settings;
   plant::PlantOptions plant_options;
-  plant::RollRatePdOptions pd;
+  control::RollRatePdOptions pd;
   double pd_kp_mm = 1e3 * pd.kp_m_per_radps;
   double pd_kd_mm = 1e3 * pd.kd_m_per_radps2;
   std::string gnuplot = "gnuplot";
@@ -354,7 +355,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     }
     PRIMER_THROW_UNLESS(found, "--pd-site = '", pd.site,
                         "' is not a primer site of this plant (known: ", known, ")");
-    controller = plant::MakeRollRatePd(model, pd);
+    controller = control::MakeRollRatePd(model, pd);
   } else if (controller_name == "mpc") {
     // Built below, once the start state (and its undisturbed reference run) is known.
   } else {

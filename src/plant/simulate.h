@@ -2,7 +2,9 @@
 
 /// @file
 /// Fixed-step RK4 simulation of the plant (reference/aerobat-model.md §3: dt = 1e-4 s), its
-/// trajectory, the summary `primer simulate` writes, and the roll-rate PD baseline.
+/// trajectory and the summary `primer simulate` writes. The plant knows only a command source
+/// (Controller); the controllers themselves are in src/control (the roll-rate PD baseline in
+/// control/roll_rate_pd.h, the MPC in control/mpc_controller.h).
 ///
 /// One step (classic RK4, all states — body, crank, primers, 48 aero states — together):
 ///   k1 = f(x), k2 = f(x + dt/2 k1), k3 = f(x + dt/2 k2), k4 = f(x + dt k3),
@@ -185,24 +187,6 @@ SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
 SimulationSummary Simulate(const PlantModel& model, const PlantOptions& options,
                            const Eigen::Ref<const VectorX>& x0, const Eigen::Ref<const VectorX>& u,
                            double duration_s, Trajectory* trajectory);
-
-/// Roll-rate PD baseline on the left/right primer difference of one site:
-///   δ = kp (p_target - p) - kd ṗ,  u_left = u_nom + δ/2,  u_right = u_nom - δ/2  (clamped by
-/// the actuator to the stroke range), other sites at nominal; ṗ from successive calls.
-struct RollRatePdOptions {
-  std::string site = "L3b";  ///< primer site (a PlantModel::site_name)
-  /// Proportional gain (m per rad/s). The sign is set so that positive δ opposes positive
-  /// roll rate on the Aerobat (from the simulated roll moment per mm of L3b difference).
-  double kp_m_per_radps = 1e-3;
-  double kd_m_per_radps2 = 0.0;  ///< derivative gain (m per rad/s²), >= 0
-  double target_roll_rate_radps = 0.0;
-  /// True if usable; else false and `why` names the field, value and rule.
-  bool IsValid(std::string* why) const;
-};
-
-/// A Controller implementing RollRatePdOptions (holds its own derivative state).
-/// @throws primer::Error for invalid options or an unknown site (listing the known ones).
-Controller MakeRollRatePd(const PlantModel& model, const RollRatePdOptions& options);
 
 /// Energy and momenta of a state (analysis; allocates), for conservation tests and reports.
 struct Mechanics {

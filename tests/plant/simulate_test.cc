@@ -161,21 +161,6 @@ TEST(Simulate, SummaryAndTrajectory) {
   EXPECT_GT(spun.max_abs_roll_deg, 1.0);
 }
 
-TEST(Simulate, RollRatePdActsOnThePrimerDifference) {
-  const PlantModel& model = Model();
-  RollRatePdOptions pd;
-  pd.kp_m_per_radps = 1e-3;
-  const Controller controller = MakeRollRatePd(model, pd);
-  VectorX x = model.InitialState();
-  x[StateLayout::kBodyRate] = 2.0;
-  VectorX u = model.NominalCommands();
-  controller(0.0, x, u);
-  EXPECT_NEAR(u[0] - u[model.num_sites()], -2e-3, 1e-15);
-  EXPECT_NEAR(u[0] + u[model.num_sites()], 2.0 * model.site_nominal(0), 1e-15);
-  pd.site = "L9";
-  EXPECT_THROW(MakeRollRatePd(model, pd), Error);
-}
-
 TEST(Simulate, BadInputThrows) {
   const PlantModel& model = Model();
   PlantOptions options;
