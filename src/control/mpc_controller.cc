@@ -281,7 +281,7 @@ void MpcController::Update(double time_s, const Eigen::Ref<const VectorX>& x,
       o.max_iterations = converge ? options_.max_iterations : options_.real_time_iterations;
       o.max_time_s = options_.max_solve_time_s;
       o.constraint_tolerance = options_.constraint_tolerance;
-      o.accept_inexact_qp = !converge;
+      o.accept_inexact_qp = true;
       summary = m.sqp.Solve(o, z_);
       break;
     }

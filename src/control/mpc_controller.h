@@ -35,8 +35,9 @@
 /// - kRealTime: real_time_iterations full SQP steps per update (the real-time iteration of
 ///   Diehl et al.; the solution improves across updates); its status is kIterationLimit by
 ///   design; a failure is an update that took no step (an infeasible or failed QP, a
-///   non-finite step). Its QPs may stop short of their complementarity tolerance with the
-///   residuals ≤ 1e-9 (SqpOptions::accept_inexact_qp; counted in MpcLog::InexactQpSteps).
+///   non-finite step).
+/// In both modes the SQP's QPs may stop short of their complementarity tolerance with the
+/// residuals ≤ 1e-9 (SqpOptions::accept_inexact_qp; counted in MpcLog::InexactQpSteps).
 /// - kConverge: SQP with the ℓ1-merit line search to constraint_tolerance (or IPOPT / Ceres to
 ///   theirs); a solve that does not converge is a failure.
 /// On a failure the previous command is held and the next update restarts from a rollout.
