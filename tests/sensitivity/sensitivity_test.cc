@@ -4,16 +4,20 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include "common/yaml_reader.h"
 #include "common/units.h"
 #include "linkage/linkage.h"
+#include "linkage/mechanism_io.h"
 #include "plant/plant_dynamics.h"
 #include "plant/plant_io.h"
+#include "plant/trim.h"
 #include "support/derivative_check.h"
 
 namespace primer::sensitivity {
@@ -363,6 +367,132 @@ TEST(RankSites, ASyntheticBestSiteRanksFirstAndTheOthersStayApart) {
   EXPECT_EQ(v[5].rank_angle, 1);
 }
 
+// A synthetic mechanism whose best site is known by construction. The rocker's rod-4 pin of the
+// Aerobat moves, for a parameter K entering it as pin += K (-cos ψ, sin ψ), along a direction ψ
+// between L5a's (ψ = 0) and L5b's (ψ = 90°). The linkage's derivatives are linear in that
+// motion, so K's load and roll derivative are exactly F_K(φ) = cos ψ F_L5a(φ) + sin ψ F_L5b(φ)
+// and a_K = cos ψ a_L5a + sin ψ a_L5b, and its work W(ψ) = M_req F̂(F_K) / |a_K| is known from
+// the two screened sites alone. "Kbest" is built at the ψ* that minimizes W(ψ) (a tiny M_req,
+// so the re-solved cycles at p0 ± s_k carry the nominal loads to O(s_k)); it must rank first,
+// ahead of L5a, L5b and two sites 25° either side. L3c (plant geometry by name) is made to move
+// the pin exactly as Kbest does (the humerus bend reads a copy, Lbend = 6 mm), so it is as good and
+// feasible, yet never ranked; "Kzero" enters the pin as K - K and moves nothing: dropped.
+TEST(RankSites, ASyntheticMechanismsBestSiteByConstructionRanksFirst) {
+  SensitivityOptions options;
+  options.num_samples = 60;
+  options.large_signal_points = 0;
+  options.keep_series = true;
+  options.requirement_nm = 1e-7;  // s_k ~ 1e-4 mm: the p0 ± s_k loads are the nominal ones
+  options.actuator.rated_force_n = 1e4;  // force is ranked, not a filter, in this test
+  const SensitivityResult base = Screen(Sites({"L5a", "L5b"}, Side::kLeft), options);
+  const SiteSensitivity& fa = base.sites[0];
+  const SiteSensitivity& fb = base.sites[1];
+  const double m_req = base.requirement.roll_moment_nm;
+  auto model_work = [&](double psi) {
+    const VectorX f = std::cos(psi) * fa.load + std::sin(psi) * fb.load;
+    VectorX three(3 * f.size());
+    three << f, f, f;  // the cycle at p0 and at p0 ± s_k
+    const double a = std::cos(psi) * fa.wrench_per_unit[kRoll] + std::sin(psi) * fb.wrench_per_unit[kRoll];
+    return m_req * SmoothPeak(three, options.peak_sharpness) / std::abs(a * fa.per_si);
+  };
+  double best_psi = 0.0, best_w = model_work(0.0);
+  for (int i = 1; i < 3600; ++i) {
+    const double psi = kPi * i / 3600.0;
+    const double w = model_work(psi);
+    if (w < best_w) {
+      best_w = w;
+      best_psi = psi;
+    }
+  }
+  const double side_step = DegreesToRadians(25.0);
+  // The construction is not degenerate: the optimum is strictly better than both pins' own
+  // directions and its neighbours.
+  for (double w : {model_work(0.0), model_work(kPi / 2), model_work(best_psi + side_step),
+                   model_work(best_psi - side_step)}) {
+    ASSERT_GT(w, best_w * (1.0 + 1e-3));
+  }
+
+  std::string text = ReadTextFile(PRIMER_SOURCE_DIR "/studies/mechanisms/aerobat.yaml", "mechanism");
+  auto replace = [&](const std::string& from, const std::string& to, bool all) {
+    std::size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos) << from;
+    do {
+      text.replace(at, from.size(), to);
+      at = text.find(from, at + to.size());
+    } while (all && at != std::string::npos);
+  };
+  auto num = [](double v) {
+    std::ostringstream s;
+    s.precision(17);
+    s << "(" << v << ")";
+    return s.str();
+  };
+  auto term = [&](const std::string& name, double psi, bool x) {
+    return " + " + num(x ? -std::cos(psi) : std::sin(psi)) + "*" + name;
+  };
+  std::string px = "-L5a", py = "L5b";
+  for (const auto& [name, psi] : std::vector<std::pair<std::string, double>>{
+           {"Kbest", best_psi}, {"Kplus", best_psi + side_step}, {"Kminus", best_psi - side_step},
+           {"(L3c - Lbend)", best_psi}}) {
+    px += term(name, psi, true);
+    py += term(name, psi, false);
+  }
+  px += " + Kzero - Kzero";
+  replace("rod4_pin: [\"-L5a\", L5b]", "rod4_pin: [\"" + px + "\", \"" + py + "\"]", false);
+  replace("L3c*", "Lbend*", true);  // the humerus bend no longer reads L3c
+  replace("  Ltip:", "  Kbest: {value: 0, unit: mm}\n  Kplus: {value: 0, unit: mm}\n"
+                     "  Kminus: {value: 0, unit: mm}\n  Kzero: {value: 0, unit: mm}\n"
+                     "  Lbend: {value: 6.0, unit: mm}\n  Ltip:", false);
+  plant::PlantParameters parameters = plant::LoadPlant("aerobat");
+  parameters.mechanism = linkage::ParseMechanism(text, "synthetic.yaml");
+  const plant::PlantModel plant(parameters);
+  const SensitivityModel model(plant);
+  SensitivityResult r;
+  ASSERT_TRUE(ScreenSites(model,
+                          ParseSites(model.linkage(), "L5a,L5b,Kplus,Kminus,L3c,Kzero,Kbest,Ltip",
+                                     {Side::kLeft}),
+                          options, &r)
+                  .IsUsable());
+  auto site = [&](const std::string& name) -> const SiteSensitivity& {
+    for (const SiteSensitivity& s : r.sites) {
+      if (s.name == name) return s;
+    }
+    ADD_FAILURE() << name;
+    return r.sites.front();
+  };
+  const SiteSensitivity& kbest = site("Kbest");
+  EXPECT_EQ(kbest.rank, 1) << kbest.verdict;
+  EXPECT_TRUE(kbest.feasible);
+  EXPECT_EQ(kbest.site_class, SiteClass::kPinSlider);
+  // The screened figures are the constructed ones: the linkage is linear in the pin motion.
+  EXPECT_NEAR(kbest.work_j, best_w, 1e-4 * best_w);
+  EXPECT_NEAR(site("L5a").work_j, model_work(0.0), 1e-4 * best_w);
+  EXPECT_NEAR(site("Kplus").work_j, model_work(best_psi + side_step), 1e-4 * best_w);
+  int ranked = 0;
+  for (const SiteSensitivity& s : r.sites) {
+    if (s.rank > 0) {
+      ++ranked;
+      if (s.rank > 1) {
+        EXPECT_GT(s.work_j, kbest.work_j * (1.0 + 1e-3)) << s.name << " rank " << s.rank;
+      }
+    }
+  }
+  EXPECT_EQ(ranked, 5);  // Kbest, L5a, L5b, Kplus, Kminus
+  const SiteSensitivity& l3c = site("L3c");
+  EXPECT_EQ(l3c.site_class, SiteClass::kPlantGeometry);
+  EXPECT_TRUE(l3c.feasible) << l3c.verdict;
+  EXPECT_NEAR(l3c.work_j, kbest.work_j, 1e-9 * kbest.work_j) << "moves the pin as Kbest does";
+  EXPECT_EQ(l3c.rank, -1) << "plant geometry is never ranked";
+  EXPECT_EQ(l3c.rank_angle, -1);
+  const SiteSensitivity& kzero = site("Kzero");
+  EXPECT_EQ(kzero.site_class, SiteClass::kPinSlider) << "it is in a joint point";
+  EXPECT_FALSE(kzero.moves);
+  EXPECT_EQ(kzero.gait_rms_rad_per_unit, 0.0);
+  EXPECT_EQ(kzero.rank, -1) << "a site that moves nothing is dropped";
+  EXPECT_NE(kzero.verdict.find("moves nothing"), std::string::npos) << kzero.verdict;
+  EXPECT_EQ(site("Ltip").rank, -1);
+}
+
 TEST(ScreenSites, WorkPerCorrectionIsInvariantToTheStrokeSetting) {
   SensitivityOptions options;
   options.keep_series = false;
@@ -447,18 +577,20 @@ TEST(ScreenSites, LargeSignalMomentAtASmallStepMatchesTheLinearAuthority) {
   }
 }
 
-// The optimizer's cheaper settings (the benchmark's BM_ScreenDesignOptimizer: 60 samples,
-// 36 per re-solved cycle) keep the paper's sites' figures close to the defaults': A_k within
-// 1 %, F̂ and W within 5 %, the linearity within 0.02 and the same feasibility verdicts.
+// The optimizer's cheaper settings (SensitivityOptions::Optimizer(): 60 samples, 36 per cycle at
+// p0 ± s_k, 20 per large-signal cycle, no curve F̂, no verdicts) keep the figures close to the
+// defaults': A_k within 1 %, F̂ and W within 5 %, the linearity within 0.02, the same
+// feasibility, and the large-signal roll moment change within 2 % (of itself or of M_req,
+// whichever is larger) and the lift within 1 % at every point of a 5-point curve.
 TEST(ScreenSites, OptimizerSettingsStayCloseToTheDefaults) {
-  SensitivityOptions fine, cheap;
-  fine.keep_series = cheap.keep_series = false;
-  fine.large_signal_points = 0;
-  cheap.large_signal_points = 0;
-  cheap.num_samples = 60;
-  cheap.stroke_samples = 36;
+  SensitivityOptions fine, cheap = SensitivityOptions::Optimizer();
+  fine.keep_series = false;
+  fine.large_signal_points = 5;
+  cheap.large_signal_at_correction = false;  // the same 5 even points, compared one by one
+                                             // (the reused curve: the next test)
   const std::vector<PrimerSite> sites = Sites({"L3b", "L5a", "L5b", "L6", "L5d"}, Side::kLeft);
   const SensitivityResult a = Screen(sites, fine), b = Screen(sites, cheap);
+  const double m_req = a.requirement.roll_moment_nm;
   for (std::size_t k = 0; k < sites.size(); ++k) {
     const SiteSensitivity& x = a.sites[k];
     const SiteSensitivity& y = b.sites[k];
@@ -470,7 +602,192 @@ TEST(ScreenSites, OptimizerSettingsStayCloseToTheDefaults) {
       EXPECT_NEAR(y.linearity, x.linearity, 0.02) << x.name;
     }
     EXPECT_EQ(y.feasible, x.feasible) << x.name;
+    EXPECT_TRUE(y.verdict.empty());
+    ASSERT_EQ(y.large_signal.size(), 5u);
+    for (int j = 0; j < 5; ++j) {
+      const LargeSignalPoint& u = x.large_signal[j];
+      const LargeSignalPoint& v = y.large_signal[j];
+      ASSERT_EQ(u.closes, v.closes) << x.name << " point " << j;
+      if (!u.closes) continue;
+      const double change = std::abs(u.wrench[kRoll] - a.nominal_wrench[kRoll]);
+      EXPECT_NEAR(v.wrench[kRoll], u.wrench[kRoll], 0.02 * std::max(m_req, change))
+          << x.name << " point " << j;
+      EXPECT_NEAR(v.wrench[kLift], u.wrench[kLift], 0.01 * std::abs(u.wrench[kLift]))
+          << x.name << " point " << j;
+      EXPECT_TRUE(std::isnan(v.peak_force_n));
+      EXPECT_GT(u.peak_force_n, 0.0);
+    }
   }
+}
+
+// The optimizer's curve (large_signal_at_correction): the range ends re-solved as the even
+// curve's ends, p0 the nominal pass and p0 ± s_k the correction's own cycles, sorted.
+TEST(ScreenSites, LargeSignalAtCorrectionReusesTheNominalAndCorrectionCycles) {
+  SensitivityOptions even, reuse;
+  even.keep_series = reuse.keep_series = false;
+  even.large_signal_points = reuse.large_signal_points = 5;
+  reuse.large_signal_at_correction = true;
+  const std::vector<PrimerSite> sites = Sites({"L3b", "L5a", "L5b", "L6"}, Side::kLeft);
+  const SensitivityResult a = Screen(sites, even), b = Screen(sites, reuse);
+  for (std::size_t k = 0; k < sites.size(); ++k) {
+    const SiteSensitivity& x = a.sites[k];
+    const SiteSensitivity& y = b.sites[k];
+    ASSERT_GE(y.large_signal.size(), 3u) << y.name;
+    for (std::size_t j = 1; j < y.large_signal.size(); ++j) {
+      EXPECT_LT(y.large_signal[j - 1].value, y.large_signal[j].value) << y.name;
+    }
+    for (int end : {0, 1}) {
+      const LargeSignalPoint& u = end == 0 ? x.large_signal.front() : x.large_signal.back();
+      const LargeSignalPoint& v = end == 0 ? y.large_signal.front() : y.large_signal.back();
+      EXPECT_DOUBLE_EQ(v.value, u.value) << y.name;
+      ASSERT_EQ(v.closes, u.closes) << y.name;
+      if (!u.closes) continue;
+      for (int c = 0; c < 6; ++c) {
+        EXPECT_NEAR(v.wrench[c], u.wrench[c], 1e-12 * u.wrench.cwiseAbs().maxCoeff()) << y.name;
+      }
+      EXPECT_NEAR(v.peak_force_n, u.peak_force_n, 1e-12 * u.peak_force_n) << y.name;
+    }
+    int found = 0;
+    for (const LargeSignalPoint& v : y.large_signal) {
+      if (std::abs(v.value - y.value) < 1e-12 * y.value) {
+        ++found;
+        EXPECT_EQ(v.wrench, b.nominal_wrench) << y.name;
+      }
+      for (int sign : {1, -1}) {
+        const double moment = sign > 0 ? y.moment_plus_nm : y.moment_minus_nm;
+        if (std::isnan(moment) || std::abs(v.value - (y.value + sign * y.stroke_needed)) >
+                                      1e-9 * y.stroke_needed) {
+          continue;
+        }
+        ++found;
+        EXPECT_NEAR(v.wrench[kRoll] - b.nominal_wrench[kRoll], moment, 1e-15) << y.name;
+      }
+    }
+    // p0 and every state of the correction inside the range.
+    int expected = 1;
+    for (int sign : {1, -1}) {
+      const double v = y.value + sign * y.stroke_needed;
+      const double moment = sign > 0 ? y.moment_plus_nm : y.moment_minus_nm;
+      expected += !std::isnan(moment) && v > y.range_min && v < y.range_max ? 1 : 0;
+    }
+    EXPECT_EQ(found, expected) << y.name;
+    EXPECT_EQ(y.large_signal.size(), 2u + expected) << y.name;
+  }
+}
+
+// F̂_k is the smooth peak over the nominal cycle and the cycles at p0 ± s_k (DESIGN.md), a
+// state outside the primer range left out when the other is inside (sensitivity.h): rebuilt
+// here from EvaluateWingCycle's loads, for sites with and without a range.
+TEST(ScreenSites, PeakForceIsOverTheCycleAndTheCorrectionStates) {
+  SensitivityOptions options;
+  options.large_signal_points = 0;
+  options.requirement_nm = 1.5e-2;  // large enough that some s_k leave their range
+  const SensitivityResult r = Screen(Sites(CheckedSites(), Side::kLeft), options);
+  const linkage::Mechanism& mech = Model().linkage().mechanism();
+  int one_state = 0, two_states = 0;
+  for (const SiteSensitivity& s : r.sites) {
+    if (!std::isfinite(s.stroke_needed) || !s.moves) continue;
+    const int pk = s.site.parameter;
+    const linkage::Parameter& par = mech.parameters[pk];
+    const VectorX& p0 = Model().linkage().nominal_parameters();
+    bool reach[2];
+    for (int j = 0; j < 2; ++j) {
+      const double v = p0[pk] + (j == 0 ? 1 : -1) * s.stroke_needed / s.per_si;
+      reach[j] = !par.has_primer() || (v >= *par.primer_min && v <= *par.primer_max);
+    }
+    if (!reach[0] && !reach[1]) reach[0] = reach[1] = true;
+    std::vector<double> all(s.load.data(), s.load.data() + s.load.size());
+    bool closes = true;
+    std::vector<double> extra;
+    for (int j = 0; j < 2; ++j) {
+      if (!reach[j]) continue;
+      VectorX p = p0;
+      p[pk] += (j == 0 ? 1 : -1) * s.stroke_needed / s.per_si;
+      const WingCycle c = EvaluateWingCycle(Model(), Side::kLeft, p, options.num_samples, pk);
+      closes &= c.termination == Termination::kConverged;
+      if (closes) extra.insert(extra.end(), c.load.data(), c.load.data() + c.load.size());
+    }
+    EXPECT_EQ(s.closes_at_stroke, closes) << s.name;
+    if (closes) all.insert(all.end(), extra.begin(), extra.end());
+    (reach[0] && reach[1] ? two_states : one_state) += closes ? 1 : 0;
+    const Eigen::Map<const VectorX> loads(all.data(), static_cast<Eigen::Index>(all.size()));
+    EXPECT_NEAR(s.peak_force_n, SmoothPeak(loads, options.peak_sharpness),
+                1e-12 * s.peak_force_n) << s.name;
+    const double max_abs = loads.cwiseAbs().maxCoeff();
+    EXPECT_GE(s.peak_force_n, max_abs * (1 - 1e-12)) << s.name;
+    EXPECT_NEAR(s.sampled_peak_force_n, max_abs, 1e-12 * max_abs) << s.name;
+  }
+  EXPECT_GT(two_states, 0);
+  EXPECT_GT(one_state, 0) << "no site had one state out of its range: raise requirement_nm";
+}
+
+// The lift law follows the plant's circulation demand (sensitivity.h "Lift law"): with
+// normal_velocity or linear_lift_slope the strip lift is a0 times a function of α, so the
+// cycle-mean wrench is affine in a0 (equal second differences over a0 = 1, 2, 3 /rad) and moves
+// with it; with the fit demand a0 plays no part.
+TEST(EvaluateWingCycle, LiftFollowsThePlantsCirculationDemandLaw) {
+  const VectorX p0 = Model().linkage().nominal_parameters();
+  auto wrench = [&](aero::CirculationDemand law, double a0, std::string* label) {
+    plant::PlantParameters parameters = plant::LoadPlant("aerobat");
+    parameters.aero.unsteady_lift = true;
+    parameters.aero.circulation_demand = law;
+    parameters.aero.lift_slope_per_rad = a0;
+    const plant::PlantModel pm(parameters);
+    const SensitivityModel model(pm);
+    if (label != nullptr) *label = model.reference().lift_law;
+    return Wrench(EvaluateWingCycle(model, Side::kLeft, p0, 60).wrench);
+  };
+  for (aero::CirculationDemand law :
+       {aero::CirculationDemand::kNormalVelocity, aero::CirculationDemand::kLinearLiftSlope}) {
+    std::string label;
+    const Wrench w1 = wrench(law, 1.0, &label), w2 = wrench(law, 2.0, nullptr),
+                 w3 = wrench(law, 3.0, nullptr);
+    EXPECT_NE(label.find(std::string(aero::ToString(law))), std::string::npos) << label;
+    const double scale = w3.cwiseAbs().maxCoeff();
+    EXPECT_GT((w2 - w1).cwiseAbs().maxCoeff(), 1e-3 * scale) << aero::ToString(law);
+    EXPECT_LT((w3 - 2 * w2 + w1).cwiseAbs().maxCoeff(), 1e-12 * scale) << aero::ToString(law);
+  }
+  std::string label;
+  const Wrench f1 = wrench(aero::CirculationDemand::kQuasiSteadyLift, 1.0, &label);
+  EXPECT_EQ(f1, wrench(aero::CirculationDemand::kQuasiSteadyLift, 3.0, nullptr));
+  EXPECT_NE(label.find("quasi_steady_lift"), std::string::npos) << label;
+  // The default plant's lift is the fit (the screening as before: the plant's own quasi-steady
+  // wrench, BothWingsMatchThePlantsAeroWrenchWithQuasiSteadyLift).
+  EXPECT_EQ(f1, Wrench(EvaluateWingCycle(Model(), Side::kLeft, p0, 60).wrench));
+}
+
+// The held flight condition: the plant file's (the default model's, bit for bit) or a trim's
+// cycle means, the body velocity along the flight path seen in body axes.
+TEST(SensitivityModel, HoldsTheBodyAtAGivenFlightCondition) {
+  const HeldFlight file = HeldFlight::FromPlant(Aerobat());
+  const SensitivityModel same(Aerobat(), file);
+  EXPECT_EQ(same.reference().v_B_mps, Model().reference().v_B_mps);
+  EXPECT_EQ(same.reference().climb_speed_mps, 0.0);
+  plant::TrimSummary trim;
+  EXPECT_THROW(HeldFlight::FromTrim(trim), Error) << "an unusable trim";
+  trim.termination = Termination::kConverged;
+  trim.orbit_residual = 1e-10;
+  trim.mean_speed_mps = 2.5;
+  trim.flight_path_deg = -10.0;
+  trim.mean_pitch_deg = 5.0;
+  const HeldFlight held = HeldFlight::FromTrim(trim);
+  const SensitivityModel model(Aerobat(), held);
+  const ReferenceCondition& ref = model.reference();
+  EXPECT_NE(ref.label.find("trim"), std::string::npos);
+  EXPECT_NEAR(ref.pitch_rad, DegreesToRadians(5.0), 1e-15);
+  const Vector3d v_W = ref.R_WB * ref.v_B_mps;
+  const double g = DegreesToRadians(-10.0);
+  EXPECT_NEAR(v_W[0], 2.5 * std::cos(g), 1e-14);
+  EXPECT_NEAR(v_W[1], 0.0, 1e-14);
+  EXPECT_NEAR(v_W[2], 2.5 * std::sin(g), 1e-14);  // descending
+  EXPECT_NEAR(ref.forward_speed_mps, 2.5 * std::cos(g), 1e-14);
+  // It is what the wings see: another condition, another wrench.
+  const VectorX& p0 = Model().linkage().nominal_parameters();
+  EXPECT_NE(EvaluateWingCycle(model, Side::kLeft, p0, 36).wrench,
+            EvaluateWingCycle(Model(), Side::kLeft, p0, 36).wrench);
+  HeldFlight bad = held;
+  bad.speed_mps = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(SensitivityModel(Aerobat(), bad), Error);
 }
 
 TEST(SmoothPeak, BoundsTheSampledMaximumAndConvergesAsSharpnessGrows) {
