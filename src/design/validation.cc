@@ -72,11 +72,11 @@ ControllerFactory MakePdFactory(const PdFactoryOptions& options) {
     // plant::MakeRollRatePd's law is δ = kp (target - p) - kd ṗ with kd >= 0: it is this law
     // when there is no bank term and the derivative term has the sign of kp.
     if (options.roll_angle_gain_per_s == 0.0 && (options.kd_m_per_radps2 == 0.0 || kp > 0.0)) {
-      plant::RollRatePdOptions pd;
+      control::RollRatePdOptions pd;
       pd.site = s.name;
       pd.kp_m_per_radps = kp;
       pd.kd_m_per_radps2 = options.kd_m_per_radps2;
-      h.controller = plant::MakeRollRatePd(*ctx.model, pd);
+      h.controller = control::MakeRollRatePd(*ctx.model, pd);
       return h;
     }
     const plant::PlantModel& model = *ctx.model;
@@ -108,6 +108,27 @@ ControllerFactory MakePdFactory(const PdFactoryOptions& options) {
       u[site] += 0.5 * delta;
       u[ns + site] -= 0.5 * delta;
     };
+    return h;
+  };
+}
+
+ControllerFactory MakeMpcFactory(const control::MpcOptions& options) {
+  std::string why;
+  PRIMER_THROW_UNLESS(options.IsValid(&why), why);
+  return [options](const ControllerContext& ctx) -> ControllerHandle {
+    PRIMER_THROW_UNLESS(ctx.model != nullptr && ctx.options != nullptr,
+                        "MPC factory: the context has no model or plant options");
+    control::MpcProblem::Reference reference;
+    if (ctx.reference_run != nullptr) reference = control::TrackTrajectory(ctx.reference_run);
+    // The log outlives the flight through the lambdas' shared ownership.
+    auto log = std::make_shared<control::MpcLog>();
+    plant::Controller inner =
+        control::MakeMpcController(*ctx.model, *ctx.options, options, log.get(), reference);
+    ControllerHandle h;
+    h.name = "mpc";
+    h.controller = [inner, log](double t, const Eigen::Ref<const VectorX>& x,
+                                Eigen::Ref<VectorX> u) { inner(t, x, u); };
+    h.failures = [log] { return log->Failures(); };
     return h;
   };
 }
@@ -261,10 +282,17 @@ ScenarioResult FlyScenario(const plant::PlantModel& model, const Scenario& sc,
   const double duration = sc.cycles / f;
 
   // The undisturbed reference (free flight only: its pitch is the target).
-  plant::Trajectory ref_traj;
+  auto ref_traj = std::make_shared<plant::Trajectory>();
   if (sc.stand == ScenarioStand::kFree) {
-    const plant::SimulationSummary rs =
-        plant::Simulate(model, po, x_ref, model.NominalCommands(), duration, &ref_traj);
+    // One wingbeat past the end for a predictive controller's horizon; if the undisturbed run
+    // does not survive that far, the scenario's own duration (the reference then holds its last
+    // sample over the horizon).
+    plant::SimulationSummary rs = plant::Simulate(model, po, x_ref, model.NominalCommands(),
+                                                  duration + 1.0 / f, ref_traj.get());
+    if (!rs.IsUsable()) {
+      *ref_traj = plant::Trajectory();
+      rs = plant::Simulate(model, po, x_ref, model.NominalCommands(), duration, ref_traj.get());
+    }
     if (!rs.IsUsable()) {
       return fail(rs.termination == Termination::kConverged ? Termination::kNumericalFailure
                                                             : rs.termination,
@@ -273,7 +301,8 @@ ScenarioResult FlyScenario(const plant::PlantModel& model, const Scenario& sc,
   }
 
   ControllerHandle handle;
-  ControllerContext ctx{&model, &po, &evaluation, roll_rate_radps};
+  ControllerContext ctx{&model, &po, &evaluation, roll_rate_radps,
+                        sc.stand == ScenarioStand::kFree ? ref_traj : nullptr};
   try {
     handle = factory(ctx);
   } catch (const std::exception& ex) {
@@ -322,8 +351,8 @@ ScenarioResult FlyScenario(const plant::PlantModel& model, const Scenario& sc,
     double err = std::abs(bank);
     bool ok = std::abs(bank) <= band && std::abs(p) <= rband;
     if (free) {
-      const int j = std::min(i, static_cast<int>(ref_traj.samples.size()) - 1);
-      const double dpitch = std::abs(s.pitch_deg - ref_traj.samples[j].pitch_deg);
+      const int j = std::min(i, static_cast<int>(ref_traj->samples.size()) - 1);
+      const double dpitch = std::abs(s.pitch_deg - ref_traj->samples[j].pitch_deg);
       err = std::max(err, dpitch);
       ok = ok && dpitch <= band && std::abs(s.body_rates_radps[2]) <= rband;
     }

@@ -40,11 +40,14 @@
 /// fails, a diverging plant, a failing controller): they are statuses with reasons.
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "common/termination.h"
+#include "control/mpc_controller.h"
+#include "control/roll_rate_pd.h"
 #include "design/design.h"
 #include "plant/plant_model.h"
 #include "plant/simulate.h"
@@ -65,21 +68,13 @@ struct ControllerContext {
   const plant::PlantOptions* options = nullptr;  ///< the flight's plant options (stand, step)
   const Evaluation* evaluation = nullptr;        ///< the candidate's screening (site signs)
   double roll_rate_radps = 0.0;  ///< ω0 of the requirement (DesignOptions)
+  /// The undisturbed flight from the same start (free flight only; null on the gimbal),
+  /// flown one wingbeat past the scenario's end so that a predictive controller's horizon
+  /// stays on it: the attitude and rates a free-flight controller should hold.
+  std::shared_ptr<const plant::Trajectory> reference_run;
 };
 
-/// Makes a controller for a flight; may throw primer::Error (recorded as a failure). The MPC
-/// (src/control, h-mpc's control::MakeMpcController) plugs in as
-///
-///     ControllerFactory mpc = [options](const ControllerContext& c) {
-///       auto log = std::make_shared<control::MpcLog>();
-///       plant::Controller inner = control::MakeMpcController(*c.model, *c.options, options,
-///                                                            log.get());
-///       return ControllerHandle{"mpc", [inner, log](double t, const Eigen::Ref<const VectorX>& x,
-///                                                   Eigen::Ref<VectorX> u) { inner(t, x, u); },
-///                               [log] { return log->Failures(); }};
-///     };
-///
-/// (the log outlives the flight through the lambdas' shared_ptr).
+/// Makes a controller for a flight; may throw primer::Error (recorded as a failure).
 using ControllerFactory = std::function<ControllerHandle(const ControllerContext& context)>;
 
 /// Options of the PD baseline factory.
@@ -92,7 +87,7 @@ struct PdFactoryOptions {
   double kd_m_per_radps2 = 0.0;  ///< >= 0
   /// a (1/s, >= 0): the law becomes δ = -kp (p + a·roll) - kd ṗ (roll = atan2(R_WB(2,1),
   /// R_WB(2,2)), the bank), so the roll angle returns too; 0.25 f gives critical damping of the
-  /// cycle-mean loop with the one-wingbeat rate gain. 0: exactly plant::MakeRollRatePd (rate
+  /// cycle-mean loop with the one-wingbeat rate gain. 0: exactly control::MakeRollRatePd (rate
   /// only, which stops the roll but leaves the bank it reached).
   double roll_angle_gain_per_s = 2.5;
 
@@ -102,17 +97,23 @@ struct PdFactoryOptions {
                  .Doc("multiple of the one-wingbeat roll-rate gain"));
     a->Visit(Field("kd_m_per_radps2", &kd_m_per_radps2).NonNegative().Unit("m/(rad/s^2)"));
     a->Visit(Field("roll_angle_gain_per_s", &roll_angle_gain_per_s).NonNegative().Unit("1/s")
-                 .Doc("bank feedback; 0: plant::MakeRollRatePd"));
+                 .Doc("bank feedback; 0: control::MakeRollRatePd"));
   }
   /// True if usable; else false and "PdFactoryOptions: <field> = <value>, must be <rule>".
   bool IsValid(std::string* why) const;
 };
 
 /// The PD baseline on the candidate's first site, gain and sign from its screening
-/// (PdFactoryOptions); plant::MakeRollRatePd itself when roll_angle_gain_per_s = 0 (and the
+/// (PdFactoryOptions); control::MakeRollRatePd itself when roll_angle_gain_per_s = 0 (and the
 /// site's sign lets its kd >= 0 act the same way: kd = 0 or kp > 0), else the same law here.
 /// @throws primer::Error for invalid options.
 ControllerFactory MakePdFactory(const PdFactoryOptions& options = {});
+
+/// The collocation MPC of src/control (control::MakeMpcController) with `options`: on the
+/// roll gimbal it holds the attitude at the start's (roll 0) with zero rates; in free flight it
+/// tracks the context's undisturbed reference run. Its failures are the updates whose solve
+/// failed (control::MpcLog::Failures). @throws primer::Error for invalid options.
+ControllerFactory MakeMpcFactory(const control::MpcOptions& options = {});
 
 /// Where a scenario flies.
 enum class ScenarioStand { kRollGimbal, kFree };

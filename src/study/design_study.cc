@@ -329,7 +329,8 @@ DesignStudy::DesignStudy(const StudyFile& study) : study_(study) {
   pd.gain_factor = spec.validation.pd_gain_factor;
   pd.kd_m_per_radps2 = spec.validation.pd_kd_m_per_radps2;
   pd.roll_angle_gain_per_s = spec.validation.pd_roll_angle_gain_per_s;
-  factory_ = design::MakePdFactory(pd);
+  factory_ = spec.validation.controller == "mpc" ? design::MakeMpcFactory(spec.validation.mpc)
+                                                : design::MakePdFactory(pd);
   choices_ = problem_->SiteChoices();
   runs_.assign(choices_.size() * static_cast<std::size_t>(spec.optimizer.starts), nullptr);
   if (!plant_.primer_sites.empty()) {

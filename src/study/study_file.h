@@ -34,7 +34,8 @@
 ///       local_max_evaluations: 50
 ///     validation:
 ///       top_k: 3                    # [3] finalists flown in closed loop (0: none)
-///       controller: pd              # [pd] the controller that flies them
+///       controller: mpc             # [pd] the controller that flies them: mpc or pd
+///       mpc: {horizon_nodes: 5, mode: real_time, ...}   # control::MpcOptions (primer study --help)
 ///       pd_gain_factor: 1           # [1] PD gain as a multiple of the one-wingbeat gain
 ///       pd_roll_angle_gain_per_s: 2.5, pd_kd_m_per_radps2: 0, require_attitude_settle: true
 ///       scenarios:                  # [roll gimbal kick, free-flight kick from trim]
@@ -55,6 +56,7 @@
 #include <nlohmann/json.hpp>
 
 #include "common/fields.h"
+#include "control/mpc_controller.h"
 
 namespace primer::study {
 
@@ -236,6 +238,8 @@ struct ScenarioSpec {
 struct ValidationSpec {
   int top_k = 3;
   std::string controller = "pd";
+  /// The MPC's options when controller is "mpc" (control::MpcOptions, its own field list).
+  control::MpcOptions mpc;
   double pd_gain_factor = 1.0;
   double pd_roll_angle_gain_per_s = 2.5;
   double pd_kd_m_per_radps2 = 0.0;
@@ -252,7 +256,9 @@ struct ValidationSpec {
   template <typename A>
   void Serialize(A* a) {
     a->Visit(Field("top_k", &top_k).NonNegative().Doc("finalists flown in closed loop"));
-    a->Visit(Field("controller", &controller).OneOf({"pd"}).Doc("controller of the flights"));
+    a->Visit(Field("controller", &controller).OneOf({"pd", "mpc"})
+                 .Doc("controller of the flights: the collocation MPC or the PD baseline"));
+    a->Visit(Field("mpc", &mpc).Doc("the MPC's options (controller: mpc)"));
     a->Visit(Field("pd_gain_factor", &pd_gain_factor)
                  .Positive()
                  .Doc("PD gain as a multiple of the one-wingbeat gain"));

@@ -70,7 +70,7 @@ TEST(ValidateDesign, PlantPrimerForceMatchesTheScreening) {
 TEST(ValidateDesign, SmallKickIsDampedOnTheGimbal) {
   // A 0.5 rad/s roll kick: the roll rate falls into its band within the first wingbeat and the
   // primers work against it.
-  // Both forms of the PD: with the bank term, and plant::MakeRollRatePd (rate only).
+  // Both forms of the PD: with the bank term, and control::MakeRollRatePd (rate only).
   for (double bank_gain : {2.5, 0.0}) {
     PdFactoryOptions pd;
     pd.roll_angle_gain_per_s = bank_gain;

@@ -1,0 +1,119 @@
+#include "control/mpc_problem.h"
+
+#include <cmath>
+
+#include <ceres/jet.h>
+
+#include "common/error.h"
+
+namespace primer::control {
+
+bool MpcCost::IsValid(std::string* why) const {
+  std::string problem;
+  if (CheckFields(*this, &problem)) return true;
+  if (why) *why = "MpcCost: " + problem;
+  return false;
+}
+
+namespace {
+PredictorCost UnusedCost() { return PredictorCost{}; }
+}  // namespace
+
+MpcProblem::MpcProblem(const plant::PlantModel& model, const plant::PlantOptions& options,
+                       const MpcCost& cost)
+    : model_(model), predictor_(model, options, UnusedCost()), cost_(cost) {
+  std::string why;
+  PRIMER_THROW_UNLESS(cost.IsValid(&why), why);
+  state_scale_ = VectorX::Ones(model.nx());
+  state_scale_.segment(plant::StateLayout::kPrimers, model.nu()).setConstant(kControlScale);
+  nominal_u_scaled_ = model.NominalCommands() / kControlScale;
+  x_plant_.resize(model.nx());
+  u_plant_.resize(model.nu());
+}
+
+void MpcProblem::SetReference(const Matrix3d& attitude, const Vector3d& body_rate) {
+  reference_ = [attitude, body_rate](double, Matrix3d* a, Vector3d* w) {
+    *a = attitude;
+    *w = body_rate;
+  };
+}
+
+void MpcProblem::SetReference(Reference reference) {
+  PRIMER_THROW_UNLESS(static_cast<bool>(reference), "MpcProblem::SetReference: empty reference");
+  reference_ = std::move(reference);
+}
+
+VectorX MpcProblem::ToScaled(const Eigen::Ref<const VectorX>& x) const {
+  return x.cwiseQuotient(state_scale_);
+}
+
+VectorX MpcProblem::FromScaled(const Eigen::Ref<const VectorX>& x_scaled) const {
+  return x_scaled.cwiseProduct(state_scale_);
+}
+
+void MpcProblem::Dynamics(double t, const Eigen::Ref<const VectorX>& x,
+                          const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> f, MatrixX* f_x,
+                          MatrixX* f_u) {
+  x_plant_ = x.cwiseProduct(state_scale_);
+  u_plant_ = kControlScale * u;
+  predictor_.Dynamics(t, x_plant_, u_plant_, f, f_x, f_u);
+  f.array() /= state_scale_.array();
+  if (f_x) {
+    // S⁻¹ f_x S: rows divided, columns multiplied by the scale.
+    f_x->array().colwise() /= state_scale_.array();
+    f_x->array().rowwise() *= state_scale_.transpose().array();
+  }
+  if (f_u) {
+    f_u->array().colwise() /= state_scale_.array();
+    *f_u *= kControlScale;
+  }
+}
+
+void MpcProblem::StageResidual(double t, const Eigen::Ref<const VectorX>& x,
+                               const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> r,
+                               MatrixX* r_x, MatrixX* r_u) {
+  using L = plant::StateLayout;
+  using Jet4 = ceres::Jet<double, 4>;
+  const int nu = model_.nu();
+  const double s1 = std::sqrt(cost_.attitude_weight);
+  const double s2 = std::sqrt(cost_.rate_weight);
+  const double su = std::sqrt(cost_.effort_weight);
+  Matrix3d reference_attitude = Matrix3d::Identity();
+  Vector3d reference_rate = Vector3d::Zero();
+  if (reference_) reference_(t, &reference_attitude, &reference_rate);
+  // R(q/|q|), differentiated by Jets over the quaternion; the residual is R_refᵀ R - I.
+  Eigen::Matrix<Jet4, 4, 1> q;
+  for (int i = 0; i < 4; ++i) q[i] = Jet4(x[L::kAttitude + i], i);
+  q /= sqrt(q.squaredNorm());
+  const Jet4 w = q[0], a = q[1], b = q[2], c = q[3];
+  Eigen::Matrix<Jet4, 3, 3> rot;
+  rot << 1.0 - 2.0 * (b * b + c * c), 2.0 * (a * b - w * c), 2.0 * (a * c + w * b),
+      2.0 * (a * b + w * c), 1.0 - 2.0 * (a * a + c * c), 2.0 * (b * c - w * a),
+      2.0 * (a * c - w * b), 2.0 * (b * c + w * a), 1.0 - 2.0 * (a * a + b * b);
+  if (r_x) r_x->setZero();
+  if (r_u) r_u->setZero();
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) {
+      // (R_refᵀ R)(i, j) = Σ_k R_ref(k, i) R(k, j).
+      Jet4 e(0.0);
+      for (int k = 0; k < 3; ++k) e += reference_attitude(k, i) * rot(k, j);
+      const int row = 3 * j + i;
+      r[row] = s1 * (e.a - (i == j ? 1.0 : 0.0));
+      if (r_x) {
+        for (int k = 0; k < 4; ++k) (*r_x)(row, L::kAttitude + k) = s1 * e.v[k];
+      }
+    }
+  }
+  for (int i = 0; i < 3; ++i) {
+    r[9 + i] = s2 * (x[L::kBodyRate + i] - reference_rate[i]);
+    if (r_x) (*r_x)(9 + i, L::kBodyRate + i) = s2;
+  }
+  r.segment(12, nu) = su * (u - nominal_u_scaled_);
+  if (r_u) r_u->middleRows(12, nu).diagonal().setConstant(su);
+  const double sv = std::sqrt(cost_.primer_rate_weight);
+  r.tail(nu) = sv * (u - x.segment(L::kPrimers, nu));
+  if (r_u) r_u->bottomRows(nu).diagonal().setConstant(sv);
+  if (r_x) r_x->bottomRows(nu).middleCols(L::kPrimers, nu).diagonal().setConstant(-sv);
+}
+
+}  // namespace primer::control
