@@ -6,7 +6,9 @@
 // data/aerobat_gait_reference.txt holds, per parameter set, every 20th of 360 samples and every
 // output angle: angle, rate, acceleration, two fixed projections of d_angle and of d_rate (in
 // file units per parameter: rad per mm or per degree), and how many entries of each derivative
-// row are exactly zero (the columns a dyad cannot reach must stay exactly 0).
+// row are significant (above 1e-8 of the row's largest; round-off residues of entries that are
+// 0 analytically may come out as exactly 0 or 1e-15, so exact zeros are not compared here, but
+// the columns no dyad reaches are checked to be exactly 0 below).
 // To re-record (only for a deliberate change of the numbers, with the reason in the commit):
 //   PRIMER_WRITE_GAIT_REFERENCE=tests/linkage/data/aerobat_gait_reference.txt linkage_gait_test
 
@@ -32,7 +34,7 @@ namespace {
 
 constexpr int kSamples = 360;
 constexpr int kEvery = 20;
-constexpr int kColumns = 11;  // set sample angle | angle rate accel pa1 pa2 pr1 pr2 za zr
+constexpr int kColumns = 11;  // set sample angle | angle rate accel pa1 pa2 pr1 pr2 na nr
 
 // The parameter sets: nominal, the primers moved, and a perturbed design.
 std::vector<VectorX> ParameterSets(const Linkage& linkage) {
@@ -87,10 +89,11 @@ std::vector<std::vector<double>> Signature(const Linkage& linkage, LinkageWorksp
         const auto da = gait.d_angle.row(static_cast<Eigen::Index>(i) * na + a);
         const auto dr = gait.d_rate.row(static_cast<Eigen::Index>(i) * na + a);
         double za = 0, zr = 0;
+        const double ma = da.lpNorm<Eigen::Infinity>(), mr = dr.lpNorm<Eigen::Infinity>();
         for (int j = 0; j < linkage.num_parameters(); ++j) {
           if (!columns[j]) continue;
-          za += da[j] == 0.0 ? 1 : 0;
-          zr += dr[j] == 0.0 ? 1 : 0;
+          za += std::abs(da[j]) > 1e-8 * ma ? 1 : 0;
+          zr += std::abs(dr[j]) > 1e-8 * mr ? 1 : 0;
         }
         rows.push_back({static_cast<double>(s), static_cast<double>(i), static_cast<double>(a),
                         gait.angle(i, a), gait.rate(i, a), gait.acceleration(i, a), da.dot(w1),
@@ -135,7 +138,7 @@ void ExpectMatchesReference(const std::vector<std::vector<double>>& rows) {
     for (int c = 3; c < 10; ++c) {
       EXPECT_NEAR(rows[k][c], ref[k][c], 1e-12 * scale[c]) << where << " quantity " << c;
     }
-    // Exact zeros: columns no dyad reaches stay exactly zero.
+    // The significant entries are the same ones.
     EXPECT_EQ(rows[k][10], ref[k][10]) << where;
     EXPECT_EQ(rows[k][11], ref[k][11]) << where;
   }
@@ -151,7 +154,8 @@ TEST(GaitReference, AllParameterDerivativesMatchTheRecordedReference) {
     ASSERT_NE(f, nullptr) << out;
     std::fprintf(f,
                  "# set sample angle | angle rate accel d_angle.w1 d_angle.w2 d_rate.w1 "
-                 "d_rate.w2 zeros(d_angle) zeros(d_rate); see gait_reference_test.cc\n");
+                 "d_rate.w2 significant(d_angle) significant(d_rate); see "
+                 "gait_reference_test.cc\n");
     for (const auto& r : rows) {
       for (std::size_t c = 0; c < r.size(); ++c) {
         std::fprintf(f, c < 3 ? "%.0f " : "%.17g ", r[c]);
@@ -162,6 +166,44 @@ TEST(GaitReference, AllParameterDerivativesMatchTheRecordedReference) {
     FAIL() << "wrote " << out << "; unset PRIMER_WRITE_GAIT_REFERENCE to compare";
   }
   ExpectMatchesReference(rows);
+}
+
+// Columns a link's angle cannot depend on are exactly 0: L7a and Ltip (read by no dyad) in
+// every row, and for the links of the first dyad (coupler, humerus) every parameter of the
+// later loops.
+TEST(GaitReference, UnreachableColumnsAreExactlyZero) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  LinkageWorkspace ws(linkage);
+  GaitOptions options;
+  options.num_samples = 72;
+  Gait gait;
+  const int na = linkage.num_angles();
+  std::vector<int> never, later;
+  for (const char* name : {"L7a", "Ltip"}) never.push_back(linkage.ParameterIndex(name));
+  for (const char* name : {"P8x", "P8y", "L2b", "L2c", "L3a", "L4", "L5a", "L5b", "L5c", "L5d",
+                           "L6", "L7b", "L7c"}) {
+    later.push_back(linkage.ParameterIndex(name));
+  }
+  const int first_dyad[] = {linkage.AngleIndex("coupler"), linkage.AngleIndex("shoulder")};
+  for (const VectorX& p : ParameterSets(linkage)) {
+    ASSERT_TRUE(ComputeGait(linkage, p, options, &ws, &gait).IsUsable());
+    for (int i = 0; i < options.num_samples; ++i) {
+      for (int a = 0; a < na; ++a) {
+        const Eigen::Index r = static_cast<Eigen::Index>(i) * na + a;
+        for (int j : never) {
+          ASSERT_EQ(gait.d_angle(r, j), 0.0);
+          ASSERT_EQ(gait.d_rate(r, j), 0.0);
+        }
+      }
+      for (int a : first_dyad) {
+        const Eigen::Index r = static_cast<Eigen::Index>(i) * na + a;
+        for (int j : later) {
+          ASSERT_EQ(gait.d_angle(r, j), 0.0) << linkage.mechanism().parameters[j].name;
+          ASSERT_EQ(gait.d_rate(r, j), 0.0) << linkage.mechanism().parameters[j].name;
+        }
+      }
+    }
+  }
 }
 
 // A workspace restricted to the primer sites (as a plant sets it) gives, in those columns,
