@@ -66,8 +66,14 @@ GaitSummary ComputeGait(const Linkage& linkage, const Eigen::Ref<const VectorX>&
   summary.termination = Termination::kConverged;
   for (int i = 0; i < n; ++i) {
     const double phi = options.start_crank_angle + step * i;
-    const Termination t = Solve(linkage, p, phi, options.crank_rate, options.crank_acceleration,
-                                options.parameter_derivatives, workspace);
+    // Derivative rows go straight into the gait's rows, except at the last sample, whose rows
+    // the workspace keeps too (as after any Solve) and are copied below.
+    const Eigen::Index row = static_cast<Eigen::Index>(i) * na;
+    const bool direct = options.parameter_derivatives && i + 1 < n;
+    const Termination t = internal::SolveInto(
+        linkage, p, phi, options.crank_rate, options.crank_acceleration,
+        options.parameter_derivatives, workspace, direct ? gait->d_angle.row(row).data() : nullptr,
+        direct ? gait->d_rate.row(row).data() : nullptr);
     if (t != Termination::kConverged) {
       summary.termination = t;
       summary.failed_sample = i;
@@ -84,8 +90,7 @@ GaitSummary ComputeGait(const Linkage& linkage, const Eigen::Ref<const VectorX>&
       gait->rate(i, a) = workspace->rate(a);
       gait->acceleration(i, a) = workspace->acceleration(a);
     }
-    if (options.parameter_derivatives) {
-      const Eigen::Index row = static_cast<Eigen::Index>(i) * na;
+    if (options.parameter_derivatives && !direct) {
       for (int a = 0; a < na; ++a) {
         gait->d_angle.row(row + a) = workspace->d_angle(a);
         gait->d_rate.row(row + a) = workspace->d_rate(a);

@@ -403,6 +403,52 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
     for (int dep : def->y.dependencies()) columns_y_.push_back(column_of_parameter_[dep]);
   }
   const int nb = L.num_links() + 1;
+  // How far each point's gradient reaches into the columns, and from it the width of every
+  // body's derivative rows (zero beyond) and of every dyad's kernels.
+  {
+    const int npoints = static_cast<int>(L.points_.size());
+    std::vector<int> reach(npoints, 0);
+    std::size_t entries = 0;
+    for (int i = 0; i < npoints; ++i) {
+      const PointDefinition& def = *L.points_[i];
+      for (std::size_t k = 0; k < def.x.dependencies().size(); ++k) {
+        reach[i] = std::max(reach[i], columns_x_[gradient_offset_x_[i] + k] + 1);
+      }
+      for (std::size_t k = 0; k < def.y.dependencies().size(); ++k) {
+        reach[i] = std::max(reach[i], columns_y_[gradient_offset_y_[i] + k] + 1);
+      }
+      entries += def.x.dependencies().size() + def.y.dependencies().size();
+    }
+    auto deps = [&](int i) {
+      return L.points_[i]->x.dependencies().size() + L.points_[i]->y.dependencies().size();
+    };
+    body_width_.assign(nb, 0);
+    dyad_width_.assign(L.dyads_.size(), 0);
+    body_width_[L.crank_.body] = PaddedColumns(
+        std::max(reach[L.crank_.ground_point.point], reach[L.crank_.crank_point]));
+    for (int step_id : L.step_order_) {
+      if (step_id >= 0) {
+        const Linkage::DyadStep& d = L.dyads_[step_id];
+        int w = std::max(body_width_[d.k1.body], body_width_[d.k2.body]);
+        for (int pt : {d.k1.point, d.k2.point, d.a1, d.a_j, d.b_j, d.b2}) w = std::max(w, reach[pt]);
+        w = std::min(PaddedColumns(w), ncols_);
+        dyad_width_[step_id] = w;
+        body_width_[d.body_a] = body_width_[d.body_b] = w;
+        entries += deps(d.a1) + deps(d.a_j) + deps(d.b_j) + deps(d.b2);
+      } else {
+        for (int b : L.newton_[-step_id - 1].bodies) body_width_[b] = ncols_;
+      }
+    }
+    grad_entries_.clear();
+    grad_entries_.reserve(entries);
+    grad_begin_.clear();
+    grad_begin_.reserve(npoints + 2 * L.dyads_.size() + 1);
+    merge_x_.assign(ncols_, 0.0);
+    merge_y_.assign(ncols_, 0.0);
+    merge_cols_.clear();
+    merge_cols_.reserve(ncols_);
+  }
+  evaluated_ = false;  // the gradient lists are rebuilt for the new columns at the next Solve
   d_th_ = RowMajorMatrixX::Zero(nb, ncols_);
   d_thd_ = RowMajorMatrixX::Zero(nb, ncols_);
   d_o_ = RowMajorMatrixX::Zero(2 * nb, ncols_);
@@ -458,6 +504,54 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
     offset_x += def->x.dependencies().size();
     offset_y += def->y.dependencies().size();
   }
+}
+
+void LinkageWorkspace::BuildGradEntries() {
+  const Linkage& L = *linkage_;
+  grad_entries_.clear();
+  grad_begin_.clear();
+  // Accumulates sign * gradient of point i into the merge buffers.
+  auto accumulate = [&](int i, double sign) {
+    const PointDefinition& def = *L.points_[i];
+    auto touch = [&](int c) {
+      if (std::find(merge_cols_.begin(), merge_cols_.end(), c) == merge_cols_.end()) {
+        merge_cols_.push_back(c);
+      }
+    };
+    for (std::size_t k = 0; k < def.x.dependencies().size(); ++k) {
+      const int c = columns_x_[gradient_offset_x_[i] + k];
+      if (c < 0) continue;
+      touch(c);
+      merge_x_[c] += sign * gradient_x_[gradient_offset_x_[i] + k];
+    }
+    for (std::size_t k = 0; k < def.y.dependencies().size(); ++k) {
+      const int c = columns_y_[gradient_offset_y_[i] + k];
+      if (c < 0) continue;
+      touch(c);
+      merge_y_[c] += sign * gradient_y_[gradient_offset_y_[i] + k];
+    }
+  };
+  auto emit = [&] {
+    grad_begin_.push_back(static_cast<int>(grad_entries_.size()));
+    for (int c : merge_cols_) {
+      grad_entries_.push_back(GradEntry{c, merge_x_[c], merge_y_[c]});
+      merge_x_[c] = merge_y_[c] = 0.0;
+    }
+    merge_cols_.clear();
+  };
+  for (std::size_t i = 0; i < L.points_.size(); ++i) {
+    accumulate(static_cast<int>(i), 1.0);
+    emit();
+  }
+  for (const Linkage::DyadStep& d : L.dyads_) {
+    accumulate(d.a_j, 1.0);
+    accumulate(d.a1, -1.0);
+    emit();
+    accumulate(d.b_j, 1.0);
+    accumulate(d.b2, -1.0);
+    emit();
+  }
+  grad_begin_.push_back(static_cast<int>(grad_entries_.size()));
 }
 
 Linkage::BodyPoint LinkageWorkspace::Find(std::string_view body, std::string_view point) const {
@@ -524,10 +618,21 @@ Termination Solve(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
                             with_derivatives, workspace);
 }
 
+Termination internal::SolveInto(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
+                                double crank_angle, double crank_rate,
+                                double crank_acceleration, bool with_derivatives,
+                                LinkageWorkspace* workspace, double* d_angle_rows,
+                                double* d_rate_rows) {
+  PRIMER_DEMAND((d_angle_rows == nullptr) == (d_rate_rows == nullptr));
+  return Linkage::SolveImpl(linkage, nullptr, p, crank_angle, crank_rate, crank_acceleration,
+                            with_derivatives, workspace, d_angle_rows, d_rate_rows);
+}
+
 Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
                                const Eigen::Ref<const VectorX>& p, double crank_angle,
                                double crank_rate, double crank_acceleration,
-                               bool with_derivatives, LinkageWorkspace* wsp) {
+                               bool with_derivatives, LinkageWorkspace* wsp,
+                               double* d_angle_rows, double* d_rate_rows) {
   PRIMER_DEMAND(wsp != nullptr);
   LinkageWorkspace& ws = *wsp;
   PRIMER_THROW_UNLESS(p.size() == L.num_parameters(), "linkage Solve: p has size ", p.size(),
@@ -547,33 +652,27 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     }
     ws.evaluated_at_ = p;
     ws.evaluated_ = true;
+    ws.BuildGradEntries();
     ws.length_scale_ = 1e-3;
     for (const Vector2d& v : ws.local_) {
       ws.length_scale_ = std::max(ws.length_scale_, v.lpNorm<Eigen::Infinity>());
     }
   }
 
-  // rows (x, y) += M * d(local point)/dp, using the point's sparse gradient.
-  auto add_local = [&](int point, const Matrix2d& M, auto&& x_row, auto&& y_row) {
-    // x_row, y_row: double* or Eigen rows; indexed by parameter.
-    // Columns are the differentiated parameters (SetDerivativeParameters); -1 is skipped.
-    const PointDefinition& def = *L.points_[point];
-    const std::size_t nx = def.x.dependencies().size(), ny = def.y.dependencies().size();
-    const double* gx = ws.gradient_x_.data() + ws.gradient_offset_x_[point];
-    const int* cx = ws.columns_x_.data() + ws.gradient_offset_x_[point];
-    for (std::size_t k = 0; k < nx; ++k) {
-      if (cx[k] < 0) continue;
-      x_row[cx[k]] += M(0, 0) * gx[k];
-      y_row[cx[k]] += M(1, 0) * gx[k];
-    }
-    const double* gy = ws.gradient_y_.data() + ws.gradient_offset_y_[point];
-    const int* cy = ws.columns_y_.data() + ws.gradient_offset_y_[point];
-    for (std::size_t k = 0; k < ny; ++k) {
-      if (cy[k] < 0) continue;
-      x_row[cy[k]] += M(0, 1) * gy[k];
-      y_row[cy[k]] += M(1, 1) * gy[k];
+  // rows (x, y) += M * d(list)/dp over the differentiated columns: `list` is a point (its
+  // index) or a dyad's link vector (BuildGradEntries). x_row, y_row: double* or Eigen rows.
+  auto add_local = [&](int list, const Matrix2d& M, auto&& x_row, auto&& y_row) {
+    const LinkageWorkspace::GradEntry* e = ws.grad_entries_.data() + ws.grad_begin_[list];
+    const LinkageWorkspace::GradEntry* end = ws.grad_entries_.data() + ws.grad_begin_[list + 1];
+    const double m00 = M(0, 0), m01 = M(0, 1), m10 = M(1, 0), m11 = M(1, 1);
+    for (; e != end; ++e) {
+      x_row[e->col] += m00 * e->gx + m01 * e->gy;
+      y_row[e->col] += m10 * e->gx + m11 * e->gy;
     }
   };
+  const int num_points = static_cast<int>(L.points_.size());
+  auto link_vector_a = [&](int dyad) { return num_points + 2 * dyad; };
+  auto link_vector_b = [&](int dyad) { return num_points + 2 * dyad + 1; };
 
   struct PointKin {
     Vector2d p, v, a, rk;
@@ -592,7 +691,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   };
   // Parameter derivatives of a point's position into scratch rows (row, row+1) and of its
   // velocity into (row+2, row+3).
-  auto point_tangent = [&](const BodyPoint& bp, const PointKin& k, int row) {
+  auto point_tangent = [&](const BodyPoint& bp, const PointKin& k, int row, int np) {
     const int b = bp.body;
     if (b == 0) {
       // A ground point moves only with its own parameters.
@@ -632,16 +731,15 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     ws.od_[b] = -crank_rate * Perp(ra);
     ws.odd_[b] = -crank_acceleration * Perp(ra) + crank_rate * crank_rate * ra;
     if (with_derivatives) {
-      ws.d_th_.row(b).setZero();
-      ws.d_thd_.row(b).setZero();
-      auto ox = ws.d_o_.row(2 * b);
-      auto oy = ws.d_o_.row(2 * b + 1);
-      auto vx = ws.d_od_.row(2 * b);
-      auto vy = ws.d_od_.row(2 * b + 1);
-      ox.setZero();
-      oy.setZero();
-      vx.setZero();
-      vy.setZero();
+      // The crank's angle rows stay zero (set so with the columns; nothing else writes them).
+      double* ox = ws.d_o_.row(2 * b).data();
+      double* oy = ws.d_o_.row(2 * b + 1).data();
+      double* vx = ws.d_od_.row(2 * b).data();
+      double* vy = ws.d_od_.row(2 * b + 1).data();
+      std::fill_n(ox, np, 0.0);
+      std::fill_n(oy, np, 0.0);
+      std::fill_n(vx, np, 0.0);
+      std::fill_n(vy, np, 0.0);
       add_local(c.ground_point.point, Matrix2d::Identity(), ox, oy);
       add_local(c.crank_point, -r, ox, oy);
       add_local(c.crank_point, -crank_rate * PerpOf(r), vx, vy);
@@ -753,17 +851,17 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
 
       if (with_derivatives) {
         auto& S = ws.scratch_;
-        point_tangent(d.k1, k1, 0);  // rows 0-1 δK1, 2-3 δK̇1
-        point_tangent(d.k2, k2, 4);  // rows 4-5 δK2, 6-7 δK̇2
+        // Every row of this dyad is zero beyond the columns its inputs reach.
+        const int np = ws.dyad_width_[step_id];
+        point_tangent(d.k1, k1, 0, np);  // rows 0-1 δK1, 2-3 δK̇1
+        point_tangent(d.k2, k2, 4, np);  // rows 4-5 δK2, 6-7 δK̇2
         // M [δθA; δθB] = -(δK1 - δK2 + R_A δuA - R_B δuB)
         double* rpx = S.row(8).data();
         double* rpy = S.row(9).data();
         Combine(rpx, 1.0, S.row(4).data(), -1.0, S.row(0).data(), np);
         Combine(rpy, 1.0, S.row(5).data(), -1.0, S.row(1).data(), np);
-        add_local(d.a_j, -ra, rpx, rpy);
-        add_local(d.a1, ra, rpx, rpy);
-        add_local(d.b_j, rb, rpx, rpy);
-        add_local(d.b2, -rb, rpx, rpy);
+        add_local(link_vector_a(step_id), -ra, rpx, rpy);  // -R_A δuA, uA = a_j - a1
+        add_local(link_vector_b(step_id), rb, rpx, rpy);   // +R_B δuB, uB = b_j - b2
         double* dtha = ws.d_th_.row(A).data();
         double* dthb = ws.d_th_.row(B).data();
         Combine(dtha, minv(0, 0), rpx, minv(0, 1), rpy, np);
@@ -777,10 +875,8 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         Combine4(rvy, 1.0, S.row(7).data(), -1.0, S.row(3).data(), wA * wa.y(), dtha,
                  -wB * wb.y(), dthb, np);
         const Matrix2d pra = PerpOf(ra), prb = PerpOf(rb);
-        add_local(d.a_j, -wA * pra, rvx, rvy);
-        add_local(d.a1, wA * pra, rvx, rvy);
-        add_local(d.b_j, wB * prb, rvx, rvy);
-        add_local(d.b2, -wB * prb, rvx, rvy);
+        add_local(link_vector_a(step_id), -wA * pra, rvx, rvy);
+        add_local(link_vector_b(step_id), wB * prb, rvx, rvy);
         double* dwa = ws.d_thd_.row(A).data();
         double* dwb = ws.d_thd_.row(B).data();
         Combine(dwa, minv(0, 0), rvx, minv(0, 1), rvy, np);
@@ -935,7 +1031,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
           const int i = step.unknown_of_body[bp.body];
           auto& S = ws.scratch_;
           if (i < 0) {
-            point_tangent(bp, k, 0);
+            point_tangent(bp, k, 0, np);
             const int r = velocity ? 2 : 0;
             rhs.row(2 * e) += sign * S.row(r).head(ws.nact_);
             rhs.row(2 * e + 1) += sign * S.row(r + 1).head(ws.nact_);
@@ -999,15 +1095,19 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     return Termination::kNumericalFailure;
   }
 
-  // Outputs: link angles, then relative angles.
+  // Outputs: link angles, then relative angles; derivative rows into the caller's rows or the
+  // workspace's.
   const int nl = L.num_links();
+  const int full = ws.np_;
+  double* out_da = d_angle_rows != nullptr ? d_angle_rows : ws.out_d_angle_.data();
+  double* out_dr = d_rate_rows != nullptr ? d_rate_rows : ws.out_d_rate_.data();
   for (int i = 0; i < nl; ++i) {
     ws.out_angle_[i] = ws.th_[i + 1];
     ws.out_rate_[i] = ws.thd_[i + 1];
     ws.out_acceleration_[i] = ws.thdd_[i + 1];
     if (with_derivatives) {
-      ws.ScatterColumns(ws.d_th_.row(i + 1).data(), ws.out_d_angle_.row(i).data());
-      ws.ScatterColumns(ws.d_thd_.row(i + 1).data(), ws.out_d_rate_.row(i).data());
+      ws.ScatterColumns(ws.d_th_.row(i + 1).data(), out_da + i * full);
+      ws.ScatterColumns(ws.d_thd_.row(i + 1).data(), out_dr + i * full);
     }
   }
   for (std::size_t r = 0; r < L.mechanism_.relative_angles.size(); ++r) {
@@ -1018,8 +1118,16 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     ws.out_acceleration_[i] =
         ws.out_acceleration_[rel.plus_link] - ws.out_acceleration_[rel.minus_link];
     if (with_derivatives) {
-      ws.out_d_angle_.row(i) = ws.out_d_angle_.row(rel.plus_link) - ws.out_d_angle_.row(rel.minus_link);
-      ws.out_d_rate_.row(i) = ws.out_d_rate_.row(rel.plus_link) - ws.out_d_rate_.row(rel.minus_link);
+      const double* ap = out_da + rel.plus_link * full;
+      const double* am = out_da + rel.minus_link * full;
+      const double* rp = out_dr + rel.plus_link * full;
+      const double* rm = out_dr + rel.minus_link * full;
+      double* a = out_da + i * full;
+      double* r = out_dr + i * full;
+      for (int k = 0; k < full; ++k) {
+        a[k] = ap[k] - am[k];
+        r[k] = rp[k] - rm[k];
+      }
     }
   }
   (void)np;

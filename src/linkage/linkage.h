@@ -63,6 +63,7 @@ struct SolveGroup {
   std::vector<int> joints;  ///< Joint indices (into Mechanism::joints) it closes.
 };
 
+class Linkage;
 class LinkageWorkspace;
 
 namespace internal {
@@ -77,6 +78,14 @@ struct TaylorJetN {
   double g[3][N > 0 ? N : 1];  // unused when N = 0 (values only)
 };
 using TaylorJet = TaylorJetN<kTaylorBlock>;
+/// Solve (below) that writes the output derivative rows straight into `d_angle_rows` and
+/// `d_rate_rows` (num_angles rows of num_parameters, contiguous) instead of the workspace's
+/// d_angle / d_rate, which are then left as they were: what ComputeGait uses to fill its rows
+/// without a copy. Null pointers: the workspace's rows, exactly Solve.
+Termination SolveInto(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
+                      double crank_angle, double crank_rate, double crank_acceleration,
+                      bool with_derivatives, LinkageWorkspace* workspace, double* d_angle_rows,
+                      double* d_rate_rows);
 }  // namespace internal
 
 /// An immutable compiled mechanism. Thread-safe to share; each thread needs its own
@@ -118,6 +127,9 @@ class Linkage {
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
                                     LinkageWorkspace*, bool);
+  friend Termination internal::SolveInto(const Linkage&, const Eigen::Ref<const VectorX>&,
+                                         double, double, double, bool, LinkageWorkspace*,
+                                         double*, double*);
 
   // A point of a body, as indices into the flattened point tables.
   struct BodyPoint {
@@ -154,7 +166,8 @@ class Linkage {
   static Termination SolveImpl(const Linkage& linkage, Linkage* reference,
                                const Eigen::Ref<const VectorX>& p, double crank_angle,
                                double crank_rate, double crank_acceleration,
-                               bool with_derivatives, LinkageWorkspace* ws);
+                               bool with_derivatives, LinkageWorkspace* ws,
+                               double* d_angle_rows = nullptr, double* d_rate_rows = nullptr);
   int GlobalPoint(const PointReference& ref) const;
 
   Mechanism mechanism_;
@@ -237,7 +250,18 @@ class LinkageWorkspace {
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
                                     LinkageWorkspace*, bool);
+  friend Termination internal::SolveInto(const Linkage&, const Eigen::Ref<const VectorX>&,
+                                         double, double, double, bool, LinkageWorkspace*,
+                                         double*, double*);
   friend class Linkage;
+  // One entry of a point's (or a dyad link vector's) gradient in the differentiated columns:
+  // d x / d p_col and d y / d p_col.
+  struct GradEntry {
+    int col = 0;
+    double gx = 0.0, gy = 0.0;
+  };
+  // Rebuilds grad_entries_ from gradient_x_/gradient_y_ (after the local points are evaluated).
+  void BuildGradEntries();
   Linkage::BodyPoint Find(std::string_view body, std::string_view point) const;
   // d += m * d(local point)/dp, in the differentiated columns (2 x ncols_).
   void AddLocalDerivative(int point, const Matrix2d& m,
@@ -255,6 +279,17 @@ class LinkageWorkspace {
   bool all_active_ = true;  // every parameter, in order (the output needs no scatter)
   std::vector<int> column_of_parameter_, parameter_of_column_;
   std::vector<int> columns_x_, columns_y_;  // per point dependency, its column or -1
+  // The local points' gradients as merged (x, y) lists over the differentiated columns: point i
+  // at [grad_begin_[i], grad_begin_[i + 1]); then per dyad d its link vectors
+  // uA = a_j - a1 (list npoints + 2d) and uB = b_j - b2 (npoints + 2d + 1). Capacity reserved
+  // when the columns are set, so rebuilding them does not allocate.
+  std::vector<GradEntry> grad_entries_;
+  std::vector<int> grad_begin_;
+  std::vector<double> merge_x_, merge_y_;  // ncols_ accumulators for the merge
+  std::vector<int> merge_cols_;
+  // Derivative rows are zero beyond these (padded) widths: per body, and per dyad the width its
+  // kernels run over (the columns its known points and link vectors can reach).
+  std::vector<int> body_width_, dyad_width_;
   // Local points (SI) and the parameters they were evaluated at.
   VectorX evaluated_at_;
   bool evaluated_ = false;
