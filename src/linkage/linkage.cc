@@ -68,6 +68,34 @@ inline void Combine4(double* __restrict out, double s, const double* __restrict 
   }
 }
 
+// (a, b) = m (x, y) column by column: the 2x2 solves of a dyad, both rows in one pass.
+inline void Solve2(double* __restrict a, double* __restrict b, const Matrix2d& m,
+                   const double* __restrict x, const double* __restrict y, int n) {
+  const double m00 = m(0, 0), m01 = m(0, 1), m10 = m(1, 0), m11 = m(1, 1);
+  for (int k = 0; k < n; k += kColumnBlock) {
+    for (int i = 0; i < kColumnBlock; ++i) {
+      const double xi = x[k + i], yi = y[k + i];
+      a[k + i] = m00 * xi + m01 * yi;
+      b[k + i] = m10 * xi + m11 * yi;
+    }
+  }
+}
+// A dyad's rate right-hand side, both rows in one pass:
+// (ox, oy) = (px, py) - (qx, qy) + u s + v t.
+inline void RateRhs(double* __restrict ox, double* __restrict oy, const double* __restrict px,
+                    const double* __restrict py, const double* __restrict qx,
+                    const double* __restrict qy, const Vector2d& u, const double* __restrict s,
+                    const Vector2d& v, const double* __restrict t, int n) {
+  const double ux = u.x(), uy = u.y(), vx = v.x(), vy = v.y();
+  for (int k = 0; k < n; k += kColumnBlock) {
+    for (int i = 0; i < kColumnBlock; ++i) {
+      const double si = s[k + i], ti = t[k + i];
+      ox[k + i] = px[k + i] - qx[k + i] + ux * si + vx * ti;
+      oy[k + i] = py[k + i] - qy[k + i] + uy * si + vy * ti;
+    }
+  }
+}
+
 }  // namespace
 
 bool LinkageOptions::IsValid(std::string* why) const {
@@ -108,23 +136,41 @@ Linkage::Linkage(Mechanism mechanism, const LinkageOptions& options)
     for (const PointDefinition& p : link.points) points_.push_back(&p);
   }
   BuildPlan();
-  needs_tangent_.assign(num_links() + 1, false);
+  needs_origin_.assign(num_links() + 1, 0);
   dyad_of_body_.assign(num_links() + 1, -1);
   side_of_body_.assign(num_links() + 1, -1);
-  needs_tangent_[crank_.body] = true;
+  needs_origin_[crank_.body] = 1;
   for (std::size_t d = 0; d < dyads_.size(); ++d) {
-    needs_tangent_[dyads_[d].k1.body] = needs_tangent_[dyads_[d].k2.body] = true;
-    dyad_of_body_[dyads_[d].body_a] = dyad_of_body_[dyads_[d].body_b] = static_cast<int>(d);
-    side_of_body_[dyads_[d].body_a] = 0;
-    side_of_body_[dyads_[d].body_b] = 1;
+    DyadStep& dy = dyads_[d];
+    // Known points on earlier dyads' bodies are exported by those dyads (dyads are solved in
+    // order, so the body's dyad is an earlier one).
+    for (int side = 0; side < 2; ++side) {
+      const BodyPoint& k = side == 0 ? dy.k1 : dy.k2;
+      const int owner = dyad_of_body_[k.body];
+      if (owner < 0) continue;
+      int slot = -1;
+      for (std::size_t e = 0; e < exports_.size(); ++e) {
+        if (exports_[e].point == k.point) slot = static_cast<int>(e);
+      }
+      if (slot < 0) {
+        const int owner_side = side_of_body_[k.body];
+        const DyadStep& o = dyads_[owner];
+        exports_.push_back(ExportSlot{owner, owner_side, k.point, owner_side == 0 ? o.a1 : o.b2});
+        slot = static_cast<int>(exports_.size()) - 1;
+      }
+      dy.k_slot[side] = slot;
+    }
+    dyad_of_body_[dy.body_a] = dyad_of_body_[dy.body_b] = static_cast<int>(d);
+    side_of_body_[dy.body_a] = 0;
+    side_of_body_[dy.body_b] = 1;
   }
   for (const NewtonStep& step : newton_) {
-    for (int b : step.bodies) needs_tangent_[b] = true;
+    for (int b : step.bodies) needs_origin_[b] = 1;
     for (const NewtonJoint& jt : step.joints) {
-      needs_tangent_[jt.a.body] = needs_tangent_[jt.b.body] = true;
+      needs_origin_[jt.a.body] = needs_origin_[jt.b.body] = 1;
     }
   }
-  needs_tangent_[0] = false;  // the ground's rows are zero and never written
+  needs_origin_[0] = 0;  // the ground's rows are zero and never written
 
   // Solve the reference configuration with the mechanism's own values, choosing branches.
   reference_angles_.assign(num_links() + 1, 0.0);
@@ -435,6 +481,9 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
         dyad_width_[step_id] = w;
         body_width_[d.body_a] = body_width_[d.body_b] = w;
         entries += deps(d.a1) + deps(d.a_j) + deps(d.b_j) + deps(d.b2);
+        for (const Linkage::ExportSlot& e : L.exports_) {
+          if (e.dyad == step_id) entries += deps(e.point) + deps(e.anchor);
+        }
       } else {
         for (int b : L.newton_[-step_id - 1].bodies) body_width_[b] = ncols_;
       }
@@ -442,13 +491,14 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
     grad_entries_.clear();
     grad_entries_.reserve(entries);
     grad_begin_.clear();
-    grad_begin_.reserve(npoints + 2 * L.dyads_.size() + 1);
+    grad_begin_.reserve(npoints + 2 * L.dyads_.size() + L.exports_.size() + 1);
     merge_x_.assign(ncols_, 0.0);
     merge_y_.assign(ncols_, 0.0);
     merge_cols_.clear();
     merge_cols_.reserve(ncols_);
   }
   evaluated_ = false;  // the gradient lists are rebuilt for the new columns at the next Solve
+  export_rows_ = RowMajorMatrixX::Zero(4 * static_cast<int>(L.exports_.size()), ncols_);
   d_th_ = RowMajorMatrixX::Zero(nb, ncols_);
   d_thd_ = RowMajorMatrixX::Zero(nb, ncols_);
   d_o_ = RowMajorMatrixX::Zero(2 * nb, ncols_);
@@ -551,6 +601,11 @@ void LinkageWorkspace::BuildGradEntries() {
     accumulate(d.b2, -1.0);
     emit();
   }
+  for (const Linkage::ExportSlot& e : L.exports_) {
+    accumulate(e.point, 1.0);
+    accumulate(e.anchor, -1.0);
+    emit();
+  }
   grad_begin_.push_back(static_cast<int>(grad_entries_.size()));
 }
 
@@ -644,7 +699,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   ws.solved_ = ws.solved_derivatives_ = false;
 
   // Local points depend on the parameters only: evaluate once per parameter vector.
-  if (!ws.evaluated_ || !(ws.evaluated_at_.array() == p.array()).all()) {
+  if (!ws.evaluated_ || !std::equal(p.data(), p.data() + p.size(), ws.evaluated_at_.data())) {
     for (std::size_t i = 0; i < L.points_.size(); ++i) {
       const PointDefinition& def = *L.points_[i];
       ws.local_[i].x() = def.x.Evaluate(p, ws.gradient_x_.data() + ws.gradient_offset_x_[i]);
@@ -853,51 +908,81 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         auto& S = ws.scratch_;
         // Every row of this dyad is zero beyond the columns its inputs reach.
         const int np = ws.dyad_width_[step_id];
-        point_tangent(d.k1, k1, 0, np);  // rows 0-1 δK1, 2-3 δK̇1
-        point_tangent(d.k2, k2, 4, np);  // rows 4-5 δK2, 6-7 δK̇2
+        // δK1, δK̇1 (x, y each) and the same for K2: an earlier dyad's export slot, or built
+        // from the origin rows into scratch rows 0-3 and 4-7.
+        const double* kr[2][4];
+        for (int side = 0; side < 2; ++side) {
+          const int slot = d.k_slot[side];
+          if (slot >= 0) {
+            for (int r = 0; r < 4; ++r) kr[side][r] = ws.export_rows_.row(4 * slot + r).data();
+          } else {
+            point_tangent(side == 0 ? d.k1 : d.k2, side == 0 ? k1 : k2, 4 * side, np);
+            for (int r = 0; r < 4; ++r) kr[side][r] = S.row(4 * side + r).data();
+          }
+        }
         // M [δθA; δθB] = -(δK1 - δK2 + R_A δuA - R_B δuB)
         double* rpx = S.row(8).data();
         double* rpy = S.row(9).data();
-        Combine(rpx, 1.0, S.row(4).data(), -1.0, S.row(0).data(), np);
-        Combine(rpy, 1.0, S.row(5).data(), -1.0, S.row(1).data(), np);
+        Combine(rpx, 1.0, kr[1][0], -1.0, kr[0][0], np);
+        Combine(rpy, 1.0, kr[1][1], -1.0, kr[0][1], np);
         add_local(link_vector_a(step_id), -ra, rpx, rpy);  // -R_A δuA, uA = a_j - a1
         add_local(link_vector_b(step_id), rb, rpx, rpy);   // +R_B δuB, uB = b_j - b2
         double* dtha = ws.d_th_.row(A).data();
         double* dthb = ws.d_th_.row(B).data();
-        Combine(dtha, minv(0, 0), rpx, minv(0, 1), rpy, np);
-        Combine(dthb, minv(1, 0), rpx, minv(1, 1), rpy, np);
+        Solve2(dtha, dthb, minv, rpx, rpy, np);
         // M [δθ̇A; δθ̇B] = -(δK̇1 - δK̇2) + θ̇A wA δθA - θ̇B wB δθB
         //                  - θ̇A perp(R_A δuA) + θ̇B perp(R_B δuB)
         double* rvx = S.row(10).data();
         double* rvy = S.row(11).data();
-        Combine4(rvx, 1.0, S.row(6).data(), -1.0, S.row(2).data(), wA * wa.x(), dtha,
-                 -wB * wb.x(), dthb, np);
-        Combine4(rvy, 1.0, S.row(7).data(), -1.0, S.row(3).data(), wA * wa.y(), dtha,
-                 -wB * wb.y(), dthb, np);
+        RateRhs(rvx, rvy, kr[1][2], kr[1][3], kr[0][2], kr[0][3], wA * wa, dtha, -wB * wb, dthb,
+                np);
         const Matrix2d pra = PerpOf(ra), prb = PerpOf(rb);
         add_local(link_vector_a(step_id), -wA * pra, rvx, rvy);
         add_local(link_vector_b(step_id), wB * prb, rvx, rvy);
         double* dwa = ws.d_thd_.row(A).data();
         double* dwb = ws.d_thd_.row(B).data();
-        Combine(dwa, minv(0, 0), rvx, minv(0, 1), rvy, np);
-        Combine(dwb, minv(1, 0), rvx, minv(1, 1), rvy, np);
-        // Origins: o = K - R k, ȯ = K̇ - θ̇ perp(R k).
-        auto origin = [&](int body, int k_row, const Vector2d& rk, const Matrix2d& r, int point,
+        Solve2(dwa, dwb, minv, rvx, rvy, np);
+        // Points later dyads read: Q = K + R (q - k) on the same body, so
+        // δQ = δK + perp(R (q - k)) δθ + R δ(q - k),
+        // δQ̇ = δK̇ + perp(R (q - k)) δθ̇ - θ̇ R (q - k) δθ + θ̇ perp(R δ(q - k)).
+        for (std::size_t e = 0; e < L.exports_.size(); ++e) {
+          const ExportSlot& slot = L.exports_[e];
+          if (slot.dyad != step_id) continue;
+          const int side = slot.side;
+          const Matrix2d& r = side == 0 ? ra : rb;
+          const double w = side == 0 ? wA : wB;
+          const double* dth = side == 0 ? dtha : dthb;
+          const double* dw = side == 0 ? dwa : dwb;
+          const Vector2d rq = r * (ws.local_[slot.point] - ws.local_[slot.anchor]);
+          double* qx = ws.export_rows_.row(4 * e).data();
+          double* qy = ws.export_rows_.row(4 * e + 1).data();
+          double* vx = ws.export_rows_.row(4 * e + 2).data();
+          double* vy = ws.export_rows_.row(4 * e + 3).data();
+          Combine(qx, 1.0, kr[side][0], -rq.y(), dth, np);
+          Combine(qy, 1.0, kr[side][1], rq.x(), dth, np);
+          const int list = link_vector_a(static_cast<int>(L.dyads_.size())) + static_cast<int>(e);
+          add_local(list, r, qx, qy);
+          Combine3(vx, 1.0, kr[side][2], -rq.y(), dw, -w * rq.x(), dth, np);
+          Combine3(vy, 1.0, kr[side][3], rq.x(), dw, -w * rq.y(), dth, np);
+          add_local(list, w * PerpOf(r), vx, vy);
+        }
+        // Origins (for Newton groups that read these bodies): o = K - R k, ȯ = K̇ - θ̇ perp(R k).
+        auto origin = [&](int body, int side, const Vector2d& rk, const Matrix2d& r, int point,
                           double w, const double* dth, const double* dw) {
           const Vector2d prk = Perp(rk);
           double* ox = ws.d_o_.row(2 * body).data();
           double* oy = ws.d_o_.row(2 * body + 1).data();
-          Combine(ox, 1.0, S.row(k_row).data(), -prk.x(), dth, np);
-          Combine(oy, 1.0, S.row(k_row + 1).data(), -prk.y(), dth, np);
+          Combine(ox, 1.0, kr[side][0], -prk.x(), dth, np);
+          Combine(oy, 1.0, kr[side][1], -prk.y(), dth, np);
           add_local(point, -r, ox, oy);
           double* vx = ws.d_od_.row(2 * body).data();
           double* vy = ws.d_od_.row(2 * body + 1).data();
-          Combine3(vx, 1.0, S.row(k_row + 2).data(), -prk.x(), dw, w * rk.x(), dth, np);
-          Combine3(vy, 1.0, S.row(k_row + 3).data(), -prk.y(), dw, w * rk.y(), dth, np);
+          Combine3(vx, 1.0, kr[side][2], -prk.x(), dw, w * rk.x(), dth, np);
+          Combine3(vy, 1.0, kr[side][3], -prk.y(), dw, w * rk.y(), dth, np);
           add_local(point, -w * PerpOf(r), vx, vy);
         };
-        if (L.needs_tangent_[A]) origin(A, 0, ra1, ra, d.a1, wA, dtha, dwa);
-        if (L.needs_tangent_[B]) origin(B, 4, rb2, rb, d.b2, wB, dthb, dwb);
+        if (L.needs_origin_[A]) origin(A, 0, ra1, ra, d.a1, wA, dtha, dwa);
+        if (L.needs_origin_[B]) origin(B, 1, rb2, rb, d.b2, wB, dthb, dwb);
       }
     } else {
       // --- Newton group on the full loop equations, q = (x, y, θ) per unknown body.
@@ -1078,13 +1163,14 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   }
 
   // Every solution is checked by the loop-closure residual of every joint.
-  double residual = 0.0;
+  double residual = 0.0;  // squared until the end: one square root, not one per joint
   for (const JointDefinition& jd : L.mechanism_.joints) {
     const int pa = L.GlobalPoint(jd.a), pb = L.GlobalPoint(jd.b);
     const Vector2d gap = (ws.o_[jd.a.body] + ws.r_[jd.a.body] * ws.local_[pa]) -
                          (ws.o_[jd.b.body] + ws.r_[jd.b.body] * ws.local_[pb]);
-    residual = std::max(residual, gap.norm());
+    residual = std::max(residual, gap.squaredNorm());
   }
+  residual = std::sqrt(residual);
   ws.residual_m_ = residual;
   if (!(residual <= L.options_.residual_tolerance_m)) {
     ws.failed_group_ = -1;
@@ -1118,12 +1204,13 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     ws.out_acceleration_[i] =
         ws.out_acceleration_[rel.plus_link] - ws.out_acceleration_[rel.minus_link];
     if (with_derivatives) {
-      const double* ap = out_da + rel.plus_link * full;
-      const double* am = out_da + rel.minus_link * full;
-      const double* rp = out_dr + rel.plus_link * full;
-      const double* rm = out_dr + rel.minus_link * full;
-      double* a = out_da + i * full;
-      double* r = out_dr + i * full;
+      // Distinct rows of the same arrays: they do not overlap.
+      const double* __restrict ap = out_da + rel.plus_link * full;
+      const double* __restrict am = out_da + rel.minus_link * full;
+      const double* __restrict rp = out_dr + rel.plus_link * full;
+      const double* __restrict rm = out_dr + rel.minus_link * full;
+      double* __restrict a = out_da + i * full;
+      double* __restrict r = out_dr + i * full;
       for (int k = 0; k < full; ++k) {
         a[k] = ap[k] - am[k];
         r[k] = rp[k] - rm[k];
@@ -1142,28 +1229,9 @@ void LinkageWorkspace::PointPositionDerivative(std::string_view body, std::strin
   const Linkage::BodyPoint bp = Find(body, point);
   const Linkage& L = *linkage_;
   const int b = bp.body;
-  // In the differentiated columns first. d(origin)/dp of the body: kept by the solver if a
-  // later group needs it, else rebuilt here from the dyad that placed the body, o = K - R k
-  // (K the dyad's known joint on its parent).
+  // In the differentiated columns first.
   Eigen::Matrix<double, 2, Eigen::Dynamic> d_origin(2, ncols_);
-  if (b == 0 || L.needs_tangent_[b] || L.dyad_of_body_[b] < 0) {
-    d_origin.row(0) = d_o_.row(2 * b);
-    d_origin.row(1) = d_o_.row(2 * b + 1);
-  } else {
-    const Linkage::DyadStep& d = L.dyads_[L.dyad_of_body_[b]];
-    const bool side_a = L.side_of_body_[b] == 0;
-    const Linkage::BodyPoint known = side_a ? d.k1 : d.k2;
-    const int anchor = side_a ? d.a1 : d.b2;
-    const int parent = known.body;
-    const Vector2d rk_parent = r_[parent] * local_[known.point];
-    d_origin.row(0) = d_o_.row(2 * parent) + -rk_parent.y() * d_th_.row(parent);
-    d_origin.row(1) = d_o_.row(2 * parent + 1) + rk_parent.x() * d_th_.row(parent);
-    AddLocalDerivative(known.point, r_[parent], &d_origin);
-    const Vector2d rk = r_[b] * local_[anchor];
-    d_origin.row(0) -= -rk.y() * d_th_.row(b);
-    d_origin.row(1) -= rk.x() * d_th_.row(b);
-    AddLocalDerivative(anchor, -r_[b], &d_origin);
-  }
+  OriginDerivative(b, &d_origin);
   const Vector2d prk = Perp(r_[b] * local_[bp.point]);
   Eigen::Matrix<double, 2, Eigen::Dynamic> compact(2, ncols_);
   compact.row(0) = d_origin.row(0) + prk.x() * d_th_.row(b);
@@ -1171,6 +1239,33 @@ void LinkageWorkspace::PointPositionDerivative(std::string_view body, std::strin
   AddLocalDerivative(bp.point, r_[b], &compact);
   derivative->setZero(2, np_);
   for (int c = 0; c < nact_; ++c) derivative->col(parameter_of_column_[c]) = compact.col(c);
+}
+
+void LinkageWorkspace::OriginDerivative(int b,
+                                        Eigen::Matrix<double, 2, Eigen::Dynamic>* d) const {
+  const Linkage& L = *linkage_;
+  // Kept by the solver (ground, crank, Newton bodies and the bodies Newton groups read), else
+  // rebuilt from the dyad that placed the body, o = K - R k (K its known joint on its parent,
+  // whose origin is rebuilt the same way).
+  if (b == 0 || L.needs_origin_[b] || L.dyad_of_body_[b] < 0) {
+    d->row(0) = d_o_.row(2 * b);
+    d->row(1) = d_o_.row(2 * b + 1);
+    return;
+  }
+  const Linkage::DyadStep& dy = L.dyads_[L.dyad_of_body_[b]];
+  const bool side_a = L.side_of_body_[b] == 0;
+  const Linkage::BodyPoint known = side_a ? dy.k1 : dy.k2;
+  const int anchor = side_a ? dy.a1 : dy.b2;
+  const int parent = known.body;
+  OriginDerivative(parent, d);
+  const Vector2d rk_parent = r_[parent] * local_[known.point];
+  d->row(0) += -rk_parent.y() * d_th_.row(parent);
+  d->row(1) += rk_parent.x() * d_th_.row(parent);
+  AddLocalDerivative(known.point, r_[parent], d);
+  const Vector2d rk = r_[b] * local_[anchor];
+  d->row(0) -= -rk.y() * d_th_.row(b);
+  d->row(1) -= rk.x() * d_th_.row(b);
+  AddLocalDerivative(anchor, -r_[b], d);
 }
 
 void LinkageWorkspace::AddLocalDerivative(int point, const Matrix2d& m,

@@ -148,6 +148,18 @@ class Linkage {
     int a1 = 0, a_j = 0;    // A's points at K1 and at J
     int b_j = 0, b2 = 0;    // B's points at J and at K2
     double sigma = 1.0;     // assembly branch: sign of cross(K2 - K1, J - K1)
+    // Known points on bodies placed by an earlier dyad: that dyad's export slot (their
+    // derivative rows, written by it), or -1 (ground, crank, Newton bodies: from the origin).
+    int k_slot[2] = {-1, -1};
+  };
+  // A point of a dyad-placed body that a later dyad reads as a known point: the dyad that
+  // places the body writes the point's position and velocity derivative rows directly (from
+  // its own known point `anchor` on the same body), so such bodies need no origin rows.
+  struct ExportSlot {
+    int dyad = 0;
+    int side = 0;    // 0: the dyad's link A (anchored at K1), 1: link B (at K2)
+    int point = 0;   // global point id
+    int anchor = 0;  // a1 or b2 of the dyad
   };
   struct NewtonJoint {
     BodyPoint a, b;
@@ -182,9 +194,11 @@ class Linkage {
   std::vector<NewtonStep> newton_;
   std::vector<int> step_order_;  // solve order after the crank: >= 0 dyad d, < 0 newton -(n+1)
   std::vector<double> reference_angles_;  // per body, at the reference configuration
-  // Per body: whether a later group reads its points (so its origin derivative rows must be
-  // kept up to date); the others get them only on request (PointPositionDerivative).
-  std::vector<bool> needs_tangent_;
+  // Per body: whether its origin derivative rows must be kept up to date (the crank, Newton
+  // bodies and bodies a Newton group reads); the others get them only on request
+  // (PointPositionDerivative). Points later dyads read come from export slots.
+  std::vector<char> needs_origin_;
+  std::vector<ExportSlot> exports_;
   // Per body solved in a dyad: that dyad and the side (0: link A, anchored at K1; 1: link B,
   // anchored at K2); -1 for the ground, the crank and Newton bodies.
   std::vector<int> dyad_of_body_, side_of_body_;
@@ -290,6 +304,12 @@ class LinkageWorkspace {
   // Derivative rows are zero beyond these (padded) widths: per body, and per dyad the width its
   // kernels run over (the columns its known points and link vectors can reach).
   std::vector<int> body_width_, dyad_width_;
+  // Export slots' rows (Linkage::ExportSlot): 4 per slot (δP x, y, δṖ x, y), zero beyond the
+  // width of the dyad that writes them.
+  RowMajorMatrixX export_rows_;
+  // d(origin)/dp of body b (2 x ncols_) in the differentiated columns, rebuilt from the dyads
+  // where the solver keeps no origin rows (PointPositionDerivative).
+  void OriginDerivative(int b, Eigen::Matrix<double, 2, Eigen::Dynamic>* d) const;
   // Local points (SI) and the parameters they were evaluated at.
   VectorX evaluated_at_;
   bool evaluated_ = false;
