@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 
@@ -417,6 +418,7 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
     taylor_sol_.push_back(MatrixX::Zero(nq, 3 + 3 * internal::kTaylorBlock));
   }
   transmission_deg_.assign(linkage.dyads_.size(), -1.0);
+  dyad_length_.assign(2 * linkage.dyads_.size(), 0.0);
   failure_.reserve(256);
   std::vector<int> all(np_);
   for (int i = 0; i < np_; ++i) all[i] = i;
@@ -699,7 +701,9 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   ws.solved_ = ws.solved_derivatives_ = false;
 
   // Local points depend on the parameters only: evaluate once per parameter vector.
-  if (!ws.evaluated_ || !std::equal(p.data(), p.data() + p.size(), ws.evaluated_at_.data())) {
+  // Bitwise comparison (a -0 for a 0 only costs a re-evaluation).
+  if (!ws.evaluated_ ||
+      std::memcmp(p.data(), ws.evaluated_at_.data(), sizeof(double) * p.size()) != 0) {
     for (std::size_t i = 0; i < L.points_.size(); ++i) {
       const PointDefinition& def = *L.points_[i];
       ws.local_[i].x() = def.x.Evaluate(p, ws.gradient_x_.data() + ws.gradient_offset_x_[i]);
@@ -708,6 +712,11 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     ws.evaluated_at_ = p;
     ws.evaluated_ = true;
     ws.BuildGradEntries();
+    for (std::size_t d = 0; d < L.dyads_.size(); ++d) {
+      const DyadStep& dy = L.dyads_[d];
+      ws.dyad_length_[2 * d] = (ws.local_[dy.a_j] - ws.local_[dy.a1]).norm();
+      ws.dyad_length_[2 * d + 1] = (ws.local_[dy.b_j] - ws.local_[dy.b2]).norm();
+    }
     ws.length_scale_ = 1e-3;
     for (const Vector2d& v : ws.local_) {
       ws.length_scale_ = std::max(ws.length_scale_, v.lpNorm<Eigen::Infinity>());
@@ -814,7 +823,9 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       const Vector2d ua = ws.local_[d.a_j] - ws.local_[d.a1];
       const Vector2d ub = ws.local_[d.b_j] - ws.local_[d.b2];
       const Vector2d dk = k2.p - k1.p;
-      const double dist = dk.norm(), r1 = ua.norm(), r2 = ub.norm();
+      // |uA| and |uB| depend on the parameters only (computed with the local points).
+      const double dist = dk.norm(), r1 = ws.dyad_length_[2 * step_id],
+                   r2 = ws.dyad_length_[2 * step_id + 1];
       if (!(dist > 0.0) || dist > r1 + r2 || dist < std::abs(r1 - r2) || !(r1 > 0.0) ||
           !(r2 > 0.0)) {
         ws.failed_group_ = d.group;
@@ -844,8 +855,9 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         return j;
       };
       // The rotation taking local u to world w (|w| = |u| up to round-off), and its angle.
-      auto rotation = [](const Vector2d& u, const Vector2d& w, Matrix2d* r) {
-        const double n = u.norm() * w.norm();
+      // (`u_norm` = |u|.)
+      auto rotation = [](const Vector2d& u, double u_norm, const Vector2d& w, Matrix2d* r) {
+        const double n = u_norm * w.norm();
         const double c = u.dot(w) / n, s = Cross(u, w) / n;
         *r << c, -s, s, c;
         return std::atan2(s, c);
@@ -859,7 +871,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         for (int s = 0; s < 2; ++s) {
           const Vector2d j = joint_for(s == 0 ? 1.0 : -1.0);
           Matrix2d r;
-          const double ta = rotation(ua, j - k1.p, &r), tb = rotation(ub, j - k2.p, &r);
+          const double ta = rotation(ua, r1, j - k1.p, &r), tb = rotation(ub, r2, j - k2.p, &r);
           if (la.initial_angle) cost[s] += std::pow(std::remainder(ta - *la.initial_angle, kTwoPi), 2);
           if (lb.initial_angle) cost[s] += std::pow(std::remainder(tb - *lb.initial_angle, kTwoPi), 2);
         }
@@ -869,8 +881,8 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       const Vector2d joint = joint_for(sigma);
       Matrix2d& ra = ws.r_[A];
       Matrix2d& rb = ws.r_[B];
-      const double tha = Unwrap(rotation(ua, joint - k1.p, &ra), ws.th_[A]);
-      const double thb = Unwrap(rotation(ub, joint - k2.p, &rb), ws.th_[B]);
+      const double tha = Unwrap(rotation(ua, r1, joint - k1.p, &ra), ws.th_[A]);
+      const double thb = Unwrap(rotation(ub, r2, joint - k2.p, &rb), ws.th_[B]);
       const Vector2d wa = ra * ua, wb = rb * ub;
       // M = [perp(wA), -perp(wB)] and its inverse.
       const double det = wa.y() * wb.x() - wa.x() * wb.y();  // = -cross(wA, wB)

@@ -304,6 +304,7 @@ class LinkageWorkspace {
   // Derivative rows are zero beyond these (padded) widths: per body, and per dyad the width its
   // kernels run over (the columns its known points and link vectors can reach).
   std::vector<int> body_width_, dyad_width_;
+  std::vector<double> dyad_length_;  // per dyad |uA|, |uB| at the evaluated parameters
   // Export slots' rows (Linkage::ExportSlot): 4 per slot (δP x, y, δṖ x, y), zero beyond the
   // width of the dyad that writes them.
   RowMajorMatrixX export_rows_;
