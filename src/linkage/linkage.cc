@@ -501,6 +501,7 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
   }
   evaluated_ = false;  // the gradient lists are rebuilt for the new columns at the next Solve
   export_rows_ = RowMajorMatrixX::Zero(4 * static_cast<int>(L.exports_.size()), ncols_);
+  ground_rows_ = RowMajorMatrixX::Zero(4 * static_cast<int>(L.mechanism_.ground.size()), ncols_);
   d_th_ = RowMajorMatrixX::Zero(nb, ncols_);
   d_thd_ = RowMajorMatrixX::Zero(nb, ncols_);
   d_o_ = RowMajorMatrixX::Zero(2 * nb, ncols_);
@@ -609,6 +610,14 @@ void LinkageWorkspace::BuildGradEntries() {
     emit();
   }
   grad_begin_.push_back(static_cast<int>(grad_entries_.size()));
+  // Ground points (global ids 0..): position rows = their gradient, velocity rows 0.
+  ground_rows_.setZero();
+  for (int g = 0; g < static_cast<int>(L.mechanism_.ground.size()); ++g) {
+    for (int k = grad_begin_[g]; k < grad_begin_[g + 1]; ++k) {
+      ground_rows_(4 * g, grad_entries_[k].col) += grad_entries_[k].gx;
+      ground_rows_(4 * g + 1, grad_entries_[k].col) += grad_entries_[k].gy;
+    }
+  }
 }
 
 Linkage::BodyPoint LinkageWorkspace::Find(std::string_view body, std::string_view point) const {
@@ -925,8 +934,12 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         const double* kr[2][4];
         for (int side = 0; side < 2; ++side) {
           const int slot = d.k_slot[side];
+          const BodyPoint& k = side == 0 ? d.k1 : d.k2;
           if (slot >= 0) {
             for (int r = 0; r < 4; ++r) kr[side][r] = ws.export_rows_.row(4 * slot + r).data();
+          } else if (k.body == 0) {
+            // A ground point: its rows are its own gradient (no velocity), set per parameters.
+            for (int r = 0; r < 4; ++r) kr[side][r] = ws.ground_rows_.row(4 * k.point + r).data();
           } else {
             point_tangent(side == 0 ? d.k1 : d.k2, side == 0 ? k1 : k2, 4 * side, np);
             for (int r = 0; r < 4; ++r) kr[side][r] = S.row(4 * side + r).data();

@@ -308,6 +308,8 @@ class LinkageWorkspace {
   // Export slots' rows (Linkage::ExportSlot): 4 per slot (δP x, y, δṖ x, y), zero beyond the
   // width of the dyad that writes them.
   RowMajorMatrixX export_rows_;
+  // Ground points' rows, the same layout, set with the local points (they do not move).
+  RowMajorMatrixX ground_rows_;
   // d(origin)/dp of body b (2 x ncols_) in the differentiated columns, rebuilt from the dyads
   // where the solver keeps no origin rows (PointPositionDerivative).
   void OriginDerivative(int b, Eigen::Matrix<double, 2, Eigen::Dynamic>* d) const;
