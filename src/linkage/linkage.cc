@@ -40,6 +40,49 @@ inline double Unwrap(double angle, double near) {
   return near + std::remainder(d, kTwoPi);
 }
 
+// The angle of the direction (c, s) (any positive scale) that lies within π of `near`, i.e.
+// Unwrap(atan2(s, c), near) up to a few ulp, without atan2 when the direction is close to
+// `near`, as from one solve to the next: (c, s) is turned back by the table angle
+// α_k = k π/32 nearest `near`, and the small rest is atan(t) = t - t³/3 + ... (|t| <= 1/8, 11
+// terms: the remainder is below 1e-19 of t). The result depends on `near` only through the
+// choice of k, not through its value: no drift from one solve to the next.
+constexpr int kSectors = 64;  // per turn
+constexpr double kSectorAngle = kTwoPi / kSectors;
+struct SectorTable {
+  double c[kSectors], s[kSectors];
+  SectorTable() {
+    for (int k = 0; k < kSectors; ++k) {
+      c[k] = std::cos(k * kSectorAngle);
+      s[k] = std::sin(k * kSectorAngle);
+    }
+  }
+};
+const SectorTable kSectorTable;
+inline double AngleNear(double c, double s, double near) {
+  const double x = near * (1.0 / kSectorAngle);
+  if (std::abs(x) < 1e9) {
+    const long long k = static_cast<long long>(x + (x >= 0.0 ? 0.5 : -0.5));
+    const int i = static_cast<int>(k & (kSectors - 1));
+    const double ck = kSectorTable.c[i], sk = kSectorTable.s[i];
+    const double cr = c * ck + s * sk, sr = s * ck - c * sk;
+    if (cr > 0.0 && std::abs(sr) <= 0.125 * cr) {
+      const double t = sr / cr, z = t * t;
+      double p = 1.0 / 21.0;
+      p = 1.0 / 19.0 - z * p;
+      p = 1.0 / 17.0 - z * p;
+      p = 1.0 / 15.0 - z * p;
+      p = 1.0 / 13.0 - z * p;
+      p = 1.0 / 11.0 - z * p;
+      p = 1.0 / 9.0 - z * p;
+      p = 1.0 / 7.0 - z * p;
+      p = 1.0 / 5.0 - z * p;
+      p = 1.0 / 3.0 - z * p;
+      return static_cast<double>(k) * kSectorAngle + (t - t * z * p);
+    }
+  }
+  return Unwrap(std::atan2(s, c), near);
+}
+
 // Row kernels over the parameter columns. Rows are padded to a multiple of 4 columns (the pad
 // stays zero), so these loops have no remainder and vectorize without runtime checks; at
 // np ~ 24 the per-expression overhead of dynamic-size Eigen rows would dominate.
@@ -865,11 +908,15 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       };
       // The rotation taking local u to world w (|w| = |u| up to round-off), and its angle.
       // (`u_norm` = |u|.)
-      auto rotation = [](const Vector2d& u, double u_norm, const Vector2d& w, Matrix2d* r) {
+      auto set_rotation = [](const Vector2d& u, double u_norm, const Vector2d& w, Matrix2d* r) {
         const double n = u_norm * w.norm();
         const double c = u.dot(w) / n, s = Cross(u, w) / n;
         *r << c, -s, s, c;
-        return std::atan2(s, c);
+      };
+      // The same and its angle in (-π, π] (for the branch choice; the solve uses AngleNear).
+      auto rotation = [&](const Vector2d& u, double u_norm, const Vector2d& w, Matrix2d* r) {
+        set_rotation(u, u_norm, w, r);
+        return std::atan2((*r)(1, 0), (*r)(0, 0));
       };
       double sigma = d.sigma;
       if (reference != nullptr) {
@@ -890,8 +937,10 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       const Vector2d joint = joint_for(sigma);
       Matrix2d& ra = ws.r_[A];
       Matrix2d& rb = ws.r_[B];
-      const double tha = Unwrap(rotation(ua, r1, joint - k1.p, &ra), ws.th_[A]);
-      const double thb = Unwrap(rotation(ub, r2, joint - k2.p, &rb), ws.th_[B]);
+      set_rotation(ua, r1, joint - k1.p, &ra);
+      set_rotation(ub, r2, joint - k2.p, &rb);
+      const double tha = AngleNear(ra(0, 0), ra(1, 0), ws.th_[A]);
+      const double thb = AngleNear(rb(0, 0), rb(1, 0), ws.th_[B]);
       const Vector2d wa = ra * ua, wb = rb * ub;
       // M = [perp(wA), -perp(wB)] and its inverse.
       const double det = wa.y() * wb.x() - wa.x() * wb.y();  // = -cross(wA, wB)
