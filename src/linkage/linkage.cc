@@ -1301,7 +1301,6 @@ void LinkageWorkspace::PointPositionDerivative(std::string_view body, std::strin
                                                Matrix2X* derivative) const {
   PRIMER_DEMAND(derivative != nullptr);
   const Linkage::BodyPoint bp = Find(body, point);
-  const Linkage& L = *linkage_;
   const int b = bp.body;
   // In the differentiated columns first.
   Eigen::Matrix<double, 2, Eigen::Dynamic> d_origin(2, ncols_);
