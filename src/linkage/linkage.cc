@@ -522,6 +522,11 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
         const Linkage::DyadStep& d = L.dyads_[step_id];
         int w = std::max(body_width_[d.k1.body], body_width_[d.k2.body]);
         for (int pt : {d.k1.point, d.k2.point, d.a1, d.a_j, d.b_j, d.b2}) w = std::max(w, reach[pt]);
+        // The points it exports too: their rows are rewritten over this width at every solve
+        // (a column beyond it would accumulate).
+        for (const Linkage::ExportSlot& e : L.exports_) {
+          if (e.dyad == step_id) w = std::max({w, reach[e.point], reach[e.anchor]});
+        }
         w = std::min(PaddedColumns(w), ncols_);
         dyad_width_[step_id] = w;
         body_width_[d.body_a] = body_width_[d.body_b] = w;

@@ -206,13 +206,20 @@ TEST(GaitReference, UnreachableColumnsAreExactlyZero) {
   }
 }
 
-// A workspace restricted to the primer sites (as a plant sets it) gives, in those columns,
-// exactly what the full workspace gives, and zeros elsewhere.
-TEST(GaitReference, PrimerSiteColumnsEqualTheFullOnes) {
+// A workspace restricted to a subset of the parameters, in any order (the primer sites, as a
+// plant sets them; the later loops' parameters first; the earlier loops' first; all of them
+// backwards: the kernels' column widths differ in each) gives, in those columns, what the full workspace gives, and zeros
+// elsewhere.
+class GaitSubset : public ::testing::TestWithParam<std::vector<std::string>> {};
+
+TEST_P(GaitSubset, ColumnsEqualTheFullOnes) {
   const Linkage linkage(LoadMechanism("aerobat"));
   LinkageWorkspace full(linkage), sites(linkage);
-  const std::vector<int> primer = {linkage.ParameterIndex("L3b"), linkage.ParameterIndex("L5a"),
-                                   linkage.ParameterIndex("L5b")};
+  std::vector<int> primer;
+  for (const std::string& name : GetParam()) primer.push_back(linkage.ParameterIndex(name));
+  if (primer.empty()) {
+    for (int j = linkage.num_parameters() - 1; j >= 0; --j) primer.push_back(j);
+  }
   sites.SetDerivativeParameters(primer);
   GaitOptions options;
   options.num_samples = 90;
@@ -235,6 +242,15 @@ TEST(GaitReference, PrimerSiteColumnsEqualTheFullOnes) {
     }
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    Subsets, GaitSubset,
+    ::testing::Values(std::vector<std::string>{"L3b", "L5a", "L5b"},
+                      std::vector<std::string>{"L5c", "L7b", "L6", "L5d", "L3b", "P1x"},
+                      // the first two dyads' parameters in the first 4 columns, the rocker's
+                      // pin for rod 6 (a point the second dyad passes on) after them
+                      std::vector<std::string>{"L3b", "L5a", "L5b", "L2b", "L5c", "L5d", "L6"},
+                      std::vector<std::string>{}));  // empty: all, in reverse order
 
 }  // namespace
 }  // namespace primer::linkage
