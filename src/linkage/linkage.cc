@@ -499,7 +499,6 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
   {
     const int npoints = static_cast<int>(L.points_.size());
     std::vector<int> reach(npoints, 0);
-    std::size_t entries = 0;
     for (int i = 0; i < npoints; ++i) {
       const PointDefinition& def = *L.points_[i];
       for (std::size_t k = 0; k < def.x.dependencies().size(); ++k) {
@@ -508,11 +507,7 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
       for (std::size_t k = 0; k < def.y.dependencies().size(); ++k) {
         reach[i] = std::max(reach[i], columns_y_[gradient_offset_y_[i] + k] + 1);
       }
-      entries += def.x.dependencies().size() + def.y.dependencies().size();
     }
-    auto deps = [&](int i) {
-      return L.points_[i]->x.dependencies().size() + L.points_[i]->y.dependencies().size();
-    };
     body_width_.assign(nb, 0);
     dyad_width_.assign(L.dyads_.size(), 0);
     body_width_[L.crank_.body] = PaddedColumns(
@@ -530,26 +525,15 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
         w = std::min(PaddedColumns(w), ncols_);
         dyad_width_[step_id] = w;
         body_width_[d.body_a] = body_width_[d.body_b] = w;
-        entries += deps(d.a1) + deps(d.a_j) + deps(d.b_j) + deps(d.b2);
-        for (const Linkage::ExportSlot& e : L.exports_) {
-          if (e.dyad == step_id) entries += deps(e.point) + deps(e.anchor);
-        }
       } else {
         for (int b : L.newton_[-step_id - 1].bodies) body_width_[b] = ncols_;
       }
     }
-    grad_entries_.clear();
-    grad_entries_.reserve(entries);
-    grad_begin_.clear();
-    grad_begin_.reserve(npoints + 2 * L.dyads_.size() + L.exports_.size() + 1);
-    merge_x_.assign(ncols_, 0.0);
-    merge_y_.assign(ncols_, 0.0);
-    merge_cols_.clear();
-    merge_cols_.reserve(ncols_);
   }
-  evaluated_ = false;  // the gradient lists are rebuilt for the new columns at the next Solve
+  evaluated_ = false;  // the gradient entries are refilled for the new columns at the next Solve
   export_rows_ = RowMajorMatrixX::Zero(4 * static_cast<int>(L.exports_.size()), ncols_);
   ground_rows_ = RowMajorMatrixX::Zero(4 * static_cast<int>(L.mechanism_.ground.size()), ncols_);
+  BuildGradStructure();
   d_th_ = RowMajorMatrixX::Zero(nb, ncols_);
   d_thd_ = RowMajorMatrixX::Zero(nb, ncols_);
   d_o_ = RowMajorMatrixX::Zero(2 * nb, ncols_);
@@ -607,38 +591,43 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
   }
 }
 
-void LinkageWorkspace::BuildGradEntries() {
+void LinkageWorkspace::BuildGradStructure() {
   const Linkage& L = *linkage_;
   grad_entries_.clear();
   grad_begin_.clear();
-  // Accumulates sign * gradient of point i into the merge buffers.
+  grad_terms_.clear();
+  grad_term_begin_.clear();
+  // The list being built: its columns and, per column, the gradient entries it sums.
+  std::vector<int> cols;
+  std::vector<std::vector<GradTerm>> terms;
+  auto add = [&](int c, GradTerm t) {
+    std::size_t pos = std::find(cols.begin(), cols.end(), c) - cols.begin();
+    if (pos == cols.size()) {
+      cols.push_back(c);
+      terms.emplace_back();
+    }
+    terms[pos].push_back(t);
+  };
   auto accumulate = [&](int i, double sign) {
     const PointDefinition& def = *L.points_[i];
-    auto touch = [&](int c) {
-      if (std::find(merge_cols_.begin(), merge_cols_.end(), c) == merge_cols_.end()) {
-        merge_cols_.push_back(c);
-      }
-    };
     for (std::size_t k = 0; k < def.x.dependencies().size(); ++k) {
-      const int c = columns_x_[gradient_offset_x_[i] + k];
-      if (c < 0) continue;
-      touch(c);
-      merge_x_[c] += sign * gradient_x_[gradient_offset_x_[i] + k];
+      const int src = gradient_offset_x_[i] + static_cast<int>(k);
+      if (columns_x_[src] >= 0) add(columns_x_[src], GradTerm{src, 0, sign});
     }
     for (std::size_t k = 0; k < def.y.dependencies().size(); ++k) {
-      const int c = columns_y_[gradient_offset_y_[i] + k];
-      if (c < 0) continue;
-      touch(c);
-      merge_y_[c] += sign * gradient_y_[gradient_offset_y_[i] + k];
+      const int src = gradient_offset_y_[i] + static_cast<int>(k);
+      if (columns_y_[src] >= 0) add(columns_y_[src], GradTerm{src, 1, sign});
     }
   };
   auto emit = [&] {
     grad_begin_.push_back(static_cast<int>(grad_entries_.size()));
-    for (int c : merge_cols_) {
-      grad_entries_.push_back(GradEntry{c, merge_x_[c], merge_y_[c]});
-      merge_x_[c] = merge_y_[c] = 0.0;
+    for (std::size_t pos = 0; pos < cols.size(); ++pos) {
+      grad_entries_.push_back(GradEntry{cols[pos], 0.0, 0.0});
+      grad_term_begin_.push_back(static_cast<int>(grad_terms_.size()));
+      grad_terms_.insert(grad_terms_.end(), terms[pos].begin(), terms[pos].end());
     }
-    merge_cols_.clear();
+    cols.clear();
+    terms.clear();
   };
   for (std::size_t i = 0; i < L.points_.size(); ++i) {
     accumulate(static_cast<int>(i), 1.0);
@@ -658,12 +647,30 @@ void LinkageWorkspace::BuildGradEntries() {
     emit();
   }
   grad_begin_.push_back(static_cast<int>(grad_entries_.size()));
-  // Ground points (global ids 0..): position rows = their gradient, velocity rows 0.
-  ground_rows_.setZero();
-  for (int g = 0; g < static_cast<int>(L.mechanism_.ground.size()); ++g) {
+  grad_term_begin_.push_back(static_cast<int>(grad_terms_.size()));
+}
+
+void LinkageWorkspace::FillGradEntries() {
+  for (std::size_t e = 0; e < grad_entries_.size(); ++e) {
+    double gx = 0.0, gy = 0.0;
+    for (int k = grad_term_begin_[e]; k < grad_term_begin_[e + 1]; ++k) {
+      const GradTerm& t = grad_terms_[k];
+      if (t.y) {
+        gy += t.sign * gradient_y_[t.src];
+      } else {
+        gx += t.sign * gradient_x_[t.src];
+      }
+    }
+    grad_entries_[e].gx = gx;
+    grad_entries_[e].gy = gy;
+  }
+  // Ground points (global ids 0..): position rows = their gradient (one entry per column;
+  // the other columns stay 0), velocity rows 0.
+  const int nground = static_cast<int>(linkage_->mechanism_.ground.size());
+  for (int g = 0; g < nground; ++g) {
     for (int k = grad_begin_[g]; k < grad_begin_[g + 1]; ++k) {
-      ground_rows_(4 * g, grad_entries_[k].col) += grad_entries_[k].gx;
-      ground_rows_(4 * g + 1, grad_entries_[k].col) += grad_entries_[k].gy;
+      ground_rows_(4 * g, grad_entries_[k].col) = grad_entries_[k].gx;
+      ground_rows_(4 * g + 1, grad_entries_[k].col) = grad_entries_[k].gy;
     }
   }
 }
@@ -768,7 +775,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     }
     ws.evaluated_at_ = p;
     ws.evaluated_ = true;
-    ws.BuildGradEntries();
+    ws.FillGradEntries();
     for (std::size_t d = 0; d < L.dyads_.size(); ++d) {
       const DyadStep& dy = L.dyads_[d];
       ws.dyad_length_[2 * d] = (ws.local_[dy.a_j] - ws.local_[dy.a1]).norm();
@@ -781,7 +788,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   }
 
   // rows (x, y) += M * d(list)/dp over the differentiated columns: `list` is a point (its
-  // index) or a dyad's link vector (BuildGradEntries). x_row, y_row: double* or Eigen rows.
+  // index) or a dyad's link vector (BuildGradStructure). x_row, y_row: double* or Eigen rows.
   auto add_local = [&](int list, const Matrix2d& M, auto&& x_row, auto&& y_row) {
     const LinkageWorkspace::GradEntry* e = ws.grad_entries_.data() + ws.grad_begin_[list];
     const LinkageWorkspace::GradEntry* end = ws.grad_entries_.data() + ws.grad_begin_[list + 1];

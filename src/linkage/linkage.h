@@ -274,8 +274,17 @@ class LinkageWorkspace {
     int col = 0;
     double gx = 0.0, gy = 0.0;
   };
-  // Rebuilds grad_entries_ from gradient_x_/gradient_y_ (after the local points are evaluated).
-  void BuildGradEntries();
+  // One term of an entry: sign * gradient_x_[src] (y = 0) or gradient_y_[src] (y = 1).
+  struct GradTerm {
+    int src = 0;
+    int y = 0;
+    double sign = 1.0;
+  };
+  // Lays out grad_entries_ and their terms for the differentiated columns (when they are set).
+  void BuildGradStructure();
+  // Fills the entries' values and the ground rows from gradient_x_/gradient_y_ (after the local
+  // points are evaluated; no allocation).
+  void FillGradEntries();
   Linkage::BodyPoint Find(std::string_view body, std::string_view point) const;
   // d += m * d(local point)/dp, in the differentiated columns (2 x ncols_).
   void AddLocalDerivative(int point, const Matrix2d& m,
@@ -295,12 +304,13 @@ class LinkageWorkspace {
   std::vector<int> columns_x_, columns_y_;  // per point dependency, its column or -1
   // The local points' gradients as merged (x, y) lists over the differentiated columns: point i
   // at [grad_begin_[i], grad_begin_[i + 1]); then per dyad d its link vectors
-  // uA = a_j - a1 (list npoints + 2d) and uB = b_j - b2 (npoints + 2d + 1). Capacity reserved
-  // when the columns are set, so rebuilding them does not allocate.
+  // uA = a_j - a1 (list npoints + 2d) and uB = b_j - b2 (npoints + 2d + 1), then the export
+  // slots' q - anchor (npoints + 2 ndyads + e). Laid out when the columns are set; entry e sums
+  // grad_terms_[grad_term_begin_[e] ..  grad_term_begin_[e + 1]).
   std::vector<GradEntry> grad_entries_;
   std::vector<int> grad_begin_;
-  std::vector<double> merge_x_, merge_y_;  // ncols_ accumulators for the merge
-  std::vector<int> merge_cols_;
+  std::vector<GradTerm> grad_terms_;
+  std::vector<int> grad_term_begin_;
   // Derivative rows are zero beyond these (padded) widths: per body, and per dyad the width its
   // kernels run over (the columns its known points and link vectors can reach).
   std::vector<int> body_width_, dyad_width_;
