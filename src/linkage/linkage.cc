@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <type_traits>
 
@@ -39,6 +40,49 @@ inline double Unwrap(double angle, double near) {
   return near + std::remainder(d, kTwoPi);
 }
 
+// The angle of the direction (c, s) (any positive scale) that lies within π of `near`, i.e.
+// Unwrap(atan2(s, c), near) up to a few ulp, without atan2 when the direction is close to
+// `near`, as from one solve to the next: (c, s) is turned back by the table angle
+// α_k = k π/32 nearest `near`, and the small rest is atan(t) = t - t³/3 + ... (|t| <= 1/8, 11
+// terms: the remainder is below 1e-19 of t). The result depends on `near` only through the
+// choice of k, not through its value: no drift from one solve to the next.
+constexpr int kSectors = 64;  // per turn
+constexpr double kSectorAngle = kTwoPi / kSectors;
+struct SectorTable {
+  double c[kSectors], s[kSectors];
+  SectorTable() {
+    for (int k = 0; k < kSectors; ++k) {
+      c[k] = std::cos(k * kSectorAngle);
+      s[k] = std::sin(k * kSectorAngle);
+    }
+  }
+};
+const SectorTable kSectorTable;
+inline double AngleNear(double c, double s, double near) {
+  const double x = near * (1.0 / kSectorAngle);
+  if (std::abs(x) < 1e9) {
+    const long long k = static_cast<long long>(x + (x >= 0.0 ? 0.5 : -0.5));
+    const int i = static_cast<int>(k & (kSectors - 1));
+    const double ck = kSectorTable.c[i], sk = kSectorTable.s[i];
+    const double cr = c * ck + s * sk, sr = s * ck - c * sk;
+    if (cr > 0.0 && std::abs(sr) <= 0.125 * cr) {
+      const double t = sr / cr, z = t * t;
+      double p = 1.0 / 21.0;
+      p = 1.0 / 19.0 - z * p;
+      p = 1.0 / 17.0 - z * p;
+      p = 1.0 / 15.0 - z * p;
+      p = 1.0 / 13.0 - z * p;
+      p = 1.0 / 11.0 - z * p;
+      p = 1.0 / 9.0 - z * p;
+      p = 1.0 / 7.0 - z * p;
+      p = 1.0 / 5.0 - z * p;
+      p = 1.0 / 3.0 - z * p;
+      return static_cast<double>(k) * kSectorAngle + (t - t * z * p);
+    }
+  }
+  return Unwrap(std::atan2(s, c), near);
+}
+
 // Row kernels over the parameter columns. Rows are padded to a multiple of 4 columns (the pad
 // stays zero), so these loops have no remainder and vectorize without runtime checks; at
 // np ~ 24 the per-expression overhead of dynamic-size Eigen rows would dominate.
@@ -64,6 +108,34 @@ inline void Combine4(double* __restrict out, double s, const double* __restrict 
   for (int k = 0; k < n; k += kColumnBlock) {
     for (int i = 0; i < kColumnBlock; ++i) {
       out[k + i] = s * a[k + i] + t * b[k + i] + u * c[k + i] + v * e[k + i];
+    }
+  }
+}
+
+// (a, b) = m (x, y) column by column: the 2x2 solves of a dyad, both rows in one pass.
+inline void Solve2(double* __restrict a, double* __restrict b, const Matrix2d& m,
+                   const double* __restrict x, const double* __restrict y, int n) {
+  const double m00 = m(0, 0), m01 = m(0, 1), m10 = m(1, 0), m11 = m(1, 1);
+  for (int k = 0; k < n; k += kColumnBlock) {
+    for (int i = 0; i < kColumnBlock; ++i) {
+      const double xi = x[k + i], yi = y[k + i];
+      a[k + i] = m00 * xi + m01 * yi;
+      b[k + i] = m10 * xi + m11 * yi;
+    }
+  }
+}
+// A dyad's rate right-hand side, both rows in one pass:
+// (ox, oy) = (px, py) - (qx, qy) + u s + v t.
+inline void RateRhs(double* __restrict ox, double* __restrict oy, const double* __restrict px,
+                    const double* __restrict py, const double* __restrict qx,
+                    const double* __restrict qy, const Vector2d& u, const double* __restrict s,
+                    const Vector2d& v, const double* __restrict t, int n) {
+  const double ux = u.x(), uy = u.y(), vx = v.x(), vy = v.y();
+  for (int k = 0; k < n; k += kColumnBlock) {
+    for (int i = 0; i < kColumnBlock; ++i) {
+      const double si = s[k + i], ti = t[k + i];
+      ox[k + i] = px[k + i] - qx[k + i] + ux * si + vx * ti;
+      oy[k + i] = py[k + i] - qy[k + i] + uy * si + vy * ti;
     }
   }
 }
@@ -108,23 +180,41 @@ Linkage::Linkage(Mechanism mechanism, const LinkageOptions& options)
     for (const PointDefinition& p : link.points) points_.push_back(&p);
   }
   BuildPlan();
-  needs_tangent_.assign(num_links() + 1, false);
+  needs_origin_.assign(num_links() + 1, 0);
   dyad_of_body_.assign(num_links() + 1, -1);
   side_of_body_.assign(num_links() + 1, -1);
-  needs_tangent_[crank_.body] = true;
+  needs_origin_[crank_.body] = 1;
   for (std::size_t d = 0; d < dyads_.size(); ++d) {
-    needs_tangent_[dyads_[d].k1.body] = needs_tangent_[dyads_[d].k2.body] = true;
-    dyad_of_body_[dyads_[d].body_a] = dyad_of_body_[dyads_[d].body_b] = static_cast<int>(d);
-    side_of_body_[dyads_[d].body_a] = 0;
-    side_of_body_[dyads_[d].body_b] = 1;
+    DyadStep& dy = dyads_[d];
+    // Known points on earlier dyads' bodies are exported by those dyads (dyads are solved in
+    // order, so the body's dyad is an earlier one).
+    for (int side = 0; side < 2; ++side) {
+      const BodyPoint& k = side == 0 ? dy.k1 : dy.k2;
+      const int owner = dyad_of_body_[k.body];
+      if (owner < 0) continue;
+      int slot = -1;
+      for (std::size_t e = 0; e < exports_.size(); ++e) {
+        if (exports_[e].point == k.point) slot = static_cast<int>(e);
+      }
+      if (slot < 0) {
+        const int owner_side = side_of_body_[k.body];
+        const DyadStep& o = dyads_[owner];
+        exports_.push_back(ExportSlot{owner, owner_side, k.point, owner_side == 0 ? o.a1 : o.b2});
+        slot = static_cast<int>(exports_.size()) - 1;
+      }
+      dy.k_slot[side] = slot;
+    }
+    dyad_of_body_[dy.body_a] = dyad_of_body_[dy.body_b] = static_cast<int>(d);
+    side_of_body_[dy.body_a] = 0;
+    side_of_body_[dy.body_b] = 1;
   }
   for (const NewtonStep& step : newton_) {
-    for (int b : step.bodies) needs_tangent_[b] = true;
+    for (int b : step.bodies) needs_origin_[b] = 1;
     for (const NewtonJoint& jt : step.joints) {
-      needs_tangent_[jt.a.body] = needs_tangent_[jt.b.body] = true;
+      needs_origin_[jt.a.body] = needs_origin_[jt.b.body] = 1;
     }
   }
-  needs_tangent_[0] = false;  // the ground's rows are zero and never written
+  needs_origin_[0] = 0;  // the ground's rows are zero and never written
 
   // Solve the reference configuration with the mechanism's own values, choosing branches.
   reference_angles_.assign(num_links() + 1, 0.0);
@@ -371,6 +461,7 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
     taylor_sol_.push_back(MatrixX::Zero(nq, 3 + 3 * internal::kTaylorBlock));
   }
   transmission_deg_.assign(linkage.dyads_.size(), -1.0);
+  dyad_length_.assign(2 * linkage.dyads_.size(), 0.0);
   failure_.reserve(256);
   std::vector<int> all(np_);
   for (int i = 0; i < np_; ++i) all[i] = i;
@@ -403,6 +494,46 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
     for (int dep : def->y.dependencies()) columns_y_.push_back(column_of_parameter_[dep]);
   }
   const int nb = L.num_links() + 1;
+  // How far each point's gradient reaches into the columns, and from it the width of every
+  // body's derivative rows (zero beyond) and of every dyad's kernels.
+  {
+    const int npoints = static_cast<int>(L.points_.size());
+    std::vector<int> reach(npoints, 0);
+    for (int i = 0; i < npoints; ++i) {
+      const PointDefinition& def = *L.points_[i];
+      for (std::size_t k = 0; k < def.x.dependencies().size(); ++k) {
+        reach[i] = std::max(reach[i], columns_x_[gradient_offset_x_[i] + k] + 1);
+      }
+      for (std::size_t k = 0; k < def.y.dependencies().size(); ++k) {
+        reach[i] = std::max(reach[i], columns_y_[gradient_offset_y_[i] + k] + 1);
+      }
+    }
+    body_width_.assign(nb, 0);
+    dyad_width_.assign(L.dyads_.size(), 0);
+    body_width_[L.crank_.body] = PaddedColumns(
+        std::max(reach[L.crank_.ground_point.point], reach[L.crank_.crank_point]));
+    for (int step_id : L.step_order_) {
+      if (step_id >= 0) {
+        const Linkage::DyadStep& d = L.dyads_[step_id];
+        int w = std::max(body_width_[d.k1.body], body_width_[d.k2.body]);
+        for (int pt : {d.k1.point, d.k2.point, d.a1, d.a_j, d.b_j, d.b2}) w = std::max(w, reach[pt]);
+        // The points it exports too: their rows are rewritten over this width at every solve
+        // (a column beyond it would accumulate).
+        for (const Linkage::ExportSlot& e : L.exports_) {
+          if (e.dyad == step_id) w = std::max({w, reach[e.point], reach[e.anchor]});
+        }
+        w = std::min(PaddedColumns(w), ncols_);
+        dyad_width_[step_id] = w;
+        body_width_[d.body_a] = body_width_[d.body_b] = w;
+      } else {
+        for (int b : L.newton_[-step_id - 1].bodies) body_width_[b] = ncols_;
+      }
+    }
+  }
+  evaluated_ = false;  // the gradient entries are refilled for the new columns at the next Solve
+  export_rows_ = RowMajorMatrixX::Zero(4 * static_cast<int>(L.exports_.size()), ncols_);
+  ground_rows_ = RowMajorMatrixX::Zero(4 * static_cast<int>(L.mechanism_.ground.size()), ncols_);
+  BuildGradStructure();
   d_th_ = RowMajorMatrixX::Zero(nb, ncols_);
   d_thd_ = RowMajorMatrixX::Zero(nb, ncols_);
   d_o_ = RowMajorMatrixX::Zero(2 * nb, ncols_);
@@ -457,6 +588,90 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
     affine_y_.push_back(affine(def->y, columns_y_.data() + offset_y) ? 1 : 0);
     offset_x += def->x.dependencies().size();
     offset_y += def->y.dependencies().size();
+  }
+}
+
+void LinkageWorkspace::BuildGradStructure() {
+  const Linkage& L = *linkage_;
+  grad_entries_.clear();
+  grad_begin_.clear();
+  grad_terms_.clear();
+  grad_term_begin_.clear();
+  // The list being built: its columns and, per column, the gradient entries it sums.
+  std::vector<int> cols;
+  std::vector<std::vector<GradTerm>> terms;
+  auto add = [&](int c, GradTerm t) {
+    std::size_t pos = std::find(cols.begin(), cols.end(), c) - cols.begin();
+    if (pos == cols.size()) {
+      cols.push_back(c);
+      terms.emplace_back();
+    }
+    terms[pos].push_back(t);
+  };
+  auto accumulate = [&](int i, double sign) {
+    const PointDefinition& def = *L.points_[i];
+    for (std::size_t k = 0; k < def.x.dependencies().size(); ++k) {
+      const int src = gradient_offset_x_[i] + static_cast<int>(k);
+      if (columns_x_[src] >= 0) add(columns_x_[src], GradTerm{src, 0, sign});
+    }
+    for (std::size_t k = 0; k < def.y.dependencies().size(); ++k) {
+      const int src = gradient_offset_y_[i] + static_cast<int>(k);
+      if (columns_y_[src] >= 0) add(columns_y_[src], GradTerm{src, 1, sign});
+    }
+  };
+  auto emit = [&] {
+    grad_begin_.push_back(static_cast<int>(grad_entries_.size()));
+    for (std::size_t pos = 0; pos < cols.size(); ++pos) {
+      grad_entries_.push_back(GradEntry{cols[pos], 0.0, 0.0});
+      grad_term_begin_.push_back(static_cast<int>(grad_terms_.size()));
+      grad_terms_.insert(grad_terms_.end(), terms[pos].begin(), terms[pos].end());
+    }
+    cols.clear();
+    terms.clear();
+  };
+  for (std::size_t i = 0; i < L.points_.size(); ++i) {
+    accumulate(static_cast<int>(i), 1.0);
+    emit();
+  }
+  for (const Linkage::DyadStep& d : L.dyads_) {
+    accumulate(d.a_j, 1.0);
+    accumulate(d.a1, -1.0);
+    emit();
+    accumulate(d.b_j, 1.0);
+    accumulate(d.b2, -1.0);
+    emit();
+  }
+  for (const Linkage::ExportSlot& e : L.exports_) {
+    accumulate(e.point, 1.0);
+    accumulate(e.anchor, -1.0);
+    emit();
+  }
+  grad_begin_.push_back(static_cast<int>(grad_entries_.size()));
+  grad_term_begin_.push_back(static_cast<int>(grad_terms_.size()));
+}
+
+void LinkageWorkspace::FillGradEntries() {
+  for (std::size_t e = 0; e < grad_entries_.size(); ++e) {
+    double gx = 0.0, gy = 0.0;
+    for (int k = grad_term_begin_[e]; k < grad_term_begin_[e + 1]; ++k) {
+      const GradTerm& t = grad_terms_[k];
+      if (t.y) {
+        gy += t.sign * gradient_y_[t.src];
+      } else {
+        gx += t.sign * gradient_x_[t.src];
+      }
+    }
+    grad_entries_[e].gx = gx;
+    grad_entries_[e].gy = gy;
+  }
+  // Ground points (global ids 0..): position rows = their gradient (one entry per column;
+  // the other columns stay 0), velocity rows 0.
+  const int nground = static_cast<int>(linkage_->mechanism_.ground.size());
+  for (int g = 0; g < nground; ++g) {
+    for (int k = grad_begin_[g]; k < grad_begin_[g + 1]; ++k) {
+      ground_rows_(4 * g, grad_entries_[k].col) = grad_entries_[k].gx;
+      ground_rows_(4 * g + 1, grad_entries_[k].col) = grad_entries_[k].gy;
+    }
   }
 }
 
@@ -524,10 +739,21 @@ Termination Solve(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
                             with_derivatives, workspace);
 }
 
+Termination internal::SolveInto(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
+                                double crank_angle, double crank_rate,
+                                double crank_acceleration, bool with_derivatives,
+                                LinkageWorkspace* workspace, double* d_angle_rows,
+                                double* d_rate_rows) {
+  PRIMER_DEMAND((d_angle_rows == nullptr) == (d_rate_rows == nullptr));
+  return Linkage::SolveImpl(linkage, nullptr, p, crank_angle, crank_rate, crank_acceleration,
+                            with_derivatives, workspace, d_angle_rows, d_rate_rows);
+}
+
 Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
                                const Eigen::Ref<const VectorX>& p, double crank_angle,
                                double crank_rate, double crank_acceleration,
-                               bool with_derivatives, LinkageWorkspace* wsp) {
+                               bool with_derivatives, LinkageWorkspace* wsp,
+                               double* d_angle_rows, double* d_rate_rows) {
   PRIMER_DEMAND(wsp != nullptr);
   LinkageWorkspace& ws = *wsp;
   PRIMER_THROW_UNLESS(p.size() == L.num_parameters(), "linkage Solve: p has size ", p.size(),
@@ -539,7 +765,9 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   ws.solved_ = ws.solved_derivatives_ = false;
 
   // Local points depend on the parameters only: evaluate once per parameter vector.
-  if (!ws.evaluated_ || !(ws.evaluated_at_.array() == p.array()).all()) {
+  // Bitwise comparison (a -0 for a 0 only costs a re-evaluation).
+  if (!ws.evaluated_ ||
+      std::memcmp(p.data(), ws.evaluated_at_.data(), sizeof(double) * p.size()) != 0) {
     for (std::size_t i = 0; i < L.points_.size(); ++i) {
       const PointDefinition& def = *L.points_[i];
       ws.local_[i].x() = def.x.Evaluate(p, ws.gradient_x_.data() + ws.gradient_offset_x_[i]);
@@ -547,33 +775,32 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     }
     ws.evaluated_at_ = p;
     ws.evaluated_ = true;
+    ws.FillGradEntries();
+    for (std::size_t d = 0; d < L.dyads_.size(); ++d) {
+      const DyadStep& dy = L.dyads_[d];
+      ws.dyad_length_[2 * d] = (ws.local_[dy.a_j] - ws.local_[dy.a1]).norm();
+      ws.dyad_length_[2 * d + 1] = (ws.local_[dy.b_j] - ws.local_[dy.b2]).norm();
+    }
     ws.length_scale_ = 1e-3;
     for (const Vector2d& v : ws.local_) {
       ws.length_scale_ = std::max(ws.length_scale_, v.lpNorm<Eigen::Infinity>());
     }
   }
 
-  // rows (x, y) += M * d(local point)/dp, using the point's sparse gradient.
-  auto add_local = [&](int point, const Matrix2d& M, auto&& x_row, auto&& y_row) {
-    // x_row, y_row: double* or Eigen rows; indexed by parameter.
-    // Columns are the differentiated parameters (SetDerivativeParameters); -1 is skipped.
-    const PointDefinition& def = *L.points_[point];
-    const std::size_t nx = def.x.dependencies().size(), ny = def.y.dependencies().size();
-    const double* gx = ws.gradient_x_.data() + ws.gradient_offset_x_[point];
-    const int* cx = ws.columns_x_.data() + ws.gradient_offset_x_[point];
-    for (std::size_t k = 0; k < nx; ++k) {
-      if (cx[k] < 0) continue;
-      x_row[cx[k]] += M(0, 0) * gx[k];
-      y_row[cx[k]] += M(1, 0) * gx[k];
-    }
-    const double* gy = ws.gradient_y_.data() + ws.gradient_offset_y_[point];
-    const int* cy = ws.columns_y_.data() + ws.gradient_offset_y_[point];
-    for (std::size_t k = 0; k < ny; ++k) {
-      if (cy[k] < 0) continue;
-      x_row[cy[k]] += M(0, 1) * gy[k];
-      y_row[cy[k]] += M(1, 1) * gy[k];
+  // rows (x, y) += M * d(list)/dp over the differentiated columns: `list` is a point (its
+  // index) or a dyad's link vector (BuildGradStructure). x_row, y_row: double* or Eigen rows.
+  auto add_local = [&](int list, const Matrix2d& M, auto&& x_row, auto&& y_row) {
+    const LinkageWorkspace::GradEntry* e = ws.grad_entries_.data() + ws.grad_begin_[list];
+    const LinkageWorkspace::GradEntry* end = ws.grad_entries_.data() + ws.grad_begin_[list + 1];
+    const double m00 = M(0, 0), m01 = M(0, 1), m10 = M(1, 0), m11 = M(1, 1);
+    for (; e != end; ++e) {
+      x_row[e->col] += m00 * e->gx + m01 * e->gy;
+      y_row[e->col] += m10 * e->gx + m11 * e->gy;
     }
   };
+  const int num_points = static_cast<int>(L.points_.size());
+  auto link_vector_a = [&](int dyad) { return num_points + 2 * dyad; };
+  auto link_vector_b = [&](int dyad) { return num_points + 2 * dyad + 1; };
 
   struct PointKin {
     Vector2d p, v, a, rk;
@@ -592,7 +819,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   };
   // Parameter derivatives of a point's position into scratch rows (row, row+1) and of its
   // velocity into (row+2, row+3).
-  auto point_tangent = [&](const BodyPoint& bp, const PointKin& k, int row) {
+  auto point_tangent = [&](const BodyPoint& bp, const PointKin& k, int row, int np) {
     const int b = bp.body;
     if (b == 0) {
       // A ground point moves only with its own parameters.
@@ -632,16 +859,15 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     ws.od_[b] = -crank_rate * Perp(ra);
     ws.odd_[b] = -crank_acceleration * Perp(ra) + crank_rate * crank_rate * ra;
     if (with_derivatives) {
-      ws.d_th_.row(b).setZero();
-      ws.d_thd_.row(b).setZero();
-      auto ox = ws.d_o_.row(2 * b);
-      auto oy = ws.d_o_.row(2 * b + 1);
-      auto vx = ws.d_od_.row(2 * b);
-      auto vy = ws.d_od_.row(2 * b + 1);
-      ox.setZero();
-      oy.setZero();
-      vx.setZero();
-      vy.setZero();
+      // The crank's angle rows stay zero (set so with the columns; nothing else writes them).
+      double* ox = ws.d_o_.row(2 * b).data();
+      double* oy = ws.d_o_.row(2 * b + 1).data();
+      double* vx = ws.d_od_.row(2 * b).data();
+      double* vy = ws.d_od_.row(2 * b + 1).data();
+      std::fill_n(ox, np, 0.0);
+      std::fill_n(oy, np, 0.0);
+      std::fill_n(vx, np, 0.0);
+      std::fill_n(vy, np, 0.0);
       add_local(c.ground_point.point, Matrix2d::Identity(), ox, oy);
       add_local(c.crank_point, -r, ox, oy);
       add_local(c.crank_point, -crank_rate * PerpOf(r), vx, vy);
@@ -661,7 +887,9 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       const Vector2d ua = ws.local_[d.a_j] - ws.local_[d.a1];
       const Vector2d ub = ws.local_[d.b_j] - ws.local_[d.b2];
       const Vector2d dk = k2.p - k1.p;
-      const double dist = dk.norm(), r1 = ua.norm(), r2 = ub.norm();
+      // |uA| and |uB| depend on the parameters only (computed with the local points).
+      const double dist = dk.norm(), r1 = ws.dyad_length_[2 * step_id],
+                   r2 = ws.dyad_length_[2 * step_id + 1];
       if (!(dist > 0.0) || dist > r1 + r2 || dist < std::abs(r1 - r2) || !(r1 > 0.0) ||
           !(r2 > 0.0)) {
         ws.failed_group_ = d.group;
@@ -691,11 +919,16 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         return j;
       };
       // The rotation taking local u to world w (|w| = |u| up to round-off), and its angle.
-      auto rotation = [](const Vector2d& u, const Vector2d& w, Matrix2d* r) {
-        const double n = u.norm() * w.norm();
+      // (`u_norm` = |u|.)
+      auto set_rotation = [](const Vector2d& u, double u_norm, const Vector2d& w, Matrix2d* r) {
+        const double n = u_norm * w.norm();
         const double c = u.dot(w) / n, s = Cross(u, w) / n;
         *r << c, -s, s, c;
-        return std::atan2(s, c);
+      };
+      // The same and its angle in (-π, π] (for the branch choice; the solve uses AngleNear).
+      auto rotation = [&](const Vector2d& u, double u_norm, const Vector2d& w, Matrix2d* r) {
+        set_rotation(u, u_norm, w, r);
+        return std::atan2((*r)(1, 0), (*r)(0, 0));
       };
       double sigma = d.sigma;
       if (reference != nullptr) {
@@ -706,7 +939,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         for (int s = 0; s < 2; ++s) {
           const Vector2d j = joint_for(s == 0 ? 1.0 : -1.0);
           Matrix2d r;
-          const double ta = rotation(ua, j - k1.p, &r), tb = rotation(ub, j - k2.p, &r);
+          const double ta = rotation(ua, r1, j - k1.p, &r), tb = rotation(ub, r2, j - k2.p, &r);
           if (la.initial_angle) cost[s] += std::pow(std::remainder(ta - *la.initial_angle, kTwoPi), 2);
           if (lb.initial_angle) cost[s] += std::pow(std::remainder(tb - *lb.initial_angle, kTwoPi), 2);
         }
@@ -716,8 +949,10 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       const Vector2d joint = joint_for(sigma);
       Matrix2d& ra = ws.r_[A];
       Matrix2d& rb = ws.r_[B];
-      const double tha = Unwrap(rotation(ua, joint - k1.p, &ra), ws.th_[A]);
-      const double thb = Unwrap(rotation(ub, joint - k2.p, &rb), ws.th_[B]);
+      set_rotation(ua, r1, joint - k1.p, &ra);
+      set_rotation(ub, r2, joint - k2.p, &rb);
+      const double tha = AngleNear(ra(0, 0), ra(1, 0), ws.th_[A]);
+      const double thb = AngleNear(rb(0, 0), rb(1, 0), ws.th_[B]);
       const Vector2d wa = ra * ua, wb = rb * ub;
       // M = [perp(wA), -perp(wB)] and its inverse.
       const double det = wa.y() * wb.x() - wa.x() * wb.y();  // = -cross(wA, wB)
@@ -753,55 +988,87 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
 
       if (with_derivatives) {
         auto& S = ws.scratch_;
-        point_tangent(d.k1, k1, 0);  // rows 0-1 δK1, 2-3 δK̇1
-        point_tangent(d.k2, k2, 4);  // rows 4-5 δK2, 6-7 δK̇2
+        // Every row of this dyad is zero beyond the columns its inputs reach.
+        const int np = ws.dyad_width_[step_id];
+        // δK1, δK̇1 (x, y each) and the same for K2: an earlier dyad's export slot, or built
+        // from the origin rows into scratch rows 0-3 and 4-7.
+        const double* kr[2][4];
+        for (int side = 0; side < 2; ++side) {
+          const int slot = d.k_slot[side];
+          const BodyPoint& k = side == 0 ? d.k1 : d.k2;
+          if (slot >= 0) {
+            for (int r = 0; r < 4; ++r) kr[side][r] = ws.export_rows_.row(4 * slot + r).data();
+          } else if (k.body == 0) {
+            // A ground point: its rows are its own gradient (no velocity), set per parameters.
+            for (int r = 0; r < 4; ++r) kr[side][r] = ws.ground_rows_.row(4 * k.point + r).data();
+          } else {
+            point_tangent(side == 0 ? d.k1 : d.k2, side == 0 ? k1 : k2, 4 * side, np);
+            for (int r = 0; r < 4; ++r) kr[side][r] = S.row(4 * side + r).data();
+          }
+        }
         // M [δθA; δθB] = -(δK1 - δK2 + R_A δuA - R_B δuB)
         double* rpx = S.row(8).data();
         double* rpy = S.row(9).data();
-        Combine(rpx, 1.0, S.row(4).data(), -1.0, S.row(0).data(), np);
-        Combine(rpy, 1.0, S.row(5).data(), -1.0, S.row(1).data(), np);
-        add_local(d.a_j, -ra, rpx, rpy);
-        add_local(d.a1, ra, rpx, rpy);
-        add_local(d.b_j, rb, rpx, rpy);
-        add_local(d.b2, -rb, rpx, rpy);
+        Combine(rpx, 1.0, kr[1][0], -1.0, kr[0][0], np);
+        Combine(rpy, 1.0, kr[1][1], -1.0, kr[0][1], np);
+        add_local(link_vector_a(step_id), -ra, rpx, rpy);  // -R_A δuA, uA = a_j - a1
+        add_local(link_vector_b(step_id), rb, rpx, rpy);   // +R_B δuB, uB = b_j - b2
         double* dtha = ws.d_th_.row(A).data();
         double* dthb = ws.d_th_.row(B).data();
-        Combine(dtha, minv(0, 0), rpx, minv(0, 1), rpy, np);
-        Combine(dthb, minv(1, 0), rpx, minv(1, 1), rpy, np);
+        Solve2(dtha, dthb, minv, rpx, rpy, np);
         // M [δθ̇A; δθ̇B] = -(δK̇1 - δK̇2) + θ̇A wA δθA - θ̇B wB δθB
         //                  - θ̇A perp(R_A δuA) + θ̇B perp(R_B δuB)
         double* rvx = S.row(10).data();
         double* rvy = S.row(11).data();
-        Combine4(rvx, 1.0, S.row(6).data(), -1.0, S.row(2).data(), wA * wa.x(), dtha,
-                 -wB * wb.x(), dthb, np);
-        Combine4(rvy, 1.0, S.row(7).data(), -1.0, S.row(3).data(), wA * wa.y(), dtha,
-                 -wB * wb.y(), dthb, np);
+        RateRhs(rvx, rvy, kr[1][2], kr[1][3], kr[0][2], kr[0][3], wA * wa, dtha, -wB * wb, dthb,
+                np);
         const Matrix2d pra = PerpOf(ra), prb = PerpOf(rb);
-        add_local(d.a_j, -wA * pra, rvx, rvy);
-        add_local(d.a1, wA * pra, rvx, rvy);
-        add_local(d.b_j, wB * prb, rvx, rvy);
-        add_local(d.b2, -wB * prb, rvx, rvy);
+        add_local(link_vector_a(step_id), -wA * pra, rvx, rvy);
+        add_local(link_vector_b(step_id), wB * prb, rvx, rvy);
         double* dwa = ws.d_thd_.row(A).data();
         double* dwb = ws.d_thd_.row(B).data();
-        Combine(dwa, minv(0, 0), rvx, minv(0, 1), rvy, np);
-        Combine(dwb, minv(1, 0), rvx, minv(1, 1), rvy, np);
-        // Origins: o = K - R k, ȯ = K̇ - θ̇ perp(R k).
-        auto origin = [&](int body, int k_row, const Vector2d& rk, const Matrix2d& r, int point,
+        Solve2(dwa, dwb, minv, rvx, rvy, np);
+        // Points later dyads read: Q = K + R (q - k) on the same body, so
+        // δQ = δK + perp(R (q - k)) δθ + R δ(q - k),
+        // δQ̇ = δK̇ + perp(R (q - k)) δθ̇ - θ̇ R (q - k) δθ + θ̇ perp(R δ(q - k)).
+        for (std::size_t e = 0; e < L.exports_.size(); ++e) {
+          const ExportSlot& slot = L.exports_[e];
+          if (slot.dyad != step_id) continue;
+          const int side = slot.side;
+          const Matrix2d& r = side == 0 ? ra : rb;
+          const double w = side == 0 ? wA : wB;
+          const double* dth = side == 0 ? dtha : dthb;
+          const double* dw = side == 0 ? dwa : dwb;
+          const Vector2d rq = r * (ws.local_[slot.point] - ws.local_[slot.anchor]);
+          double* qx = ws.export_rows_.row(4 * e).data();
+          double* qy = ws.export_rows_.row(4 * e + 1).data();
+          double* vx = ws.export_rows_.row(4 * e + 2).data();
+          double* vy = ws.export_rows_.row(4 * e + 3).data();
+          Combine(qx, 1.0, kr[side][0], -rq.y(), dth, np);
+          Combine(qy, 1.0, kr[side][1], rq.x(), dth, np);
+          const int list = link_vector_a(static_cast<int>(L.dyads_.size())) + static_cast<int>(e);
+          add_local(list, r, qx, qy);
+          Combine3(vx, 1.0, kr[side][2], -rq.y(), dw, -w * rq.x(), dth, np);
+          Combine3(vy, 1.0, kr[side][3], rq.x(), dw, -w * rq.y(), dth, np);
+          add_local(list, w * PerpOf(r), vx, vy);
+        }
+        // Origins (for Newton groups that read these bodies): o = K - R k, ȯ = K̇ - θ̇ perp(R k).
+        auto origin = [&](int body, int side, const Vector2d& rk, const Matrix2d& r, int point,
                           double w, const double* dth, const double* dw) {
           const Vector2d prk = Perp(rk);
           double* ox = ws.d_o_.row(2 * body).data();
           double* oy = ws.d_o_.row(2 * body + 1).data();
-          Combine(ox, 1.0, S.row(k_row).data(), -prk.x(), dth, np);
-          Combine(oy, 1.0, S.row(k_row + 1).data(), -prk.y(), dth, np);
+          Combine(ox, 1.0, kr[side][0], -prk.x(), dth, np);
+          Combine(oy, 1.0, kr[side][1], -prk.y(), dth, np);
           add_local(point, -r, ox, oy);
           double* vx = ws.d_od_.row(2 * body).data();
           double* vy = ws.d_od_.row(2 * body + 1).data();
-          Combine3(vx, 1.0, S.row(k_row + 2).data(), -prk.x(), dw, w * rk.x(), dth, np);
-          Combine3(vy, 1.0, S.row(k_row + 3).data(), -prk.y(), dw, w * rk.y(), dth, np);
+          Combine3(vx, 1.0, kr[side][2], -prk.x(), dw, w * rk.x(), dth, np);
+          Combine3(vy, 1.0, kr[side][3], -prk.y(), dw, w * rk.y(), dth, np);
           add_local(point, -w * PerpOf(r), vx, vy);
         };
-        if (L.needs_tangent_[A]) origin(A, 0, ra1, ra, d.a1, wA, dtha, dwa);
-        if (L.needs_tangent_[B]) origin(B, 4, rb2, rb, d.b2, wB, dthb, dwb);
+        if (L.needs_origin_[A]) origin(A, 0, ra1, ra, d.a1, wA, dtha, dwa);
+        if (L.needs_origin_[B]) origin(B, 1, rb2, rb, d.b2, wB, dthb, dwb);
       }
     } else {
       // --- Newton group on the full loop equations, q = (x, y, θ) per unknown body.
@@ -935,7 +1202,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
           const int i = step.unknown_of_body[bp.body];
           auto& S = ws.scratch_;
           if (i < 0) {
-            point_tangent(bp, k, 0);
+            point_tangent(bp, k, 0, np);
             const int r = velocity ? 2 : 0;
             rhs.row(2 * e) += sign * S.row(r).head(ws.nact_);
             rhs.row(2 * e + 1) += sign * S.row(r + 1).head(ws.nact_);
@@ -982,13 +1249,14 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   }
 
   // Every solution is checked by the loop-closure residual of every joint.
-  double residual = 0.0;
+  double residual = 0.0;  // squared until the end: one square root, not one per joint
   for (const JointDefinition& jd : L.mechanism_.joints) {
     const int pa = L.GlobalPoint(jd.a), pb = L.GlobalPoint(jd.b);
     const Vector2d gap = (ws.o_[jd.a.body] + ws.r_[jd.a.body] * ws.local_[pa]) -
                          (ws.o_[jd.b.body] + ws.r_[jd.b.body] * ws.local_[pb]);
-    residual = std::max(residual, gap.norm());
+    residual = std::max(residual, gap.squaredNorm());
   }
+  residual = std::sqrt(residual);
   ws.residual_m_ = residual;
   if (!(residual <= L.options_.residual_tolerance_m)) {
     ws.failed_group_ = -1;
@@ -999,15 +1267,19 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     return Termination::kNumericalFailure;
   }
 
-  // Outputs: link angles, then relative angles.
+  // Outputs: link angles, then relative angles; derivative rows into the caller's rows or the
+  // workspace's.
   const int nl = L.num_links();
+  const int full = ws.np_;
+  double* out_da = d_angle_rows != nullptr ? d_angle_rows : ws.out_d_angle_.data();
+  double* out_dr = d_rate_rows != nullptr ? d_rate_rows : ws.out_d_rate_.data();
   for (int i = 0; i < nl; ++i) {
     ws.out_angle_[i] = ws.th_[i + 1];
     ws.out_rate_[i] = ws.thd_[i + 1];
     ws.out_acceleration_[i] = ws.thdd_[i + 1];
     if (with_derivatives) {
-      ws.ScatterColumns(ws.d_th_.row(i + 1).data(), ws.out_d_angle_.row(i).data());
-      ws.ScatterColumns(ws.d_thd_.row(i + 1).data(), ws.out_d_rate_.row(i).data());
+      ws.ScatterColumns(ws.d_th_.row(i + 1).data(), out_da + i * full);
+      ws.ScatterColumns(ws.d_thd_.row(i + 1).data(), out_dr + i * full);
     }
   }
   for (std::size_t r = 0; r < L.mechanism_.relative_angles.size(); ++r) {
@@ -1018,8 +1290,17 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     ws.out_acceleration_[i] =
         ws.out_acceleration_[rel.plus_link] - ws.out_acceleration_[rel.minus_link];
     if (with_derivatives) {
-      ws.out_d_angle_.row(i) = ws.out_d_angle_.row(rel.plus_link) - ws.out_d_angle_.row(rel.minus_link);
-      ws.out_d_rate_.row(i) = ws.out_d_rate_.row(rel.plus_link) - ws.out_d_rate_.row(rel.minus_link);
+      // Distinct rows of the same arrays: they do not overlap.
+      const double* __restrict ap = out_da + rel.plus_link * full;
+      const double* __restrict am = out_da + rel.minus_link * full;
+      const double* __restrict rp = out_dr + rel.plus_link * full;
+      const double* __restrict rm = out_dr + rel.minus_link * full;
+      double* __restrict a = out_da + i * full;
+      double* __restrict r = out_dr + i * full;
+      for (int k = 0; k < full; ++k) {
+        a[k] = ap[k] - am[k];
+        r[k] = rp[k] - rm[k];
+      }
     }
   }
   (void)np;
@@ -1032,30 +1313,10 @@ void LinkageWorkspace::PointPositionDerivative(std::string_view body, std::strin
                                                Matrix2X* derivative) const {
   PRIMER_DEMAND(derivative != nullptr);
   const Linkage::BodyPoint bp = Find(body, point);
-  const Linkage& L = *linkage_;
   const int b = bp.body;
-  // In the differentiated columns first. d(origin)/dp of the body: kept by the solver if a
-  // later group needs it, else rebuilt here from the dyad that placed the body, o = K - R k
-  // (K the dyad's known joint on its parent).
+  // In the differentiated columns first.
   Eigen::Matrix<double, 2, Eigen::Dynamic> d_origin(2, ncols_);
-  if (b == 0 || L.needs_tangent_[b] || L.dyad_of_body_[b] < 0) {
-    d_origin.row(0) = d_o_.row(2 * b);
-    d_origin.row(1) = d_o_.row(2 * b + 1);
-  } else {
-    const Linkage::DyadStep& d = L.dyads_[L.dyad_of_body_[b]];
-    const bool side_a = L.side_of_body_[b] == 0;
-    const Linkage::BodyPoint known = side_a ? d.k1 : d.k2;
-    const int anchor = side_a ? d.a1 : d.b2;
-    const int parent = known.body;
-    const Vector2d rk_parent = r_[parent] * local_[known.point];
-    d_origin.row(0) = d_o_.row(2 * parent) + -rk_parent.y() * d_th_.row(parent);
-    d_origin.row(1) = d_o_.row(2 * parent + 1) + rk_parent.x() * d_th_.row(parent);
-    AddLocalDerivative(known.point, r_[parent], &d_origin);
-    const Vector2d rk = r_[b] * local_[anchor];
-    d_origin.row(0) -= -rk.y() * d_th_.row(b);
-    d_origin.row(1) -= rk.x() * d_th_.row(b);
-    AddLocalDerivative(anchor, -r_[b], &d_origin);
-  }
+  OriginDerivative(b, &d_origin);
   const Vector2d prk = Perp(r_[b] * local_[bp.point]);
   Eigen::Matrix<double, 2, Eigen::Dynamic> compact(2, ncols_);
   compact.row(0) = d_origin.row(0) + prk.x() * d_th_.row(b);
@@ -1063,6 +1324,33 @@ void LinkageWorkspace::PointPositionDerivative(std::string_view body, std::strin
   AddLocalDerivative(bp.point, r_[b], &compact);
   derivative->setZero(2, np_);
   for (int c = 0; c < nact_; ++c) derivative->col(parameter_of_column_[c]) = compact.col(c);
+}
+
+void LinkageWorkspace::OriginDerivative(int b,
+                                        Eigen::Matrix<double, 2, Eigen::Dynamic>* d) const {
+  const Linkage& L = *linkage_;
+  // Kept by the solver (ground, crank, Newton bodies and the bodies Newton groups read), else
+  // rebuilt from the dyad that placed the body, o = K - R k (K its known joint on its parent,
+  // whose origin is rebuilt the same way).
+  if (b == 0 || L.needs_origin_[b] || L.dyad_of_body_[b] < 0) {
+    d->row(0) = d_o_.row(2 * b);
+    d->row(1) = d_o_.row(2 * b + 1);
+    return;
+  }
+  const Linkage::DyadStep& dy = L.dyads_[L.dyad_of_body_[b]];
+  const bool side_a = L.side_of_body_[b] == 0;
+  const Linkage::BodyPoint known = side_a ? dy.k1 : dy.k2;
+  const int anchor = side_a ? dy.a1 : dy.b2;
+  const int parent = known.body;
+  OriginDerivative(parent, d);
+  const Vector2d rk_parent = r_[parent] * local_[known.point];
+  d->row(0) += -rk_parent.y() * d_th_.row(parent);
+  d->row(1) += rk_parent.x() * d_th_.row(parent);
+  AddLocalDerivative(known.point, r_[parent], d);
+  const Vector2d rk = r_[b] * local_[anchor];
+  d->row(0) -= -rk.y() * d_th_.row(b);
+  d->row(1) -= rk.x() * d_th_.row(b);
+  AddLocalDerivative(anchor, -r_[b], d);
 }
 
 void LinkageWorkspace::AddLocalDerivative(int point, const Matrix2d& m,

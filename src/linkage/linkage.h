@@ -63,6 +63,7 @@ struct SolveGroup {
   std::vector<int> joints;  ///< Joint indices (into Mechanism::joints) it closes.
 };
 
+class Linkage;
 class LinkageWorkspace;
 
 namespace internal {
@@ -77,6 +78,14 @@ struct TaylorJetN {
   double g[3][N > 0 ? N : 1];  // unused when N = 0 (values only)
 };
 using TaylorJet = TaylorJetN<kTaylorBlock>;
+/// Solve (below) that writes the output derivative rows straight into `d_angle_rows` and
+/// `d_rate_rows` (num_angles rows of num_parameters, contiguous) instead of the workspace's
+/// d_angle / d_rate, which are then left as they were: what ComputeGait uses to fill its rows
+/// without a copy. Null pointers: the workspace's rows, exactly Solve.
+Termination SolveInto(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
+                      double crank_angle, double crank_rate, double crank_acceleration,
+                      bool with_derivatives, LinkageWorkspace* workspace, double* d_angle_rows,
+                      double* d_rate_rows);
 }  // namespace internal
 
 /// An immutable compiled mechanism. Thread-safe to share; each thread needs its own
@@ -118,6 +127,9 @@ class Linkage {
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
                                     LinkageWorkspace*, bool);
+  friend Termination internal::SolveInto(const Linkage&, const Eigen::Ref<const VectorX>&,
+                                         double, double, double, bool, LinkageWorkspace*,
+                                         double*, double*);
 
   // A point of a body, as indices into the flattened point tables.
   struct BodyPoint {
@@ -136,6 +148,18 @@ class Linkage {
     int a1 = 0, a_j = 0;    // A's points at K1 and at J
     int b_j = 0, b2 = 0;    // B's points at J and at K2
     double sigma = 1.0;     // assembly branch: sign of cross(K2 - K1, J - K1)
+    // Known points on bodies placed by an earlier dyad: that dyad's export slot (their
+    // derivative rows, written by it), or -1 (ground, crank, Newton bodies: from the origin).
+    int k_slot[2] = {-1, -1};
+  };
+  // A point of a dyad-placed body that a later dyad reads as a known point: the dyad that
+  // places the body writes the point's position and velocity derivative rows directly (from
+  // its own known point `anchor` on the same body), so such bodies need no origin rows.
+  struct ExportSlot {
+    int dyad = 0;
+    int side = 0;    // 0: the dyad's link A (anchored at K1), 1: link B (at K2)
+    int point = 0;   // global point id
+    int anchor = 0;  // a1 or b2 of the dyad
   };
   struct NewtonJoint {
     BodyPoint a, b;
@@ -154,7 +178,8 @@ class Linkage {
   static Termination SolveImpl(const Linkage& linkage, Linkage* reference,
                                const Eigen::Ref<const VectorX>& p, double crank_angle,
                                double crank_rate, double crank_acceleration,
-                               bool with_derivatives, LinkageWorkspace* ws);
+                               bool with_derivatives, LinkageWorkspace* ws,
+                               double* d_angle_rows = nullptr, double* d_rate_rows = nullptr);
   int GlobalPoint(const PointReference& ref) const;
 
   Mechanism mechanism_;
@@ -169,9 +194,11 @@ class Linkage {
   std::vector<NewtonStep> newton_;
   std::vector<int> step_order_;  // solve order after the crank: >= 0 dyad d, < 0 newton -(n+1)
   std::vector<double> reference_angles_;  // per body, at the reference configuration
-  // Per body: whether a later group reads its points (so its origin derivative rows must be
-  // kept up to date); the others get them only on request (PointPositionDerivative).
-  std::vector<bool> needs_tangent_;
+  // Per body: whether its origin derivative rows must be kept up to date (the crank, Newton
+  // bodies and bodies a Newton group reads); the others get them only on request
+  // (PointPositionDerivative). Points later dyads read come from export slots.
+  std::vector<char> needs_origin_;
+  std::vector<ExportSlot> exports_;
   // Per body solved in a dyad: that dyad and the side (0: link A, anchored at K1; 1: link B,
   // anchored at K2); -1 for the ground, the crank and Newton bodies.
   std::vector<int> dyad_of_body_, side_of_body_;
@@ -237,7 +264,27 @@ class LinkageWorkspace {
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
                                     LinkageWorkspace*, bool);
+  friend Termination internal::SolveInto(const Linkage&, const Eigen::Ref<const VectorX>&,
+                                         double, double, double, bool, LinkageWorkspace*,
+                                         double*, double*);
   friend class Linkage;
+  // One entry of a point's (or a dyad link vector's) gradient in the differentiated columns:
+  // d x / d p_col and d y / d p_col.
+  struct GradEntry {
+    int col = 0;
+    double gx = 0.0, gy = 0.0;
+  };
+  // One term of an entry: sign * gradient_x_[src] (y = 0) or gradient_y_[src] (y = 1).
+  struct GradTerm {
+    int src = 0;
+    int y = 0;
+    double sign = 1.0;
+  };
+  // Lays out grad_entries_ and their terms for the differentiated columns (when they are set).
+  void BuildGradStructure();
+  // Fills the entries' values and the ground rows from gradient_x_/gradient_y_ (after the local
+  // points are evaluated; no allocation).
+  void FillGradEntries();
   Linkage::BodyPoint Find(std::string_view body, std::string_view point) const;
   // d += m * d(local point)/dp, in the differentiated columns (2 x ncols_).
   void AddLocalDerivative(int point, const Matrix2d& m,
@@ -255,6 +302,27 @@ class LinkageWorkspace {
   bool all_active_ = true;  // every parameter, in order (the output needs no scatter)
   std::vector<int> column_of_parameter_, parameter_of_column_;
   std::vector<int> columns_x_, columns_y_;  // per point dependency, its column or -1
+  // The local points' gradients as merged (x, y) lists over the differentiated columns: point i
+  // at [grad_begin_[i], grad_begin_[i + 1]); then per dyad d its link vectors
+  // uA = a_j - a1 (list npoints + 2d) and uB = b_j - b2 (npoints + 2d + 1), then the export
+  // slots' q - anchor (npoints + 2 ndyads + e). Laid out when the columns are set; entry e sums
+  // grad_terms_[grad_term_begin_[e] ..  grad_term_begin_[e + 1]).
+  std::vector<GradEntry> grad_entries_;
+  std::vector<int> grad_begin_;
+  std::vector<GradTerm> grad_terms_;
+  std::vector<int> grad_term_begin_;
+  // Derivative rows are zero beyond these (padded) widths: per body, and per dyad the width its
+  // kernels run over (the columns its known points and link vectors can reach).
+  std::vector<int> body_width_, dyad_width_;
+  std::vector<double> dyad_length_;  // per dyad |uA|, |uB| at the evaluated parameters
+  // Export slots' rows (Linkage::ExportSlot): 4 per slot (δP x, y, δṖ x, y), zero beyond the
+  // width of the dyad that writes them.
+  RowMajorMatrixX export_rows_;
+  // Ground points' rows, the same layout, set with the local points (they do not move).
+  RowMajorMatrixX ground_rows_;
+  // d(origin)/dp of body b (2 x ncols_) in the differentiated columns, rebuilt from the dyads
+  // where the solver keeps no origin rows (PointPositionDerivative).
+  void OriginDerivative(int b, Eigen::Matrix<double, 2, Eigen::Dynamic>* d) const;
   // Local points (SI) and the parameters they were evaluated at.
   VectorX evaluated_at_;
   bool evaluated_ = false;
