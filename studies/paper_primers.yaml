@@ -1,11 +1,12 @@
 # The seed's case: the paper's three primer sites (L3b, L5a, L5b, the shiftable lengths of the
 # group's code) at the nominal Aerobat geometry, each screened alone and all three sharing the
-# correction (the reference), then flown on the roll gimbal after the seed's 6 rad/s roll kick.
+# correction (the reference), then flown with the collocation MPC after the seed's 6 rad/s roll
+# kick on the roll gimbal and in free flight from the trimmed orbit (the seed's result, issue 11).
 # No geometry is optimized: this is the baseline the other studies are compared with.
 name: paper_primers
 description: >-
   The paper's primer sites at the nominal Aerobat geometry, screened for the micro_servo class
-  and flown in closed loop (roll gimbal, 6 rad/s roll kick, PD baseline).
+  and flown in closed loop (6 rad/s roll kick, MPC, roll gimbal and free flight from trim).
 plant: aerobat
 seed: 20240521
 design_space:
@@ -20,8 +21,9 @@ optimizer:
   starts: 1
 validation:
   top_k: 3
-  controller: pd
-  require_attitude_settle: false
+  controller: mpc
+  require_attitude_settle: true
   scenarios:
     - {name: roll_gimbal_kick, stand: roll_gimbal, roll_kick_radps: 6, cycles: 5}
+    - {name: free_flight_kick, stand: free, trim: true, roll_kick_radps: 6, cycles: 5}
 compare_with_paper: true
