@@ -39,6 +39,7 @@ enum ConstraintIndex : int {
   kShoulderStroke,
   kFold,
   kCrankTorque,
+  kCorrectionTime,
   kNumConstraints
 };
 
@@ -171,7 +172,8 @@ bool DesignOptions::IsValid(std::string* why) const {
 const std::vector<std::string>& ConstraintNames() {
   static const std::vector<std::string> kNames = {
       "closure", "transmission", "linearity",       "stroke", "force",
-      "lift",    "thrust",       "shoulder_stroke", "fold",   "crank_torque"};
+      "lift",    "thrust",       "shoulder_stroke", "fold",   "crank_torque",
+      "correction_time"};
   return kNames;
 }
 
@@ -432,6 +434,7 @@ Evaluation DesignProblem::Evaluate(const Candidate& candidate) const {
 
   const double rated = im.screening.actuator.rated_force_n;
   double max_lin = -kInf, max_stroke = -kInf, max_force = 0.0, sum_w = 0.0, sum_a = 0.0;
+  double max_stroke_needed_mm = 0.0;
   for (const sensitivity::SiteSensitivity& s : r.sites) {
     SiteFigures sf;
     sf.name = s.name;
@@ -449,6 +452,7 @@ Evaluation DesignProblem::Evaluate(const Candidate& candidate) const {
     // NaN linearity (a state not reached) counts as violated.
     max_lin = std::max(max_lin, std::isnan(s.linearity) ? kInf : s.linearity);
     max_stroke = std::max(max_stroke, s.stroke_needed / s.stroke_available);
+    max_stroke_needed_mm = std::max(max_stroke_needed_mm, s.stroke_needed);
     max_force = std::max(max_force, s.peak_force_n);
     sum_w += s.work_j;
     sum_a += s.authority_nm_per_unit;
@@ -480,6 +484,14 @@ Evaluation DesignProblem::Evaluate(const Candidate& candidate) const {
   e.constraints[kFold] = Cap(std::pow((f.fold_deg - b.fold_deg) / tol, 2) - 1.0);
   e.constraints[kCrankTorque] = Cap(f.peak_crank_torque_nm / b.peak_crank_torque_nm - 1.0 -
                                     im.options.crank_torque_tolerance);
+  if (im.options.max_correction_wingbeats > 0.0) {
+    const double speed_mmps = MetresToMillimetres(im.screening.actuator.max_speed_mps);
+    const double wingbeats =
+        max_stroke_needed_mm / speed_mmps * im.plant->parameters().flapping_frequency_hz;
+    e.constraints[kCorrectionTime] = Cap(wingbeats / im.options.max_correction_wingbeats - 1.0);
+  } else {
+    e.constraints[kCorrectionTime] = -1.0;
+  }
   e.status = Termination::kConverged;
   if (std::isnan(e.objective)) {
     e.status = Termination::kNumericalFailure;

@@ -51,6 +51,13 @@
 ///                       torque the wings' joint loads demand, τ(φ) = -2 Σ_j Q_j ∂θ_j/∂φ (both
 ///                       wings, mirror-equal; ∂θ/∂φ by periodic central differences of the
 ///                       sampled gait), T̂_0 the baseline's.
+///  10 correction_time:  max_i (s_i / v_max) f / N_c - 1: the time the actuator class needs to
+///                       move the largest stroke needed at its speed limit v_max, in wingbeats
+///                       (f the flapping frequency), against max_correction_wingbeats N_c;
+///                       -1 (inactive) when N_c = 0. A site with little authority needs a long
+///                       stroke, which a slow self-locking servo covers only over several
+///                       wingbeats: the closed loop then cannot make the correction that the
+///                       requirement asks within one wingbeat (the MPC validation shows it).
 ///   A candidate that cannot be built or closed has closure from its margin where known and +1
 ///   for every other constraint.
 /// - Pareto figures (ParetoFigures): authority Σ_i A_i (N·m per mm, higher better), peak holding
@@ -172,6 +179,8 @@ struct DesignOptions {
   double gait_tolerance_deg = 2.0;
   /// Peak crank torque allowed above the baseline's, relative (>= 0).
   double crank_torque_tolerance = 0.1;
+  /// N_c (wingbeats, >= 0): the correction_time constraint's limit; 0: no limit.
+  double max_correction_wingbeats = 0.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -194,6 +203,9 @@ struct DesignOptions {
                  .Doc("shoulder stroke and fold within this of the baseline"));
     a->Visit(Field("crank_torque_tolerance", &crank_torque_tolerance).NonNegative()
                  .Doc("peak crank torque allowed above the baseline's, relative"));
+    a->Visit(Field("max_correction_wingbeats", &max_correction_wingbeats).NonNegative()
+                 .Doc("wingbeats the actuator may take to move the stroke needed at its speed "
+                      "limit; 0: no limit"));
   }
 
   /// True if usable; else false and "DesignOptions: <field> = <value>, must be <rule>".

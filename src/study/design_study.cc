@@ -71,6 +71,7 @@ design::DesignOptions ToDesignOptions(const StudySpec& spec) {
   o.stroke_samples = s.stroke_samples;
   o.requirement_nm = spec.requirement.requirement_nm;
   o.roll_rate_to_stop_radps = spec.requirement.roll_rate_to_stop_radps;
+  o.max_correction_wingbeats = spec.requirement.max_correction_wingbeats;
   o.peak_sharpness = s.peak_sharpness;
   o.linearity_tolerance = s.linearity_tolerance;
   o.actuator = s.actuator;

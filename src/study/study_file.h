@@ -106,6 +106,7 @@ struct DesignSpaceSpec {
 struct RequirementSpec {
   double roll_rate_to_stop_radps = 6.0;
   double requirement_nm = 0.0;
+  double max_correction_wingbeats = 0.0;
   /// Field by field.
   bool operator==(const RequirementSpec&) const = default;
   template <typename A>
@@ -118,6 +119,10 @@ struct RequirementSpec {
                  .NonNegative()
                  .Unit("N*m")
                  .Doc("M_req directly (0: from the roll rate and the roll inertia)"));
+    a->Visit(Field("max_correction_wingbeats", &max_correction_wingbeats)
+                 .NonNegative()
+                 .Doc("wingbeats the actuator may take to move the stroke needed at its speed "
+                      "limit (the correction_time constraint); 0: no limit"));
   }
 };
 

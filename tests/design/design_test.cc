@@ -1,5 +1,6 @@
 #include "design/design.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -36,6 +37,25 @@ const DesignProblem& Problem() {
 
 constexpr double kRoundoff = 1e-12;  // relative: the same screening, summed in another order
 
+TEST(DesignProblem, CorrectionTimeIsTheStrokeNeededAtTheActuatorsSpeed) {
+  // The micro servo moves at 15 mm/s; at 10 Hz, a stroke s (mm) takes s / 15 * 10 wingbeats.
+  // With the limit N_c the constraint is that over N_c minus 1, from the site's own s_k.
+  DesignOptions limited;
+  limited.max_correction_wingbeats = 2.0;
+  const DesignProblem p(AerobatParameters(), PaperSpace(), limited);
+  for (int site : {0, 1, 2}) {
+    const Evaluation e = p.Baseline({site});
+    ASSERT_EQ(e.status, Termination::kConverged) << e.reason;
+    ASSERT_EQ(e.sites.size(), 1u);
+    const double wingbeats = e.sites[0].stroke_needed_mm / 15.0 * 10.0;
+    EXPECT_NEAR(e.constraints[10], std::min(wingbeats / 2.0 - 1.0, 1e6), 1e-12 * (1.0 + wingbeats))
+        << e.sites[0].name;
+  }
+  // L3b needs tens of mm (flat point): far too slow; L5b's 0.7 mm is within one wingbeat.
+  EXPECT_GT(p.Baseline({0}).constraints[10], 0.0);
+  EXPECT_LT(p.Baseline({2}).constraints[10], 0.0);
+}
+
 TEST(DesignProblem, BaselineConstraintsSitOnTheirBaselineValues) {
   const DesignProblem& p = Problem();
   const Evaluation e = p.Baseline({1});  // L5a
@@ -51,6 +71,8 @@ TEST(DesignProblem, BaselineConstraintsSitOnTheirBaselineValues) {
   EXPECT_DOUBLE_EQ(e.constraints[7], -1.0);
   EXPECT_DOUBLE_EQ(e.constraints[8], -1.0);
   EXPECT_DOUBLE_EQ(e.constraints[9], -p.options().crank_torque_tolerance);
+  EXPECT_EQ(ConstraintNames()[10], "correction_time");
+  EXPECT_DOUBLE_EQ(e.constraints[10], -1.0);  // no limit by default
   EXPECT_DOUBLE_EQ(e.figures.gait_deviation_deg, 0.0);
   // The Aerobat's least transmission angle is 21.5° (DESIGN issue 12).
   EXPECT_NEAR(e.min_transmission_deg, 21.5, 0.05);
