@@ -258,7 +258,7 @@ TEST(DesignProblem, BoxStartsAtTheBaselineScaledByItsWork) {
   EXPECT_EQ(box.names, (std::vector<std::string>{"L2a", "L4"}));
   EXPECT_DOUBLE_EQ(box.start[0], 35.0);
   EXPECT_DOUBLE_EQ(box.start[1], 36.0);
-  EXPECT_EQ(box.num_constraints, 10);
+  EXPECT_EQ(box.num_constraints, 11);
   EXPECT_EQ(box.objective_scale, p.Baseline({1}).objective);
 }
 
