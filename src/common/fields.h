@@ -140,6 +140,12 @@ class FieldRef {
     for (const Element& value : values) enum_table_.emplace_back(std::string(to_text(value)), value);
     return *this;
   }
+  /// The same from a list of values (e.g. AllTerminations()).
+  template <typename ToText>
+  FieldRef& Enum(const std::vector<Element>& values, ToText to_text) {
+    for (const Element& value : values) enum_table_.emplace_back(std::string(to_text(value)), value);
+    return *this;
+  }
   FieldRef& Required() {
     required_ = true;
     return *this;

@@ -27,6 +27,15 @@ std::string_view ToString(Termination termination) {
   return {};
 }
 
+const std::vector<Termination>& AllTerminations() {
+  static const std::vector<Termination> all = [] {
+    std::vector<Termination> v;
+    for (const auto& entry : kNames) v.push_back(entry.first);
+    return v;
+  }();
+  return all;
+}
+
 Termination TerminationFromString(std::string_view text) {
   std::string valid;
   for (const auto& [value, name] : kNames) {

@@ -5,6 +5,7 @@
 
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace primer {
 
@@ -21,6 +22,9 @@ enum class Termination {
 
 /// "converged", "iteration_limit", ... (lower snake case, as written in files and reports).
 std::string_view ToString(Termination termination);
+
+/// Every Termination, in declaration order (e.g. for a field list's Enum table).
+const std::vector<Termination>& AllTerminations();
 
 /// Inverse of ToString. @throws primer::Error naming the text and the valid values.
 Termination TerminationFromString(std::string_view text);

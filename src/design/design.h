@@ -287,12 +287,7 @@ struct Evaluation {
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit(Field("candidate", &candidate));
-    a->Visit(Field("status", &status).Enum({{"not_run", Termination::kNotRun},
-                                              {"converged", Termination::kConverged},
-                                              {"iteration_limit", Termination::kIterationLimit},
-                                              {"no_progress", Termination::kNoProgress},
-                                              {"numerical_failure", Termination::kNumericalFailure},
-                                              {"infeasible", Termination::kInfeasible}}));
+    a->Visit(Field("status", &status).Enum(AllTerminations(), [](Termination t) { return ToString(t); }));
     a->Visit(Field("reason", &reason));
     a->Visit(Field("objective", &objective).AllowInfinity().AllowNan().Unit("J")
                  .Doc("work per correction W"));

@@ -199,12 +199,7 @@ struct ScenarioResult {
   template <typename Archive>
   void Serialize(Archive* a) {
     a->Visit(Field("name", &name));
-    a->Visit(Field("status", &status).Enum({{"not_run", Termination::kNotRun},
-                                              {"converged", Termination::kConverged},
-                                              {"iteration_limit", Termination::kIterationLimit},
-                                              {"no_progress", Termination::kNoProgress},
-                                              {"numerical_failure", Termination::kNumericalFailure},
-                                              {"infeasible", Termination::kInfeasible}}));
+    a->Visit(Field("status", &status).Enum(AllTerminations(), [](Termination t) { return ToString(t); }));
     a->Visit(Field("reason", &reason));
     a->Visit(Field("duration_s", &duration_s).AllowInfinity().AllowNan().Unit("s"));
     a->Visit(Field("roll_rate_settle_cycles", &roll_rate_settle_cycles).AllowInfinity().AllowNan().Doc("-1: never"));
@@ -241,12 +236,7 @@ struct ValidationResult {
 
   template <typename Archive>
   void Serialize(Archive* a) {
-    a->Visit(Field("status", &status).Enum({{"not_run", Termination::kNotRun},
-                                              {"converged", Termination::kConverged},
-                                              {"iteration_limit", Termination::kIterationLimit},
-                                              {"no_progress", Termination::kNoProgress},
-                                              {"numerical_failure", Termination::kNumericalFailure},
-                                              {"infeasible", Termination::kInfeasible}}));
+    a->Visit(Field("status", &status).Enum(AllTerminations(), [](Termination t) { return ToString(t); }));
     a->Visit(Field("reason", &reason));
     a->Visit(Field("controller", &controller));
     a->Visit(Field("scenarios", &scenarios));
