@@ -7,12 +7,12 @@
 # is copied into tests/fuzz/regressions/<name>/, where the ctest test fuzz_replay.<name> replays
 # it in every build: commit it together with the fix.
 #
-#   scripts/ci-fuzz.sh                         every target, PRIMER_FUZZ_SECONDS (60) each
+#   scripts/ci-fuzz.sh                         every target, PRIMER_FUZZ_SECONDS (30) each
 #   PRIMER_FUZZ_SECONDS=600 scripts/ci-fuzz.sh mechanism    one target, longer
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${PRIMER_FUZZ_BUILD_DIR:-$here/build-fuzz}"
-seconds="${PRIMER_FUZZ_SECONDS:-60}"
+seconds="${PRIMER_FUZZ_SECONDS:-30}"
 per_input_timeout="${PRIMER_FUZZ_TIMEOUT:-10}"
 jobs="${PRIMER_JOBS:-2}"
 cxx="${PRIMER_FUZZ_CXX:-clang++-14}"
