@@ -16,6 +16,25 @@ build_dir="${PRIMER_BUILD_DIR:-$here/build}"
 if [ "${PRIMER_SKIP_SETUP:-0}" != 1 ]; then "$here/scripts/setup.sh"; fi
 out="${PRIMER_REPORTS_DIR:-$here/reports/default}"
 primer="$build_dir/src/cli/primer"
+# The main job before the study runner (gait, sensitivity, trim, simulate) wrote its own
+# files here; primer study refuses a directory holding files it did not write, so a directory
+# holding exactly that earlier layout is moved aside (kept, not deleted) with a message.
+if [ -d "$out" ] && [ ! -e "$out/.primer-study" ] && [ -f "$out/gait_summary.json" ]; then
+  old_layout=1
+  for entry in "$out"/* "$out"/.[!.]*; do
+    [ -e "$entry" ] || continue
+    case "$(basename "$entry")" in
+      gait.csv | gait_summary.json | sensitivity | simulate | trim | .sensitivity.primer-lock | \
+        .simulate.primer-lock | .trim.primer-lock) ;;
+      *) old_layout=0 ;;
+    esac
+  done
+  if [ "$old_layout" = 1 ]; then
+    aside="$out.before-study-$(date +%Y%m%d-%H%M%S)"
+    mv "$out" "$aside"
+    echo "run: $out held the earlier main job's outputs (gait, sensitivity, trim, simulate); moved to $aside"
+  fi
+fi
 resume=()
 # An unfinished study of ours there is continued; anything else is left to primer study to
 # judge (a finished one is replaced, foreign files are refused).

@@ -232,6 +232,15 @@ HtmlReport StudyHtmlReport(const json& summary,
                     "rate (and the attitude) stay within the bands; -1 never. Primer work and "
                     "peak primer force come from the plant's joint loads, not the screening. "
                     "The flights' time series are not stored; the metrics are.");
+  if (study.contains("validation") &&
+      study["validation"].value("controller", std::string()) == "pd") {
+    page.AddNote("These flights used the PD baseline, which stops the roll rate but neither "
+                 "restores the bank nor holds pitch: passing them does not show that a design "
+                 "holds its attitude. Fly the finalists with validation.controller: mpc (the "
+                 "collocation MPC, on the roll gimbal and in free flight from the trim) before "
+                 "building one; a long-stroke site may need more wingbeats than the actuator's "
+                 "speed allows (requirement.max_correction_wingbeats).");
+  }
   {
     Table t;
     t.header = {"design", "scenario", "status", "roll-rate settle (cycles)",

@@ -117,6 +117,9 @@ TEST_F(StudyCommandTest, ReportIsRebuiltFromTheFilesOnDisk) {
   EXPECT_EQ(after, before);
   EXPECT_NE(after.find("Pareto front"), std::string::npos);
   EXPECT_NE(after.find("</html>"), std::string::npos);
+  // The tiny study validates with the PD: the report says what that does not show.
+  EXPECT_NE(after.find("PD baseline, which stops the roll rate but neither restores the bank"),
+            std::string::npos);
   EXPECT_EQ(Primer({"report", Path("nothing-here")}).code, kExitBadInput);
 }
 
