@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # CI stage: builds the libFuzzer targets of tests/fuzz/ with clang-14 (ASan + UBSan, coverage
-# instrumentation, separate tree $PRIMER_FUZZ_BUILD_DIR, default build-fuzz/) and runs each for a
+# instrumentation; the tree $PRIMER_FUZZ_BUILD_DIR, default build-fuzz/, that it shares with the
+# asan stage: scripts/ci-sanitized-tree.sh) and runs each for a
 # bounded time from its committed corpus (tests/fuzz/corpus/<name>/, regressions/<name>/ and
 # any extra seed folders). A crash, sanitizer report, uncaught non-primer exception, leak, hang
 # (> PRIMER_FUZZ_TIMEOUT s on one input) or out-of-memory input fails the stage, and the input
@@ -15,13 +16,10 @@ build_dir="${PRIMER_FUZZ_BUILD_DIR:-$here/build-fuzz}"
 seconds="${PRIMER_FUZZ_SECONDS:-30}"
 per_input_timeout="${PRIMER_FUZZ_TIMEOUT:-10}"
 jobs="${PRIMER_JOBS:-2}"
-cxx="${PRIMER_FUZZ_CXX:-clang++-14}"
 only=("$@")
 
 # Debug at -O1 -g1: assertions (PRIMER_ASSERT, Eigen, _GLIBCXX_ASSERTIONS) stay on while fuzzing.
-cmake -S "$here" -B "$build_dir" -DCMAKE_CXX_COMPILER="$cxx" -DCMAKE_BUILD_TYPE=Debug \
-  -DCMAKE_CXX_FLAGS_DEBUG="-O1 -g1" -DPRIMER_FUZZ=ON -DPRIMER_BUILD_TESTS=ON \
-  -DPRIMER_BUILD_BENCHMARKS=OFF >/dev/null
+"$here/scripts/ci-sanitized-tree.sh" "$build_dir"
 cmake --build "$build_dir" --target primer_fuzz --parallel "$jobs"
 
 export ASAN_OPTIONS="halt_on_error=1:print_stacktrace=1:detect_leaks=1:strict_string_checks=1:detect_stack_use_after_return=1${ASAN_OPTIONS:+:$ASAN_OPTIONS}"

@@ -328,7 +328,8 @@ TEST(Linkage, PointDerivativeMatchesDifferences) {
       {"radius", "tip"}, {"rod4", "rocker_pin"}, {"humerus", "elbow"},
       {"rocker", "rod6_pin"}, {"ground", "P8"}, {"rod6", "radius_pin"}};
   for (const auto& [body, point] : points) {
-    auto position = [&](const VectorX& p_file) {
+    // Init-captures: a lambda may not capture structured bindings before C++20 (clang 14).
+    auto position = [&, body = body, point = point](const VectorX& p_file) {
       LinkageWorkspace ws(linkage);
       EXPECT_EQ(Solve(linkage, p_file.cwiseQuotient(to_file), phi, 0, 0, false, &ws),
                 Termination::kConverged);
