@@ -1,9 +1,11 @@
 #include <unistd.h>
 
+#include <algorithm>
 #include <boost/program_options.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iostream>
 #include <map>
 #include <optional>
@@ -17,6 +19,7 @@
 #include "common/error.h"
 #include "common/output.h"
 #include "common/units.h"
+#include "control/closed_loop_flight.h"
 #include "control/closed_loop_metrics.h"
 #include "control/mpc_controller.h"
 #include "control/roll_rate_pd.h"
@@ -93,6 +96,220 @@ bool ErrIsTerminal(const std::ostream& err) {
   return err.rdbuf() == std::cerr.rdbuf() && ::isatty(STDERR_FILENO) == 1;
 }
 
+
+// --compare: the controllers that fly the run's start too (comma-separated; open_loop, pd,
+// mpc; "none" is open_loop), in the order given, none twice and not the run's own.
+std::vector<control::FlightController> ParseCompareList(const std::string& text,
+                                                        const std::string& run_controller) {
+  std::vector<control::FlightController> list;
+  const control::FlightController own = control::FlightControllerFromString(run_controller);
+  std::stringstream in(text);
+  for (std::string name; std::getline(in, name, ',');) {
+    control::FlightController c;
+    try {
+      c = control::FlightControllerFromString(name);
+    } catch (const Error&) {
+      PRIMER_THROW("--compare '", text, "': '", name,
+                   "' is not a controller (known: open_loop, pd, mpc)");
+    }
+    PRIMER_THROW_UNLESS(c != own, "--compare '", text, "': '", name,
+                        "' is the run's own controller (--controller ", run_controller, ")");
+    for (control::FlightController d : list) {
+      PRIMER_THROW_UNLESS(d != c, "--compare '", text, "': '", name, "' is listed twice");
+    }
+    list.push_back(c);
+  }
+  PRIMER_THROW_UNLESS(!list.empty(), "--compare is empty: give e.g. open_loop,pd");
+  return list;
+}
+
+// A comma-separated list of positive finite numbers (--robustness-roll-kicks).
+std::vector<double> ParsePositiveList(const std::string& text, const char* option,
+                                      const char* unit) {
+  std::vector<double> values;
+  std::stringstream in(text);
+  for (std::string item; std::getline(in, item, ',');) {
+    char* end = nullptr;
+    const double v = std::strtod(item.c_str(), &end);
+    PRIMER_THROW_UNLESS(!item.empty() && end != nullptr && *end == '\0' && std::isfinite(v) &&
+                            v > 0.0,
+                        "--", option, " '", text, "': '", item, "' must be a number > 0 (", unit,
+                        ")");
+    values.push_back(v);
+  }
+  PRIMER_THROW_UNLESS(!values.empty(), "--", option, " is empty: give e.g. 3,6,9");
+  return values;
+}
+
+nlohmann::json OptionalJson(const std::optional<double>& v) {
+  return v ? nlohmann::json(*v) : nlohmann::json(nullptr);
+}
+
+// A quantity that only a solver-driven controller has: null otherwise.
+nlohmann::json IfSolved(const control::ClosedLoopMetrics& m, double v) {
+  return m.solves > 0 ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
+
+// The keys of one compared run or robustness row in summary.json (README, simulate).
+nlohmann::json MetricsJson(const control::ClosedLoopMetrics& m) {
+  return {{"attitude_settle_cycles", OptionalJson(m.attitude_settle_cycles)},
+          {"roll_rate_settle_cycles", OptionalJson(m.roll_rate_settle_cycles)},
+          {"peak_attitude_error_deg", m.peak_attitude_error_deg},
+          {"peak_bank_error_deg", m.peak_bank_error_deg},
+          {"max_abs_roll_deg", m.max_abs_roll_deg},
+          {"primer_work_j", m.primer.work_j},
+          {"peak_primer_force_n", m.primer.peak_force_n},
+          {"solves", m.solves},
+          {"solve_time_p50_s", IfSolved(m, m.solve_time_p50_s)},
+          {"solve_time_p99_s", IfSolved(m, m.solve_time_p99_s)},
+          {"solve_time_max_s", IfSolved(m, m.solve_time_max_s)},
+          {"failures", m.failures},
+          {"max_defect", IfSolved(m, m.max_defect)},
+          {"usable", m.usable},
+          {"status", m.status},
+          {"duration_s", m.duration_s},
+          {"wall_time_s", m.wall_time_s}};
+}
+
+
+// --compare, checked: the list, or empty without the option.
+std::vector<control::FlightController> CompareOptions(const po::variables_map& vm,
+                                                      const std::string& text,
+                                                      const std::string& run_controller) {
+  if (!vm.count("compare")) return {};
+  return ParseCompareList(text, run_controller);
+}
+
+// --robustness-*, checked (they apply only with --robustness): the roll kick sizes.
+std::vector<double> RobustnessOptions(const po::variables_map& vm, double duration_s,
+                                      const std::string& roll_kicks, double pitch_yaw_kick) {
+  for (const char* name :
+       {"robustness-duration", "robustness-roll-kicks", "robustness-pitch-yaw-kick"}) {
+    PRIMER_THROW_UNLESS(vm.count("robustness") || vm[name].defaulted(), "--", name,
+                        " applies only with --robustness");
+  }
+  PRIMER_THROW_UNLESS(std::isfinite(duration_s) && duration_s > 0 && duration_s <= 10.0,
+                      "--robustness-duration = ", duration_s, ", must be in (0, 10] (s)");
+  PRIMER_THROW_UNLESS(std::isfinite(pitch_yaw_kick) && std::abs(pitch_yaw_kick) <= 50.0,
+                      "--robustness-pitch-yaw-kick = ", pitch_yaw_kick,
+                      ", must be in [-50, 50] (rad/s)");
+  const std::vector<double> kicks =
+      ParsePositiveList(roll_kicks, "robustness-roll-kicks", "rad/s");
+  for (double k : kicks) {
+    PRIMER_THROW_UNLESS(k <= 50.0, "--robustness-roll-kicks '", roll_kicks, "': ", k,
+                        " must be at most 50 (rad/s; the tumble guard)");
+  }
+  return kicks;
+}
+
+
+// The trajectory file of a compared run.
+std::string ComparedCsvName(control::FlightController c) {
+  return "trajectory_" + std::string(control::ToString(c)) + ".csv";
+}
+
+
+// --compare and --robustness, after the run: flies the compared controllers from the run's
+// start x0 (against the run's undisturbed run) and the robustness rows with the run's
+// controller, and puts their rows in info (comparison, robustness, settings) and the
+// compared trajectories in *flights (which the report points into: it must not reallocate).
+// progress: where to show progress (a terminal), or null.
+void FlyExtraFlights(const plant::PlantModel& model, const plant::PlantOptions& plant_options,
+                     const VectorX& x0, const VectorX& x0_reference, bool from_trim,
+                     double duration_s, const VectorX& open_loop_u,
+                     const control::RollRatePdOptions& pd, const control::MpcOptions& mpc,
+                     const control::AttitudeBand& band,
+                     const std::vector<control::FlightController>& compared, bool robustness,
+                     double robustness_duration_s, const std::vector<double>& roll_kicks,
+                     double pitch_yaw_kick, const std::string& controller_name,
+                     const plant::SimulationSummary& summary, const plant::Trajectory& trajectory,
+                     const plant::Trajectory& reference_run, const control::MpcLog& mpc_log,
+                     std::ostream* progress, std::vector<control::ClosedLoopFlight>* flights,
+                     report::SimulationRunInfo* info) {
+  using control::FlightController;
+  const FlightController own = control::FlightControllerFromString(controller_name);
+  control::FlightSetup base;
+  base.pd = pd;
+  base.mpc = mpc;
+  base.band = band;
+  base.open_loop_commands_m = open_loop_u;
+  auto show = [&](const std::string& what) {
+    if (progress == nullptr) return;
+    *progress << "\r\033[K" << what << std::flush;
+  };
+  if (!compared.empty()) {
+    const auto shared_reference = std::make_shared<const plant::Trajectory>(reference_run);
+    const control::ClosedLoopMetrics own_metrics = control::MeasureClosedLoop(
+        model, summary, trajectory, reference_run,
+        own == FlightController::kMpc ? mpc.roll_target_deg : 0.0, band,
+        own == FlightController::kMpc ? &mpc_log : nullptr);
+    nlohmann::json rows = nlohmann::json::array();
+    nlohmann::json row = MetricsJson(own_metrics);
+    row["controller"] = std::string(control::ToString(own));
+    row["run"] = "this run";
+    rows.push_back(row);
+    info->compared.push_back({std::string(control::ToString(own)), &trajectory});
+    nlohmann::json names = nlohmann::json::array();
+    for (FlightController c : compared) {
+      show("compare: flying " + std::string(control::ToString(c)));
+      control::FlightSetup setup = base;
+      setup.controller = c;
+      // Open loop in a comparison is the nominal primers, whatever the run fixed.
+      setup.open_loop_commands_m = VectorX();
+      // The MPC's reference must reach its horizon past the end: the run's undisturbed run
+      // does only when the run is the MPC's.
+      flights->push_back(control::FlyClosedLoop(
+          model, plant_options, x0, x0_reference, duration_s, setup,
+          c == FlightController::kMpc && own != FlightController::kMpc ? nullptr
+                                                                        : shared_reference));
+      nlohmann::json r = MetricsJson(flights->back().metrics);
+      r["controller"] = std::string(control::ToString(c));
+      r["run"] = ComparedCsvName(c);
+      rows.push_back(r);
+      names.push_back(std::string(control::ToString(c)));
+      info->compared.push_back({std::string(control::ToString(c)), &flights->back().trajectory});
+    }
+    info->comparison = rows;
+    info->settings["compare"] = names;
+  }
+  if (robustness) {
+    control::FlightSetup setup = base;
+    setup.controller = own;
+    const std::vector<control::RobustnessScenario> scenarios = control::RobustnessScenarios(
+        model.parameters(), plant_options.stand, roll_kicks, pitch_yaw_kick);
+    const int n = static_cast<int>(scenarios.size());
+    const std::vector<control::RobustnessRow> rows = control::FlyRobustness(
+        model, plant_options, x0_reference,
+        from_trim ? control::RobustnessStart::kTrim : control::RobustnessStart::kFile,
+        robustness_duration_s, setup, scenarios, [&](int i, const std::string& name) {
+          show("robustness: row " + std::to_string(i + 1) + " of " + std::to_string(n) + " (" +
+               name + ")");
+        });
+    nlohmann::json table = nlohmann::json::array();
+    for (const control::RobustnessRow& r : rows) {
+      nlohmann::json j = r.flown ? MetricsJson(r.metrics) : nlohmann::json::object();
+      j["scenario"] = r.name;
+      j["kind"] = r.kind;
+      j["kick_radps"] = {r.kick_radps[0], r.kick_radps[1], r.kick_radps[2]};
+      j["flown"] = r.flown;
+      j["note"] = r.note;
+      table.push_back(j);
+    }
+    info->robustness = table;
+    info->settings["robustness"] = {
+        {"controller", std::string(control::ToString(own))},
+        {"duration_s", robustness_duration_s},
+        {"roll_kicks_radps", roll_kicks},
+        {"pitch_yaw_kick_radps", pitch_yaw_kick},
+        {"variant_roll_kick_radps", control::kVariantRollKickRadps},
+        {"start", from_trim ? "each plant's trimmed orbit (the run's own for its rows)"
+                            : "the plant file's initial condition, body rates zeroed"},
+        {"kick", "added to the undisturbed start's body rates, then the stand's held rates "
+                 "zeroed"}};
+  }
+  show("");
+}
+
 }  // namespace
 
 int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
@@ -108,6 +325,11 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   std::string gnuplot = "gnuplot";
   control::MpcOptions mpc;
   std::string mpc_solver = "sqp", mpc_mode = "real_time";
+  // --compare and --robustness (issue 11, deliverables 6 and 9).
+  std::string compare_list;
+  double robustness_duration_s = 0.5;
+  std::string robustness_roll_kicks = "3,6,9";
+  double robustness_pitch_yaw_kick = 6.0;
   po::options_description options(
       "primer simulate: fly the full plant (body + armwings + aerodynamics, RK4).\n"
       "Initial conditions come from the plant file; the options below override them.\n\n"
@@ -139,7 +361,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
        "(roll: a roll gimbal; roll,pitch,yaw: a spherical gimbal), or none (body held)")
       ("controller", po::value(&controller_name)->default_value("none"),
        "none (primers fixed), pd (roll-rate PD on the left/right primer difference), "
-       "mpc (not implemented yet)")
+       "mpc (the collocation MPC of control/mpc_controller.h)")
       ("left-primer", po::value(&left_settings)->composing(),
        "SITE=MM: fixed length of one primer site on the left wing, mm (controller none); "
        "repeatable; others at nominal")
@@ -172,6 +394,26 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
        "PD derivative gain: mm per rad/s^2, >= 0")
       ("pd-target-roll-rate", po::value(&pd.target_roll_rate_radps)->default_value(0.0),
        "PD roll-rate target, rad/s")
+      ("compare", po::value(&compare_list),
+       "LIST: also fly the same start (the same kick) with these controllers, comma-separated "
+       "from open_loop, pd, mpc (not the run's own; pd with the --pd-* gains, mpc with the "
+       "--mpc-* options); the report overlays bank and roll rate and tabulates settle cycles, "
+       "peak attitude error and primer work; summary.json gets a compare array and the run "
+       "directory trajectory_<controller>.csv")
+      ("robustness", "also fly the robustness table with the run's controller: roll-rate kicks "
+       "of --robustness-roll-kicks, both signs, a pitch-rate and a yaw-rate kick, and the plant "
+       "variants (the other mass set, the other circulation-demand laws, body damping switched) "
+       "with a +6 rad/s roll kick, each for --robustness-duration; rows a stand holds are "
+       "listed, not flown; summary.json gets a robustness array")
+      ("robustness-duration", po::value(&robustness_duration_s)->default_value(0.5),
+       "--robustness: simulated time of each row in s, in (0, 10] (one 0.5 s MPC row costs "
+       "about 1 s of wall time on an idle core)")
+      ("robustness-roll-kicks", po::value(&robustness_roll_kicks)->default_value("3,6,9"),
+       "--robustness: roll-rate kick sizes in rad/s, comma-separated, each > 0; both signs are "
+       "flown")
+      ("robustness-pitch-yaw-kick", po::value(&robustness_pitch_yaw_kick)->default_value(6.0),
+       "--robustness: the pitch-rate and the yaw-rate kick in rad/s, in [-50, 50]; 0 leaves "
+       "those rows out")
       ("time-step", po::value(&plant_options.time_step_s)->default_value(1e-4),
        "RK4 step in s, in (0, 0.005] (at most the 5 ms control period)")
       ("decimation", po::value(&plant_options.decimation)->default_value(10),
@@ -234,10 +476,20 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
       "--left-primer/--right-primer fix the primers and apply only to --controller none (got "
       "--controller ",
       controller_name, ")");
+  const std::vector<control::FlightController> compared = CompareOptions(vm, compare_list,
+                                                                         controller_name);
+  auto compares = [&compared](control::FlightController c) {
+    return std::find(compared.begin(), compared.end(), c) != compared.end();
+  };
+  const bool pd_flown =
+      controller_name == "pd" || compares(control::FlightController::kRollRatePd);
+  const bool mpc_flown = controller_name == "mpc" || compares(control::FlightController::kMpc);
+  const std::vector<double> robustness_kicks = RobustnessOptions(
+      vm, robustness_duration_s, robustness_roll_kicks, robustness_pitch_yaw_kick);
   for (const char* name : {"pd-site", "pd-kp", "pd-kd", "pd-target-roll-rate"}) {
-    PRIMER_THROW_UNLESS(controller_name == "pd" || vm[name].defaulted(), "--", name,
-                        " applies only to --controller pd (got --controller ", controller_name,
-                        ")");
+    PRIMER_THROW_UNLESS(pd_flown || vm[name].defaulted(),
+                        "--", name, " applies only to --controller pd or --compare pd (got "
+                        "--controller ", controller_name, ")");
   }
   RequireFinite(pd_kp_mm, "pd-kp", "mm per rad/s");
   PRIMER_THROW_UNLESS(std::isfinite(pd_kd_mm) && pd_kd_mm >= 0, "--pd-kd = ", pd_kd_mm,
@@ -247,14 +499,14 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   pd.kd_m_per_radps2 = 1e-3 * pd_kd_mm;
   for (const char* name : {"solver", "mpc-mode", "mpc-nodes", "mpc-iterations", "mpc-c1",
                            "mpc-c2", "mpc-cv", "roll-target"}) {
-    PRIMER_THROW_UNLESS(controller_name == "mpc" || vm[name].defaulted(), "--", name,
-                        " applies only to --controller mpc (got --controller ", controller_name,
-                        ")");
+    PRIMER_THROW_UNLESS(mpc_flown || vm[name].defaulted(),
+                        "--", name, " applies only to --controller mpc or --compare mpc (got "
+                        "--controller ", controller_name, ")");
   }
   mpc.solver = control::MpcSolverFromString(mpc_solver);
   mpc.mode = control::MpcModeFromString(mpc_mode);
   mpc.node_spacing_s = plant_options.controller_period_s;
-  if (controller_name == "mpc") {
+  if (mpc_flown) {
     PRIMER_THROW_UNLESS(mpc.IsValid(&why), why);
   }
 
@@ -326,9 +578,9 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   plan.AddInput(parameters.mechanism.file);
   std::optional<RunDirectory> run_dir;
   if (!out_dir.empty()) {
-    run_dir.emplace(out_dir, "simulate",
-                    std::vector<std::string>{"summary.json", "trajectory.csv", "report.html"},
-                    &plan);
+    std::vector<std::string> files{"summary.json", "trajectory.csv", "report.html"};
+    for (control::FlightController c : compared) files.push_back(ComparedCsvName(c));
+    run_dir.emplace(out_dir, "simulate", files, &plan);
   }
   ParseAssignments(left_settings, PrimerForm("--left-primer"));
   ParseAssignments(right_settings, PrimerForm("--right-primer"));
@@ -346,7 +598,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     settings_given.push_back("right " + s);
   }
   plant::Controller controller;
-  if (controller_name == "pd") {
+  if (pd_flown) {
     std::string known;
     bool found = false;
     for (int i = 0; i < model.num_sites(); ++i) {
@@ -355,6 +607,8 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     }
     PRIMER_THROW_UNLESS(found, "--pd-site = '", pd.site,
                         "' is not a primer site of this plant (known: ", known, ")");
+  }
+  if (controller_name == "pd") {
     controller = control::MakeRollRatePd(model, pd);
   } else if (controller_name == "mpc") {
     // Built below, once the start state (and its undisturbed reference run) is known.
@@ -542,6 +796,18 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
       controller_name == "none" ? primers
                                 : nlohmann::json("set by the " + controller_name + " controller");
 
+  info.reference_run = &reference_run;  // the report's recovery figures
+  // --compare and --robustness: more flights of the same start (closed_loop_flight.h).
+  std::vector<control::ClosedLoopFlight> compared_flights;
+  compared_flights.reserve(compared.size());
+  if (!compared.empty() || vm.count("robustness")) {
+    FlyExtraFlights(model, plant_options, x0, x0_reference, from_trim, duration_s, u, pd, mpc,
+                    band, compared, vm.count("robustness") > 0, robustness_duration_s,
+                    robustness_kicks, robustness_pitch_yaw_kick, controller_name, summary,
+                    trajectory, reference_run, mpc_log, terminal ? &err : nullptr,
+                    &compared_flights, &info);
+  }
+
   // Every number that reaches the summary must be finite (a NaN is a failed run, exit 1).
   for (const auto& [name, value] :
        {std::pair<const char*, double>{"mean_lift_over_weight", summary.mean_lift_over_weight},
@@ -557,6 +823,9 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   if (run_dir) {
     run_dir->Write("summary.json", report::SimulationSummaryJson(summary, info).dump(2) + "\n");
     run_dir->Write("trajectory.csv", report::TrajectoryCsv(trajectory));
+    for (const control::ClosedLoopFlight& f : compared_flights) {
+      run_dir->Write(ComparedCsvName(f.controller), report::TrajectoryCsv(f.trajectory));
+    }
     report::HtmlReportOptions report_options;
     report_options.plot.gnuplot = gnuplot;
     report_options.plot.work_directory = run_dir->path();

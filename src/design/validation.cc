@@ -9,6 +9,7 @@
 
 #include "common/error.h"
 #include "common/units.h"
+#include "control/closed_loop_metrics.h"
 #include "linkage/linkage.h"
 #include "plant/trim.h"
 
@@ -182,54 +183,6 @@ std::string ValidationResult::BriefReport() const {
 
 namespace {
 
-// Primer forces F_k = G·∂θ/∂p_k at each sample (validation.h), G = (τ_s - τ_e, τ_e) the
-// generalized forces the linkage delivers on (θ5, θ6): work and peak.
-void PrimerLoads(const plant::PlantModel& model, const plant::Trajectory& traj, double* work_j,
-                 double* peak_n) {
-  const linkage::Linkage& L = model.linkage();
-  linkage::LinkageWorkspace ws(L);
-  std::vector<int> params;
-  for (int k = 0; k < model.num_sites(); ++k) params.push_back(model.site_parameter(k));
-  std::vector<int> sorted = params;
-  std::sort(sorted.begin(), sorted.end());
-  ws.SetDerivativeParameters(sorted);
-  const int i5 = model.shoulder_angle(), i6 = model.distal_angle();
-  const int ns = model.num_sites();
-  const int n = static_cast<int>(traj.samples.size());
-  std::vector<Eigen::Matrix<double, 2, plant::kMaxPrimerSites>> force(n);
-  double peak = 0.0, work = 0.0;
-  VectorX p = L.nominal_parameters();
-  for (int i = 0; i < n; ++i) {
-    const plant::TrajectorySample& s = traj.samples[i];
-    force[i].setZero();
-    for (int w = 0; w < 2; ++w) {
-      for (int k = 0; k < ns; ++k) p[params[k]] = s.primer_length_m(w, k);
-      if (linkage::Solve(L, p, s.crank_rad, s.crank_rate_radps, 0.0, true, &ws) !=
-          Termination::kConverged) {
-        continue;
-      }
-      const double g5 = s.joint_torque_nm(w, 0) - s.joint_torque_nm(w, 1);
-      const double g6 = s.joint_torque_nm(w, 1);
-      for (int k = 0; k < ns; ++k) {
-        const double f = g5 * ws.d_angle(i5)[params[k]] + g6 * ws.d_angle(i6)[params[k]];
-        force[i](w, k) = f;
-        peak = std::max(peak, std::abs(f));
-      }
-    }
-    if (i > 0) {
-      const plant::TrajectorySample& a = traj.samples[i - 1];
-      for (int w = 0; w < 2; ++w) {
-        for (int k = 0; k < ns; ++k) {
-          const double dp = s.primer_length_m(w, k) - a.primer_length_m(w, k);
-          work += std::abs(0.5 * (force[i](w, k) + force[i - 1](w, k)) * dp);
-        }
-      }
-    }
-  }
-  *work_j = work;
-  *peak_n = peak;
-}
-
 ScenarioResult FlyScenario(const plant::PlantModel& model, const Scenario& sc,
                            const ValidationOptions& vo, const ControllerFactory& factory,
                            const Evaluation& evaluation, double roll_rate_radps,
@@ -363,7 +316,9 @@ ScenarioResult FlyScenario(const plant::PlantModel& model, const Scenario& sc,
   res.peak_attitude_error_deg = peak_err;
   res.roll_rate_settle_cycles = SettleCycles(rate_ok, t, f);
   res.attitude_settle_cycles = SettleCycles(att_ok, t, f);
-  PrimerLoads(model, traj, &res.primer_work_j, &res.peak_primer_force_n);
+  const control::PrimerLoads loads = control::ComputePrimerLoads(model, traj);
+  res.primer_work_j = loads.work_j;
+  res.peak_primer_force_n = loads.peak_force_n;
   res.wall_time_s = Seconds(t0);
 
   if (sum.termination != Termination::kConverged || !sum.finite) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <string>
 #include <sstream>
 
 #include "common/termination.h"
@@ -571,6 +572,8 @@ nlohmann::json SimulationSummaryJson(const SimulationSummary& s, const Simulatio
   j["primer_settings"] = info.primer_settings;
   j["settings"] = info.settings;
   for (const auto& [key, value] : info.results.items()) j[key] = value;
+  if (!info.comparison.is_null()) j["compare"] = info.comparison;
+  if (!info.robustness.is_null()) j["robustness"] = info.robustness;
   return j;
 }
 
@@ -624,6 +627,361 @@ void AddClosedLoop(const Trajectory& traj, const SimulationRunInfo& info, HtmlRe
   defect_plot.series.push_back(std::move(defect));
   report->AddPlot(std::move(defect_plot));
 }
+
+namespace {
+
+// --compare, --robustness and the recovery figures (issue 11, deliverables 6 and 9).
+
+// run - reference of one quantity, sample by sample over the shorter of the two (both are
+// recorded with the same step and decimation), at most kMaxPlotPoints points.
+template <typename Getter>
+Series DifferenceSeries(const Trajectory& run, const Trajectory& reference, std::string name,
+                        Getter get) {
+  Series s;
+  s.name = std::move(name);
+  const std::size_t n = std::min(run.samples.size(), reference.samples.size());
+  for (std::size_t i : PlotIndices(n)) {
+    s.x.push_back(run.samples[i].time_s);
+    s.y.push_back(get(run.samples[i]) - get(reference.samples[i]));
+  }
+  return s;
+}
+
+// A horizontal line y over [t0, t1] (a band edge).
+Series LevelLine(double t0, double t1, double y, std::string name) {
+  return Series{std::move(name), {t0, t1}, {y, y}, SeriesStyle::kLines, 1.0};
+}
+
+// A JSON number for a table cell, scaled; `missing` for null.
+std::string Cell(const nlohmann::json& v, const std::string& missing, double scale = 1.0) {
+  if (v.is_number()) return Num(scale * v.get<double>());
+  if (v.is_boolean()) return v.get<bool>() ? "true" : "false";
+  if (v.is_string()) return v.get<std::string>();
+  return missing;
+}
+
+// The end time of the shortest recorded run (for band lines).
+double EndTime(const std::vector<ComparedRun>& runs) {
+  double t = 0.0;
+  for (const ComparedRun& r : runs) {
+    if (r.trajectory != nullptr && !r.trajectory->samples.empty()) {
+      t = std::max(t, r.trajectory->samples.back().time_s);
+    }
+  }
+  return t;
+}
+
+void AddComparison(const SimulationRunInfo& info, HtmlReport* report) {
+  if (info.comparison.is_null() || info.compared.empty()) return;
+  report->AddSection("Comparison on the same disturbance");
+  const nlohmann::json band = info.results.value("attitude_band", nlohmann::json::object());
+  report->AddParagraph(
+      "The run's start (the same kick at t = 0, the same stand and plant) flown by each "
+      "controller for the run's duration: open loop keeps every primer at its nominal length; "
+      "pd is the roll-rate PD baseline (control/roll_rate_pd.h), δ = kp (p_target - p) - kd ṗ on the left/right difference of one site "
+      "(the --pd-* gains; it acts on the roll rate only, so it stops the roll but does not "
+      "bring the bank back); mpc is the collocation MPC with the run's --mpc-* options. Settle "
+      "cycles, the attitude error and the bank error are measured against the undisturbed run "
+      "(same start without the kick, nominal primers) sample by sample; the attitude band is " +
+      Cell(band.value("angle_deg", nlohmann::json()), "?") + "° on roll, pitch and yaw and " +
+      Cell(band.value("rate_radps", nlohmann::json()), "?") +
+      " rad/s on each body rate. Primer work: Σ |F̄ Δp| over sites, wings and samples, F the "
+      "primer force the plant's joint loads put on it (virtual work). Each run's trajectory is "
+      "in trajectory_<controller>.csv (the run's own in trajectory.csv).");
+  Table t;
+  t.caption = "The same disturbance, by controller (summary.json \"compare\")";
+  t.header = {"controller", "attitude settle (cycles)", "roll-rate settle (cycles)",
+              "peak attitude error (deg)", "peak bank error (deg)", "primer work (J)",
+              "peak primer force (N)", "solve p50 / p99 (ms)", "failed solves", "status"};
+  for (const nlohmann::json& r : info.comparison) {
+    t.rows.push_back({Cell(r.value("controller", nlohmann::json()), "?") +
+                          (r.value("run", "") == "this run" ? " (this run)" : ""),
+                      Cell(r["attitude_settle_cycles"], "never"),
+                      Cell(r["roll_rate_settle_cycles"], "never"),
+                      Cell(r["peak_attitude_error_deg"], "-"),
+                      Cell(r["peak_bank_error_deg"], "-"), Cell(r["primer_work_j"], "-"),
+                      Cell(r["peak_primer_force_n"], "-"),
+                      r["solve_time_p50_s"].is_number()
+                          ? Cell(r["solve_time_p50_s"], "-", 1e3) + " / " +
+                                Cell(r["solve_time_p99_s"], "-", 1e3)
+                          : "-",
+                      Cell(r["failures"], "-"), Cell(r["status"], "?")});
+  }
+  report->AddTable(std::move(t));
+  const double t_end = EndTime(info.compared);
+  const double band_deg = band.value("angle_deg", 2.0);
+  const double rate_band = band.value("rate_radps", 0.5);
+  if (info.reference_run != nullptr) {
+    Plot plot = TimePlot("Bank against the undisturbed run, same kick",
+                         "roll - roll of the undisturbed run (deg)");
+    for (const ComparedRun& r : info.compared) {
+      plot.series.push_back(DifferenceSeries(*r.trajectory, *info.reference_run, r.controller,
+                                             [](const TrajectorySample& s) { return s.roll_deg; }));
+    }
+    plot.series.push_back(LevelLine(0.0, t_end, band_deg, "+band"));
+    plot.series.push_back(LevelLine(0.0, t_end, -band_deg, "-band"));
+    report->AddPlot(std::move(plot));
+  }
+  {
+    Plot plot = TimePlot("Roll rate, same kick", "p (rad/s)");
+    for (const ComparedRun& r : info.compared) {
+      plot.series.push_back(TimeSeries(*r.trajectory, PlotIndices(r.trajectory->samples.size()),
+                                       r.controller, [](const TrajectorySample& s) {
+                                         return s.body_rates_radps[0];
+                                       }));
+    }
+    plot.series.push_back(LevelLine(0.0, t_end, rate_band, "+band"));
+    plot.series.push_back(LevelLine(0.0, t_end, -rate_band, "-band"));
+    report->AddPlot(std::move(plot));
+  }
+  const int ns = static_cast<int>(info.compared.front().trajectory->site_names.size());
+  if (ns > 0) {
+    Plot plot = TimePlot("Differential primer mode, same kick",
+                         "left - right length, summed over the sites (mm)");
+    for (const ComparedRun& r : info.compared) {
+      plot.series.push_back(TimeSeries(*r.trajectory, PlotIndices(r.trajectory->samples.size()),
+                                       r.controller, [ns](const TrajectorySample& s) {
+                                         double d = 0.0;
+                                         for (int k = 0; k < ns; ++k) {
+                                           d += s.primer_length_m(0, k) - s.primer_length_m(1, k);
+                                         }
+                                         return 1e3 * d;
+                                       }));
+    }
+    report->AddPlot(std::move(plot));
+  }
+}
+
+void AddRobustness(const SimulationRunInfo& info, HtmlReport* report) {
+  if (info.robustness.is_null()) return;
+  report->AddSection("Robustness");
+  const nlohmann::json rs = info.settings.value("robustness", nlohmann::json::object());
+  report->AddParagraph(
+      "The run's controller (" + Cell(rs.value("controller", nlohmann::json()), "?") +
+      ") flies each row for " + Cell(rs.value("duration_s", nlohmann::json()), "?") +
+      " s (short flights: each MPC row costs about 2 s of wall time on an idle core) on the "
+      "run's stand. Kick rows: the undisturbed start (" +
+      Cell(rs.value("start", nlohmann::json()), "?") +
+      ") with the kick added to its body rates; a kick about a rotation the stand holds is "
+      "listed and not flown. Plant rows: the run's plant with one change (the other mass set "
+      "of the built-in plants: body, humerus, radius and shoulder offset; another "
+      "circulation-demand law of the unsteady lift; the body damping switched), each from its "
+      "own start, with a +" +
+      Cell(rs.value("variant_roll_kick_radps", nlohmann::json()), "?") +
+      " rad/s roll kick. Settle cycles and the peak attitude error are against each row's own "
+      "undisturbed run, as in the comparison; roll-rate settle: |p| < 0.5 rad/s to the end. "
+      "'never' means not settled by the end of the row's flight.");
+  Table t;
+  t.caption = "Robustness of the closed loop (summary.json \"robustness\")";
+  t.header = {"scenario", "kick p, q, r (rad/s)", "attitude settle (cycles)",
+              "roll-rate settle (cycles)", "peak attitude error (deg)", "primer work (J)",
+              "solve p50 (ms)", "solve p99 (ms)", "failed solves", "result"};
+  for (const nlohmann::json& r : info.robustness) {
+    std::string kick;
+    for (const nlohmann::json& k : r["kick_radps"]) kick += (kick.empty() ? "" : ", ") + Cell(k, "?");
+    const bool flown = r.value("flown", false);
+    if (!flown) {
+      t.rows.push_back({Cell(r["scenario"], "?"), kick, "-", "-", "-", "-", "-", "-", "-",
+                        Cell(r["note"], "not flown")});
+      continue;
+    }
+    std::string result = Cell(r["status"], "?");
+    if (!r.value("usable", false)) result = "FAILED: " + result;
+    t.rows.push_back({Cell(r["scenario"], "?"), kick, Cell(r["attitude_settle_cycles"], "never"),
+                      Cell(r["roll_rate_settle_cycles"], "never"),
+                      Cell(r["peak_attitude_error_deg"], "-"), Cell(r["primer_work_j"], "-"),
+                      Cell(r["solve_time_p50_s"], "-", 1e3), Cell(r["solve_time_p99_s"], "-", 1e3),
+                      Cell(r["failures"], "-"), result});
+  }
+  report->AddTable(std::move(t));
+}
+
+// The seed's Fig. 4 (attitude, rates and left/right primer lengths against time, here as
+// errors against the undisturbed run) and Fig. 5 (front views of both wings over the first
+// cycles after the kick).
+void AddRecoveryFigures(const PlantModel& model, const Trajectory& traj,
+                        const SimulationRunInfo& info, HtmlReport* report) {
+  const Trajectory* ref = info.reference_run;
+  if (ref == nullptr || ref->samples.empty() || traj.samples.empty()) return;
+  const TrajectorySample& a0 = traj.samples.front();
+  const TrajectorySample& b0 = ref->samples.front();
+  if ((a0.body_rates_radps - b0.body_rates_radps).norm() == 0.0 &&
+      a0.quaternion == b0.quaternion) {
+    return;  // not disturbed: nothing to recover from
+  }
+  const double f = model.parameters().flapping_frequency_hz;
+  const double t_end = traj.samples.back().time_s;
+  const double band_deg = info.results.value("attitude_band", nlohmann::json::object())
+                              .value("angle_deg", 2.0);
+  const double rate_band = info.results.value("attitude_band", nlohmann::json::object())
+                               .value("rate_radps", 0.5);
+  report->AddSection("Recovery against time (the seed's Fig. 4)");
+  report->AddParagraph(
+      "The run against its undisturbed run (the same start without the kick, primers at "
+      "nominal), sample by sample: attitude and body-rate errors with the settle band (±" +
+      Num(band_deg) + "°, ±" + Num(rate_band) +
+      " rad/s), and each primer site's left and right length (the actuator state) with the "
+      "commands the controller sent (held between updates). In free flight the undisturbed "
+      "run's own pitch oscillates within each wingbeat; the errors remove it.");
+  {
+    Plot plot = TimePlot("Attitude error against the undisturbed run", "angle (deg)");
+    plot.series = {
+        DifferenceSeries(traj, *ref, "roll", [](const TrajectorySample& s) { return s.roll_deg; }),
+        DifferenceSeries(traj, *ref, "pitch",
+                         [](const TrajectorySample& s) { return s.pitch_deg; }),
+        DifferenceSeries(traj, *ref, "yaw", [](const TrajectorySample& s) { return s.yaw_deg; }),
+        LevelLine(0.0, t_end, band_deg, "+band"), LevelLine(0.0, t_end, -band_deg, "-band")};
+    report->AddPlot(std::move(plot));
+  }
+  {
+    Plot plot = TimePlot("Body-rate error against the undisturbed run", "rate (rad/s)");
+    const char* names[3] = {"p (roll rate)", "q (pitch rate)", "r (yaw rate)"};
+    for (int k = 0; k < 3; ++k) {
+      plot.series.push_back(DifferenceSeries(
+          traj, *ref, names[k], [k](const TrajectorySample& s) { return s.body_rates_radps[k]; }));
+    }
+    plot.series.push_back(LevelLine(0.0, t_end, rate_band, "+band"));
+    plot.series.push_back(LevelLine(0.0, t_end, -rate_band, "-band"));
+    report->AddPlot(std::move(plot));
+  }
+  const int ns = static_cast<int>(traj.site_names.size());
+  const std::vector<std::size_t> idx = PlotIndices(traj.samples.size());
+  for (int k = 0; k < ns; ++k) {
+    const double lo = 1e3 * model.site_min(k), hi = 1e3 * model.site_max(k);
+    Plot plot = TimePlot("Primer " + traj.site_names[k] + ": left and right (stroke " + Num(lo) +
+                             " to " + Num(hi) + " mm)",
+                         "length (mm)");
+    for (int side = 0; side < 2; ++side) {
+      plot.series.push_back(TimeSeries(traj, idx, std::string(kSide[side]) + " length",
+                                       [side, k](const TrajectorySample& s) {
+                                         return 1e3 * s.primer_length_m(side, k);
+                                       }));
+    }
+    for (int side = 0; side < 2; ++side) {
+      Series c = TimeSeries(traj, idx, std::string(kSide[side]) + " command",
+                            [side, k](const TrajectorySample& s) {
+                              return 1e3 * s.primer_command_m(side, k);
+                            });
+      c.line_width = 0.8;
+      plot.series.push_back(std::move(c));
+    }
+    report->AddPlot(std::move(plot));
+  }
+
+  // Fig. 5: the first cycles after the kick (at t = 0), the right wing mirrored onto the left.
+  const int cycles = std::min(3, static_cast<int>(std::ceil(f * t_end - 1e-9)));
+  if (cycles < 1) return;
+  report->AddSection("Front views over the first cycles after the kick (the seed's Fig. 5)");
+  report->AddParagraph(
+      "Both wings in the body's frontal plane (body y, z in mm, seen from the front) over "
+      "each of the first " +
+      std::to_string(cycles) +
+      " flapping cycles after the kick, the right wing mirrored onto the left side (y → -y) so "
+      "that a symmetric stroke draws one wing over the other: the gap between the left and the "
+      "mirrored right wing is the asymmetry the primers command (and, early on, the rolling "
+      "body's own). Each plot shows " + std::to_string(kFrontViewSnapshots / 2) +
+      " snapshots of both wings (humerus: shoulder to elbow, radius: elbow to tip), both tip "
+      "paths, and the tip path of the undisturbed run. The table gives, per cycle, the largest "
+      "left - right difference of the shoulder θ5 and distal θ6 angles, each tip's vertical "
+      "excursion, and the mean left - right primer length per site.");
+  Table table;
+  table.caption = "Asymmetry of the first cycles after the kick";
+  table.header = {"cycle", "t (s)", "max |θ5 L - R| (deg)", "max |θ6 L - R| (deg)",
+                  "left tip z range (mm)", "right tip z range (mm)",
+                  "mean L - R primer length (mm)"};
+  const int snapshots = kFrontViewSnapshots / 2;
+  for (int c = 0; c < cycles; ++c) {
+    const double t0 = c / f, t1 = std::min((c + 1) / f, t_end);
+    std::vector<std::size_t> in;
+    for (std::size_t i = 0; i < traj.samples.size(); ++i) {
+      const double t = traj.samples[i].time_s;
+      if (t >= t0 - 1e-12 && t <= t1 + 1e-12) in.push_back(i);
+    }
+    if (in.size() < 2) break;
+    Plot plot;
+    plot.title = "Cycle " + std::to_string(c + 1) + " after the kick (t = " + Num(t0) + " to " +
+                 Num(t1) + " s), right wing mirrored";
+    plot.x_label = "body y, left (mm)";
+    plot.y_label = "body z, up (mm)";
+    plot.equal_axes = true;
+    plot.height_px = 480;
+    double dt5 = 0.0, dt6 = 0.0;
+    double zmin[2] = {1e300, 1e300}, zmax[2] = {-1e300, -1e300};
+    std::vector<double> mean_diff(ns, 0.0);
+    for (int side = 0; side < 2; ++side) {
+      const std::string label = side == 0 ? "left" : "right (mirrored)";
+      Series wing{label + " wing", {}, {}, SeriesStyle::kLinesPoints, 1.2};
+      Series path{label + " tip path", {}, {}, SeriesStyle::kLines, 1.0};
+      for (int k = 0; k < snapshots; ++k) {
+        const std::size_t i = in[static_cast<std::size_t>(
+            std::llround(static_cast<double>(k) * static_cast<double>(in.size() - 1) / snapshots))];
+        const WingPoints w = Wing(model, traj.samples[i], side);
+        for (const Vector3d& p : {w.shoulder, w.elbow, w.tip}) {
+          wing.x.push_back(1e3 * (side == 0 ? p[1] : -p[1]));
+          wing.y.push_back(1e3 * p[2]);
+        }
+        wing.x.push_back(kNaN);
+        wing.y.push_back(kNaN);
+      }
+      for (std::size_t i : in) {
+        const WingPoints w = Wing(model, traj.samples[i], side);
+        path.x.push_back(1e3 * (side == 0 ? w.tip[1] : -w.tip[1]));
+        path.y.push_back(1e3 * w.tip[2]);
+        zmin[side] = std::min(zmin[side], 1e3 * w.tip[2]);
+        zmax[side] = std::max(zmax[side], 1e3 * w.tip[2]);
+      }
+      plot.series.push_back(std::move(wing));
+      plot.series.push_back(std::move(path));
+    }
+    Series undisturbed{"undisturbed tip path", {}, {}, SeriesStyle::kLines, 0.8};
+    for (std::size_t i : in) {
+      if (i >= ref->samples.size()) break;
+      const WingPoints w = Wing(model, ref->samples[i], 0);
+      undisturbed.x.push_back(1e3 * w.tip[1]);
+      undisturbed.y.push_back(1e3 * w.tip[2]);
+    }
+    if (!undisturbed.x.empty()) plot.series.push_back(std::move(undisturbed));
+    report->AddPlot(std::move(plot));
+    for (std::size_t i : in) {
+      const TrajectorySample& s = traj.samples[i];
+      dt5 = std::max(dt5, std::abs(s.joint_angle_rad(0, 0) - s.joint_angle_rad(1, 0)));
+      dt6 = std::max(dt6, std::abs(s.joint_angle_rad(0, 1) - s.joint_angle_rad(1, 1)));
+      for (int k = 0; k < ns; ++k) {
+        mean_diff[k] += 1e3 * (s.primer_length_m(0, k) - s.primer_length_m(1, k)) /
+                        static_cast<double>(in.size());
+      }
+    }
+    std::string diffs;
+    for (int k = 0; k < ns; ++k) {
+      diffs += (k > 0 ? ", " : "") + traj.site_names[k] + " " + FormatNumber(mean_diff[k], 3);
+    }
+    table.rows.push_back({std::to_string(c + 1), Num(t0) + " to " + Num(t1),
+                          Num(RadiansToDegrees(dt5)), Num(RadiansToDegrees(dt6)),
+                          Num(zmax[0] - zmin[0]), Num(zmax[1] - zmin[1]),
+                          diffs.empty() ? "-" : diffs});
+  }
+  report->AddTable(std::move(table));
+  {
+    Plot plot = TimePlot("Left minus right joint angles, first cycles after the kick",
+                         "angle difference (deg)");
+    const double t_stop = std::min(cycles / f, t_end);
+    std::vector<std::size_t> first;
+    for (std::size_t i = 0; i < traj.samples.size() && traj.samples[i].time_s <= t_stop + 1e-12;
+         ++i) {
+      first.push_back(i);
+    }
+    for (int j = 0; j < 2; ++j) {
+      plot.series.push_back(TimeSeries(
+          traj, first, j == 0 ? "shoulder θ5, left - right" : "distal θ6, left - right",
+          [j](const TrajectorySample& s) {
+            return RadiansToDegrees(s.joint_angle_rad(0, j) - s.joint_angle_rad(1, j));
+          }));
+    }
+    report->AddPlot(std::move(plot));
+  }
+}
+
+}  // namespace
 
 HtmlReport SimulationReport(const PlantModel& model, const Trajectory& trajectory,
                             const SimulationSummary& summary, const SimulationRunInfo& info) {
@@ -682,6 +1040,9 @@ HtmlReport SimulationReport(const PlantModel& model, const Trajectory& trajector
       "body's centre of mass, x forward, y left, z up.");
   AddSummaryTable(summary, model, &report);
   AddClosedLoop(trajectory, info, &report);
+  AddComparison(info, &report);
+  AddRobustness(info, &report);
+  AddRecoveryFigures(model, trajectory, info, &report);
 
   if (trajectory.samples.empty()) {
     report.AddNote("No trajectory sample was recorded: there is nothing to plot.");

@@ -32,7 +32,14 @@
 /// duration_requested_s, steps_requested, time_step_s, samples, and the run's settings; then
 /// the keys of SimulationRunInfo::results (primer simulate: attitude_settle_cycles (null if
 /// never settled), attitude_band, peak_bank_error_deg, and with the MPC "mpc": solves,
-/// solve_time_p50_s / p99 / max, max_defect, failures, mean_iterations, statuses).
+/// solve_time_p50_s / p99 / max, max_defect, failures, mean_iterations, statuses); then
+/// "compare" (--compare: one object per controller, the run first: controller, run,
+/// attitude_settle_cycles, roll_rate_settle_cycles (null: never settled),
+/// peak_attitude_error_deg, peak_bank_error_deg, max_abs_roll_deg, primer_work_j,
+/// peak_primer_force_n, solves, solve_time_p50_s / p99 / max and max_defect (null without a
+/// solver), failures, usable, status, duration_s, wall_time_s) and "robustness"
+/// (--robustness: one object per row: scenario, kind, kick_radps, flown, note and, when flown,
+/// the same metrics).
 
 #include <nlohmann/json.hpp>
 #include <string>
@@ -44,6 +51,14 @@
 #include "report/html_report.h"
 
 namespace primer::report {
+
+/// A flight of the same start by another controller (`primer simulate --compare`), or the
+/// run itself, for the report's overlays.
+struct ComparedRun {
+  std::string controller;  ///< "open_loop", "pd" or "mpc"
+  /// The flight's samples; must outlive the report's building (SimulationReport).
+  const plant::Trajectory* trajectory = nullptr;
+};
 
 /// What `primer simulate` ran with, for the summary and the report.
 struct SimulationRunInfo {
@@ -64,6 +79,18 @@ struct SimulationRunInfo {
   nlohmann::json results = nlohmann::json::object();
   /// The MPC's per-update records (null unless --controller mpc), for the report's plots.
   const control::MpcLog* mpc_log = nullptr;
+  /// The undisturbed run (the same start without the kick, nominal primers), the reference of
+  /// the closed-loop metrics; null: none. Drives the report's recovery figures (the seed's
+  /// Fig. 4 and Fig. 5) when the run's start differs from it.
+  const plant::Trajectory* reference_run = nullptr;
+  /// --compare: the run itself first, then each compared controller (same start).
+  std::vector<ComparedRun> compared;
+  /// --compare: one object per entry of `compared` (closed_loop_flight.h metrics, with
+  /// "controller" and "run"), written as "compare" in summary.json; null: no comparison.
+  nlohmann::json comparison;
+  /// --robustness: one object per row (with "scenario", "kind", "kick_radps", "flown",
+  /// "note" and, when flown, the metrics), written as "robustness"; null: no table.
+  nlohmann::json robustness;
 };
 
 /// The column names of trajectory.csv for a trajectory's primer sites (file comment).

@@ -414,11 +414,172 @@ TEST_F(SimulateCommand, BadPlantFileExits2WithFileLineAndKey) {
   }
 }
 
+// --compare flies the run's start with the other controllers: one row per controller, the
+// same initial disturbance in every trajectory, and each compared flight the same as that
+// controller flown on its own (an independent run of the command).
+TEST_F(SimulateCommand, CompareFliesTheSameKickWithEachController) {
+  const std::vector<std::string> scenario = {"simulate", "--stand", "wind_tunnel",
+                                             "--free-rotations", "roll", "--roll-rate", "6",
+                                             "--duration", "0.1"};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = scenario;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return Primer(args);
+  };
+  const Result r = with({"--controller", "mpc", "--compare", "open_loop,pd", "--out", Path("o")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
+  ASSERT_TRUE(s["compare"].is_array());
+  ASSERT_EQ(s["compare"].size(), 3u);
+  EXPECT_EQ(s["compare"][0]["controller"], "mpc");
+  EXPECT_EQ(s["compare"][1]["controller"], "open_loop");
+  EXPECT_EQ(s["compare"][2]["controller"], "pd");
+  EXPECT_EQ(s["settings"]["compare"], nlohmann::json({"open_loop", "pd"}));
+  // The run's own row is the run: its peak bank error is the one summary.json reports.
+  EXPECT_EQ(s["compare"][0]["peak_bank_error_deg"], s["peak_bank_error_deg"]);
+  EXPECT_EQ(s["compare"][0]["solves"], s["mpc"]["solves"]);
+  for (const auto& row : s["compare"]) {
+    for (const char* key : {"attitude_settle_cycles", "roll_rate_settle_cycles",
+                            "peak_attitude_error_deg", "primer_work_j", "peak_primer_force_n",
+                            "solve_time_p50_s", "solve_time_p99_s", "failures", "usable"}) {
+      EXPECT_TRUE(row.contains(key)) << row["controller"] << " " << key;
+    }
+    EXPECT_TRUE(row["usable"].get<bool>()) << row.dump();
+  }
+  // Open loop never moves a primer: no work. The MPC and the PD move them.
+  EXPECT_EQ(s["compare"][1]["primer_work_j"].get<double>(), 0.0);
+  EXPECT_GT(s["compare"][0]["primer_work_j"].get<double>(), 0.0);
+  EXPECT_GT(s["compare"][2]["primer_work_j"].get<double>(), 0.0);
+  EXPECT_TRUE(s["compare"][1]["solve_time_p50_s"].is_null());
+  EXPECT_GT(s["compare"][0]["solve_time_p50_s"].get<double>(), 0.0);
+
+  // The same kick at t = 0 in all three trajectories, and different flights after it.
+  const Csv mpc = ReadCsv(dir_ / "o" / "trajectory.csv");
+  const Csv open = ReadCsv(dir_ / "o" / "trajectory_open_loop.csv");
+  const Csv pd = ReadCsv(dir_ / "o" / "trajectory_pd.csv");
+  ASSERT_GT(mpc.rows, 10u);
+  ASSERT_EQ(open.rows, mpc.rows);
+  ASSERT_EQ(pd.rows, mpc.rows);
+  for (const Csv* c : {&open, &pd}) {
+    for (const char* column : {"p_radps", "roll_deg", "pitch_deg", "crank_deg"}) {
+      EXPECT_EQ(c->columns.at(column)[0], mpc.columns.at(column)[0]) << column;
+    }
+  }
+  EXPECT_EQ(mpc.columns.at("p_radps")[0], 6.0);
+  EXPECT_GT(std::abs(pd.columns.at("roll_deg").back() - mpc.columns.at("roll_deg").back()), 0.1);
+  EXPECT_GT(std::abs(open.columns.at("roll_deg").back() - mpc.columns.at("roll_deg").back()),
+            0.1);
+
+  // Each compared flight is what that controller does on its own.
+  ASSERT_EQ(with({"--controller", "none", "--out", Path("n")}).code, 0);
+  ASSERT_EQ(with({"--controller", "pd", "--out", Path("p")}).code, 0);
+  const auto sn = nlohmann::json::parse(Read(dir_ / "n" / "summary.json"));
+  const auto sp = nlohmann::json::parse(Read(dir_ / "p" / "summary.json"));
+  EXPECT_EQ(s["compare"][1]["peak_bank_error_deg"], sn["peak_bank_error_deg"]);
+  EXPECT_EQ(s["compare"][2]["peak_bank_error_deg"], sp["peak_bank_error_deg"]);
+  EXPECT_EQ(s["compare"][2]["roll_rate_settle_cycles"], sp["roll_rate_settle_cycles"]);
+  EXPECT_EQ(s["compare"][2]["attitude_settle_cycles"], sp["attitude_settle_cycles"]);
+
+  const std::string report = Read(dir_ / "o" / "report.html");
+  for (const char* text : {"Comparison on the same disturbance", "Bank against the undisturbed",
+                           "the seed&#39;s Fig. 4", "the seed&#39;s Fig. 5",
+                           "Cycle 1 after the kick"}) {
+    EXPECT_NE(report.find(text), std::string::npos) << text;
+  }
+}
+
+// --robustness: the rows are the requested scenarios (both signs of each roll kick, the pitch
+// and yaw kicks listed but not flown on the roll gimbal, the plant variants with the +6 rad/s
+// kick), a mirrored kick gives the mirrored flight, the +6 row is the run flown on its own, and
+// body damping lowers the bank.
+TEST_F(SimulateCommand, RobustnessTableHasTheRequestedRows) {
+  const std::vector<std::string> base = {"simulate", "--stand", "wind_tunnel",
+                                         "--free-rotations", "roll", "--controller", "pd",
+                                         "--roll-rate", "6", "--duration", "0.05"};
+  std::vector<std::string> args = base;
+  for (const char* a : {"--robustness", "--robustness-duration", "0.05",
+                        "--robustness-roll-kicks", "2,6", "--robustness-pitch-yaw-kick", "4",
+                        "--out"}) {
+    args.push_back(a);
+  }
+  args.push_back(Path("o"));
+  const Result r = Primer(args);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
+  const auto& rows = s["robustness"];
+  ASSERT_TRUE(rows.is_array());
+  const std::vector<std::vector<double>> kicks = {{2, 0, 0}, {-2, 0, 0}, {6, 0, 0}, {-6, 0, 0},
+                                                  {0, 4, 0}, {0, 0, 4}};
+  // The built-in aerobat: the CAD mass set, two other demand laws, body damping on.
+  ASSERT_EQ(rows.size(), kicks.size() + 4) << rows.dump(1);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const std::vector<double> want = i < kicks.size() ? kicks[i] : std::vector<double>{6, 0, 0};
+    EXPECT_EQ(rows[i]["kick_radps"].get<std::vector<double>>(), want) << i;
+    EXPECT_EQ(rows[i]["kind"], i < kicks.size() ? "kick" : "plant") << i;
+    const bool held = i == 4 || i == 5;
+    EXPECT_EQ(rows[i]["flown"].get<bool>(), !held) << rows[i].dump();
+    if (held) {
+      EXPECT_NE(rows[i]["note"].get<std::string>().find(i == 4 ? "holds pitch" : "holds yaw"),
+                std::string::npos);
+    } else {
+      EXPECT_TRUE(rows[i]["usable"].get<bool>()) << rows[i].dump();
+      EXPECT_GT(rows[i]["peak_bank_error_deg"].get<double>(), 0.0) << rows[i].dump();
+    }
+  }
+  EXPECT_EQ(rows[6]["scenario"], "mass set: CAD (aerobat_cad)");
+  EXPECT_EQ(rows[7]["scenario"], "demand law: linear_lift_slope");
+  EXPECT_EQ(rows[8]["scenario"], "demand law: normal_velocity");
+  EXPECT_EQ(rows[9]["scenario"].get<std::string>().rfind("body damping: on", 0), 0u);
+  // The plant is left-right symmetric and the PD odd in p: -6 is the mirror image of +6.
+  for (const char* key : {"peak_bank_error_deg", "peak_attitude_error_deg", "primer_work_j"}) {
+    const double a = rows[2][key].get<double>(), b = rows[3][key].get<double>();
+    EXPECT_NEAR(a, b, 1e-6 * std::max(1.0, std::abs(a))) << key;
+  }
+  EXPECT_LT(rows[0]["peak_bank_error_deg"].get<double>(),
+            rows[2]["peak_bank_error_deg"].get<double>());
+  // The +6 row is the run's own scenario: the same as the run (flown from the same start).
+  EXPECT_EQ(rows[2]["peak_bank_error_deg"], s["peak_bank_error_deg"]);
+  // Body damping takes roll energy out: less bank than the same kick without it.
+  EXPECT_LT(rows[9]["peak_bank_error_deg"].get<double>(),
+            rows[2]["peak_bank_error_deg"].get<double>());
+  EXPECT_EQ(s["settings"]["robustness"]["duration_s"], 0.05);
+  EXPECT_NE(Read(dir_ / "o" / "report.html").find("Robustness of the closed loop"),
+            std::string::npos);
+}
+
+TEST_F(SimulateCommand, CompareAndRobustnessOptionsAreChecked) {
+  struct Case {
+    std::vector<std::string> args;
+    std::string expect;
+  };
+  const std::vector<Case> cases = {
+      {{"--controller", "mpc", "--compare", "mpc"}, "'mpc' is the run's own controller"},
+      {{"--compare", "open_loop"}, "'open_loop' is the run's own controller"},
+      {{"--controller", "pd", "--compare", "mpc,lqr"}, "'lqr' is not a controller"},
+      {{"--controller", "pd", "--compare", "mpc,mpc"}, "'mpc' is listed twice"},
+      {{"--robustness-duration", "0.2"}, "--robustness-duration applies only with --robustness"},
+      {{"--robustness", "--robustness-duration", "0"}, "--robustness-duration = 0"},
+      {{"--robustness", "--robustness-roll-kicks", "3,x"}, "'x' must be a number > 0"},
+      {{"--robustness", "--robustness-roll-kicks", "-3"}, "'-3' must be a number > 0"},
+      {{"--robustness", "--robustness-pitch-yaw-kick", "80"}, "must be in [-50, 50]"},
+      {{"--controller", "none", "--pd-kp", "2"}, "--pd-kp applies only to --controller pd"},
+      {{"--controller", "none", "--compare", "pd", "--pd-site", "L9"}, "--pd-site = 'L9'"},
+  };
+  for (const Case& c : cases) {
+    std::vector<std::string> args = {"simulate", "--duration", "0.01"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    const Result r = Primer(args);
+    EXPECT_EQ(r.code, 2) << c.expect << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.expect << "\n" << r.err;
+  }
+}
+
 TEST_F(SimulateCommand, HelpExits0AndListsTheOptions) {
   const Result r = Primer({"simulate", "--help"});
   EXPECT_EQ(r.code, 0);
   for (const char* option : {"--plant", "--duration", "--roll-rate", "--pitch-rate", "--yaw-rate",
                              "--forward-speed", "--controller", "--left-primer", "--out",
+                             "--compare", "--robustness", "--robustness-duration",
                              "trajectory.csv", "summary.json", "report.html"}) {
     EXPECT_NE(r.out.find(option), std::string::npos) << option;
   }
