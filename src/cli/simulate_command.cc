@@ -440,6 +440,11 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
            "                  pitch_oscillation_amplitude_deg, tumbled, tumble_reason,\n"
            "                  usable (false for a failed or tumbling run), wall_time_s, ...\n"
            "  report.html     self-contained report with plots\n"
+           "  trajectory_<controller>.csv  with --compare: each compared flight, as "
+           "trajectory.csv;\n"
+           "                  summary.json then has compare (one row per controller) and, "
+           "with\n"
+           "                  --robustness, robustness (one row per scenario)\n"
            "Exit codes: 0 ok, 2 bad input, 1 a run that failed or is unusable (diverged, "
            "linkage\ncannot close, controller not available).\n";
     return kExitSuccess;

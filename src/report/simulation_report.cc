@@ -759,8 +759,8 @@ void AddRobustness(const SimulationRunInfo& info, HtmlReport* report) {
   report->AddParagraph(
       "The run's controller (" + Cell(rs.value("controller", nlohmann::json()), "?") +
       ") flies each row for " + Cell(rs.value("duration_s", nlohmann::json()), "?") +
-      " s (short flights: each MPC row costs about 2 s of wall time on an idle core) on the "
-      "run's stand. Kick rows: the undisturbed start (" +
+      " s (short flights: a 0.5 s MPC row costs about 1 s of wall time on an idle core) on "
+      "the run's stand. Kick rows: the undisturbed start (" +
       Cell(rs.value("start", nlohmann::json()), "?") +
       ") with the kick added to its body rates; a kick about a rotation the stand holds is "
       "listed and not flown. Plant rows: the run's plant with one change (the other mass set "
