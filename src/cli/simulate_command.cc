@@ -96,7 +96,6 @@ bool ErrIsTerminal(const std::ostream& err) {
   return err.rdbuf() == std::cerr.rdbuf() && ::isatty(STDERR_FILENO) == 1;
 }
 
-
 // --compare: the controllers that fly the run's start too (comma-separated; open_loop, pd,
 // mpc; "none" is open_loop), in the order given, none twice and not the run's own.
 std::vector<control::FlightController> ParseCompareList(const std::string& text,
@@ -131,10 +130,9 @@ std::vector<double> ParsePositiveList(const std::string& text, const char* optio
   for (std::string item; std::getline(in, item, ',');) {
     char* end = nullptr;
     const double v = std::strtod(item.c_str(), &end);
-    PRIMER_THROW_UNLESS(!item.empty() && end != nullptr && *end == '\0' && std::isfinite(v) &&
-                            v > 0.0,
-                        "--", option, " '", text, "': '", item, "' must be a number > 0 (", unit,
-                        ")");
+    PRIMER_THROW_UNLESS(
+        !item.empty() && end != nullptr && *end == '\0' && std::isfinite(v) && v > 0.0, "--",
+        option, " '", text, "': '", item, "' must be a number > 0 (", unit, ")");
     values.push_back(v);
   }
   PRIMER_THROW_UNLESS(!values.empty(), "--", option, " is empty: give e.g. 3,6,9");
@@ -171,7 +169,6 @@ nlohmann::json MetricsJson(const control::ClosedLoopMetrics& m) {
           {"wall_time_s", m.wall_time_s}};
 }
 
-
 // --compare, checked: the list, or empty without the option.
 std::vector<control::FlightController> CompareOptions(const po::variables_map& vm,
                                                       const std::string& text,
@@ -193,8 +190,7 @@ std::vector<double> RobustnessOptions(const po::variables_map& vm, double durati
   PRIMER_THROW_UNLESS(std::isfinite(pitch_yaw_kick) && std::abs(pitch_yaw_kick) <= 50.0,
                       "--robustness-pitch-yaw-kick = ", pitch_yaw_kick,
                       ", must be in [-50, 50] (rad/s)");
-  const std::vector<double> kicks =
-      ParsePositiveList(roll_kicks, "robustness-roll-kicks", "rad/s");
+  const std::vector<double> kicks = ParsePositiveList(roll_kicks, "robustness-roll-kicks", "rad/s");
   for (double k : kicks) {
     PRIMER_THROW_UNLESS(k <= 50.0, "--robustness-roll-kicks '", roll_kicks, "': ", k,
                         " must be at most 50 (rad/s; the tumble guard)");
@@ -202,12 +198,10 @@ std::vector<double> RobustnessOptions(const po::variables_map& vm, double durati
   return kicks;
 }
 
-
 // The trajectory file of a compared run.
 std::string ComparedCsvName(control::FlightController c) {
   return "trajectory_" + std::string(control::ToString(c)) + ".csv";
 }
-
 
 // --compare and --robustness, after the run: flies the compared controllers from the run's
 // start x0 (against the run's undisturbed run) and the robustness rows with the run's
@@ -239,10 +233,10 @@ void FlyExtraFlights(const plant::PlantModel& model, const plant::PlantOptions& 
   };
   if (!compared.empty()) {
     const auto shared_reference = std::make_shared<const plant::Trajectory>(reference_run);
-    const control::ClosedLoopMetrics own_metrics = control::MeasureClosedLoop(
-        model, summary, trajectory, reference_run,
-        own == FlightController::kMpc ? mpc.roll_target_deg : 0.0, band,
-        own == FlightController::kMpc ? &mpc_log : nullptr);
+    const control::ClosedLoopMetrics own_metrics =
+        control::MeasureClosedLoop(model, summary, trajectory, reference_run,
+                                   own == FlightController::kMpc ? mpc.roll_target_deg : 0.0, band,
+                                   own == FlightController::kMpc ? &mpc_log : nullptr);
     nlohmann::json rows = nlohmann::json::array();
     nlohmann::json row = MetricsJson(own_metrics);
     row["controller"] = std::string(control::ToString(own));
@@ -261,7 +255,7 @@ void FlyExtraFlights(const plant::PlantModel& model, const plant::PlantOptions& 
       flights->push_back(control::FlyClosedLoop(
           model, plant_options, x0, x0_reference, duration_s, setup,
           c == FlightController::kMpc && own != FlightController::kMpc ? nullptr
-                                                                        : shared_reference));
+                                                                       : shared_reference));
       nlohmann::json r = MetricsJson(flights->back().metrics);
       r["controller"] = std::string(control::ToString(c));
       r["run"] = ComparedCsvName(c);
@@ -302,10 +296,11 @@ void FlyExtraFlights(const plant::PlantModel& model, const plant::PlantOptions& 
         {"roll_kicks_radps", roll_kicks},
         {"pitch_yaw_kick_radps", pitch_yaw_kick},
         {"variant_roll_kick_radps", control::kVariantRollKickRadps},
-        {"start", from_trim ? "each plant's trimmed orbit (the run's own for its rows)"
+        {"start", from_trim ? "each plant's own trimmed orbit"
                             : "the plant file's initial condition, body rates zeroed"},
-        {"kick", "added to the undisturbed start's body rates, then the stand's held rates "
-                 "zeroed"}};
+        {"kick",
+         "added to the undisturbed start's body rates, then the stand's held rates "
+         "zeroed"}};
   }
   show("");
 }
@@ -481,20 +476,20 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
       "--left-primer/--right-primer fix the primers and apply only to --controller none (got "
       "--controller ",
       controller_name, ")");
-  const std::vector<control::FlightController> compared = CompareOptions(vm, compare_list,
-                                                                         controller_name);
+  const std::vector<control::FlightController> compared =
+      CompareOptions(vm, compare_list, controller_name);
   auto compares = [&compared](control::FlightController c) {
     return std::find(compared.begin(), compared.end(), c) != compared.end();
   };
-  const bool pd_flown =
-      controller_name == "pd" || compares(control::FlightController::kRollRatePd);
+  const bool pd_flown = controller_name == "pd" || compares(control::FlightController::kRollRatePd);
   const bool mpc_flown = controller_name == "mpc" || compares(control::FlightController::kMpc);
   const std::vector<double> robustness_kicks = RobustnessOptions(
       vm, robustness_duration_s, robustness_roll_kicks, robustness_pitch_yaw_kick);
   for (const char* name : {"pd-site", "pd-kp", "pd-kd", "pd-target-roll-rate"}) {
-    PRIMER_THROW_UNLESS(pd_flown || vm[name].defaulted(),
-                        "--", name, " applies only to --controller pd or --compare pd (got "
-                        "--controller ", controller_name, ")");
+    PRIMER_THROW_UNLESS(pd_flown || vm[name].defaulted(), "--", name,
+                        " applies only to --controller pd or --compare pd (got "
+                        "--controller ",
+                        controller_name, ")");
   }
   RequireFinite(pd_kp_mm, "pd-kp", "mm per rad/s");
   PRIMER_THROW_UNLESS(std::isfinite(pd_kd_mm) && pd_kd_mm >= 0, "--pd-kd = ", pd_kd_mm,
@@ -504,9 +499,10 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   pd.kd_m_per_radps2 = 1e-3 * pd_kd_mm;
   for (const char* name : {"solver", "mpc-mode", "mpc-nodes", "mpc-iterations", "mpc-c1",
                            "mpc-c2", "mpc-cv", "roll-target"}) {
-    PRIMER_THROW_UNLESS(mpc_flown || vm[name].defaulted(),
-                        "--", name, " applies only to --controller mpc or --compare mpc (got "
-                        "--controller ", controller_name, ")");
+    PRIMER_THROW_UNLESS(mpc_flown || vm[name].defaulted(), "--", name,
+                        " applies only to --controller mpc or --compare mpc (got "
+                        "--controller ",
+                        controller_name, ")");
   }
   mpc.solver = control::MpcSolverFromString(mpc_solver);
   mpc.mode = control::MpcModeFromString(mpc_mode);
@@ -806,11 +802,10 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   std::vector<control::ClosedLoopFlight> compared_flights;
   compared_flights.reserve(compared.size());
   if (!compared.empty() || vm.count("robustness")) {
-    FlyExtraFlights(model, plant_options, x0, x0_reference, from_trim, duration_s, u, pd, mpc,
-                    band, compared, vm.count("robustness") > 0, robustness_duration_s,
-                    robustness_kicks, robustness_pitch_yaw_kick, controller_name, summary,
-                    trajectory, reference_run, mpc_log, terminal ? &err : nullptr,
-                    &compared_flights, &info);
+    FlyExtraFlights(model, plant_options, x0, x0_reference, from_trim, duration_s, u, pd, mpc, band,
+                    compared, vm.count("robustness") > 0, robustness_duration_s, robustness_kicks,
+                    robustness_pitch_yaw_kick, controller_name, summary, trajectory, reference_run,
+                    mpc_log, terminal ? &err : nullptr, &compared_flights, &info);
   }
 
   // Every number that reaches the summary must be finite (a NaN is a failed run, exit 1).

@@ -92,10 +92,9 @@ ClosedLoopFlight FlyClosedLoop(const plant::PlantModel& model, const plant::Plan
   const bool mpc = setup.controller == FlightController::kMpc;
   if (reference == nullptr) {
     auto run = std::make_shared<plant::Trajectory>();
-    const double horizon_s =
-        mpc ? (setup.mpc.horizon_nodes - 1) * setup.mpc.node_spacing_s : 0.0;
-    plant::Simulate(model, options, x0_reference, model.NominalCommands(),
-                    duration_s + horizon_s, run.get());
+    const double horizon_s = mpc ? (setup.mpc.horizon_nodes - 1) * setup.mpc.node_spacing_s : 0.0;
+    plant::Simulate(model, options, x0_reference, model.NominalCommands(), duration_s + horizon_s,
+                    run.get());
     reference = run;
   }
   flight.reference = reference;
@@ -103,7 +102,7 @@ ClosedLoopFlight FlyClosedLoop(const plant::PlantModel& model, const plant::Plan
   switch (setup.controller) {
     case FlightController::kOpenLoop: {
       const VectorX u = setup.open_loop_commands_m.size() > 0 ? setup.open_loop_commands_m
-                                                               : model.NominalCommands();
+                                                              : model.NominalCommands();
       PRIMER_THROW_UNLESS(u.size() == model.nu(), "FlyClosedLoop: open_loop_commands_m has ",
                           u.size(), " values, must have ", model.nu());
       controller = [u](double, const Eigen::Ref<const VectorX>&, Eigen::Ref<VectorX> command) {
@@ -121,8 +120,7 @@ ClosedLoopFlight FlyClosedLoop(const plant::PlantModel& model, const plant::Plan
       break;
     }
   }
-  flight.summary =
-      plant::Simulate(model, options, x0, controller, duration_s, &flight.trajectory);
+  flight.summary = plant::Simulate(model, options, x0, controller, duration_s, &flight.trajectory);
   const double target = mpc ? setup.mpc.roll_target_deg : 0.0;
   flight.metrics = MeasureClosedLoop(model, flight.summary, flight.trajectory, *reference, target,
                                      setup.band, mpc ? &flight.mpc_log : nullptr);
@@ -146,8 +144,8 @@ std::vector<RobustnessScenario> RobustnessScenarios(const plant::PlantParameters
     rows.push_back(r);
   };
   for (double size : roll_kicks_radps) {
-    PRIMER_THROW_UNLESS(size > 0.0 && std::isfinite(size), "RobustnessScenarios: roll kick ",
-                        size, ", must be > 0 (both signs are flown)");
+    PRIMER_THROW_UNLESS(size > 0.0 && std::isfinite(size), "RobustnessScenarios: roll kick ", size,
+                        ", must be > 0 (both signs are flown)");
     kick_row(0, size);
     kick_row(0, -size);
   }
@@ -190,8 +188,7 @@ std::vector<RobustnessScenario> RobustnessScenarios(const plant::PlantParameters
     plant::PlantParameters p = base;
     const bool damped = base.body_damping_nms != Vector3d::Zero();
     p.body_damping_nms = damped ? Vector3d::Zero() : kGroupBodyDamping;
-    variant_row(damped ? "body damping: off"
-                       : "body damping: on, (0.01, 0.05, 0.01) N·m·s/rad",
+    variant_row(damped ? "body damping: off" : "body damping: on, (0.01, 0.05, 0.01) N·m·s/rad",
                 std::move(p));
   }
   return rows;
@@ -202,9 +199,9 @@ std::vector<RobustnessRow> FlyRobustness(
     const Eigen::Ref<const VectorX>& x0_reference, RobustnessStart start, double duration_s,
     const FlightSetup& setup, const std::vector<RobustnessScenario>& scenarios,
     const std::function<void(int, const std::string&)>& progress) {
-  PRIMER_THROW_UNLESS(start == RobustnessStart::kFile ||
-                          options.stand.kind == plant::StandKind::kFree,
-                      "FlyRobustness: a trimmed start needs free flight");
+  PRIMER_THROW_UNLESS(
+      start == RobustnessStart::kFile || options.stand.kind == plant::StandKind::kFree,
+      "FlyRobustness: a trimmed start needs free flight");
   std::vector<RobustnessRow> rows;
   // Undisturbed runs of the run's plant, shared by its kick rows (the reference depends only
   // on the start).
@@ -246,9 +243,8 @@ std::vector<RobustnessRow> FlyRobustness(
     VectorX x0 = x_ref;
     x0.segment<3>(plant::StateLayout::kBodyRate) += sc.kick_radps;
     plant::ApplyStand(options.stand, x0);
-    ClosedLoopFlight flight =
-        FlyClosedLoop(*m, options, x0, x_ref, duration_s, setup,
-                      sc.plant == nullptr ? base_reference : nullptr);
+    ClosedLoopFlight flight = FlyClosedLoop(*m, options, x0, x_ref, duration_s, setup,
+                                            sc.plant == nullptr ? base_reference : nullptr);
     if (sc.plant == nullptr) base_reference = flight.reference;
     row.flown = true;
     row.metrics = flight.metrics;

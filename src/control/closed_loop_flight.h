@@ -74,10 +74,10 @@ struct ClosedLoopMetrics {
   double solve_time_p50_s = -1.0, solve_time_p99_s = -1.0, solve_time_max_s = -1.0;
   int failures = 0;
   double max_defect = -1.0;
-  bool usable = false;     ///< plant::SimulationSummary::IsUsable
-  std::string status;      ///< "converged", or why the flight is not usable
-  double duration_s = -1;  ///< simulated time reached (s)
-  double wall_time_s = -1; ///< wall time of the disturbed run (s)
+  bool usable = false;      ///< plant::SimulationSummary::IsUsable
+  std::string status;       ///< "converged", or why the flight is not usable
+  double duration_s = -1;   ///< simulated time reached (s)
+  double wall_time_s = -1;  ///< wall time of the disturbed run (s)
 };
 
 /// The metrics of `run` (summary and trajectory of one flight) against `reference`;
@@ -104,8 +104,7 @@ struct ClosedLoopFlight {
 /// in the summary and metrics, never thrown.
 /// @throws primer::Error for invalid options or states (plant::Simulate, MakeRollRatePd,
 ///   MakeMpcController).
-ClosedLoopFlight FlyClosedLoop(const plant::PlantModel& model,
-                               const plant::PlantOptions& options,
+ClosedLoopFlight FlyClosedLoop(const plant::PlantModel& model, const plant::PlantOptions& options,
                                const Eigen::Ref<const VectorX>& x0,
                                const Eigen::Ref<const VectorX>& x0_reference, double duration_s,
                                const FlightSetup& setup,
@@ -113,8 +112,8 @@ ClosedLoopFlight FlyClosedLoop(const plant::PlantModel& model,
 
 /// One row of a robustness table (file comment).
 struct RobustnessScenario {
-  std::string name;         ///< e.g. "roll kick +6 rad/s", "mass set: CAD (aerobat_cad)"
-  std::string kind;         ///< "kick" or "plant"
+  std::string name;  ///< e.g. "roll kick +6 rad/s", "mass set: CAD (aerobat_cad)"
+  std::string kind;  ///< "kick" or "plant"
   Vector3d kick_radps = Vector3d::Zero();  ///< Δ(p, q, r) added to the undisturbed start
   /// The variant's plant; null: the run's plant.
   std::shared_ptr<const plant::PlantParameters> plant;

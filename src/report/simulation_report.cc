@@ -4,8 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
-#include <string>
 #include <sstream>
+#include <string>
 
 #include "common/termination.h"
 #include "common/units.h"
@@ -678,11 +678,12 @@ void AddComparison(const SimulationRunInfo& info, HtmlReport* report) {
   report->AddParagraph(
       "The run's start (the same kick at t = 0, the same stand and plant) flown by each "
       "controller for the run's duration: open loop keeps every primer at its nominal length; "
-      "pd is the roll-rate PD baseline (control/roll_rate_pd.h), δ = kp (p_target - p) - kd ṗ on the left/right difference of one site "
-      "(the --pd-* gains; it acts on the roll rate only, so it stops the roll but does not "
-      "bring the bank back); mpc is the collocation MPC with the run's --mpc-* options. Settle "
-      "cycles, the attitude error and the bank error are measured against the undisturbed run "
-      "(same start without the kick, nominal primers) sample by sample; the attitude band is " +
+      "pd is the roll-rate PD baseline (control/roll_rate_pd.h), δ = kp (p_target - p) - "
+      "kd ṗ on the left/right difference of one site (the --pd-* gains; it feeds back the roll "
+      "rate only, with no bank term, so at best it stops the roll and leaves the bank); mpc is "
+      "the collocation MPC with the run's --mpc-* options. Settle cycles, the attitude error "
+      "and the bank error are measured against the undisturbed run (same start without the "
+      "kick, nominal primers) sample by sample; the attitude band is " +
       Cell(band.value("angle_deg", nlohmann::json()), "?") + "° on roll, pitch and yaw and " +
       Cell(band.value("rate_radps", nlohmann::json()), "?") +
       " rad/s on each body rate. Primer work: Σ |F̄ Δp| over sites, wings and samples, F the "
@@ -690,22 +691,27 @@ void AddComparison(const SimulationRunInfo& info, HtmlReport* report) {
       "in trajectory_<controller>.csv (the run's own in trajectory.csv).");
   Table t;
   t.caption = "The same disturbance, by controller (summary.json \"compare\")";
-  t.header = {"controller", "attitude settle (cycles)", "roll-rate settle (cycles)",
-              "peak attitude error (deg)", "peak bank error (deg)", "primer work (J)",
-              "peak primer force (N)", "solve p50 / p99 (ms)", "failed solves", "status"};
+  t.header = {"controller",
+              "attitude settle (cycles)",
+              "roll-rate settle (cycles)",
+              "peak attitude error (deg)",
+              "peak bank error (deg)",
+              "primer work (J)",
+              "peak primer force (N)",
+              "solve p50 / p99 (ms)",
+              "failed solves",
+              "status"};
   for (const nlohmann::json& r : info.comparison) {
-    t.rows.push_back({Cell(r.value("controller", nlohmann::json()), "?") +
-                          (r.value("run", "") == "this run" ? " (this run)" : ""),
-                      Cell(r["attitude_settle_cycles"], "never"),
-                      Cell(r["roll_rate_settle_cycles"], "never"),
-                      Cell(r["peak_attitude_error_deg"], "-"),
-                      Cell(r["peak_bank_error_deg"], "-"), Cell(r["primer_work_j"], "-"),
-                      Cell(r["peak_primer_force_n"], "-"),
-                      r["solve_time_p50_s"].is_number()
-                          ? Cell(r["solve_time_p50_s"], "-", 1e3) + " / " +
-                                Cell(r["solve_time_p99_s"], "-", 1e3)
-                          : "-",
-                      Cell(r["failures"], "-"), Cell(r["status"], "?")});
+    t.rows.push_back(
+        {Cell(r.value("controller", nlohmann::json()), "?") +
+             (r.value("run", "") == "this run" ? " (this run)" : ""),
+         Cell(r["attitude_settle_cycles"], "never"), Cell(r["roll_rate_settle_cycles"], "never"),
+         Cell(r["peak_attitude_error_deg"], "-"), Cell(r["peak_bank_error_deg"], "-"),
+         Cell(r["primer_work_j"], "-"), Cell(r["peak_primer_force_n"], "-"),
+         r["solve_time_p50_s"].is_number()
+             ? Cell(r["solve_time_p50_s"], "-", 1e3) + " / " + Cell(r["solve_time_p99_s"], "-", 1e3)
+             : "-",
+         Cell(r["failures"], "-"), Cell(r["status"], "?")});
   }
   report->AddTable(std::move(t));
   const double t_end = EndTime(info.compared);
@@ -725,10 +731,9 @@ void AddComparison(const SimulationRunInfo& info, HtmlReport* report) {
   {
     Plot plot = TimePlot("Roll rate, same kick", "p (rad/s)");
     for (const ComparedRun& r : info.compared) {
-      plot.series.push_back(TimeSeries(*r.trajectory, PlotIndices(r.trajectory->samples.size()),
-                                       r.controller, [](const TrajectorySample& s) {
-                                         return s.body_rates_radps[0];
-                                       }));
+      plot.series.push_back(
+          TimeSeries(*r.trajectory, PlotIndices(r.trajectory->samples.size()), r.controller,
+                     [](const TrajectorySample& s) { return s.body_rates_radps[0]; }));
     }
     plot.series.push_back(LevelLine(0.0, t_end, rate_band, "+band"));
     plot.series.push_back(LevelLine(0.0, t_end, -rate_band, "-band"));
@@ -773,12 +778,20 @@ void AddRobustness(const SimulationRunInfo& info, HtmlReport* report) {
       "'never' means not settled by the end of the row's flight.");
   Table t;
   t.caption = "Robustness of the closed loop (summary.json \"robustness\")";
-  t.header = {"scenario", "kick p, q, r (rad/s)", "attitude settle (cycles)",
-              "roll-rate settle (cycles)", "peak attitude error (deg)", "primer work (J)",
-              "solve p50 (ms)", "solve p99 (ms)", "failed solves", "result"};
+  t.header = {"scenario",
+              "kick p, q, r (rad/s)",
+              "attitude settle (cycles)",
+              "roll-rate settle (cycles)",
+              "peak attitude error (deg)",
+              "primer work (J)",
+              "solve p50 (ms)",
+              "solve p99 (ms)",
+              "failed solves",
+              "result"};
   for (const nlohmann::json& r : info.robustness) {
     std::string kick;
-    for (const nlohmann::json& k : r["kick_radps"]) kick += (kick.empty() ? "" : ", ") + Cell(k, "?");
+    for (const nlohmann::json& k : r["kick_radps"])
+      kick += (kick.empty() ? "" : ", ") + Cell(k, "?");
     const bool flown = r.value("flown", false);
     if (!flown) {
       t.rows.push_back({Cell(r["scenario"], "?"), kick, "-", "-", "-", "-", "-", "-", "-",
@@ -805,16 +818,15 @@ void AddRecoveryFigures(const PlantModel& model, const Trajectory& traj,
   if (ref == nullptr || ref->samples.empty() || traj.samples.empty()) return;
   const TrajectorySample& a0 = traj.samples.front();
   const TrajectorySample& b0 = ref->samples.front();
-  if ((a0.body_rates_radps - b0.body_rates_radps).norm() == 0.0 &&
-      a0.quaternion == b0.quaternion) {
+  if ((a0.body_rates_radps - b0.body_rates_radps).norm() == 0.0 && a0.quaternion == b0.quaternion) {
     return;  // not disturbed: nothing to recover from
   }
   const double f = model.parameters().flapping_frequency_hz;
   const double t_end = traj.samples.back().time_s;
-  const double band_deg = info.results.value("attitude_band", nlohmann::json::object())
-                              .value("angle_deg", 2.0);
-  const double rate_band = info.results.value("attitude_band", nlohmann::json::object())
-                               .value("rate_radps", 0.5);
+  const double band_deg =
+      info.results.value("attitude_band", nlohmann::json::object()).value("angle_deg", 2.0);
+  const double rate_band =
+      info.results.value("attitude_band", nlohmann::json::object()).value("rate_radps", 0.5);
   report->AddSection("Recovery against time (the seed's Fig. 4)");
   report->AddParagraph(
       "The run against its undisturbed run (the same start without the kick, primers at "
@@ -852,16 +864,14 @@ void AddRecoveryFigures(const PlantModel& model, const Trajectory& traj,
                              " to " + Num(hi) + " mm)",
                          "length (mm)");
     for (int side = 0; side < 2; ++side) {
-      plot.series.push_back(TimeSeries(traj, idx, std::string(kSide[side]) + " length",
-                                       [side, k](const TrajectorySample& s) {
-                                         return 1e3 * s.primer_length_m(side, k);
-                                       }));
+      plot.series.push_back(TimeSeries(
+          traj, idx, std::string(kSide[side]) + " length",
+          [side, k](const TrajectorySample& s) { return 1e3 * s.primer_length_m(side, k); }));
     }
     for (int side = 0; side < 2; ++side) {
-      Series c = TimeSeries(traj, idx, std::string(kSide[side]) + " command",
-                            [side, k](const TrajectorySample& s) {
-                              return 1e3 * s.primer_command_m(side, k);
-                            });
+      Series c = TimeSeries(
+          traj, idx, std::string(kSide[side]) + " command",
+          [side, k](const TrajectorySample& s) { return 1e3 * s.primer_command_m(side, k); });
       c.line_width = 0.8;
       plot.series.push_back(std::move(c));
     }
@@ -879,15 +889,20 @@ void AddRecoveryFigures(const PlantModel& model, const Trajectory& traj,
       " flapping cycles after the kick, the right wing mirrored onto the left side (y → -y) so "
       "that a symmetric stroke draws one wing over the other: the gap between the left and the "
       "mirrored right wing is the asymmetry the primers command (and, early on, the rolling "
-      "body's own). Each plot shows " + std::to_string(kFrontViewSnapshots / 2) +
+      "body's own). Each plot shows " +
+      std::to_string(kFrontViewSnapshots / 2) +
       " snapshots of both wings (humerus: shoulder to elbow, radius: elbow to tip), both tip "
       "paths, and the tip path of the undisturbed run. The table gives, per cycle, the largest "
       "left - right difference of the shoulder θ5 and distal θ6 angles, each tip's vertical "
       "excursion, and the mean left - right primer length per site.");
   Table table;
   table.caption = "Asymmetry of the first cycles after the kick";
-  table.header = {"cycle", "t (s)", "max |θ5 L - R| (deg)", "max |θ6 L - R| (deg)",
-                  "left tip z range (mm)", "right tip z range (mm)",
+  table.header = {"cycle",
+                  "t (s)",
+                  "max |θ5 L - R| (deg)",
+                  "max |θ6 L - R| (deg)",
+                  "left tip z range (mm)",
+                  "right tip z range (mm)",
                   "mean L - R primer length (mm)"};
   const int snapshots = kFrontViewSnapshots / 2;
   for (int c = 0; c < cycles; ++c) {
@@ -971,11 +986,11 @@ void AddRecoveryFigures(const PlantModel& model, const Trajectory& traj,
       first.push_back(i);
     }
     for (int j = 0; j < 2; ++j) {
-      plot.series.push_back(TimeSeries(
-          traj, first, j == 0 ? "shoulder θ5, left - right" : "distal θ6, left - right",
-          [j](const TrajectorySample& s) {
-            return RadiansToDegrees(s.joint_angle_rad(0, j) - s.joint_angle_rad(1, j));
-          }));
+      plot.series.push_back(
+          TimeSeries(traj, first, j == 0 ? "shoulder θ5, left - right" : "distal θ6, left - right",
+                     [j](const TrajectorySample& s) {
+                       return RadiansToDegrees(s.joint_angle_rad(0, j) - s.joint_angle_rad(1, j));
+                     }));
     }
     report->AddPlot(std::move(plot));
   }

@@ -418,9 +418,9 @@ TEST_F(SimulateCommand, BadPlantFileExits2WithFileLineAndKey) {
 // same initial disturbance in every trajectory, and each compared flight the same as that
 // controller flown on its own (an independent run of the command).
 TEST_F(SimulateCommand, CompareFliesTheSameKickWithEachController) {
-  const std::vector<std::string> scenario = {"simulate", "--stand", "wind_tunnel",
-                                             "--free-rotations", "roll", "--roll-rate", "6",
-                                             "--duration", "0.1"};
+  const std::vector<std::string> scenario = {
+      "simulate", "--stand",    "wind_tunnel", "--free-rotations", "roll", "--roll-rate",
+      "6",        "--duration", "0.1"};
   auto with = [&](std::vector<std::string> extra) {
     std::vector<std::string> args = scenario;
     args.insert(args.end(), extra.begin(), extra.end());
@@ -467,8 +467,7 @@ TEST_F(SimulateCommand, CompareFliesTheSameKickWithEachController) {
   }
   EXPECT_EQ(mpc.columns.at("p_radps")[0], 6.0);
   EXPECT_GT(std::abs(pd.columns.at("roll_deg").back() - mpc.columns.at("roll_deg").back()), 0.1);
-  EXPECT_GT(std::abs(open.columns.at("roll_deg").back() - mpc.columns.at("roll_deg").back()),
-            0.1);
+  EXPECT_GT(std::abs(open.columns.at("roll_deg").back() - mpc.columns.at("roll_deg").back()), 0.1);
 
   // Each compared flight is what that controller does on its own.
   ASSERT_EQ(with({"--controller", "none", "--out", Path("n")}).code, 0);
@@ -481,9 +480,9 @@ TEST_F(SimulateCommand, CompareFliesTheSameKickWithEachController) {
   EXPECT_EQ(s["compare"][2]["attitude_settle_cycles"], sp["attitude_settle_cycles"]);
 
   const std::string report = Read(dir_ / "o" / "report.html");
-  for (const char* text : {"Comparison on the same disturbance", "Bank against the undisturbed",
-                           "the seed&#39;s Fig. 4", "the seed&#39;s Fig. 5",
-                           "Cycle 1 after the kick"}) {
+  for (const char* text :
+       {"Comparison on the same disturbance", "Bank against the undisturbed",
+        "the seed&#39;s Fig. 4", "the seed&#39;s Fig. 5", "Cycle 1 after the kick"}) {
     EXPECT_NE(report.find(text), std::string::npos) << text;
   }
 }
@@ -493,13 +492,12 @@ TEST_F(SimulateCommand, CompareFliesTheSameKickWithEachController) {
 // kick), a mirrored kick gives the mirrored flight, the +6 row is the run flown on its own, and
 // body damping lowers the bank.
 TEST_F(SimulateCommand, RobustnessTableHasTheRequestedRows) {
-  const std::vector<std::string> base = {"simulate", "--stand", "wind_tunnel",
-                                         "--free-rotations", "roll", "--controller", "pd",
-                                         "--roll-rate", "6", "--duration", "0.05"};
+  const std::vector<std::string> base = {
+      "simulate", "--stand",     "wind_tunnel", "--free-rotations", "roll", "--controller",
+      "pd",       "--roll-rate", "6",           "--duration",       "0.05"};
   std::vector<std::string> args = base;
-  for (const char* a : {"--robustness", "--robustness-duration", "0.05",
-                        "--robustness-roll-kicks", "2,6", "--robustness-pitch-yaw-kick", "4",
-                        "--out"}) {
+  for (const char* a : {"--robustness", "--robustness-duration", "0.05", "--robustness-roll-kicks",
+                        "2,6", "--robustness-pitch-yaw-kick", "4", "--out"}) {
     args.push_back(a);
   }
   args.push_back(Path("o"));
@@ -508,8 +506,8 @@ TEST_F(SimulateCommand, RobustnessTableHasTheRequestedRows) {
   const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
   const auto& rows = s["robustness"];
   ASSERT_TRUE(rows.is_array());
-  const std::vector<std::vector<double>> kicks = {{2, 0, 0}, {-2, 0, 0}, {6, 0, 0}, {-6, 0, 0},
-                                                  {0, 4, 0}, {0, 0, 4}};
+  const std::vector<std::vector<double>> kicks = {{2, 0, 0},  {-2, 0, 0}, {6, 0, 0},
+                                                  {-6, 0, 0}, {0, 4, 0},  {0, 0, 4}};
   // The built-in aerobat: the CAD mass set, two other demand laws, body damping on.
   ASSERT_EQ(rows.size(), kicks.size() + 4) << rows.dump(1);
   for (std::size_t i = 0; i < rows.size(); ++i) {
@@ -577,10 +575,10 @@ TEST_F(SimulateCommand, CompareAndRobustnessOptionsAreChecked) {
 TEST_F(SimulateCommand, HelpExits0AndListsTheOptions) {
   const Result r = Primer({"simulate", "--help"});
   EXPECT_EQ(r.code, 0);
-  for (const char* option : {"--plant", "--duration", "--roll-rate", "--pitch-rate", "--yaw-rate",
-                             "--forward-speed", "--controller", "--left-primer", "--out",
-                             "--compare", "--robustness", "--robustness-duration",
-                             "trajectory.csv", "summary.json", "report.html"}) {
+  for (const char* option :
+       {"--plant", "--duration", "--roll-rate", "--pitch-rate", "--yaw-rate", "--forward-speed",
+        "--controller", "--left-primer", "--out", "--compare", "--robustness",
+        "--robustness-duration", "trajectory.csv", "summary.json", "report.html"}) {
     EXPECT_NE(r.out.find(option), std::string::npos) << option;
   }
   EXPECT_NE(Primer({"--help"}).out.find("simulate"), std::string::npos);

@@ -27,7 +27,7 @@ plant::Trajectory Samples(const std::vector<Vector3d>& attitude_deg) {
 TEST(PeakAttitudeErrorDeg, IsTheLargestAxisDeviationFromTheReference) {
   const plant::Trajectory ref = Samples({{0, 10, 0}, {0, 12, 1}, {0, 14, 2}, {0, 0, 0}});
   const plant::Trajectory run = Samples({{1, 10, 0}, {-4, 15, 1}, {2, 14, -1}});
-  EXPECT_DOUBLE_EQ(PeakAttitudeErrorDeg(run, ref, 0.0), 4.0);  // roll -4 at sample 1
+  EXPECT_DOUBLE_EQ(PeakAttitudeErrorDeg(run, ref, 0.0), 4.0);   // roll -4 at sample 1
   EXPECT_DOUBLE_EQ(PeakAttitudeErrorDeg(run, ref, -4.0), 6.0);  // roll 2 - (-4) at sample 2
   EXPECT_DOUBLE_EQ(PeakAttitudeErrorDeg(run, ref, 2.0), 6.0);   // roll -4 - 2
   EXPECT_DOUBLE_EQ(PeakAttitudeErrorDeg(Samples({{0, 0, 0}}), Samples({{0, 0, 9}}), 0.0), 9.0);
