@@ -261,6 +261,16 @@ void FlyExtraFlights(const plant::PlantModel& model, const plant::PlantOptions& 
       r["run"] = ComparedCsvName(c);
       rows.push_back(r);
       names.push_back(std::string(control::ToString(c)));
+      // The options a compared controller flew with (the run's own are under "controller").
+      if (c == FlightController::kRollRatePd) {
+        info->settings["compare_options"]["pd"] = {
+            {"site", pd.site},
+            {"kp_mm_per_radps", 1e3 * pd.kp_m_per_radps},
+            {"kd_mm_per_radps2", 1e3 * pd.kd_m_per_radps2},
+            {"target_roll_rate_radps", pd.target_roll_rate_radps}};
+      } else if (c == FlightController::kMpc) {
+        info->settings["compare_options"]["mpc"] = FieldsToJson(mpc);
+      }
       info->compared.push_back({std::string(control::ToString(c)), &flights->back().trajectory});
     }
     info->comparison = rows;

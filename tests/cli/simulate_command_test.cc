@@ -435,6 +435,8 @@ TEST_F(SimulateCommand, CompareFliesTheSameKickWithEachController) {
   EXPECT_EQ(s["compare"][1]["controller"], "open_loop");
   EXPECT_EQ(s["compare"][2]["controller"], "pd");
   EXPECT_EQ(s["settings"]["compare"], nlohmann::json({"open_loop", "pd"}));
+  EXPECT_EQ(s["settings"]["compare_options"]["pd"]["site"], "L3b");
+  EXPECT_EQ(s["settings"]["compare_options"]["pd"]["kp_mm_per_radps"], 1.0);
   // The run's own row is the run: its peak bank error is the one summary.json reports.
   EXPECT_EQ(s["compare"][0]["peak_bank_error_deg"], s["peak_bank_error_deg"]);
   EXPECT_EQ(s["compare"][0]["solves"], s["mpc"]["solves"]);
