@@ -247,6 +247,7 @@ std::vector<RobustnessRow> FlyRobustness(
                                             sc.plant == nullptr ? base_reference : nullptr);
     if (sc.plant == nullptr) base_reference = flight.reference;
     row.flown = true;
+    row.start_state = x_ref;
     row.metrics = flight.metrics;
     rows.push_back(row);
   }

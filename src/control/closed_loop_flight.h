@@ -139,6 +139,8 @@ struct RobustnessRow {
   Vector3d kick_radps = Vector3d::Zero();
   bool flown = false;
   std::string note;  ///< why not flown, or what failed before the flight (no trim)
+  /// The undisturbed start the row flew from, before its kick (size nx; empty if not flown).
+  VectorX start_state;
   ClosedLoopMetrics metrics;
 };
 

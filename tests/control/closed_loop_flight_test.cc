@@ -117,5 +117,43 @@ TEST(FlyClosedLoop, OpenLoopDoesNoPrimerWorkAndThePdDoes) {
   EXPECT_THROW(FlightControllerFromString("lqr"), Error);
 }
 
+// A plant-variant row from a trimmed start: the variant is trimmed anew (its own orbit) and
+// flown; a kick row of the run's plant starts from the given start. (One trim: ~3 s.)
+TEST(FlyRobustness, VariantRowsFlyFromTheirOwnTrim) {
+  const plant::PlantModel model(plant::LoadPlant("aerobat"));
+  const plant::PlantOptions options;  // free flight
+  std::vector<RobustnessScenario> rows =
+      RobustnessScenarios(model.parameters(), options.stand, {6}, 0);
+  ASSERT_EQ(rows.back().name.rfind("body damping: on", 0), 0u);
+  // The +6 kick row and the damping row only.
+  rows = {rows[0], rows.back()};
+  // The plant file's start (2.08 m/s), far from the trimmed orbit (about 4.8 m/s).
+  const VectorX start = model.InitialState();
+  FlightSetup setup;
+  setup.controller = FlightController::kOpenLoop;
+  const std::vector<RobustnessRow> out =
+      FlyRobustness(model, options, start, RobustnessStart::kTrim, 0.02, setup, rows);
+  ASSERT_EQ(out.size(), 2u);
+  for (const RobustnessRow& r : out) {
+    EXPECT_TRUE(r.flown) << r.name << ": " << r.note;
+    EXPECT_TRUE(r.metrics.usable) << r.name << ": " << r.metrics.status;
+    EXPECT_GT(r.metrics.peak_bank_error_deg, 0.0) << r.name;
+  }
+  EXPECT_EQ(out[1].kick_radps, Vector3d(kVariantRollKickRadps, 0, 0));
+  // The run's plant starts where it is told; the variant from its own orbit.
+  EXPECT_EQ(out[0].start_state, start);
+  const double v0 = out[1].start_state.segment<3>(plant::StateLayout::kVelocity).norm();
+  EXPECT_GT(v0, 3.5) << "the variant did not start from its trimmed orbit";
+  EXPECT_THROW(FlyRobustness(
+                   model,
+                   [] {
+                     plant::PlantOptions o;
+                     o.stand.kind = plant::StandKind::kWindTunnel;
+                     return o;
+                   }(),
+                   start, RobustnessStart::kTrim, 0.02, setup, rows),
+               Error);
+}
+
 }  // namespace
 }  // namespace primer::control
