@@ -245,9 +245,11 @@ DesignProblem::DesignProblem(const plant::PlantParameters& plant, const DesignSp
   im.screening.at_stroke = true;
   im.screening.large_signal_points = 0;
   im.screening.keep_series = false;
+  // The actuator's travel centred on the nominal length (0.5 stroke each way): a primer of
+  // the class cannot move further than its stroke in all.
   im.site_half_range_m = space.site_half_range_mm > 0.0
                              ? MillimetresToMetres(space.site_half_range_mm)
-                             : im.screening.actuator.stroke_m;
+                             : 0.5 * im.screening.actuator.stroke_m;
   im.weight_n = im.plant->total_mass_kg() * std::max(plant.gravity_mps2, 1e-9);
 
   // The baseline's site-independent figures and its requirement (fixed from here on).
@@ -486,8 +488,9 @@ Evaluation DesignProblem::Evaluate(const Candidate& candidate) const {
                                     im.options.crank_torque_tolerance);
   if (im.options.max_correction_wingbeats > 0.0) {
     const double speed_mmps = MetresToMillimetres(im.screening.actuator.max_speed_mps);
-    const double wingbeats =
-        max_stroke_needed_mm / speed_mmps * im.plant->parameters().flapping_frequency_hz;
+    // Each of the n sites moves its share s_i / n of the correction (the objective's sharing).
+    const double wingbeats = max_stroke_needed_mm / nsites / speed_mmps *
+                             im.plant->parameters().flapping_frequency_hz;
     e.constraints[kCorrectionTime] = Cap(wingbeats / im.options.max_correction_wingbeats - 1.0);
   } else {
     e.constraints[kCorrectionTime] = -1.0;
@@ -550,6 +553,9 @@ plant::PlantParameters DesignProblem::BuildPlantParameters(const Candidate& cand
   PRIMER_THROW_UNLESS(m.status == Termination::kConverged, "BuildPlantParameters: ", m.reason);
   plant::PlantParameters par = impl_->plant->parameters();
   par.mechanism = std::move(m.mechanism);
+  // The primers fly the actuator class the candidate was screened for (its speed limit), not
+  // the plant file's generic actuator.
+  par.primer_rate_limit_mps = impl_->screening.actuator.max_speed_mps;
   par.primer_sites.clear();
   for (int s : candidate.sites) {
     const std::string& name = impl_->space.candidate_sites[s];

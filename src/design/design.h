@@ -16,7 +16,9 @@
 ///   mirror image), 2k when independent (left k, then right k).
 /// Every other mechanism parameter keeps the baseline mechanism's value. A candidate site
 /// without a primer range in the mechanism gets [p0 - h, p0 + h] (h: DesignSpace::
-/// site_half_range_mm, or the actuator's stroke) so that a plant can be built with it.
+/// site_half_range_mm, or half the actuator's stroke: its travel centred on p0) so that a plant
+/// can be built with it. A candidate's plant flies the screened actuator class: its primer rate
+/// limit is the class's max_speed_mps (BuildPlantParameters).
 ///
 /// ## Figures of one candidate (Evaluate), as implemented
 /// The screening (sensitivity.h: ScreenSitesAt with the problem's SensitivityOptions, series
@@ -51,9 +53,12 @@
 ///                       torque the wings' joint loads demand, τ(φ) = -2 Σ_j Q_j ∂θ_j/∂φ (both
 ///                       wings, mirror-equal; ∂θ/∂φ by periodic central differences of the
 ///                       sampled gait), T̂_0 the baseline's.
-///  10 correction_time:  max_i (s_i / v_max) f / N_c - 1: the time the actuator class needs to
-///                       move the largest stroke needed at its speed limit v_max, in wingbeats
-///                       (f the flapping frequency), against max_correction_wingbeats N_c;
+///  10 correction_time:  max_i (s_i / (n v_max)) f / N_c - 1: the time the actuator class needs
+///                       to move the largest share of the correction at its speed limit v_max,
+///                       in wingbeats (f the flapping frequency), against
+///                       max_correction_wingbeats N_c: the n sites share the correction as the
+///                       objective has them (each M_req / n, so a stroke s_i / n, all moving at
+///                       once);
 ///                       -1 (inactive) when N_c = 0. A site with little authority needs a long
 ///                       stroke, which a slow self-locking servo covers only over several
 ///                       wingbeats: the closed loop then cannot make the correction that the
@@ -137,7 +142,8 @@ struct DesignSpace {
     a->Visit(Field("sites_per_wing", &sites_per_wing).AtLeast(1).Doc("k"));
     a->Visit(Field("mirrored", &mirrored).Doc("the same sites on both wings"));
     a->Visit(Field("site_half_range_mm", &site_half_range_mm).NonNegative().Unit("mm")
-                 .Doc("primer range half-width of a site without one; 0: the actuator's stroke"));
+                 .Doc("primer range half-width of a site without one; 0: half the actuator's "
+                      "stroke (its travel centred on the nominal length)"));
   }
 
   /// True if usable (names are checked against a mechanism by DesignProblem); else false and
@@ -381,8 +387,10 @@ class DesignProblem {
   /// The candidate's mechanism (geometry applied, every chosen site given a primer range).
   /// Never throws for a geometry that cannot be built: status kInfeasible and the reason.
   BuiltMechanism BuildMechanism(const Candidate& candidate) const;
-  /// The candidate's plant parameters: the baseline's with BuildMechanism's mechanism and the
-  /// chosen sites as primer_sites (the union of both sides when independent).
+  /// The candidate's plant parameters: the baseline's with BuildMechanism's mechanism, the
+  /// chosen sites as primer_sites (the union of both sides when independent) and the primer
+  /// rate limit of the screened actuator class (ActuatorClass::max_speed_mps; the plant file's
+  /// time constant is kept): validation flies the class the design was screened for.
   /// @throws primer::Error if the mechanism cannot be built (call BuildMechanism first for the
   ///   reason without a throw).
   plant::PlantParameters BuildPlantParameters(const Candidate& candidate) const;

@@ -11,6 +11,7 @@
 
 #include "common/builtin_files.h"
 #include "common/error.h"
+#include "common/units.h"
 #include "common/yaml_reader.h"
 #include "linkage/mechanism_io.h"
 #include "plant/plant_io.h"
@@ -508,9 +509,14 @@ std::string DesignStudy::PlantFileText(const design::Candidate& candidate,
   }
   sites.SetStyle(YAML::EmitterStyle::Flow);
   root["primer_sites"] = sites;
+  // The screened actuator class's speed limit, as the validation flew it
+  // (DesignProblem::BuildPlantParameters).
+  const sensitivity::ActuatorClass& actuator = problem_->screening_options().actuator;
+  root["primer_actuator"]["rate_limit_mmps"] = MetresToMillimetres(actuator.max_speed_mps);
   return Emit(root, "# The plant of study '" + study_.spec.name +
                         "' with its best design (primer study): the study's plant file with "
-                        "mechanism " + mechanism_file + " and its primer sites.\n");
+                        "mechanism " + mechanism_file + ", its primer sites and the " +
+                        actuator.name + " actuator's speed limit.\n");
 }
 
 namespace {

@@ -19,7 +19,7 @@
 ///       candidate_sites: [L3b, L5a, L5b]   # required: length parameters a primer may drive
 ///       sites_per_wing: 1           # [1] k primers per wing
 ///       mirrored: true              # [true] the same sites on both wings
-///       site_half_range_mm: 0       # [0] range given to a site without one (0: actuator stroke)
+///       site_half_range_mm: 0       # [0] range half-width of a site without one (0: stroke / 2)
 ///     requirement:
 ///       roll_rate_to_stop_radps: 6  # [6] M_req stops this roll rate within one wingbeat
 ///       requirement_nm: 0           # [0] or M_req directly (N*m, 0: from the roll rate)
@@ -98,7 +98,8 @@ struct DesignSpaceSpec {
     a->Visit(Field("site_half_range_mm", &site_half_range_mm)
                  .NonNegative()
                  .Unit("mm")
-                 .Doc("primer range half-width of a site without one (0: actuator stroke)"));
+                 .Doc("primer range half-width of a site without one (0: half the actuator "
+                      "stroke, its travel centred on the nominal length)"));
   }
 };
 

@@ -244,12 +244,59 @@ TEST(DesignProblem, PlantOfACandidate) {
   EXPECT_EQ(par.primer_sites, std::vector<std::string>{"L6"});
   const plant::PlantModel model(par);
   ASSERT_EQ(model.num_sites(), 1);
-  // Its range: the micro servo's 20 mm stroke either way, as the screening assumes.
-  EXPECT_NEAR(model.site_max(0) - model.site_nominal(0), 20e-3, 1e-15);
-  EXPECT_NEAR(model.site_nominal(0) - model.site_min(0), 20e-3, 1e-15);
+  // Its range: the micro servo's 20 mm of travel centred on the nominal length (a left-right
+  // difference of up to the 20 mm the screening allows, split over both wings), not 20 mm
+  // either way (40 mm of travel, twice what the actuator has).
+  EXPECT_NEAR(model.site_max(0) - model.site_nominal(0), 10e-3, 1e-15);
+  EXPECT_NEAR(model.site_nominal(0) - model.site_min(0), 10e-3, 1e-15);
+  // It flies the screened class's speed limit (15 mm/s), not the plant file's 100 mm/s.
+  EXPECT_DOUBLE_EQ(AerobatParameters().primer_rate_limit_mps, 0.1);
+  EXPECT_DOUBLE_EQ(par.primer_rate_limit_mps, 15e-3);
+  EXPECT_DOUBLE_EQ(par.primer_time_constant_s, AerobatParameters().primer_time_constant_s);
   const int l2a = model.linkage().ParameterIndex("L2a"), l4 = model.linkage().ParameterIndex("L4");
   EXPECT_DOUBLE_EQ(model.linkage().nominal_parameters()[l2a], 34e-3);
   EXPECT_DOUBLE_EQ(model.linkage().nominal_parameters()[l4], 37.5e-3);
+}
+
+TEST(DesignProblem, PlantOfACandidateFliesTheScreenedActuatorClass) {
+  // The voice coil: 6 mm of travel, 500 mm/s (studies/actuators/voice_coil.yaml); the paper's
+  // site keeps its own range from the mechanism file.
+  DesignSpace s = PaperSpace();
+  s.candidate_sites = {"L5a", "L6"};
+  DesignOptions o;
+  o.actuator = "voice_coil";
+  const DesignProblem p(AerobatParameters(), s, o);
+  for (int site : {0, 1}) {
+    const plant::PlantParameters par = p.BuildPlantParameters({{35.0, 36.0}, {site}});
+    EXPECT_DOUBLE_EQ(par.primer_rate_limit_mps, 0.5);
+    const plant::PlantModel model(par);
+    if (site == 1) {
+      EXPECT_NEAR(model.site_max(0) - model.site_nominal(0), 3e-3, 1e-15);
+      EXPECT_NEAR(model.site_nominal(0) - model.site_min(0), 3e-3, 1e-15);
+    } else {
+      const linkage::Parameter& l5a = AerobatParameters().mechanism.parameters[
+          AerobatParameters().mechanism.ParameterIndex("L5a")];
+      EXPECT_DOUBLE_EQ(model.site_min(0), *l5a.primer_min);
+      EXPECT_DOUBLE_EQ(model.site_max(0), *l5a.primer_max);
+    }
+  }
+}
+
+TEST(DesignProblem, CorrectionTimeOfSharedSitesIsTheLargestShare) {
+  // Two sites per wing share the correction (each M_req / 2, a stroke s_i / 2, moving at once):
+  // the time is that of the larger half-stroke, max_i s_i / 2 / 15 mm/s * 10 Hz wingbeats.
+  DesignOptions limited;
+  limited.max_correction_wingbeats = 2.0;
+  const DesignProblem p(AerobatParameters(), PaperSpace(2), limited);
+  for (const std::vector<int>& sites : {std::vector<int>{0, 1}, std::vector<int>{1, 2}}) {
+    const Evaluation e = p.Baseline(sites);
+    ASSERT_EQ(e.status, Termination::kConverged) << e.reason;
+    ASSERT_EQ(e.sites.size(), 2u);
+    const double s = std::max(e.sites[0].stroke_needed_mm, e.sites[1].stroke_needed_mm);
+    const double wingbeats = s / 2.0 / 15.0 * 10.0;
+    EXPECT_NEAR(e.constraints[10], std::min(wingbeats / 2.0 - 1.0, 1e6), 1e-12 * (1.0 + wingbeats))
+        << e.sites[0].name << "+" << e.sites[1].name;
+  }
 }
 
 TEST(DesignProblem, BoxStartsAtTheBaselineScaledByItsWork) {
