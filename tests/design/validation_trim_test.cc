@@ -47,7 +47,12 @@ TEST(ValidateDesign, MpcFactoryRecoversThePaperSitesWhereThePdDoesNot) {
   ValidationOptions o;
   o.scenarios = {{"roll_gimbal", ScenarioStand::kRollGimbal, false, 6.0, 0.0, 0.0, 3.0}};
   const Candidate paper{problem.BaselineGeometry(), {0, 1, 2}};
-  const ValidationResult mpc = ValidateDesign(problem, paper, o, MakeMpcFactory());
+  // The design path flies the screened class, the micro servo (15 mm/s): the MPC may lead the
+  // primers by 0.9 of its linear range (13.5 mm/s; the default 0.1 is meant for the plant file's
+  // 100 mm/s actuator, 10 mm/s).
+  control::MpcOptions mpc_options;
+  mpc_options.actuator_margin = 0.9;
+  const ValidationResult mpc = ValidateDesign(problem, paper, o, MakeMpcFactory(mpc_options));
   ASSERT_EQ(mpc.status, Termination::kConverged) << mpc.BriefReport();
   EXPECT_EQ(mpc.controller, "mpc");
   const ScenarioResult& s = mpc.scenarios[0];
