@@ -36,9 +36,12 @@ optimizer:
   starts: 2
 # Validation with the roll-rate PD baseline (design/validation.h) on the roll gimbal: the roll
 # rate must settle (within 0.5 rad/s, to the end of the flight); the bank angle the PD leaves is
-# reported, not required (require_attitude_settle: false). Free flight from trim is not flown
-# here: the PD holds roll only and the Aerobat's open-loop pitch mode tumbles it; that scenario
-# waits for the MPC controller (add `- {name: free_flight_kick, stand: free, trim: true}`).
+# reported, not required (require_attitude_settle: false). Every flight flies the screened
+# class, the micro servo at its 15 mm/s (design/design.h). Free flight from trim is not flown
+# here: the PD holds roll only and the Aerobat's open-loop pitch mode tumbles it. The same
+# space flown with the MPC on the gimbal and in free flight from trim is
+# studies/claim_mpc.yaml: no finalist recovers there (README), so this default stays a
+# roll-rate check.
 validation:
   top_k: 3
   controller: pd

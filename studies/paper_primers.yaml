@@ -19,9 +19,13 @@ optimizer:
   algorithm: LN_COBYLA
   max_evaluations: 1
   starts: 1
+# The flights fly the screened class, the micro servo (15 mm/s, design/design.h); the MPC may
+# lead the primers by 0.9 of its linear range (13.5 mm/s; MpcOptions' default 0.1 is meant for
+# the plant file's 100 mm/s actuator, 10 mm/s).
 validation:
   top_k: 3
   controller: mpc
+  mpc: {actuator_margin: 0.9}
   require_attitude_settle: true
   scenarios:
     - {name: roll_gimbal_kick, stand: roll_gimbal, roll_kick_radps: 6, cycles: 5}

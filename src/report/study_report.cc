@@ -228,7 +228,9 @@ HtmlReport StudyHtmlReport(const json& summary,
   page.AddSection("Closed-loop validation");
   page.AddParagraph("Each finalist's own plant flies the study's scenarios with the controller "
                     "(validation.controller), from the plant's initial condition or its trimmed "
-                    "orbit, after the body-rate kick. Settle cycles: wingbeats until the roll "
+                    "orbit, after the body-rate kick; its primers (and the paper's sites', "
+                    "flown alike) move at the screened actuator class's speed limit "
+                    "(screening.actuator). Settle cycles: wingbeats until the roll "
                     "rate (and the attitude) stay within the bands; -1 never. Primer work and "
                     "peak primer force come from the plant's joint loads, not the screening. "
                     "The flights' time series are not stored; the metrics are.");
