@@ -1,8 +1,10 @@
 # The seed's case: the paper's three primer sites (L3b, L5a, L5b, the shiftable lengths of the
 # group's code) at the nominal Aerobat geometry, each screened alone and all three sharing the
 # correction (the reference), then flown with the collocation MPC after the seed's 6 rad/s roll
-# kick on the roll gimbal and in free flight from the trimmed orbit (the seed's result, issue 11).
-# No geometry is optimized: this is the baseline the other studies are compared with.
+# kick on the roll gimbal and in free flight from the trimmed orbit (the seed's result, issue 11,
+# here at the micro servo's speed: 0.98 / 0.93 wingbeats; `primer simulate` with the plant
+# file's 100 mm/s actuator gives 1.56 / 0.96). No geometry is optimized: this is the baseline
+# the other studies are compared with.
 name: paper_primers
 description: >-
   The paper's primer sites at the nominal Aerobat geometry, screened for the micro_servo class
