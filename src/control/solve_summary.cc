@@ -28,6 +28,10 @@ std::string SolveSummary::FullReport() const {
     out += "  " + std::to_string(inexact_qp_steps) +
            " step(s) from a QP stopped short of its complementarity tolerance\n";
   }
+  if (qp_fallbacks > 0) {
+    out += "  " + std::to_string(qp_fallbacks) +
+           " active-set QP(s) re-solved by the interior point\n";
+  }
   out += "  iter        cost   max defect    step norm   alpha  qp_iter\n";
   for (const SolveIteration& it : log) {
     std::snprintf(line, sizeof(line), "  %4d %11.5e %12.3e %12.3e %7.4f %8d\n", it.iteration,

@@ -46,6 +46,10 @@ struct SolveSummary {
   /// SQP steps taken from a QP stopped short of its complementarity tolerance
   /// (SqpOptions::accept_inexact_qp); -1 for the other backends.
   int inexact_qp_steps = -1;
+  /// Condensed SQP steps whose active-set QP did not converge (round-off cycling, or its
+  /// infeasibility verdict, which the interior point re-examines) and were re-solved by the
+  /// interior point (SqpOptions::condensed_qp); -1 for the other backends.
+  int qp_fallbacks = -1;
   std::vector<SolveIteration> log;
 
   /// Converged with the defects within constraint_tolerance.

@@ -58,6 +58,23 @@ KktSolver KktSolverFromString(std::string_view text) {
   PRIMER_THROW("KktSolver: '", std::string(text), "' is not one of auto, sparse_ldl, condensed");
 }
 
+std::string_view ToString(CondensedQp solver) {
+  switch (solver) {
+    case CondensedQp::kActiveSet:
+      return "active_set";
+    case CondensedQp::kInteriorPoint:
+      return "interior_point";
+  }
+  PRIMER_DEMAND(false);
+  return {};
+}
+
+CondensedQp CondensedQpFromString(std::string_view text) {
+  if (text == "active_set") return CondensedQp::kActiveSet;
+  if (text == "interior_point") return CondensedQp::kInteriorPoint;
+  PRIMER_THROW("CondensedQp: '", std::string(text), "' is not one of active_set, interior_point");
+}
+
 bool SqpOptions::IsValid(std::string* why) const {
   using ::primer::internal::Concatenate;
   auto fail = [why](const std::string& message) {
@@ -88,7 +105,7 @@ bool SqpOptions::IsValid(std::string* why) const {
     return fail(Concatenate("SqpOptions: max_line_search_steps = ", max_line_search_steps,
                             ", must be >= 0"));
   }
-  return qp.IsValid(why);
+  return qp.IsValid(why) && active_set.IsValid(why);
 }
 
 SqpSolver::SqpSolver(HermiteSimpsonTranscription* transcription)
@@ -117,46 +134,55 @@ void SqpSolver::BuildCondensedQp(const VectorX& point, double regularization) {
   MatrixX rhs(nx, m);
   VectorX rhs_t(nx);
   for (int k = 0; k + 1 < N; ++k) {
+    // x_k depends on u_0..u_k only (T is block lower triangular): columns [0, (k+2) nu) of
+    // x_{k+1}'s rows are the only nonzero ones.
+    const int cols = (k + 2) * nu;
     const MatrixX& block = t.defect_jacobian(k);
-    rhs.noalias() = block.leftCols(nx) * T.middleRows(t.state_offset(k), nx);
+    rhs.leftCols(cols).noalias() =
+        block.leftCols(nx) * T.block(t.state_offset(k), 0, nx, cols);
     rhs.middleCols(k * nu, nu) += block.middleCols(nx, nu);
     rhs.middleCols((k + 1) * nu, nu) += block.middleCols(nz + nx, nu);
     rhs_t = t.constraint_values().segment(t.defect_row(k), nx);
     rhs_t.noalias() += block.leftCols(nx) * offset.segment(t.state_offset(k), nx);
     lu.compute(block.middleCols(nz, nx));
-    T.middleRows(t.state_offset(k + 1), nx).noalias() = -lu.solve(rhs);
+    T.block(t.state_offset(k + 1), 0, nx, cols).noalias() = -lu.solve(rhs.leftCols(cols));
     offset.segment(t.state_offset(k + 1), nx).noalias() = -lu.solve(rhs_t);
   }
-  // Cost: ½‖R + J_R (T v + t)‖² + ½ρ‖T v + t‖².
-  const Eigen::SparseMatrix<double> j_r = t.residual_jacobian().ToSparse();
-  const MatrixX jt = j_r * T;
-  const VectorX r0 = t.residuals() + j_r * offset;
-  MatrixX h = jt.transpose() * jt;
-  VectorX g = jt.transpose() * r0;
-  if (regularization > 0.0) {
-    h.noalias() += regularization * T.transpose() * T;
-    g.noalias() += regularization * T.transpose() * offset;
+  // Cost: ½‖R + J_R (T v + t)‖² + ½ρ‖T v + t‖², J_R T and R + J_R t from J_R's dense blocks.
+  const BlockSparseMatrix& j_r = t.residual_jacobian();
+  MatrixX& jt = condensed_jt_;
+  VectorX& r0 = condensed_r0_;
+  jt.setZero(j_r.rows, m);
+  r0 = t.residuals();
+  for (const BlockSparseMatrix::Block& b : j_r.blocks) {
+    const int rows = static_cast<int>(b.value.rows()), cols = static_cast<int>(b.value.cols());
+    jt.middleRows(b.row, rows).noalias() += b.value * T.middleRows(b.col, cols);
+    r0.segment(b.row, rows).noalias() += b.value * offset.segment(b.col, cols);
   }
-  qp_.hessian = h.sparseView(0.0, 0.0);
-  qp_.gradient = g;
+  DenseQp& qp = dense_qp_;
+  qp.hessian.noalias() = jt.transpose() * jt;
+  qp.gradient.noalias() = jt.transpose() * r0;
+  if (regularization > 0.0) {
+    qp.hessian.noalias() += regularization * T.transpose() * T;
+    qp.gradient.noalias() += regularization * T.transpose() * offset;
+  }
   // Final conditions.
   const auto& final = t.final_components();
-  MatrixX a(final.size(), m);
-  VectorX b(final.size());
+  qp.equality_matrix.resize(final.size(), m);
+  qp.equality_rhs.resize(final.size());
   for (size_t r = 0; r < final.size(); ++r) {
     const int row = t.state_offset(N - 1) + final[r];
-    a.row(r) = T.row(row);
-    b[r] = -t.constraint_values()[t.defect_row(N - 1) + static_cast<int>(r)] - offset[row];
+    qp.equality_matrix.row(r) = T.row(row);
+    qp.equality_rhs[r] =
+        -t.constraint_values()[t.defect_row(N - 1) + static_cast<int>(r)] - offset[row];
   }
-  qp_.equality_matrix = a.sparseView(0.0, 0.0);
-  qp_.equality_rhs = b;
   // Control bounds stay bounds on v; state bounds and rate limits become rows.
-  qp_.lower.resize(m);
-  qp_.upper.resize(m);
+  qp.lower.resize(m);
+  qp.upper.resize(m);
   for (int k = 0; k < N; ++k) {
     const int c = t.control_offset(k);
-    qp_.lower.segment(k * nu, nu) = t.variable_lower().segment(c, nu) - point.segment(c, nu);
-    qp_.upper.segment(k * nu, nu) = t.variable_upper().segment(c, nu) - point.segment(c, nu);
+    qp.lower.segment(k * nu, nu) = t.variable_lower().segment(c, nu) - point.segment(c, nu);
+    qp.upper.segment(k * nu, nu) = t.variable_upper().segment(c, nu) - point.segment(c, nu);
   }
   std::vector<int> rows;
   std::vector<double> signs, limits;
@@ -177,8 +203,10 @@ void SqpSolver::BuildCondensedQp(const VectorX& point, double regularization) {
   }
   const int ns = static_cast<int>(rows.size());
   const int nr = static_cast<int>(rate_matrix_.rows());
-  MatrixX gm(ns + nr, m);
-  VectorX gu(ns + nr);
+  MatrixX& gm = qp.inequality_matrix;
+  VectorX& gu = qp.inequality_upper;
+  gm.resize(ns + nr, m);
+  gu.resize(ns + nr);
   for (int r = 0; r < ns; ++r) {
     gm.row(r) = signs[r] * T.row(rows[r]);
     gu[r] = limits[r];
@@ -187,8 +215,6 @@ void SqpSolver::BuildCondensedQp(const VectorX& point, double regularization) {
     gm.bottomRows(nr).noalias() = rate_matrix_ * T;
     gu.tail(nr) = t.inequality_upper() - rate_matrix_ * (point + offset);
   }
-  qp_.inequality_matrix = gm.sparseView(0.0, 0.0);
-  qp_.inequality_upper = gu;
 }
 
 SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) {
@@ -206,6 +232,7 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
   summary.evaluation_time_s = 0.0;
   summary.linear_solver_time_s = 0.0;
   summary.inexact_qp_steps = 0;
+  summary.qp_fallbacks = 0;
   const bool line_search = options.mode == SqpMode::kConverge;
   const int n = t.num_variables();
 
@@ -216,8 +243,19 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
     return std::isfinite(t.Cost()) && t.constraint_values().allFinite();
   };
   auto l1 = [&]() { return t.constraint_values().lpNorm<1>(); };
+  // J_R v from its dense blocks.
+  auto residual_jacobian_times = [&](const VectorX& v) {
+    VectorX out = VectorX::Zero(t.num_residuals());
+    for (const BlockSparseMatrix::Block& b : t.residual_jacobian().blocks) {
+      out.segment(b.row, b.value.rows()).noalias() += b.value * v.segment(b.col, b.value.cols());
+    }
+    return out;
+  };
 
   VectorX point = z;
+  // Whether the transcription holds the Jacobians at `point` (trial points are evaluated
+  // without them; see the file comment, "Evaluations").
+  bool have_jacobians = true;
   if (!evaluate(point, true)) {
     summary.termination = Termination::kNumericalFailure;
     summary.message = "the cost or the defects are not finite at the start point";
@@ -252,17 +290,32 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
       summary.message = "time limit";
       break;
     }
+    if (!have_jacobians) {
+      // The same values as the trial evaluation, now with the Jacobians.
+      if (!evaluate(point, true)) {
+        summary.termination = Termination::kNumericalFailure;
+        summary.message = "the Jacobians are not finite at the accepted point";
+        break;
+      }
+      have_jacobians = true;
+    }
     // The QP at the current point, over all of z or condensed onto the control steps.
     const auto qp_start = Clock::now();
-    const Eigen::SparseMatrix<double> j_r = t.residual_jacobian().ToSparse();
     if (condensed) {
       BuildCondensedQp(point, options.hessian_regularization);
-      condensed_qp_solver_.Solve(qp_, options.qp, &qp_result_);
-      if (qp_result_.d.size() == qp_.gradient.size()) {
+      bool solved = false;
+      if (options.condensed_qp == CondensedQp::kActiveSet) {
+        active_set_solver_.Solve(dense_qp_, options.active_set, &qp_result_);
+        solved = qp_result_.termination == Termination::kConverged;
+        if (!solved) ++summary.qp_fallbacks;
+      }
+      if (!solved) condensed_qp_solver_.Solve(dense_qp_.ToSparse(), options.qp, &qp_result_);
+      if (qp_result_.d.size() == dense_qp_.gradient.size()) {
         step.noalias() = condensed_map_ * qp_result_.d;
         step += condensed_offset_;
       }
     } else {
+      const Eigen::SparseMatrix<double> j_r = t.residual_jacobian().ToSparse();
       qp_.hessian = Eigen::SparseMatrix<double>(j_r.transpose()) * j_r;
       if (options.hessian_regularization > 0.0) {
         Eigen::SparseMatrix<double> identity(n, n);
@@ -326,8 +379,9 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
     if (line_search) {
       // Penalty rule of Nocedal & Wright (18.36) with ρ = ½: the step is a descent direction
       // of the merit function without needing the defects' multipliers.
-      const double gradient_step = (j_r.transpose() * t.residuals()).dot(d);
-      const double curvature = (j_r * d).squaredNorm() + options.hessian_regularization * d.squaredNorm();
+      const VectorX j_r_d = residual_jacobian_times(d);
+      const double gradient_step = t.residuals().dot(j_r_d);
+      const double curvature = j_r_d.squaredNorm() + options.hessian_regularization * d.squaredNorm();
       const double c1 = l1();
       if (c1 > 0.0) penalty = std::max(penalty, (gradient_step + 0.5 * curvature) / (0.5 * c1) + 1e-8);
       const double merit = t.Cost() + penalty * c1;
@@ -336,17 +390,16 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
       line_search_slope = slope;
       for (int k = 0; k <= options.max_line_search_steps; ++k) {
         trial = point + alpha * d;
-        const bool finite = evaluate(trial, k == 0);
+        const bool finite = evaluate(trial, false);
         if (finite && t.Cost() + penalty * l1() <= merit + options.armijo * alpha * std::min(slope, 0.0)) {
           accepted = true;
-          if (k > 0) evaluate(trial, true);
           break;
         }
         alpha *= 0.5;
       }
     } else {
       trial = point + d;
-      accepted = evaluate(trial, true);
+      accepted = evaluate(trial, false);
       if (!accepted) {
         summary.termination = Termination::kNumericalFailure;
         summary.message = "the cost or the defects are not finite after a full step";
@@ -360,14 +413,14 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
       // precision (Gauss–Newton converges linearly; its last steps are round-off for the merit).
       summary.termination = Termination::kConverged;
       summary.message = "feasible, and the step's predicted decrease is below round-off";
-      evaluate(point, true);
+      evaluate(point, false);
       summary.log.push_back(row);
       break;
     }
     if (!accepted) {
       summary.termination = Termination::kNoProgress;
       summary.message = "the line search found no decrease of the l1 merit function";
-      evaluate(point, true);
+      evaluate(point, false);
       summary.log.push_back(row);
       break;
     }
@@ -376,6 +429,7 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
     row.step_length = alpha;
     summary.log.push_back(row);
     point = trial;
+    have_jacobians = false;
     ++summary.iterations;
   }
   z = point;

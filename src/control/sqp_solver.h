@@ -32,7 +32,22 @@
 ///   step is the same as kSparseLdl's (the same QP, reparametrized); the cost per iteration
 ///   is O(N nx³ + N nx² N nu) instead of a sparse factorization of the whole KKT per
 ///   interior-point iteration.
+///   The condensed QP is solved by the dual active-set method of Goldfarb–Idnani
+///   (active_set_qp.h; exact, no barrier: on the MPC's QPs a few dozen additions and drops
+///   instead of 15-30 interior-point iterations, each of which factors the dense KKT system)
+///   or, with condensed_qp = kInteriorPoint, by the interior point. An active-set solve that
+///   does not converge (cycling on a degenerate active set) or reports infeasibility is
+///   re-solved by the interior point (SolveSummary::qp_fallbacks), so kInfeasible always
+///   rests on the interior point's Farkas certificate.
 /// - kAuto: kCondensed when it applies, else kSparseLdl.
+///
+/// ## Evaluations
+/// Jacobians are evaluated only at points a QP is built at: a trial point (the full step of
+/// a real-time iteration, the line search's points) is evaluated without them, and the
+/// Jacobians follow once the next iteration is known to start. A real-time iteration with
+/// max_iterations = 1 therefore evaluates 2N-1 dynamics Jacobians (at the start point), not
+/// twice that. The node Jacobians are shared by the two intervals that meet there
+/// (hermite_simpson.h).
 /// The ℓ1-merit penalty uses the multiplier-free rule ν ≥ (gᵀd + ½dᵀHd) / (½‖c‖₁)
 /// (Nocedal & Wright eq. 18.36), so both paths globalize alike.
 
@@ -42,6 +57,7 @@
 #include <Eigen/Core>
 
 #include "common/eigen_types.h"
+#include "control/active_set_qp.h"
 #include "control/hermite_simpson.h"
 #include "control/interior_point_qp.h"
 #include "control/solve_summary.h"
@@ -71,6 +87,17 @@ std::string_view ToString(KktSolver solver);
 /// Inverse of ToString. @throws primer::Error naming the text and the valid values.
 KktSolver KktSolverFromString(std::string_view text);
 
+/// How the condensed QP is solved (see the file comment).
+enum class CondensedQp {
+  kActiveSet,      ///< Goldfarb–Idnani (active_set_qp.h), the interior point as fallback.
+  kInteriorPoint,  ///< The interior point (interior_point_qp.h).
+};
+
+/// "active_set" / "interior_point".
+std::string_view ToString(CondensedQp solver);
+/// Inverse of ToString. @throws primer::Error naming the text and the valid values.
+CondensedQp CondensedQpFromString(std::string_view text);
+
 /// Options of SqpSolver::Solve.
 struct SqpOptions {
   SqpMode mode = SqpMode::kConverge;
@@ -90,8 +117,12 @@ struct SqpOptions {
   /// The QP's linear algebra; kCondensed needs every initial state fixed and a fixed horizon
   /// (else Solve throws).
   KktSolver kkt_solver = KktSolver::kAuto;
+  /// The condensed QP's solver (kCondensed only).
+  CondensedQp condensed_qp = CondensedQp::kActiveSet;
   /// The interior-point QP's options.
   QpOptions qp;
+  /// The active-set QP's options.
+  ActiveSetQpOptions active_set;
   /// Take the QP's last iterate as the step when the QP stops at its iteration limit with its
   /// primal and dual residuals ≤ 1e-9 (feasible for the linearized constraints and bounds,
   /// stationary; only the complementarity short of the QP tolerance). Counted in
@@ -120,12 +151,20 @@ class SqpSolver {
   /// wrongly sized z.
   SolveSummary Solve(const SqpOptions& options, Eigen::Ref<VectorX> z);
 
+  /// The condensed QP of the last kCondensed iteration, over the control steps v (tests).
+  const DenseQp& condensed_qp() const { return dense_qp_; }
+
  private:
-  // The condensed QP at the current point: fills qp_ over v and condensed_t_/t_ (Δz = T v + t).
+  // The condensed QP at the current point: fills dense_qp_ over v and condensed_map_ /
+  // condensed_offset_ (Δz = T v + t).
   void BuildCondensedQp(const VectorX& point, double regularization);
 
   HermiteSimpsonTranscription* transcription_;
   InteriorPointQpSolver qp_solver_, condensed_qp_solver_;
+  ActiveSetQpSolver active_set_solver_;
+  DenseQp dense_qp_;
+  MatrixX condensed_jt_;      // J_R T
+  VectorX condensed_r0_;      // R + J_R t
   MatrixX condensed_map_;      // T, n x N nu
   VectorX condensed_offset_;   // t, size n
   SparseQp qp_;

@@ -6,7 +6,12 @@
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include "control/active_set_qp.h"
+#include "control/interior_point_qp.h"
+#include "control/mpc_controller.h"
 #include "control/test_problems.h"
+#include "plant/plant_io.h"
+#include "plant/simulate.h"
 
 namespace primer::control {
 namespace {
@@ -208,6 +213,169 @@ TEST(SqpSolver, CondensedAndSparseKktAgree) {
     VectorX zf = tf.InitialGuess();
     EXPECT_EQ(sqp_far.Solve(options, zf).termination, Termination::kInfeasible);
   }
+}
+
+SolveSummary SolveCondensed(CondensedQp qp, SqpMode mode, HermiteSimpsonTranscription* t,
+                            VectorX* z) {
+  SqpSolver solver(t);
+  SqpOptions options;
+  options.kkt_solver = KktSolver::kCondensed;
+  options.condensed_qp = qp;
+  options.mode = mode;
+  if (mode == SqpMode::kRealTimeIteration) options.max_iterations = 1;
+  return solver.Solve(options, *z);
+}
+
+// The condensed QP solved by the active set (the default) and by the interior point gives the
+// same SQP step and the same converged solution on the pendulum MPC, whose QPs are not
+// degenerate (the interior point's step is then exact to ~1e-11).
+TEST(SqpSolver, ActiveSetAndInteriorPointCondensedQpsAgree) {
+  constexpr double kSame = 1e-9;
+  PendulumMpc mpc;
+  HermiteSimpsonTranscription* t = &mpc.transcription;
+  for (SqpMode mode : {SqpMode::kRealTimeIteration, SqpMode::kConverge}) {
+    SCOPED_TRACE(ToString(mode));
+    const VectorX start = t->InitialGuess();
+    VectorX z_active = start, z_ip = start;
+    const SolveSummary active = SolveCondensed(CondensedQp::kActiveSet, mode, t, &z_active);
+    const SolveSummary ip = SolveCondensed(CondensedQp::kInteriorPoint, mode, t, &z_ip);
+    EXPECT_EQ(active.qp_fallbacks, 0);
+    EXPECT_EQ(active.iterations, ip.iterations);
+    EXPECT_LT((z_active - z_ip).lpNorm<Eigen::Infinity>(),
+              kSame * (1.0 + (z_ip - start).lpNorm<Eigen::Infinity>()));
+    EXPECT_NEAR(active.cost, ip.cost, kSame * (1.0 + ip.cost));
+    if (mode == SqpMode::kConverge) {
+      ASSERT_EQ(active.termination, Termination::kConverged) << active.FullReport();
+    }
+  }
+}
+
+// On Bryson–Denham the state bound x ≤ l is active on [3l, 1 - 3l] and touches with a zero
+// multiplier at its ends (nodes t = 1/3, 2/3): a degenerate QP, where the interior point's
+// barrier leaves its solution ~sqrt(μ) from the optimum. The active set's converged nodes
+// equal the analytic optimum (x = l(1 - (1 - t/3l)³), ẋ = (1 - t/3l)² on [0, 3l], x = l,
+// ẋ = 0 between, mirrored after) to the SQP's tolerances; the interior point's are no closer.
+TEST(SqpSolver, ActiveSetIsExactOnADegenerateQp) {
+  DoubleIntegrator problem;
+  const double l = 1.0 / 9.0;
+  OcpConstraints c = Transfer(0.0, 1.0, -1.0);
+  c.x_upper = (VectorX(2) << l, std::numeric_limits<double>::infinity()).finished();
+  CollocationOptions collocation;
+  collocation.num_nodes = 13;
+  HermiteSimpsonTranscription t(&problem, collocation, c);
+  auto analytic = [l](double time) {
+    const double s = std::min(time, 1.0 - time);
+    const double sign = time <= 0.5 ? 1.0 : -1.0;
+    if (s >= 3.0 * l) return Eigen::Vector2d(l, 0.0);
+    const double w = 1.0 - s / (3.0 * l);
+    return Eigen::Vector2d(l * (1.0 - w * w * w), sign * w * w);
+  };
+  double error[2] = {0.0, 0.0};
+  for (int i = 0; i < 2; ++i) {
+    VectorX z = t.InitialGuess();
+    const SolveSummary s = SolveCondensed(
+        i == 0 ? CondensedQp::kActiveSet : CondensedQp::kInteriorPoint, SqpMode::kConverge, &t, &z);
+    ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+    EXPECT_NEAR(s.cost, 4.0, kCostTolerance * 4.0);
+    for (int k = 0; k < collocation.num_nodes; ++k) {
+      const Eigen::Vector2d x = z.segment(t.state_offset(k), 2);
+      error[i] = std::max(error[i], (x - analytic(t.NodeTime(z, k))).lpNorm<Eigen::Infinity>());
+    }
+  }
+  EXPECT_LT(error[0], 1e-8);
+  EXPECT_LE(error[0], error[1]);
+}
+
+// Trial points are evaluated without Jacobians and the Jacobians follow when the next step is
+// taken: two real-time calls of one step each (each evaluates its start point afresh) take the
+// same steps as one call of two.
+TEST(SqpSolver, LazyJacobiansGiveTheSameSteps) {
+  PendulumMpc mpc;
+  SqpOptions options;
+  options.mode = SqpMode::kRealTimeIteration;
+  options.max_iterations = 2;
+  VectorX once = mpc.transcription.InitialGuess();
+  const SolveSummary two = mpc.solver.Solve(options, once);
+  ASSERT_EQ(two.iterations, 2) << two.FullReport();
+  options.max_iterations = 1;
+  VectorX twice = mpc.transcription.InitialGuess();
+  mpc.solver.Solve(options, twice);
+  const SolveSummary second = mpc.solver.Solve(options, twice);
+  ASSERT_EQ(second.iterations, 1);
+  EXPECT_LT((once - twice).lpNorm<Eigen::Infinity>(), 1e-13 * (1.0 + once.lpNorm<Eigen::Infinity>()));
+  EXPECT_NEAR(two.cost, second.cost, 1e-13 * (1.0 + two.cost));
+}
+
+// The plant's own MPC problem (the roll gimbal 20 ms after a 6 rad/s kick, the controller's
+// transcription and start point). Its condensed QP is degenerate (the interior point stalls
+// with μ ~ 3e-7 there, SqpOptions::accept_inexact_qp), so the two QP solvers are compared on
+// the QP's objective and the active set's KKT conditions: it reaches the interior point's
+// optimal value (to 1e-9, and never above it), its step satisfies the KKT conditions to
+// round-off, and the converged SQP solutions have the same cost.
+TEST(SqpSolver, ActiveSetStepOnThePlantMpc) {
+  const plant::PlantModel model(plant::LoadPlant("aerobat"));
+  plant::PlantOptions plant_options;
+  plant_options.stand.kind = plant::StandKind::kWindTunnel;
+  plant_options.stand.freestream_speed_mps = model.parameters().initial.forward_speed_mps;
+  plant_options.stand.free_rotations = {true, false, false};
+  VectorX x = model.InitialState();
+  plant::ApplyStand(plant_options.stand, x);
+  x[plant::StateLayout::kBodyRate] = 6.0;
+  plant::PlantWorkspace ws(model);
+  const VectorX u = model.NominalCommands();
+  for (int i = 0; i < 200; ++i) plant::Step(model, plant_options, u, 1e-4, false, x, &ws);
+  MpcController mpc(model, plant_options, MpcOptions{});
+  const VectorX start = mpc.Prepare(0.0, x);
+  HermiteSimpsonTranscription* t = mpc.transcription();
+  // The QP of the first step, solved by both.
+  SqpSolver solver(t);
+  SqpOptions options;
+  options.mode = SqpMode::kRealTimeIteration;
+  options.max_iterations = 1;
+  options.accept_inexact_qp = true;
+  VectorX z = start;
+  const SolveSummary step = solver.Solve(options, z);
+  ASSERT_EQ(step.iterations, 1) << step.FullReport();
+  EXPECT_EQ(step.qp_fallbacks, 0);
+  const DenseQp& qp = solver.condensed_qp();
+  ActiveSetQpSolver active_set;
+  QpResult active;
+  active_set.Solve(qp, ActiveSetQpOptions{}, &active);
+  ASSERT_EQ(active.termination, Termination::kConverged);
+  InteriorPointQpSolver interior_point;
+  QpResult ip;
+  interior_point.Solve(qp.ToSparse(), QpOptions{}, &ip);
+  ASSERT_GE(ip.d.size(), 1);
+  auto objective = [&qp](const VectorX& d) { return 0.5 * d.dot(qp.hessian * d) + qp.gradient.dot(d); };
+  const double q_active = objective(active.d), q_ip = objective(ip.d);
+  EXPECT_NEAR(q_active, q_ip, 1e-9 * std::abs(q_ip));
+  EXPECT_LE(q_active, q_ip + 1e-12 * std::abs(q_ip));
+  const VectorX stationarity = qp.hessian * active.d + qp.gradient +
+                               qp.inequality_matrix.transpose() * active.lambda +
+                               active.z_upper - active.z_lower;
+  EXPECT_LT(stationarity.lpNorm<Eigen::Infinity>(),
+            1e-10 * (1.0 + qp.gradient.lpNorm<Eigen::Infinity>()));
+  EXPECT_LT(active.primal_residual, 1e-12 * (1.0 + qp.inequality_upper.lpNorm<Eigen::Infinity>()));
+  EXPECT_GE(active.lambda.minCoeff(), 0.0);
+  const VectorX slack = qp.inequality_upper - qp.inequality_matrix * active.d;
+  EXPECT_LT(slack.cwiseProduct(active.lambda).lpNorm<Eigen::Infinity>(), 1e-12);
+  // The converged SQP, both ways.
+  double cost[2];
+  for (int i = 0; i < 2; ++i) {
+    SqpSolver sqp(t);
+    SqpOptions converge;
+    converge.constraint_tolerance = 1e-10;
+    converge.accept_inexact_qp = true;
+    converge.condensed_qp = i == 0 ? CondensedQp::kActiveSet : CondensedQp::kInteriorPoint;
+    VectorX zc = start;
+    const SolveSummary s = sqp.Solve(converge, zc);
+    ASSERT_TRUE(s.IsUsable()) << s.FullReport();
+    if (i == 0) {
+      EXPECT_EQ(s.qp_fallbacks, 0);
+    }
+    cost[i] = s.cost;
+  }
+  EXPECT_NEAR(cost[0], cost[1], 1e-9 * cost[1]);
 }
 
 // A path constraint u ≤ 4 is the same problem as the bound u_upper = 4: same optimum (active on
