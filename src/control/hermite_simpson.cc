@@ -294,7 +294,7 @@ HermiteSimpsonTranscription::HermiteSimpsonTranscription(OptimalControlProblem* 
   x_m_ = VectorX::Zero(nx_);
   u_m_ = VectorX::Zero(nu_);
   r_ = VectorX::Zero(nr_);
-  f_x_m_ = MatrixX::Zero(nx_, nx_);
+  mid_f_x_.assign(N - 1, MatrixX::Zero(nx_, nx_));
   f_u_m_ = MatrixX::Zero(nx_, nu_);
   r_x_ = MatrixX::Zero(nr_, nx_);
   r_u_ = MatrixX::Zero(nr_, nu_);
@@ -312,7 +312,8 @@ double HermiteSimpsonTranscription::NodeTime(const Eigen::Ref<const VectorX>& z,
   return constraints_.initial_time + k * Duration(z) / (num_nodes_ - 1);
 }
 
-void HermiteSimpsonTranscription::Evaluate(const Eigen::Ref<const VectorX>& z, bool jacobians) {
+void HermiteSimpsonTranscription::Evaluate(const Eigen::Ref<const VectorX>& z, bool jacobians,
+                                           bool left_state_blocks) {
   PRIMER_THROW_UNLESS(z.size() == num_variables_, "HermiteSimpsonTranscription::Evaluate: z has size ",
                       z.size(), ", expected ", num_variables_);
   const int N = num_nodes_;
@@ -321,6 +322,7 @@ void HermiteSimpsonTranscription::Evaluate(const Eigen::Ref<const VectorX>& z, b
   const double dh_dT = 1.0 / (N - 1);
   const bool free_t = duration_index_ >= 0;
   const bool simpson = options_.cost_quadrature == CostQuadrature::kSimpson;
+  step_ = h;
 
   // Node slopes (and Jacobians), each node once.
   for (int k = 0; k < N; ++k) {
@@ -371,7 +373,8 @@ void HermiteSimpsonTranscription::Evaluate(const Eigen::Ref<const VectorX>& z, b
     const double t_m = NodeTime(z, k) + 0.5 * h;
     x_m_ = 0.5 * (x_k + x_k1) + (h / 8.0) * (f_k - f_k1);
     u_m_ = 0.5 * (u_k + u_k1);
-    problem_->Dynamics(t_m, x_m_, u_m_, f_m_, jacobians ? &f_x_m_ : nullptr,
+    MatrixX& f_x_m = mid_f_x_[k];
+    problem_->Dynamics(t_m, x_m_, u_m_, f_m_, jacobians ? &f_x_m : nullptr,
                        jacobians ? &f_u_m_ : nullptr);
     constraint_values_.segment(defect_row(k), nx_) =
         x_k1 - x_k - (h / 6.0) * (f_k + 4.0 * f_m_ + f_k1);
@@ -385,19 +388,21 @@ void HermiteSimpsonTranscription::Evaluate(const Eigen::Ref<const VectorX>& z, b
       dxm_duk1_ = (-h / 8.0) * node_f_u_[k + 1];
       MatrixX& block = constraint_jacobian_.blocks[defect_block_[k]].value;
       const double c = h / 6.0;
-      block.block(0, 0, nx_, nx_).noalias() = -c * node_f_x_[k] - 4.0 * c * f_x_m_ * dxm_dk_;
-      block.block(0, 0, nx_, nx_).diagonal().array() -= 1.0;
-      block.block(0, nx_, nx_, nu_).noalias() = -c * node_f_u_[k] - 4.0 * c * f_x_m_ * dxm_duk_;
+      if (left_state_blocks) {
+        block.block(0, 0, nx_, nx_).noalias() = -c * node_f_x_[k] - 4.0 * c * f_x_m * dxm_dk_;
+        block.block(0, 0, nx_, nx_).diagonal().array() -= 1.0;
+      }
+      block.block(0, nx_, nx_, nu_).noalias() = -c * node_f_u_[k] - 4.0 * c * f_x_m * dxm_duk_;
       block.block(0, nx_, nx_, nu_) -= 2.0 * c * f_u_m_;
-      block.block(0, nz, nx_, nx_).noalias() = -c * node_f_x_[k + 1] - 4.0 * c * f_x_m_ * dxm_dk1_;
+      block.block(0, nz, nx_, nx_).noalias() = -c * node_f_x_[k + 1] - 4.0 * c * f_x_m * dxm_dk1_;
       block.block(0, nz, nx_, nx_).diagonal().array() += 1.0;
       block.block(0, nz + nx_, nx_, nu_).noalias() =
-          -c * node_f_u_[k + 1] - 4.0 * c * f_x_m_ * dxm_duk1_;
+          -c * node_f_u_[k + 1] - 4.0 * c * f_x_m * dxm_duk1_;
       block.block(0, nz + nx_, nx_, nu_) -= 2.0 * c * f_u_m_;
       if (free_t) {
         MatrixX& col = constraint_jacobian_.blocks[defect_duration_block_[k]].value;
         col.noalias() = (-(f_k + 4.0 * f_m_ + f_k1) / 6.0) * dh_dT;
-        col.noalias() -= (h / 12.0 * dh_dT) * f_x_m_ * (f_k - f_k1);
+        col.noalias() -= (h / 12.0 * dh_dT) * f_x_m * (f_k - f_k1);
       }
     }
     if (simpson) {
@@ -421,6 +426,19 @@ void HermiteSimpsonTranscription::Evaluate(const Eigen::Ref<const VectorX>& z, b
       }
     }
   }
+}
+
+void HermiteSimpsonTranscription::DefectStateJacobianTimes(int k, const Eigen::Ref<const MatrixX>& in,
+                                                          Eigen::Ref<MatrixX> out) const {
+  PRIMER_DEMAND(k >= 0 && k + 1 < num_nodes_ && in.rows() == nx_ && out.rows() == nx_ &&
+                out.cols() == in.cols());
+  // ∂d_k/∂x_k = -I - c f_x,k - 4c f_x,m (½I + (h/8) f_x,k), c = h/6:
+  // out = -in - c w - f_x,m (2c in + (ch/2) w) with w = f_x,k in.
+  const double h = step_, c = h / 6.0;
+  const MatrixX w = node_f_x_[k] * in;
+  const MatrixX inner = (2.0 * c) * in + (0.5 * c * h) * w;
+  out.noalias() = -in - c * w;
+  out.noalias() -= mid_f_x_[k] * inner;
 }
 
 double HermiteSimpsonTranscription::MaxConstraintViolation() const {

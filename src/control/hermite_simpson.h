@@ -155,7 +155,15 @@ class HermiteSimpsonTranscription {
 
   /// Evaluates c(z) (defects and boundary conditions) and R(z); with `jacobians` also their
   /// Jacobians (block values only; the layout is fixed). z: size num_variables().
-  void Evaluate(const Eigen::Ref<const VectorX>& z, bool jacobians);
+  /// `left_state_blocks` = false leaves the defect blocks' ∂d_k/∂x_k columns unset (stale) and
+  /// saves their nx x nx x nx products: for a caller that needs them only times a few columns
+  /// (DefectStateJacobianTimes), e.g. the condensed SQP step.
+  void Evaluate(const Eigen::Ref<const VectorX>& z, bool jacobians, bool left_state_blocks = true);
+  /// out = ∂d_k/∂x_k · in (in, out: nx rows, as many columns) from the node and midpoint
+  /// Jacobians of the last Evaluate with jacobians (whether or not it formed that block);
+  /// O(nx² cols) instead of forming the block.
+  void DefectStateJacobianTimes(int k, const Eigen::Ref<const MatrixX>& in,
+                                Eigen::Ref<MatrixX> out) const;
   /// Results of the last Evaluate().
   const VectorX& constraint_values() const { return constraint_values_; }
   const VectorX& residuals() const { return residuals_; }
@@ -226,7 +234,11 @@ class HermiteSimpsonTranscription {
   MatrixX node_f_;  // nx x N
   std::vector<MatrixX> node_f_x_, node_f_u_;
   VectorX f_m_, x_m_, u_m_, r_;
-  MatrixX f_x_m_, f_u_m_, r_x_, r_u_, dxm_dk_, dxm_dk1_, dxm_duk_, dxm_duk1_;
+  // The midpoint Jacobians ∂f/∂x of every interval (DefectStateJacobianTimes), the node
+  // spacing h of the last Evaluate.
+  std::vector<MatrixX> mid_f_x_;
+  double step_ = 0.0;
+  MatrixX f_u_m_, r_x_, r_u_, dxm_dk_, dxm_dk1_, dxm_duk_, dxm_duk1_;
 };
 
 }  // namespace primer::control

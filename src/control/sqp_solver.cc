@@ -133,17 +133,26 @@ void SqpSolver::BuildCondensedQp(const VectorX& point, double regularization) {
   Eigen::PartialPivLU<MatrixX> lu(nx);
   MatrixX rhs(nx, m);
   VectorX rhs_t(nx);
+  MatrixX offset_term(nx, 1);
   for (int k = 0; k + 1 < N; ++k) {
-    // x_k depends on u_0..u_k only (T is block lower triangular): columns [0, (k+2) nu) of
-    // x_{k+1}'s rows are the only nonzero ones.
+    // x_k depends on u_0..u_k only (T is block lower triangular, x_0 fixed): its rows are
+    // nonzero in columns [0, k nu + nu) for k >= 1 only, x_{k+1}'s in [0, (k+2) nu). The
+    // defect's ∂d_k/∂x_k enters only times those columns and t's x_k: applied from the node
+    // and midpoint Jacobians (DefectStateJacobianTimes), never formed.
     const int cols = (k + 2) * nu;
     const MatrixX& block = t.defect_jacobian(k);
-    rhs.leftCols(cols).noalias() =
-        block.leftCols(nx) * T.block(t.state_offset(k), 0, nx, cols);
+    rhs.leftCols(cols).setZero();
+    if (k > 0) {
+      t.DefectStateJacobianTimes(k, T.block(t.state_offset(k), 0, nx, (k + 1) * nu),
+                                 rhs.leftCols((k + 1) * nu));
+    }
     rhs.middleCols(k * nu, nu) += block.middleCols(nx, nu);
     rhs.middleCols((k + 1) * nu, nu) += block.middleCols(nz + nx, nu);
     rhs_t = t.constraint_values().segment(t.defect_row(k), nx);
-    rhs_t.noalias() += block.leftCols(nx) * offset.segment(t.state_offset(k), nx);
+    if (offset.segment(t.state_offset(k), nx).any()) {  // Δx_0 = 0 when x_0 is the start
+      t.DefectStateJacobianTimes(k, offset.segment(t.state_offset(k), nx), offset_term);
+      rhs_t += offset_term.col(0);
+    }
     lu.compute(block.middleCols(nz, nx));
     T.block(t.state_offset(k + 1), 0, nx, cols).noalias() = -lu.solve(rhs.leftCols(cols));
     offset.segment(t.state_offset(k + 1), nx).noalias() = -lu.solve(rhs_t);
@@ -163,7 +172,14 @@ void SqpSolver::BuildCondensedQp(const VectorX& point, double regularization) {
   qp.hessian.noalias() = jt.transpose() * jt;
   qp.gradient.noalias() = jt.transpose() * r0;
   if (regularization > 0.0) {
-    qp.hessian.noalias() += regularization * T.transpose() * T;
+    // TᵀT = Σ_k I (the rows of u_k) + T_x,kᵀ T_x,k over x_k's nonzero columns.
+    qp.hessian.diagonal().array() += regularization;
+    for (int k = 1; k < N; ++k) {
+      const int cols = (k + 1) * nu;
+      qp.hessian.topLeftCorner(cols, cols).noalias() +=
+          regularization * T.block(t.state_offset(k), 0, nx, cols).transpose() *
+          T.block(t.state_offset(k), 0, nx, cols);
+    }
     qp.gradient.noalias() += regularization * T.transpose() * offset;
   }
   // Final conditions.
@@ -236,9 +252,12 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
   const bool line_search = options.mode == SqpMode::kConverge;
   const int n = t.num_variables();
 
+  const bool condensed = options.kkt_solver == KktSolver::kCondensed ||
+                         (options.kkt_solver == KktSolver::kAuto && CanCondense());
   auto evaluate = [&](const VectorX& point, bool jacobians) {
     const auto eval_start = Clock::now();
-    t.Evaluate(point, jacobians);
+    // The condensed step applies ∂d_k/∂x_k without forming it (BuildCondensedQp).
+    t.Evaluate(point, jacobians, /*left_state_blocks=*/!condensed);
     summary.evaluation_time_s += Seconds(eval_start);
     return std::isfinite(t.Cost()) && t.constraint_values().allFinite();
   };
@@ -264,8 +283,6 @@ SolveSummary SqpSolver::Solve(const SqpOptions& options, Eigen::Ref<VectorX> z) 
   double penalty = 0.0;
   double last_step = std::numeric_limits<double>::infinity();
   VectorX trial(n), step(n);
-  const bool condensed = options.kkt_solver == KktSolver::kCondensed ||
-                         (options.kkt_solver == KktSolver::kAuto && CanCondense());
   PRIMER_THROW_UNLESS(!condensed || CanCondense(),
                       "SqpSolver::Solve: kkt_solver = condensed needs every initial state fixed "
                       "and a fixed horizon");
