@@ -179,6 +179,13 @@ double Percentile(std::vector<double> v, double p) {
 
 enum class Backend { kRealTime, kConverge, kIpopt, kCeres };
 
+// One real-time update's solve, out of line so that benchmarks/track counts exactly it (the
+// fixtures' converged solves also call SqpSolver::Solve).
+[[gnu::noinline]] SolveSummary RealTimeUpdate(SqpSolver* solver, const SqpOptions& options,
+                                              VectorX* z) {
+  return solver->Solve(options, *z);
+}
+
 // Solves the sequence's problems in turn (cycling) with one backend; counters from the solvers'
 // own timers.
 void RunMpc(benchmark::State& state, Backend backend, OptimalControlProblem* problem,
@@ -211,7 +218,7 @@ void RunMpc(benchmark::State& state, Backend backend, OptimalControlProblem* pro
     SolveSummary s;
     switch (backend) {
       case Backend::kRealTime:
-        s = solver.Solve(rti, z);
+        s = RealTimeUpdate(&solver, rti, &z);
         break;
       case Backend::kConverge:
         s = solver.Solve(converge, z);
@@ -289,6 +296,9 @@ PlantMpc MakePlantMpc(int nodes) {
   mpc.horizon_nodes = nodes;
   mpc.mode = MpcMode::kConverge;
   mpc.constraint_tolerance = 1e-10;
+  // No wall-time limit on the fixture's solves: under callgrind (~50x slower) the default 1 s
+  // would cut them at a time-dependent iterate, and benchmarks/track's counts would vary.
+  mpc.max_solve_time_s = 1e4;
   m.controller = std::make_unique<MpcController>(*m.model, options, mpc);
   plant::PlantWorkspace ws(*m.model);
   VectorX x = m.model->InitialState();
