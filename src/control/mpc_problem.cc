@@ -15,13 +15,30 @@ bool MpcCost::IsValid(std::string* why) const {
   return false;
 }
 
+std::string_view ToString(MpcPrimerModes modes) {
+  switch (modes) {
+    case MpcPrimerModes::kAll:
+      return "all";
+    case MpcPrimerModes::kDifferential:
+      return "differential";
+  }
+  PRIMER_DEMAND(false);
+  return {};
+}
+
+MpcPrimerModes MpcPrimerModesFromString(std::string_view text) {
+  if (text == "all") return MpcPrimerModes::kAll;
+  if (text == "differential") return MpcPrimerModes::kDifferential;
+  PRIMER_THROW("MpcPrimerModes: '", std::string(text), "' is not one of all, differential");
+}
+
 namespace {
 PredictorCost UnusedCost() { return PredictorCost{}; }
 }  // namespace
 
 MpcProblem::MpcProblem(const plant::PlantModel& model, const plant::PlantOptions& options,
-                       const MpcCost& cost)
-    : model_(model), predictor_(model, options, UnusedCost()), cost_(cost) {
+                       const MpcCost& cost, MpcPrimerModes modes)
+    : model_(model), predictor_(model, options, UnusedCost()), cost_(cost), modes_(modes) {
   std::string why;
   PRIMER_THROW_UNLESS(cost.IsValid(&why), why);
   state_scale_ = VectorX::Ones(model.nx());
@@ -29,6 +46,36 @@ MpcProblem::MpcProblem(const plant::PlantModel& model, const plant::PlantOptions
   nominal_u_scaled_ = model.NominalCommands() / kControlScale;
   x_plant_.resize(model.nx());
   u_plant_.resize(model.nu());
+  const int nu = model.nu(), ns = model.num_sites();
+  if (modes == MpcPrimerModes::kAll) {
+    control_map_ = MatrixX::Identity(nu, nu);
+    control_offset_ = VectorX::Zero(nu);
+  } else {
+    PRIMER_THROW_UNLESS(ns >= 1, "MpcProblem: primer_modes = differential, but the plant has no "
+                        "primer sites");
+    control_map_ = MatrixX::Zero(nu, ns);
+    control_map_.topRows(ns).setIdentity();
+    control_map_.bottomRows(ns) = -MatrixX::Identity(ns, ns);
+    control_offset_ = nominal_u_scaled_;
+    f_u_plant_.resize(model.nx(), nu);
+    r_u_plant_.resize(nr(), nu);
+  }
+  u_scaled_.resize(nu);
+}
+
+VectorX MpcProblem::PlantCommands(const Eigen::Ref<const VectorX>& v) const {
+  PRIMER_THROW_UNLESS(v.size() == nu(), "MpcProblem::PlantCommands: v has size ", v.size(),
+                      ", expected ", nu());
+  if (modes_ == MpcPrimerModes::kAll) return v;
+  return control_offset_ + control_map_ * v;
+}
+
+VectorX MpcProblem::ControlsOf(const Eigen::Ref<const VectorX>& u) const {
+  PRIMER_THROW_UNLESS(u.size() == model_.nu(), "MpcProblem::ControlsOf: u has size ", u.size(),
+                      ", expected ", model_.nu());
+  if (modes_ == MpcPrimerModes::kAll) return u;
+  // M has orthogonal columns of squared norm 2: M⁺ = ½ Mᵀ.
+  return 0.5 * control_map_.transpose() * (u - control_offset_);
 }
 
 void MpcProblem::SetReference(const Matrix3d& attitude, const Vector3d& body_rate) {
@@ -54,25 +101,42 @@ VectorX MpcProblem::FromScaled(const Eigen::Ref<const VectorX>& x_scaled) const 
 void MpcProblem::Dynamics(double t, const Eigen::Ref<const VectorX>& x,
                           const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> f, MatrixX* f_x,
                           MatrixX* f_u) {
+  const bool mapped = modes_ != MpcPrimerModes::kAll;
   x_plant_ = x.cwiseProduct(state_scale_);
-  u_plant_ = kControlScale * u;
-  predictor_.Dynamics(t, x_plant_, u_plant_, f, f_x, f_u);
+  if (mapped) {
+    u_scaled_.noalias() = control_map_ * u;
+    u_scaled_ += control_offset_;
+    u_plant_ = kControlScale * u_scaled_;
+  } else {
+    u_plant_ = kControlScale * u;
+  }
+  MatrixX* f_u_plant = mapped && f_u ? &f_u_plant_ : f_u;
+  predictor_.Dynamics(t, x_plant_, u_plant_, f, f_x, f_u_plant);
   f.array() /= state_scale_.array();
   if (f_x) {
     // S⁻¹ f_x S: rows divided, columns multiplied by the scale.
     f_x->array().colwise() /= state_scale_.array();
     f_x->array().rowwise() *= state_scale_.transpose().array();
   }
-  if (f_u) {
-    f_u->array().colwise() /= state_scale_.array();
-    *f_u *= kControlScale;
+  if (f_u_plant) {
+    f_u_plant->array().colwise() /= state_scale_.array();
+    *f_u_plant *= kControlScale;
   }
+  if (mapped && f_u) f_u->noalias() = f_u_plant_ * control_map_;
 }
 
 void MpcProblem::StageResidual(double t, const Eigen::Ref<const VectorX>& x,
-                               const Eigen::Ref<const VectorX>& u, Eigen::Ref<VectorX> r,
-                               MatrixX* r_x, MatrixX* r_u) {
+                               const Eigen::Ref<const VectorX>& v, Eigen::Ref<VectorX> r,
+                               MatrixX* r_x, MatrixX* r_v) {
   using L = plant::StateLayout;
+  // The cost is over the plant's commands u = u_offset + M v (kAll: u = v).
+  const bool mapped = modes_ != MpcPrimerModes::kAll;
+  if (mapped) {
+    u_scaled_.noalias() = control_map_ * v;
+    u_scaled_ += control_offset_;
+  }
+  const Eigen::Ref<const VectorX> u = mapped ? Eigen::Ref<const VectorX>(u_scaled_) : v;
+  MatrixX* r_u = mapped && r_v ? &r_u_plant_ : r_v;
   using Jet4 = ceres::Jet<double, 4>;
   const int nu = model_.nu();
   const double s1 = std::sqrt(cost_.attitude_weight);
@@ -114,6 +178,7 @@ void MpcProblem::StageResidual(double t, const Eigen::Ref<const VectorX>& x,
   r.tail(nu) = sv * (u - x.segment(L::kPrimers, nu));
   if (r_u) r_u->bottomRows(nu).diagonal().setConstant(sv);
   if (r_x) r_x->bottomRows(nu).middleCols(L::kPrimers, nu).diagonal().setConstant(-sv);
+  if (mapped && r_v) r_v->noalias() = r_u_plant_ * control_map_;
 }
 
 }  // namespace primer::control

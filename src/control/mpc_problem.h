@@ -16,9 +16,18 @@
 /// other state is in the plant's units (StateLayout). ToScaled / FromScaled convert.
 /// x_s = S⁻¹ x, u_s = 1e3 u, so f_s = S⁻¹ f(S x_s, 1e-3 u_s), ∂f_s/∂x_s = S⁻¹ f_x S,
 /// ∂f_s/∂u_s = 1e-3 S⁻¹ f_u.
+///
+/// ## Primer modes (issue 11, deliverable 7)
+/// With MpcPrimerModes::kAll the controls are every primer command of both wings (u, 2 ns:
+/// the symmetric and the differential modes). With kDifferential they are the ns
+/// differential amplitudes v (mm): u = u_offset + M v, u_left = u_nominal + v and
+/// u_right = u_nominal - v, so the symmetric mode (u_left + u_right)/2 stays at its nominal
+/// value (to rounding) whatever the solver does; ∂f/∂v = ∂f/∂u M, ∂r/∂v = ∂r/∂u M, and the
+/// cost keeps its terms over the plant's commands u.
 
 #include <functional>
 #include <string>
+#include <string_view>
 
 #include <Eigen/Core>
 
@@ -29,6 +38,16 @@
 #include "plant/plant_model.h"
 
 namespace primer::control {
+
+/// Which primer modes the MPC's controls span (file comment, "Primer modes").
+enum class MpcPrimerModes {
+  kAll,           ///< every primer command of both wings: symmetric and differential
+  kDifferential,  ///< left minus right only; the symmetric mode held at nominal
+};
+/// "all" / "differential".
+std::string_view ToString(MpcPrimerModes modes);
+/// @throws primer::Error naming the text and the valid values.
+MpcPrimerModes MpcPrimerModesFromString(std::string_view text);
 
 /// Weights of the MPC cost (the seed's c1, c2 were not published: [choice], documented in
 /// MpcOptions).
@@ -72,10 +91,12 @@ class MpcProblem : public OptimalControlProblem {
  public:
   /// @throws primer::Error if options or cost are invalid.
   MpcProblem(const plant::PlantModel& model, const plant::PlantOptions& options,
-             const MpcCost& cost);
+             const MpcCost& cost, MpcPrimerModes modes = MpcPrimerModes::kAll);
 
   int nx() const override { return model_.nx(); }
-  int nu() const override { return model_.nu(); }
+  /// The controls: model.nu() plant commands (kAll) or model.num_sites() differential
+  /// amplitudes (kDifferential); scaled (mm).
+  int nu() const override { return static_cast<int>(control_map_.cols()); }
   int nr() const override { return 12 + 2 * model_.nu(); }
   bool IsTimeInvariant() const override { return true; }
   void Dynamics(double t, const Eigen::Ref<const VectorX>& x, const Eigen::Ref<const VectorX>& u,
@@ -99,6 +120,18 @@ class MpcProblem : public OptimalControlProblem {
   /// Control unit: u (m) = kControlScale · u_s (mm).
   static constexpr double kControlScale = 1e-3;
 
+  MpcPrimerModes primer_modes() const { return modes_; }
+  /// The plant's commands (scaled, size model.nu()) of controls v (size nu()):
+  /// u = control_offset() + control_map() v (kAll: u = v exactly).
+  VectorX PlantCommands(const Eigen::Ref<const VectorX>& v) const;
+  /// The controls whose plant commands are nearest to u (scaled, size model.nu()) in least
+  /// squares: v = M⁺ (u - u_offset) (kAll: v = u; kDifferential: v = ½((u_L - u_nom,L) -
+  /// (u_R - u_nom,R))).
+  VectorX ControlsOf(const Eigen::Ref<const VectorX>& u) const;
+  /// M (model.nu() x nu(); every row one entry ±1) and u_offset (scaled, size model.nu()).
+  const MatrixX& control_map() const { return control_map_; }
+  const VectorX& control_offset() const { return control_offset_; }
+
  private:
   const plant::PlantModel& model_;
   PlantPredictor predictor_;
@@ -106,6 +139,11 @@ class MpcProblem : public OptimalControlProblem {
   VectorX state_scale_, nominal_u_scaled_;
   Reference reference_;
   VectorX x_plant_, u_plant_;
+  MpcPrimerModes modes_ = MpcPrimerModes::kAll;
+  MatrixX control_map_;   // M
+  VectorX control_offset_;  // u_offset (scaled)
+  VectorX u_scaled_;        // the plant's commands (scaled) of the last evaluation
+  MatrixX f_u_plant_, r_u_plant_;  // Jacobians over the plant's commands (kDifferential)
 };
 
 }  // namespace primer::control
