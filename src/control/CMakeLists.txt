@@ -10,7 +10,7 @@ target_link_libraries(primer_suitesparse_ldl INTERFACE "${PRIMER_LDL_LIBRARY}"
                       "${PRIMER_AMD_LIBRARY}" "${PRIMER_SUITESPARSECONFIG_LIBRARY}")
 
 primer_add_library(control
-  SOURCES ceres_reference.cc closed_loop_metrics.cc hermite_simpson.cc interior_point_qp.cc ipopt_solver.cc
+  SOURCES bank_reference.cc ceres_reference.cc closed_loop_metrics.cc hermite_simpson.cc interior_point_qp.cc ipopt_solver.cc
           mpc_controller.cc mpc_problem.cc plant_predictor.cc roll_rate_pd.cc solve_summary.cc
           sqp_solver.cc
   PUBLIC_DEPS primer::common primer::plant Eigen3::Eigen

@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 
 #include "common/error.h"
+#include "control/bank_reference.h"
 #include "control/ceres_reference.h"
 #include "control/hermite_simpson.h"
 #include "control/ipopt_solver.h"
@@ -100,31 +101,43 @@ namespace {
 
 OcpConstraints MakeConstraints(const plant::PlantModel& model, const MpcOptions& options,
                                const MpcProblem& problem) {
-  const int nx = model.nx(), nu = model.nu(), ns = model.num_sites();
+  const int nx = model.nx(), nu = model.nu(), ns = model.num_sites(), nv = problem.nu();
+  const MatrixX& map = problem.control_map();
+  const VectorX& offset = problem.control_offset();
   OcpConstraints c;
   c.duration = (options.horizon_nodes - 1) * options.node_spacing_s;
   c.x_initial = problem.ToScaled(model.InitialState());
-  c.u_lower.resize(nu);
-  c.u_upper.resize(nu);
+  // The stroke of every plant command u_i = offset_i + M_i v, M_i one entry ±1 per row.
+  c.u_lower = VectorX::Constant(nv, -std::numeric_limits<double>::infinity());
+  c.u_upper = VectorX::Constant(nv, std::numeric_limits<double>::infinity());
   for (int side = 0; side < 2; ++side) {
     for (int k = 0; k < ns; ++k) {
-      c.u_lower[side * ns + k] = model.site_min(k) / MpcProblem::kControlScale;
-      c.u_upper[side * ns + k] = model.site_max(k) / MpcProblem::kControlScale;
+      const int i = side * ns + k;
+      const double lo = model.site_min(k) / MpcProblem::kControlScale - offset[i];
+      const double hi = model.site_max(k) / MpcProblem::kControlScale - offset[i];
+      for (int j = 0; j < nv; ++j) {
+        const double m = map(i, j);
+        if (m == 0.0) continue;
+        c.u_lower[j] = std::max(c.u_lower[j], std::min(lo / m, hi / m));
+        c.u_upper[j] = std::min(c.u_upper[j], std::max(lo / m, hi / m));
+      }
     }
   }
-  // |u_i - p_i| ≤ margin τ ṗ_max (mm), two rows per command.
+  // |u_i - p_i| ≤ margin τ ṗ_max (mm), two rows per plant command.
   const auto& par = model.parameters();
   const double lead =
       options.actuator_margin * par.primer_time_constant_s * par.primer_rate_limit_mps /
       MpcProblem::kControlScale;
   c.path_state = MatrixX::Zero(2 * nu, nx);
-  c.path_control = MatrixX::Zero(2 * nu, nu);
+  c.path_control = MatrixX::Zero(2 * nu, nv);
   c.path_upper = VectorX::Constant(2 * nu, lead);
   for (int i = 0; i < nu; ++i) {
-    c.path_control(i, i) = 1.0;
+    c.path_control.row(i) = map.row(i);
     c.path_state(i, plant::StateLayout::kPrimers + i) = -1.0;
-    c.path_control(nu + i, i) = -1.0;
+    c.path_upper[i] -= offset[i];
+    c.path_control.row(nu + i) = -map.row(i);
     c.path_state(nu + i, plant::StateLayout::kPrimers + i) = 1.0;
+    c.path_upper[nu + i] += offset[i];
   }
   return c;
 }
@@ -142,7 +155,7 @@ struct MpcController::Impl {
   Impl(const plant::PlantModel& m, const plant::PlantOptions& plant_options,
        const MpcOptions& options)
       : model(m),
-        problem(m, plant_options, options.cost),
+        problem(m, plant_options, options.cost, options.primer_modes),
         transcription(&problem, MakeCollocation(options), MakeConstraints(m, options, problem)),
         sqp(&transcription) {
     const auto& par = m.parameters();
@@ -151,13 +164,32 @@ struct MpcController::Impl {
   }
 
   // Node k's controls clipped to the stroke and to |u - p_k| ≤ lead (the start point then
-  // satisfies the path constraints: the QP's interior point starts feasible).
+  // satisfies the path constraints: the QP's interior point starts feasible). With the
+  // differential mode only, each v_j is held within every plant command's lead interval
+  // (their midpoint if the primer lengths leave no common interval).
   void ClipControls(VectorX* z, int k) {
     HermiteSimpsonTranscription& t = transcription;
     const int nu = t.nu();
     auto u = z->segment(t.control_offset(k), nu);
-    const auto p = z->segment(t.state_offset(k) + plant::StateLayout::kPrimers, nu);
-    u = u.array().max(p.array() - lead).min(p.array() + lead).matrix();
+    const auto p = z->segment(t.state_offset(k) + plant::StateLayout::kPrimers, model.nu());
+    if (problem.primer_modes() == MpcPrimerModes::kAll) {
+      u = u.array().max(p.array() - lead).min(p.array() + lead).matrix();
+    } else {
+      const MatrixX& map = problem.control_map();
+      const VectorX& offset = problem.control_offset();
+      for (int j = 0; j < nu; ++j) {
+        double lo = -std::numeric_limits<double>::infinity();
+        double hi = std::numeric_limits<double>::infinity();
+        for (int i = 0; i < map.rows(); ++i) {
+          const double m = map(i, j);
+          if (m == 0.0) continue;
+          const double a = (p[i] - lead - offset[i]) / m, b = (p[i] + lead - offset[i]) / m;
+          lo = std::max(lo, std::min(a, b));
+          hi = std::min(hi, std::max(a, b));
+        }
+        u[j] = lo <= hi ? std::clamp(u[j], lo, hi) : 0.5 * (lo + hi);
+      }
+    }
     u = u.cwiseMax(t.variable_lower().segment(t.control_offset(k), nu))
             .cwiseMin(t.variable_upper().segment(t.control_offset(k), nu));
   }
@@ -195,6 +227,10 @@ struct MpcController::Impl {
   SqpSolver sqp;
   bool initialized = false;
   bool custom_reference = false;
+  MpcProblem::Reference base_reference;  // R_0(t), ω_0(t) before the bank (bank_reference.h)
+  MpcProblem::Reference reference;       // MakeMpcReference's, before the sideslip feedback
+  bool sideslip_feedback = false;
+  double heading_offset_rad = 0.0, heading_rate_radps = 0.0, heading_time_s = 0.0;
   bool restart = true;
   VectorX command_m;
 };
@@ -214,12 +250,9 @@ MpcController::~MpcController() = default;
 
 void MpcController::SetReference(MpcProblem::Reference reference) {
   PRIMER_THROW_UNLESS(static_cast<bool>(reference), "MpcController::SetReference: empty reference");
-  const Matrix3d offset = Eigen::AngleAxisd(options_.roll_target_deg * M_PI / 180.0,
-                                            Vector3d::UnitX()).toRotationMatrix();
-  impl_->problem.SetReference([reference, offset](double t, Matrix3d* a, Vector3d* w) {
-    reference(t, a, w);
-    *a = *a * offset;
-  });
+  PRIMER_THROW_UNLESS(!impl_->initialized,
+                      "MpcController::SetReference: called after the first update");
+  impl_->base_reference = std::move(reference);
   impl_->custom_reference = true;
 }
 
@@ -234,22 +267,44 @@ const VectorX& MpcController::Prepare(double time_s, const Eigen::Ref<const Vect
   PRIMER_THROW_UNLESS(x.size() == nx && x.allFinite(), "MpcController: the state has size ",
                       x.size(), " (expected ", nx, ") or is not finite");
   const VectorX x_scaled = m.problem.ToScaled(x);
-  if (!m.initialized && !m.custom_reference) {
-    // The reference attitude: the commanded bank, the first measured pitch and yaw.
-    const Vector3d attitude = plant::AttitudeFromQuaternion(
+  if (!m.initialized) {
+    m.reference = MakeMpcReference(m.model, options_,
+                                   m.custom_reference ? m.base_reference : MpcProblem::Reference{},
+                                   x, time_s);
+    m.problem.SetReference(m.reference);
+    m.sideslip_feedback = m.custom_reference && options_.roll_target_deg != 0.0 &&
+                          options_.roll_target_turn_rate_radps != 0.0 &&
+                          options_.turn_sideslip_time_constant_s > 0.0;
+    m.heading_time_s = time_s;
+  }
+  if (m.sideslip_feedback) {
+    // The heading correction (MpcOptions::turn_sideslip_time_constant_s): integrate the last
+    // rate to now, then the new rate from the measured sideslip, held over the horizon.
+    m.heading_offset_rad += m.heading_rate_radps * (time_s - m.heading_time_s);
+    m.heading_time_s = time_s;
+    const Matrix3d r = plant::RotationFromQuaternion(
         x.segment<4>(plant::StateLayout::kAttitude).normalized());
-    constexpr double kDegToRad = M_PI / 180.0;
-    m.problem.SetReference(plant::RotationFromQuaternion(plant::QuaternionFromAttitude(
-                               options_.roll_target_deg * kDegToRad, attitude[1], attitude[2])),
-                           Vector3d::Zero());
+    const Vector3d v_W = x.segment<3>(plant::StateLayout::kVelocity);
+    const Vector3d v_B = r.transpose() * v_W;
+    constexpr double kMinSpeed = 0.1;  // m/s: below it no sideslip is measured
+    const double horizontal = std::hypot(v_W[0], v_W[1]);
+    const double beta = horizontal > kMinSpeed ? v_B[1] / horizontal : 0.0;
+    m.heading_rate_radps = beta / options_.turn_sideslip_time_constant_s;
+    m.problem.SetReference([reference = m.reference, t_k = time_s, offset = m.heading_offset_rad,
+                            rate = m.heading_rate_radps](double t, Matrix3d* a, Vector3d* w) {
+      reference(t, a, w);
+      *w += rate * a->row(2).transpose();
+      *a = Eigen::AngleAxisd(offset + rate * (t - t_k), Vector3d::UnitZ()).toRotationMatrix() * *a;
+    });
   }
   if (!m.initialized) {
-    m.command_m = x.segment(plant::StateLayout::kPrimers, nu);
+    m.command_m = x.segment(plant::StateLayout::kPrimers, m.model.nu());
     m.initialized = true;
   }
   if (m.restart || z_.size() != t.num_variables() || !z_.allFinite()) {
     z_ = t.InitialGuess();
-    const VectorX u_rest = x_scaled.segment(plant::StateLayout::kPrimers, nu)
+    const VectorX u_rest = m.problem.ControlsOf(x_scaled.segment(plant::StateLayout::kPrimers,
+                                                                 m.model.nu()))
                                .cwiseMax(t.variable_lower().segment(t.control_offset(0), nu))
                                .cwiseMin(t.variable_upper().segment(t.control_offset(0), nu));
     for (int k = 0; k < N; ++k) z_.segment(t.control_offset(k), nu) = u_rest;
@@ -268,8 +323,8 @@ void MpcController::Update(double time_s, const Eigen::Ref<const VectorX>& x,
   Impl& m = *impl_;
   HermiteSimpsonTranscription& t = m.transcription;
   const int nu = t.nu();
-  PRIMER_THROW_UNLESS(u.size() == nu, "MpcController::Update: u has size ", u.size(),
-                      ", expected ", nu);
+  PRIMER_THROW_UNLESS(u.size() == m.model.nu(), "MpcController::Update: u has size ", u.size(),
+                      ", expected ", m.model.nu());
   Prepare(time_s, x);
 
   SolveSummary summary;
@@ -316,7 +371,8 @@ void MpcController::Update(double time_s, const Eigen::Ref<const VectorX>& x,
   if (!failed) {
     const VectorX lower = t.variable_lower().segment(t.control_offset(0), nu);
     const VectorX upper = t.variable_upper().segment(t.control_offset(0), nu);
-    m.command_m = MpcProblem::kControlScale * first.cwiseMax(lower).cwiseMin(upper);
+    m.command_m =
+        MpcProblem::kControlScale * m.problem.PlantCommands(first.cwiseMax(lower).cwiseMin(upper));
   }
   u = m.command_m;
   last_summary_ = summary;
@@ -327,8 +383,37 @@ void MpcController::Update(double time_s, const Eigen::Ref<const VectorX>& x,
     record.summary.log.clear();
     record.failed = failed;
     record.command_m = m.command_m;
+    record.primer_m = x.segment(plant::StateLayout::kPrimers, m.model.nu());
     log->solves.push_back(std::move(record));
   }
+}
+
+MpcProblem::Reference MakeMpcReference(const plant::PlantModel& model, const MpcOptions& options,
+                                       MpcProblem::Reference base,
+                                       const Eigen::Ref<const VectorX>& x0, double start_s) {
+  PRIMER_THROW_UNLESS(x0.size() == model.nx() && x0.allFinite(),
+                      "MakeMpcReference: the state has size ", x0.size(), " (expected ",
+                      model.nx(), ") or is not finite");
+  constexpr double kDegToRad = M_PI / 180.0;
+  const double target = options.roll_target_deg * kDegToRad;
+  Vector3d axis_W;
+  if (!base) {
+    // The constant base: level, the first measured pitch and yaw, at rest.
+    const Vector3d attitude =
+        plant::AttitudeFromQuaternion(x0.segment<4>(plant::StateLayout::kAttitude).normalized());
+    const Matrix3d start =
+        plant::RotationFromQuaternion(plant::QuaternionFromAttitude(0.0, attitude[1], attitude[2]));
+    base = [start](double, Matrix3d* a, Vector3d* w) {
+      *a = start;
+      w->setZero();
+    };
+    axis_W = start.col(0);
+  } else {
+    axis_W = MeanNoseAxis(base, start_s, 1.0 / model.parameters().flapping_frequency_hz);
+  }
+  if (target == 0.0) return base;
+  return BankedReference(std::move(base), axis_W, target, options.roll_target_time_constant_s,
+                         start_s, options.roll_target_turn_rate_radps);
 }
 
 MpcProblem::Reference TrackTrajectory(std::shared_ptr<const plant::Trajectory> trajectory) {

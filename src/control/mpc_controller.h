@@ -9,7 +9,8 @@
 ///
 /// ## The problem of one update
 /// - Decisions: node states (all 69 plant states, primers in mm) and node controls (every primer
-///   command of both wings, mm: the differential and the symmetric modes).
+///   command of both wings, mm: the differential and the symmetric modes; or, with
+///   primer_modes = kDifferential, the left-minus-right amplitudes only, mpc_problem.h).
 /// - x_0 = the measured state (all components; the crank, primer and aerodynamic states are
 ///   measured, not estimated).
 /// - Controls within the primer stroke ranges, and |u_k - p_k| ≤ actuator_margin · τ ṗ_max at
@@ -20,9 +21,12 @@
 ///   (kNodes quadrature; the first two terms are the seed's Eq. 2). Defaults [choice]: c1 = 1,
 ///   c2 = 1e-3 s² (a 1 rad/s rate error costs as much as a 1.3° attitude error), c_u = 1e-6
 ///   per mm² (a regularizer), c_v = 1e-3 per mm² (the primer rates, against chatter; MpcCost).
-/// - R_ref: roll = roll_target_deg, pitch and yaw those of the first measured state (on the
-///   roll gimbal they are held anyway), ω_ref = 0; or, after SetReference, a reference along
-///   time (in free flight the undisturbed orbit, whose pitch oscillates within each cycle).
+/// - R_ref, ω_ref: the base reference — level, pitch and yaw those of the first measured
+///   state (on the roll gimbal they are held anyway), at rest; or, after SetReference, a
+///   reference along time (in free flight the undisturbed orbit, whose pitch oscillates within
+///   each cycle) — banked by roll_target_deg about the base's mean nose direction, the bank
+///   shaped from the first update with roll_target_time_constant_s and its rate added to ω_ref
+///   (bank_reference.h). Without a roll target the reference is the base itself.
 ///
 /// ## Warm start
 /// The previous solution shifted by one node (HermiteSimpsonTranscription::ShiftByOneNode),
@@ -91,6 +95,25 @@ struct MpcOptions {
   MpcCost cost;
   /// Commanded bank (deg, |.| <= 60): the roll of the reference attitude.
   double roll_target_deg = 0.0;
+  /// Time constant T of the bank command's shaping (s, >= 0; bank_reference.h): the reference
+  /// bank follows the critically damped second-order response to roll_target_deg from the
+  /// first update, with the matching rate in ω_ref; 0 is a step. [choice] 0.05 s (half a
+  /// gait cycle; within 2 % of the target after 0.29 s): measured in free flight from the trim
+  /// with the coordinated turn, after a 10° step the roll is up to 11.9° from its reference
+  /// (6.3° in the first cycle's mean), after the shaped command 1.2° (0.6°).
+  double roll_target_time_constant_s = 0.05;
+  /// Turn rate of the reference at the full bank (rad/s about the world vertical, positive
+  /// nose-left, |.| <= 10; bank_reference.h "Turning"): the reference heading turns at this
+  /// rate times φ_ref/φ_t. 0: the heading held (a sideslip in free flight). `primer simulate
+  /// --roll-target-turn coordinated` sets the coordinated turn rate of the trimmed orbit.
+  double roll_target_turn_rate_radps = 0.0;
+  /// Sideslip feedback of a turn (s, >= 0; 0 off; only with a turn rate and a reference along
+  /// time): the reference heading also turns at β/τ_β, β = v_B,y / V_h the measured sideslip
+  /// (body-y velocity over the horizontal speed; the body's pitch oscillation about its y axis
+  /// leaves it unchanged), integrated from update to update, so the nose follows the flight
+  /// path where the feedforward turn rate alone lets a sideslip build up. [choice] 0.1 s (one
+  /// gait cycle).
+  double turn_sideslip_time_constant_s = 0.1;
   /// Fraction of the actuator's linear range τ ṗ_max the commands may lead the primer lengths
   /// by, in (0, 1]; the primer rates are then at most actuator_margin · ṗ_max. [choice] 0.1
   /// (10 mm/s on the Aerobat): the joint accelerations hold a term quadratic in ṗ (the primer
@@ -101,6 +124,11 @@ struct MpcOptions {
   double actuator_margin = 0.1;
   /// RK4 steps per interval of the warm-start rollout (>= 1).
   int rollout_substeps = 5;
+  /// The primer modes the controls span (mpc_problem.h, "Primer modes"): kAll (every primer
+  /// command of both wings, the seed's decision vector) or kDifferential (left minus right
+  /// only, the symmetric mode held at nominal: the seed's planar-primer roll control, without
+  /// the symmetric mode's pitch authority).
+  MpcPrimerModes primer_modes = MpcPrimerModes::kAll;
 
   /// True if usable; else false and "MpcOptions: field '<name>': <problem>" (CheckFields).
   bool IsValid(std::string* why) const;
@@ -132,11 +160,28 @@ struct MpcOptions {
     a->Visit(Field("cost", &cost).Doc("the cost weights"));
     a->Visit(Field("roll_target_deg", &roll_target_deg).InRange(-60.0, 60.0).Unit("deg")
                  .Doc("commanded bank: the roll of the reference attitude"));
+    a->Visit(Field("roll_target_time_constant_s", &roll_target_time_constant_s).NonNegative()
+                 .Unit("s")
+                 .Doc("time constant of the bank command's critically damped second-order "
+                      "shaping (0: a step)"));
+    a->Visit(Field("roll_target_turn_rate_radps", &roll_target_turn_rate_radps)
+                 .InRange(-10.0, 10.0).Unit("rad/s")
+                 .Doc("turn rate of the reference heading at the full bank (0: heading held)"));
+    a->Visit(Field("turn_sideslip_time_constant_s", &turn_sideslip_time_constant_s)
+                 .NonNegative().Unit("s")
+                 .Doc("time constant of the turn's sideslip feedback on the reference heading "
+                      "(0: off)"));
     a->Visit(Field("actuator_margin", &actuator_margin).Above(0.0).AtMost(1.0)
                  .Doc("fraction of the actuator's linear range the commands may lead the "
                       "primer lengths by"));
     a->Visit(Field("rollout_substeps", &rollout_substeps).AtLeast(1)
                  .Doc("RK4 steps per interval of the warm-start rollout"));
+    a->Visit(Field("primer_modes", &primer_modes)
+                 .Enum({{"all", MpcPrimerModes::kAll},
+                        {"differential", MpcPrimerModes::kDifferential}})
+                 .Doc("all: every primer command of both wings (symmetric and differential "
+                      "modes); differential: left minus right only, the symmetric mode at "
+                      "nominal"));
   }
 };
 
@@ -146,6 +191,7 @@ struct MpcSolveRecord {
   SolveSummary summary;  ///< without its iteration log
   bool failed = false;   ///< see the file comment (Modes)
   VectorX command_m;     ///< the commands sent (m, size nu)
+  VectorX primer_m;      ///< the measured primer lengths at the update (m, size nu)
 };
 
 /// The solves of a run, and their statistics.
@@ -178,8 +224,9 @@ class MpcController {
   void Update(double time_s, const Eigen::Ref<const VectorX>& x, Eigen::Ref<VectorX> u,
               MpcLog* log);
 
-  /// Makes the cost track R_ref(t) Rx(roll_target) and ω_ref(t) (e.g. an undisturbed run's
-  /// attitude and rates) instead of the constant reference of the file comment.
+  /// Makes the cost track R_ref(t) and ω_ref(t) (e.g. an undisturbed run's attitude and rates),
+  /// banked by the roll target (file comment), instead of the constant base of the file
+  /// comment. @throws primer::Error if empty or called after the first update.
   void SetReference(MpcProblem::Reference reference);
 
   /// The first half of Update: the reference (first call), the warm start (or the restart
@@ -213,6 +260,17 @@ class MpcController {
 /// orbit), linear between its samples (quaternions normalized), held at its ends. The
 /// trajectory is shared, so the reference may outlive the caller's copy.
 MpcProblem::Reference TrackTrajectory(std::shared_ptr<const plant::Trajectory> trajectory);
+
+/// The reference the MPC's cost tracks (file comment, bank_reference.h): `base` (R_0(t),
+/// ω_0(t); empty: the constant base of the file comment from the state x0, level with its
+/// pitch and yaw, at rest) banked by options.roll_target_deg about the base's mean nose axis
+/// over its first gait cycle from start_s, shaped with roll_target_time_constant_s and turning
+/// at roll_target_turn_rate_radps; the base itself without a roll target. MpcController's
+/// first update builds its reference with it (x0 the measured state, start_s its time).
+/// @throws primer::Error for an x0 of the wrong size or not finite.
+MpcProblem::Reference MakeMpcReference(const plant::PlantModel& model, const MpcOptions& options,
+                                       MpcProblem::Reference base,
+                                       const Eigen::Ref<const VectorX>& x0, double start_s);
 
 plant::Controller MakeMpcController(const plant::PlantModel& model,
                                     const plant::PlantOptions& plant_options,
