@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "common/error.h"
 
@@ -41,6 +42,111 @@ double PeakBankErrorDeg(const plant::Trajectory& run, const plant::Trajectory& r
     peak = std::max(peak, std::abs(run.samples[i].roll_deg - reference.samples[i].roll_deg));
   }
   return peak;
+}
+
+AngleTracking TrackAngle(const plant::Trajectory& run, const plant::Trajectory& reference,
+                         EulerAngle angle, const std::function<double(double)>& target_deg,
+                         double frequency_hz) {
+  PRIMER_THROW_UNLESS(frequency_hz > 0.0, "TrackAngle: frequency_hz = ", frequency_hz,
+                      ", must be > 0");
+  AngleTracking r;
+  const size_t n = std::min(run.samples.size(), reference.samples.size());
+  if (n == 0) return r;
+  auto value = [angle](const plant::TrajectorySample& s) {
+    switch (angle) {
+      case EulerAngle::kRoll:
+        return s.roll_deg;
+      case EulerAngle::kPitch:
+        return s.pitch_deg;
+      case EulerAngle::kYaw:
+        return s.yaw_deg;
+    }
+    return std::numeric_limits<double>::quiet_NaN();
+  };
+  std::vector<double> e(n);
+  double sum2 = 0.0, max_abs = 0.0, max_last = 0.0;
+  const double t0 = run.samples[0].time_s, t_end = run.samples[n - 1].time_s;
+  for (size_t i = 0; i < n; ++i) {
+    const double t = run.samples[i].time_s;
+    e[i] = value(run.samples[i]) - value(reference.samples[i]) - (target_deg ? target_deg(t) : 0.0);
+    sum2 += e[i] * e[i];
+    max_abs = std::max(max_abs, std::abs(e[i]));
+    if (t >= t_end - 1.0) max_last = std::max(max_last, std::abs(e[i]));
+  }
+  // Whole cycles [t0 + k/f, t0 + (k + 1)/f) that end by t_end (a sample at the end of the
+  // last one is not in it).
+  constexpr double kTimeTolerance = 1e-9;  // s, against rounding of the sample times
+  const int cycles = static_cast<int>(std::floor((t_end - t0) * frequency_hz + kTimeTolerance));
+  size_t i = 0;
+  for (int k = 0; k < cycles; ++k) {
+    const double end = t0 + (k + 1) / frequency_hz;
+    double sum = 0.0;
+    int count = 0;
+    for (; i < n && run.samples[i].time_s < end - kTimeTolerance; ++i) {
+      sum += e[i];
+      ++count;
+    }
+    if (count == 0) continue;
+    r.cycle_end_s.push_back(end);
+    r.cycle_mean_error_deg.push_back(sum / count);
+  }
+  r.max_abs_error_deg = max_abs;
+  r.rms_error_deg = std::sqrt(sum2 / n);
+  r.max_abs_error_last_s_deg = max_last;
+  for (double m : r.cycle_mean_error_deg) {
+    r.max_abs_cycle_mean_error_deg = std::max(r.max_abs_cycle_mean_error_deg, std::abs(m));
+  }
+  if (!r.cycle_mean_error_deg.empty()) r.final_cycle_mean_error_deg = r.cycle_mean_error_deg.back();
+  return r;
+}
+
+PrimerLimitUsage MeasurePrimerLimits(const plant::PlantModel& model, const MpcLog& log,
+                                     double lead_m) {
+  PRIMER_THROW_UNLESS(lead_m > 0.0, "MeasurePrimerLimits: lead_m = ", lead_m, ", must be > 0");
+  const int nu = model.nu(), ns = model.num_sites();
+  PrimerLimitUsage u;
+  u.at_stroke_fraction = VectorX::Zero(nu);
+  u.at_rate_fraction = VectorX::Zero(nu);
+  u.max_symmetric_mm = VectorX::Zero(ns);
+  u.max_differential_mm = VectorX::Zero(ns);
+  const VectorX nominal = model.NominalCommands();
+  constexpr double kStrokeTolerance = 1e-9;  // m (1e-6 mm)
+  constexpr double kRateTolerance = 1e-3;    // relative to lead
+  int any_stroke = 0, any_rate = 0;
+  for (const MpcSolveRecord& r : log.solves) {
+    PRIMER_THROW_UNLESS(r.command_m.size() == nu && r.primer_m.size() == nu,
+                        "MeasurePrimerLimits: a record has commands of size ", r.command_m.size(),
+                        " and primer lengths of size ", r.primer_m.size(), ", expected ", nu);
+    bool stroke = false, rate = false;
+    for (int i = 0; i < nu; ++i) {
+      const int k = i % ns;
+      const double c = r.command_m[i];
+      if (c <= model.site_min(k) + kStrokeTolerance || c >= model.site_max(k) - kStrokeTolerance) {
+        u.at_stroke_fraction[i] += 1.0;
+        stroke = true;
+      }
+      if (std::abs(c - r.primer_m[i]) >= (1.0 - kRateTolerance) * lead_m) {
+        u.at_rate_fraction[i] += 1.0;
+        rate = true;
+      }
+    }
+    for (int k = 0; k < ns; ++k) {
+      const double left = r.command_m[k] - nominal[k], right = r.command_m[ns + k] - nominal[ns + k];
+      u.max_symmetric_mm[k] = std::max(u.max_symmetric_mm[k], 1e3 * std::abs(0.5 * (left + right)));
+      u.max_differential_mm[k] =
+          std::max(u.max_differential_mm[k], 1e3 * std::abs(0.5 * (left - right)));
+    }
+    any_stroke += stroke;
+    any_rate += rate;
+  }
+  u.updates = static_cast<int>(log.solves.size());
+  if (u.updates > 0) {
+    u.at_stroke_fraction /= u.updates;
+    u.at_rate_fraction /= u.updates;
+    u.any_at_stroke_fraction = static_cast<double>(any_stroke) / u.updates;
+    u.any_at_rate_fraction = static_cast<double>(any_rate) / u.updates;
+  }
+  return u;
 }
 
 }  // namespace primer::control
