@@ -1,5 +1,6 @@
 primer_add_library(cli_commands
-  SOURCES commands.cc gait_command.cc simulate_command.cc sensitivity_command.cc
+  SOURCES commands.cc gait_command.cc mpc_flight_analysis.cc simulate_command.cc
+    sensitivity_command.cc
     trim_command.cc study_command.cc report_command.cc
   PUBLIC_DEPS primer::report primer::study primer::control
   PRIVATE_DEPS Boost::program_options)

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "cli/commands.h"
+#include "cli/mpc_flight_analysis.h"
 #include "cli/options.h"
 #include "common/assignment.h"
 #include "common/error.h"
@@ -108,6 +109,9 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   std::string gnuplot = "gnuplot";
   control::MpcOptions mpc;
   std::string mpc_solver = "sqp", mpc_mode = "real_time";
+  std::string mpc_primer_modes = "all";
+  bool compare_primer_modes = false;
+  std::string roll_target_turn = "auto";
   po::options_description options(
       "primer simulate: fly the full plant (body + armwings + aerodynamics, RK4).\n"
       "Initial conditions come from the plant file; the options below override them.\n\n"
@@ -164,6 +168,26 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
        "per mm^2 (the primer rates), against chatter")
       ("roll-target", po::value(&mpc.roll_target_deg)->default_value(0.0),
        "controller mpc: commanded bank in deg, in [-60, 60] (the reference attitude's roll)")
+      ("roll-target-time-constant", po::value(&mpc.roll_target_time_constant_s)
+           ->default_value(mpc.roll_target_time_constant_s),
+       "controller mpc: time constant T in s (>= 0) of the bank command's shaping: the "
+       "reference bank rises as the critically damped response "
+       "target*(1 - (1 + t/T) exp(-t/T)) with the matching roll rate in the rate reference "
+       "(its peak target/(e T) at t = T); 0: a step")
+      ("roll-target-turn", po::value(&roll_target_turn)->default_value(roll_target_turn),
+       "controller mpc with --roll-target: coordinated (free flight only: the reference "
+       "heading turns at the rate that bends the undisturbed orbit's flight path with the "
+       "banked aerodynamic force, g (R(a, bank) e_z).l / V_h, in proportion to the shaped "
+       "bank, plus the sideslip feedback), none (the heading held: in free flight a bank is "
+       "then a sideslip, which grows until the robot tumbles), or auto (coordinated in free "
+       "flight, none on a stand)")
+      ("mpc-primer-modes", po::value(&mpc_primer_modes)->default_value(mpc_primer_modes),
+       "controller mpc: the primer modes the MPC moves: all (every primer of both wings: the "
+       "symmetric mode, which has pitch authority, and the left-right differential mode) or "
+       "differential (left minus right only; the symmetric mode held at the nominal lengths)")
+      ("compare-primer-modes", po::bool_switch(&compare_primer_modes),
+       "controller mpc: also fly the same start with the other --mpc-primer-modes setting and "
+       "compare the pitch of both in the report and in summary.json (\"pitch\")")
       ("pd-site", po::value(&pd.site)->default_value(pd.site),
        "primer site the PD moves (controller pd)")
       ("pd-kp", po::value(&pd_kp_mm)->default_value(pd_kp_mm),
@@ -246,13 +270,18 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   pd.kp_m_per_radps = 1e-3 * pd_kp_mm;
   pd.kd_m_per_radps2 = 1e-3 * pd_kd_mm;
   for (const char* name : {"solver", "mpc-mode", "mpc-nodes", "mpc-iterations", "mpc-c1",
-                           "mpc-c2", "mpc-cv", "roll-target"}) {
+                           "mpc-c2", "mpc-cv", "roll-target", "roll-target-time-constant",
+                           "mpc-primer-modes", "compare-primer-modes", "roll-target-turn"}) {
     PRIMER_THROW_UNLESS(controller_name == "mpc" || vm[name].defaulted(), "--", name,
                         " applies only to --controller mpc (got --controller ", controller_name,
                         ")");
   }
   mpc.solver = control::MpcSolverFromString(mpc_solver);
   mpc.mode = control::MpcModeFromString(mpc_mode);
+  mpc.primer_modes = control::MpcPrimerModesFromString(mpc_primer_modes);
+  PRIMER_THROW_UNLESS(
+      roll_target_turn == "auto" || roll_target_turn == "none" || roll_target_turn == "coordinated",
+      "--roll-target-turn = '", roll_target_turn, "', must be one of: auto, none, coordinated");
   mpc.node_spacing_s = plant_options.controller_period_s;
   if (controller_name == "mpc") {
     PRIMER_THROW_UNLESS(mpc.IsValid(&why), why);
@@ -318,6 +347,12 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   }
   PRIMER_THROW_UNLESS(stand.IsValid(&why), why);
   plant_options.stand = stand;
+  if (roll_target_turn == "auto") {
+    roll_target_turn = stand.kind == plant::StandKind::kFree ? "coordinated" : "none";
+  }
+  PRIMER_THROW_UNLESS(roll_target_turn == "none" || stand.kind == plant::StandKind::kFree,
+                      "--roll-target-turn coordinated needs free flight (on a stand the body "
+                      "does not fly a path)");
   // Outputs are checked before the work: the run directory is staged now and appears whole
   // at the end (common/output.h); inputs may not lie inside it.
   OutputPlan plan;
@@ -405,6 +440,11 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   const double horizon_s = (mpc.horizon_nodes - 1) * mpc.node_spacing_s;
   plant::Simulate(model, plant_options, x0_reference, model.NominalCommands(),
                   duration_s + (controller_name == "mpc" ? horizon_s : 0.0), &reference_run);
+  if (from_trim) {
+    // On the trim the undisturbed run is the periodic orbit (cli/mpc_flight_analysis.h).
+    reference_run = RepeatFirstCycle(reference_run, par.flapping_frequency_hz,
+                                     duration_s + (controller_name == "mpc" ? horizon_s : 0.0));
+  }
   control::MpcLog mpc_log;
   if (controller_name == "mpc") {
     control::MpcProblem::Reference reference;
@@ -412,6 +452,8 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
       // Track the undisturbed orbit's attitude and rates (linear between samples).
       reference = control::TrackTrajectory(std::make_shared<const plant::Trajectory>(reference_run));
     }
+    mpc.roll_target_turn_rate_radps = RollTargetTurnRate(roll_target_turn, model, plant_options,
+                                                         reference_run, mpc);
     controller = control::MakeMpcController(model, plant_options, mpc, &mpc_log, reference);
   }
   // Progress on a terminal: the controller is called every control period with the time.
@@ -530,6 +572,55 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     m["statuses"] = statuses;
     results["mpc"] = m;
     info.mpc_log = &mpc_log;
+  }
+  // Pitch with and without the symmetric primer mode, and the bank tracking (issue 11,
+  // deliverables 7 and 8; cli/mpc_flight_analysis.h).
+  plant::Trajectory companion_run, mpc_reference_run;
+  control::MpcLog companion_log;
+  if (controller_name == "mpc") {
+    const bool pitch_free = plant_options.stand.kind == plant::StandKind::kFree ||
+                            plant_options.stand.free_rotations[1];
+    info.reference_run = &reference_run;
+    info.primer_modes = std::string(control::ToString(mpc.primer_modes));
+    if (compare_primer_modes) {
+      control::MpcOptions other = mpc;
+      other.primer_modes = mpc.primer_modes == control::MpcPrimerModes::kAll
+                               ? control::MpcPrimerModes::kDifferential
+                               : control::MpcPrimerModes::kAll;
+      control::MpcProblem::Reference reference;
+      if (plant_options.stand.kind == plant::StandKind::kFree) {
+        reference =
+            control::TrackTrajectory(std::make_shared<const plant::Trajectory>(reference_run));
+      }
+      const plant::SimulationSummary companion = plant::Simulate(
+          model, plant_options, x0,
+          control::MakeMpcController(model, plant_options, other, &companion_log, reference),
+          duration_s, &companion_run);
+      out << "compared with --mpc-primer-modes " << control::ToString(other.primer_modes)
+          << ": " << companion.BriefReport() << "\n";
+      info.primer_mode_companion = &companion_run;
+      info.companion_primer_modes = std::string(control::ToString(other.primer_modes));
+      info.analysis["pitch"]["companion"] =
+          PitchRunJson(model, companion_run, reference_run, companion_log, other);
+      info.analysis["pitch"]["companion"]["usable"] = companion.IsUsable();
+      info.analysis["pitch"]["companion"]["tumble_reason"] = companion.tumble_reason;
+    }
+    if (pitch_free || compare_primer_modes) {
+      info.analysis["pitch"]["run"] = PitchRunJson(model, trajectory, reference_run, mpc_log, mpc);
+      info.analysis["pitch"]["authority"] =
+          PrimerAuthorityJson(model, from_trim ? &trim : nullptr);
+    }
+    if (mpc.roll_target_deg != 0.0) {
+      control::MpcProblem::Reference base;
+      if (plant_options.stand.kind == plant::StandKind::kFree) {
+        base = control::TrackTrajectory(std::make_shared<const plant::Trajectory>(reference_run));
+      }
+      mpc_reference_run = ReferenceAttitudeRun(
+          control::MakeMpcReference(model, mpc, base, x0, 0.0), trajectory);
+      info.analysis["bank"] =
+          BankRunJson(model, trajectory, reference_run, mpc_reference_run, mpc);
+      info.mpc_reference_run = &mpc_reference_run;
+    }
   }
   nlohmann::json primers = nlohmann::json::object();
   for (int side = 0; side < 2; ++side) {

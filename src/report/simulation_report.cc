@@ -571,6 +571,7 @@ nlohmann::json SimulationSummaryJson(const SimulationSummary& s, const Simulatio
   j["primer_settings"] = info.primer_settings;
   j["settings"] = info.settings;
   for (const auto& [key, value] : info.results.items()) j[key] = value;
+  for (const auto& [key, value] : info.analysis.items()) j[key] = value;
   return j;
 }
 
@@ -624,6 +625,227 @@ void AddClosedLoop(const Trajectory& traj, const SimulationRunInfo& info, HtmlRe
   defect_plot.series.push_back(std::move(defect));
   report->AddPlot(std::move(defect_plot));
 }
+
+namespace {
+
+// A JSON number as text ("null" for a missing or null value).
+std::string JsonNum(const nlohmann::json& j, const char* key) {
+  if (!j.contains(key) || !j[key].is_number()) return "null";
+  return Num(j[key].get<double>());
+}
+
+// The error of one angle against the undisturbed run (and a target along time), sample by
+// sample, and its mean over each whole gait cycle (the AngleTracking JSON's arrays).
+void AddAngleErrorSeries(const Trajectory& run, const Trajectory& reference,
+                         const std::string& name, double (*angle)(const TrajectorySample&),
+                         const std::function<double(double)>& target,
+                         const nlohmann::json& tracking, Plot* plot) {
+  const std::size_t n = std::min(run.samples.size(), reference.samples.size());
+  const std::vector<std::size_t> idx = PlotIndices(n);
+  Series s{name, {}, {}};
+  for (std::size_t i : idx) {
+    const double t = run.samples[i].time_s;
+    s.x.push_back(t);
+    s.y.push_back(angle(run.samples[i]) - angle(reference.samples[i]) - (target ? target(t) : 0.0));
+  }
+  plot->series.push_back(std::move(s));
+  if (tracking.contains("cycle_end_s") && tracking["cycle_end_s"].is_array()) {
+    Series m{name + ", mean over each gait cycle", {}, {}, SeriesStyle::kLinesPoints, 2.5};
+    const auto& ends = tracking["cycle_end_s"];
+    const auto& means = tracking["cycle_mean_error_deg"];
+    for (std::size_t k = 0; k < ends.size() && k < means.size(); ++k) {
+      m.x.push_back(ends[k].get<double>());
+      m.y.push_back(means[k].get<double>());
+    }
+    plot->series.push_back(std::move(m));
+  }
+}
+
+double PitchOf(const TrajectorySample& s) { return s.pitch_deg; }
+double RollOf(const TrajectorySample& s) { return s.roll_deg; }
+double YawOf(const TrajectorySample& s) { return s.yaw_deg; }
+
+// Issue 11, deliverable 7: pitch with and without the symmetric primer mode.
+void AddPitchSection(const PlantModel& model, const Trajectory& traj,
+                     const SimulationRunInfo& info, HtmlReport* report) {
+  if (!info.analysis.contains("pitch") || info.reference_run == nullptr) return;
+  const nlohmann::json& pitch = info.analysis["pitch"];
+  report->AddSection("Pitch and the primer modes");
+  report->AddParagraph(
+      "Whether the MPC holds pitch with the symmetric primer mode (both wings' primers moved "
+      "together change the thrust below the centre of mass: pitch authority). The MPC's "
+      "controls are every primer of both wings (--mpc-primer-modes all: the symmetric and the "
+      "differential modes) or the left-minus-right mode only (differential: u_left = nominal + "
+      "v, u_right = nominal - v, the symmetric mode held at nominal, as the seed's planar-primer "
+      "roll control). Pitch error: the run's pitch minus the undisturbed run's (same start "
+      "without the rate kick, nominal primers) at the same time, which the MPC's cost tracks in "
+      "free flight; its mean over each gait cycle removes the inertial oscillation the two "
+      "share. The limits are counted per MPC update (summary.json \"pitch\")."
+      );
+  const int ns = static_cast<int>(traj.site_names.size());
+  {
+    Plot plot = TimePlot("Pitch error against the undisturbed run", "pitch - reference (deg)");
+    AddAngleErrorSeries(traj, *info.reference_run, "modes " + info.primer_modes, PitchOf, {},
+                        pitch.value("run", nlohmann::json::object()).value("pitch", nlohmann::json::object()),
+                        &plot);
+    if (info.primer_mode_companion != nullptr && pitch.contains("companion")) {
+      AddAngleErrorSeries(*info.primer_mode_companion, *info.reference_run,
+                          "modes " + info.companion_primer_modes, PitchOf, {},
+                          pitch["companion"].value("pitch", nlohmann::json::object()), &plot);
+    }
+    report->AddPlot(std::move(plot));
+  }
+  if (ns > 0) {
+    const VectorX nominal = model.NominalCommands();
+    Plot plot = TimePlot("Symmetric primer mode", "(left + right)/2 - nominal (mm)");
+    auto add = [&](const Trajectory& t, const std::string& label) {
+      const std::vector<std::size_t> idx = PlotIndices(t.samples.size());
+      for (int k = 0; k < ns; ++k) {
+        plot.series.push_back(TimeSeries(t, idx, t.site_names[k] + " (" + label + ")",
+                                         [k, ns, &nominal](const TrajectorySample& s) {
+                                           return 1e3 * (0.5 * (s.primer_length_m(0, k) +
+                                                                s.primer_length_m(1, k)) -
+                                                         0.5 * (nominal[k] + nominal[ns + k]));
+                                         }));
+      }
+    };
+    add(traj, "modes " + info.primer_modes);
+    if (info.primer_mode_companion != nullptr) {
+      add(*info.primer_mode_companion, "modes " + info.companion_primer_modes);
+    }
+    report->AddPlot(std::move(plot));
+  }
+  Table t;
+  t.caption = "Pitch over the run and the primers' limits (summary.json pitch.run, pitch.companion)";
+  t.header = {"primer modes", "usable", "max |pitch error| (deg)", "RMS (deg)",
+              "max |cycle-mean error| (deg)", "last cycle mean (deg)",
+              "updates with a command at a stroke end", "updates at the MPC's rate bound",
+              "max |symmetric| per site (mm)", "max |differential| per site (mm)"};
+  for (const char* which : {"run", "companion"}) {
+    if (!pitch.contains(which)) continue;
+    const nlohmann::json& r = pitch[which];
+    const nlohmann::json& p = r["pitch"];
+    const nlohmann::json& l = r["limits"];
+    std::string sym, diff;
+    for (const auto& [site, v] : l["modes"].items()) {
+      sym += (sym.empty() ? "" : ", ") + site + " " + Num(v["max_symmetric_mm"].get<double>());
+      diff += (diff.empty() ? "" : ", ") + site + " " + Num(v["max_differential_mm"].get<double>());
+    }
+    t.rows.push_back({r["primer_modes"].get<std::string>(),
+                      r.contains("usable") ? (r["usable"].get<bool>() ? "true" : "false: " +
+                                                  r["tumble_reason"].get<std::string>())
+                                           : "true",
+                      JsonNum(p, "max_abs_error_deg"), JsonNum(p, "rms_error_deg"),
+                      JsonNum(p, "max_abs_cycle_mean_error_deg"),
+                      JsonNum(p, "final_cycle_mean_error_deg"),
+                      Num(100.0 * l["any_at_stroke_fraction"].get<double>()) + " %",
+                      Num(100.0 * l["any_at_rate_bound_fraction"].get<double>()) + " % (bound " +
+                          Num(l["rate_bound_mmps"].get<double>()) + " mm/s)",
+                      sym, diff});
+  }
+  report->AddTable(std::move(t));
+  if (pitch.contains("authority")) {
+    const nlohmann::json& a = pitch["authority"];
+    Table at;
+    at.caption = "Primer authority at the reference condition (" +
+                 a["reference"].get<std::string>() + ", " + JsonNum(a, "speed_mps") + " m/s, pitch " +
+                 JsonNum(a, "pitch_deg") + "°): " + a["definition"].get<std::string>();
+    at.header = {"site", "pitch moment per mm symmetric (N·m/mm)",
+                 "roll moment per mm left-right (N·m/mm)", "symmetric stroke about nominal (mm)",
+                 "pitch moment at the symmetric stroke ends (N·m)",
+                 "differential stroke with the symmetric mode at nominal (±mm)"};
+    for (const auto& [site, v] : a["sites"].items()) {
+      at.rows.push_back(
+          {site, JsonNum(v, "pitch_moment_nm_per_mm_symmetric"),
+           JsonNum(v, "roll_moment_nm_per_mm_difference"),
+           Num(v["symmetric_stroke_mm"][0].get<double>()) + " … " +
+               Num(v["symmetric_stroke_mm"][1].get<double>()),
+           Num(v["pitch_moment_at_symmetric_stroke_nm"][0].get<double>()) + " … " +
+               Num(v["pitch_moment_at_symmetric_stroke_nm"][1].get<double>()),
+           JsonNum(v, "differential_stroke_mm")});
+    }
+    report->AddTable(std::move(at));
+  }
+}
+
+// Issue 11, deliverable 8: the bank against its target.
+void AddBankSection(const Trajectory& traj, const SimulationRunInfo& info, HtmlReport* report) {
+  if (!info.analysis.contains("bank") || info.reference_run == nullptr ||
+      info.mpc_reference_run == nullptr) {
+    return;
+  }
+  const nlohmann::json& b = info.analysis["bank"];
+  report->AddSection("Bank tracking");
+  report->AddParagraph(
+      "The commanded bank (--roll-target " + JsonNum(b, "roll_target_deg") +
+      "°) reaches the MPC's cost as a reference along time (control/bank_reference.h): the "
+      "orbit the MPC tracks (the undisturbed run in free flight, the start attitude on a "
+      "stand) rotated about its mean nose axis by the shaped command, the critically damped "
+      "response target·(1 - (1 + t/T) e^(-t/T)) with T = " +
+      JsonNum(b, "time_constant_s") +
+      " s (--roll-target-time-constant; 0: a step; within 2 % of the target from t = " +
+      JsonNum(b, "reference_within_2_percent_s") +
+      " s), its rate in the rate reference, and turning about the vertical at " +
+      JsonNum(b, "turn_rate_degps") +
+      " °/s at the full bank (--roll-target-turn coordinated: the rate at which the banked "
+      "aerodynamic force bends the orbit's flight path; 0: the heading held, which in free "
+      "flight makes the bank a sideslip). Bank: the run's roll minus the undisturbed run's; "
+      "the reference's likewise (its Euler roll differs from the bank about the nose axis "
+      "within each cycle, as the orbit pitches by ±16°).");
+  {
+    Plot plot = TimePlot("Bank against the target", "bank (deg)");
+    const std::size_t n = std::min({traj.samples.size(), info.reference_run->samples.size(),
+                                    info.mpc_reference_run->samples.size()});
+    const std::vector<std::size_t> idx = PlotIndices(n);
+    Series bank{"bank (roll - undisturbed roll)", {}, {}};
+    Series ref{"the MPC's reference", {}, {}, SeriesStyle::kLines, 2.5};
+    Series target{"target", {}, {}};
+    for (std::size_t i : idx) {
+      const double t = traj.samples[i].time_s;
+      const double orbit = info.reference_run->samples[i].roll_deg;
+      bank.x.push_back(t);
+      bank.y.push_back(traj.samples[i].roll_deg - orbit);
+      ref.x.push_back(t);
+      ref.y.push_back(info.mpc_reference_run->samples[i].roll_deg - orbit);
+      target.x.push_back(t);
+      target.y.push_back(b["roll_target_deg"].get<double>());
+    }
+    plot.series = {std::move(bank), std::move(ref), std::move(target)};
+    report->AddPlot(std::move(plot));
+  }
+  {
+    Plot plot = TimePlot("Attitude against the MPC's reference", "run - reference (deg)");
+    AddAngleErrorSeries(traj, *info.mpc_reference_run, "roll", RollOf, {},
+                        b["roll_against_reference"], &plot);
+    AddAngleErrorSeries(traj, *info.mpc_reference_run, "pitch", PitchOf, {},
+                        b["pitch_against_reference"], &plot);
+    AddAngleErrorSeries(traj, *info.mpc_reference_run, "yaw", YawOf, {},
+                        b["yaw_against_reference"], &plot);
+    report->AddPlot(std::move(plot));
+  }
+  Table t;
+  t.caption = "Attitude against the reference and the bank against the target (summary.json "
+              "bank; attitude error angle max " +
+              JsonNum(b["attitude_error_angle"], "max_deg") + "°, RMS " +
+              JsonNum(b["attitude_error_angle"], "rms_deg") + "°, max over the last second " +
+              JsonNum(b["attitude_error_angle"], "max_last_second_deg") + "°)";
+  t.header = {"angle", "max |error| (deg)", "RMS (deg)", "max |error|, last second (deg)",
+              "max |cycle-mean error| (deg)", "last cycle mean (deg)"};
+  for (const auto& [key, label] :
+       {std::pair<const char*, const char*>{"roll_against_reference", "roll - reference"},
+        {"pitch_against_reference", "pitch - reference"},
+        {"yaw_against_reference", "yaw - reference"},
+        {"bank_against_target", "bank - target"}}) {
+    const nlohmann::json& r = b[key];
+    t.rows.push_back({label, JsonNum(r, "max_abs_error_deg"), JsonNum(r, "rms_error_deg"),
+                      JsonNum(r, "max_abs_error_last_second_deg"),
+                      JsonNum(r, "max_abs_cycle_mean_error_deg"),
+                      JsonNum(r, "final_cycle_mean_error_deg")});
+  }
+  report->AddTable(std::move(t));
+}
+
+}  // namespace
 
 HtmlReport SimulationReport(const PlantModel& model, const Trajectory& trajectory,
                             const SimulationSummary& summary, const SimulationRunInfo& info) {
@@ -682,6 +904,8 @@ HtmlReport SimulationReport(const PlantModel& model, const Trajectory& trajector
       "body's centre of mass, x forward, y left, z up.");
   AddSummaryTable(summary, model, &report);
   AddClosedLoop(trajectory, info, &report);
+  AddPitchSection(model, trajectory, info, &report);
+  AddBankSection(trajectory, info, &report);
 
   if (trajectory.samples.empty()) {
     report.AddNote("No trajectory sample was recorded: there is nothing to plot.");

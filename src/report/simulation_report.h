@@ -32,7 +32,8 @@
 /// duration_requested_s, steps_requested, time_step_s, samples, and the run's settings; then
 /// the keys of SimulationRunInfo::results (primer simulate: attitude_settle_cycles (null if
 /// never settled), attitude_band, peak_bank_error_deg, and with the MPC "mpc": solves,
-/// solve_time_p50_s / p99 / max, max_defect, failures, mean_iterations, statuses).
+/// solve_time_p50_s / p99 / max, max_defect, failures, mean_iterations, statuses); then the
+/// keys of SimulationRunInfo::analysis (the MPC's "pitch" and "bank", cli/mpc_flight_analysis.h).
 
 #include <nlohmann/json.hpp>
 #include <string>
@@ -64,6 +65,22 @@ struct SimulationRunInfo {
   nlohmann::json results = nlohmann::json::object();
   /// The MPC's per-update records (null unless --controller mpc), for the report's plots.
   const control::MpcLog* mpc_log = nullptr;
+
+  /// Pitch and bank of an MPC run (issue 11, deliverables 7 and 8; cli/mpc_flight_analysis.h):
+  /// written at the top level of summary.json ("pitch", "bank") and shown in the report's
+  /// "Pitch and the primer modes" and "Bank tracking" sections.
+  nlohmann::json analysis = nlohmann::json::object();
+  /// The undisturbed run (same start without the rate kick, nominal primers; null if not
+  /// kept): the reference of the pitch and bank plots.
+  const plant::Trajectory* reference_run = nullptr;
+  /// The MPC's primer modes ("all" or "differential"), and the same flight with the other
+  /// setting (--compare-primer-modes; null if not flown) with its modes.
+  std::string primer_modes;
+  const plant::Trajectory* primer_mode_companion = nullptr;
+  std::string companion_primer_modes;
+  /// The MPC's reference attitude sampled at the run's times (cli/mpc_flight_analysis.h
+  /// ReferenceAttitudeRun; null without a roll target).
+  const plant::Trajectory* mpc_reference_run = nullptr;
 };
 
 /// The column names of trajectory.csv for a trajectory's primer sites (file comment).
