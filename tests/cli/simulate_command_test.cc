@@ -309,6 +309,26 @@ TEST_F(SimulateCommand, MpcOnTheRollGimbalWritesItsSolveStatistics) {
   EXPECT_NE(report.find("MPC solve time per update"), std::string::npos);
 }
 
+// A commanded bank on the roll gimbal, as a user runs it (issue 11, deliverable 8): the shaped
+// reference brings the roll to the 10° target (the last gait cycle's mean within 1°), the
+// bank keys in summary.json, and the report's bank section.
+TEST_F(SimulateCommand, MpcRollTargetOnTheGimbalIsTrackedAndReported) {
+  const Result r = Primer({"simulate", "--stand", "wind_tunnel", "--free-rotations", "roll",
+                           "--controller", "mpc", "--roll-target", "10",
+                           "--roll-target-time-constant", "0.03", "--duration", "0.4", "--out",
+                           Path("o")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
+  EXPECT_EQ(s["settings"]["controller"]["options"]["roll_target_time_constant_s"], 0.03);
+  const auto& bank = s["bank"]["bank_against_target"];
+  EXPECT_EQ(bank["cycle_mean_error_deg"].size(), 4u);
+  EXPECT_LT(std::abs(bank["final_cycle_mean_error_deg"].get<double>()), 1.0) << bank.dump();
+  EXPECT_GT(std::abs(bank["cycle_mean_error_deg"][0].get<double>()), 2.0);  // it started level
+  EXPECT_EQ(s["mpc"]["failures"], 0);
+  const std::string report = Read(dir_ / "o" / "report.html");
+  EXPECT_NE(report.find("Bank tracking"), std::string::npos);
+}
+
 TEST_F(SimulateCommand, BadOptionsExit2NamingThem) {
   struct Case {
     std::vector<std::string> args;
@@ -326,6 +346,18 @@ TEST_F(SimulateCommand, BadOptionsExit2NamingThem) {
        "MpcSolver: 'fmincon' is not one of sqp, ipopt, ceres"},
       {{"--controller", "mpc", "--roll-target", "90"},
        "MpcOptions: field 'roll_target_deg'"},
+      {{"--controller", "mpc", "--mpc-primer-modes", "symmetric"},
+       "MpcPrimerModes: 'symmetric' is not one of all, differential"},
+      {{"--mpc-primer-modes", "differential"},
+       "--mpc-primer-modes applies only to --controller mpc"},
+      {{"--compare-primer-modes"}, "--compare-primer-modes applies only to --controller mpc"},
+      {{"--controller", "mpc", "--roll-target-time-constant", "-1"},
+       "MpcOptions: field 'roll_target_time_constant_s'"},
+      {{"--controller", "mpc", "--roll-target-turn", "sharp"},
+       "--roll-target-turn = 'sharp', must be one of: auto, none, coordinated"},
+      {{"--controller", "mpc", "--stand", "wind_tunnel", "--free-rotations", "roll",
+        "--roll-target", "10", "--roll-target-turn", "coordinated"},
+       "--roll-target-turn coordinated needs free flight"},
       {{"--left-primer", "L9=3"}, "'L9' is not a primer site of this plant (known: L3b"},
       {{"--left-primer", "L3b=1000"}, "L3b = 1000 mm is outside its stroke range"},
       {{"--right-primer", "L3b"}, "--right-primer 'L3b': expected SITE=MM"},

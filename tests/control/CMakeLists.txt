@@ -6,3 +6,5 @@ primer_add_test(plant_predictor_test SOURCES plant_predictor_test.cc DEPS primer
 # ~9 s in Release (the Ceres reference, a 0.35 s closed loop): out of the ASan run.
 primer_add_test(mpc_controller_test SOURCES mpc_controller_test.cc DEPS primer::control LABELS slow)
 primer_add_test(roll_rate_pd_test SOURCES roll_rate_pd_test.cc DEPS primer::control)
+primer_add_test(bank_reference_test SOURCES bank_reference_test.cc DEPS primer::control)
+primer_add_test(closed_loop_metrics_test SOURCES closed_loop_metrics_test.cc DEPS primer::control)

@@ -16,6 +16,7 @@
 #include "control/sqp_solver.h"
 #include "plant/plant_io.h"
 #include "plant/simulate.h"
+#include "support/derivative_check.h"
 
 namespace primer::control {
 namespace {
@@ -190,6 +191,122 @@ TEST(MpcController, ClosedLoopRollGimbalSettles) {
   EXPECT_GT(std::abs(open_loop.samples.back().roll_deg), 10.0);
 }
 
+// Differential mode only (issue 11, deliverable 7): the controls are the left-minus-right
+// amplitudes v, u = nominal ± v. Its Jacobians are the full problem's times the map M, and in
+// closed loop on the roll gimbal after the seed's kick every command sent keeps the symmetric
+// mode (u_L + u_R)/2 at its nominal value to rounding, the primer lengths likewise, while the
+// differential mode moves and settles the bank as the seed's planar primers do.
+TEST(MpcController, DifferentialModeJacobiansAreTheMappedFullOnes) {
+  const plant::PlantModel& model = Aerobat();
+  const plant::PlantOptions plant_options = RollGimbal();
+  MpcProblem full(model, plant_options, MpcCost{});
+  MpcProblem diff(model, plant_options, MpcCost{}, MpcPrimerModes::kDifferential);
+  const int nx = model.nx(), nu = model.nu(), ns = model.num_sites();
+  ASSERT_EQ(diff.nu(), ns);
+  const VectorX x = full.ToScaled(KickedState(plant_options, 200));
+  const VectorX v = (VectorX(ns) << 0.3, -0.2, 0.1).finished();
+  const VectorX u = diff.PlantCommands(v);
+  // The symmetric mode at nominal, the differential one = v (mm).
+  const VectorX nominal = model.NominalCommands() / MpcProblem::kControlScale;
+  for (int k = 0; k < ns; ++k) {
+    EXPECT_NEAR(0.5 * (u[k] + u[ns + k]), 0.5 * (nominal[k] + nominal[ns + k]), 1e-12);
+    EXPECT_NEAR(0.5 * (u[k] - u[ns + k]), v[k], 1e-12);
+  }
+  EXPECT_NEAR((diff.ControlsOf(u) - v).norm(), 0.0, 1e-12);
+  VectorX f_full(nx), f_diff(nx);
+  MatrixX fx_full(nx, nx), fu_full(nx, nu), fx_diff(nx, nx), fu_diff(nx, ns);
+  full.Dynamics(0.0, x, u, f_full, &fx_full, &fu_full);
+  diff.Dynamics(0.0, x, v, f_diff, &fx_diff, &fu_diff);
+  EXPECT_EQ(f_full, f_diff);
+  EXPECT_EQ(fx_full, fx_diff);
+  EXPECT_TRUE(testing::MatricesMatch(fu_diff, fu_full * diff.control_map()));
+  const int nr = full.nr();
+  ASSERT_EQ(diff.nr(), nr);
+  VectorX r_full(nr), r_diff(nr);
+  MatrixX rx_full(nr, nx), ru_full(nr, nu), rx_diff(nr, nx), ru_diff(nr, ns);
+  full.StageResidual(0.01, x, u, r_full, &rx_full, &ru_full);
+  diff.StageResidual(0.01, x, v, r_diff, &rx_diff, &ru_diff);
+  EXPECT_EQ(r_full, r_diff);
+  EXPECT_EQ(rx_full, rx_diff);
+  // ∂r/∂v against central differences (the residual is linear in v).
+  EXPECT_TRUE(testing::JacobianMatches(
+      [&](const VectorX& w) {
+        VectorX r(nr);
+        diff.StageResidual(0.01, x, w, r, nullptr, nullptr);
+        return r;
+      },
+      v, ru_diff));
+}
+
+TEST(MpcController, DifferentialModeKeepsTheSymmetricModeAtNominal) {
+  const plant::PlantModel& model = Aerobat();
+  const plant::PlantOptions plant_options = RollGimbal();
+  VectorX x = model.InitialState();
+  plant::ApplyStand(plant_options.stand, x);
+  x[StateLayout::kBodyRate] = 6.0;
+  MpcOptions options;
+  options.primer_modes = MpcPrimerModes::kDifferential;
+  MpcLog log;
+  const plant::Controller mpc = MakeMpcController(model, plant_options, options, &log);
+  plant::Trajectory trajectory;
+  const plant::SimulationSummary s =
+      plant::Simulate(model, plant_options, x, mpc, 0.35, &trajectory);
+  ASSERT_TRUE(s.IsUsable()) << s.FullReport();
+  EXPECT_EQ(log.Failures(), 0);
+  const int ns = model.num_sites();
+  const VectorX nominal = model.NominalCommands();
+  // Rounding of nominal ± v in mm, then the 1e-3 to metres: a few ulps of 1e-2 m.
+  constexpr double kRounding = 1e-15;  // m
+  double moved = 0.0;
+  for (const MpcSolveRecord& r : log.solves) {
+    for (int k = 0; k < ns; ++k) {
+      EXPECT_NEAR(r.command_m[k] + r.command_m[ns + k], nominal[k] + nominal[ns + k], kRounding)
+          << r.time_s;
+      moved = std::max(moved, std::abs(r.command_m[k] - r.command_m[ns + k]));
+    }
+  }
+  EXPECT_GT(moved, 1e-4);  // the differential mode moved by more than 0.1 mm
+  for (const auto& sample : trajectory.samples) {
+    for (int k = 0; k < ns; ++k) {
+      EXPECT_NEAR(sample.primer_length_m(0, k) + sample.primer_length_m(1, k),
+                  nominal[k] + nominal[ns + k], 1e-12)
+          << sample.time_s;
+    }
+  }
+  double late_roll = 0.0;
+  for (const auto& sample : trajectory.samples) {
+    if (sample.time_s >= 0.3) late_roll = std::max(late_roll, std::abs(sample.roll_deg));
+  }
+  EXPECT_LT(late_roll, 2.0);
+}
+
+// A commanded bank on the roll gimbal (issue 11, deliverable 8): from level at rest, the MPC
+// with the shaped reference brings the roll to the 10° target and holds it: within 1.5° over
+// the last 0.1 s of 0.5 s (the shaped reference is within 2 % of the target from 0.175 s).
+TEST(MpcController, RollTargetOnTheGimbalIsReached) {
+  const plant::PlantModel& model = Aerobat();
+  const plant::PlantOptions plant_options = RollGimbal();
+  VectorX x = model.InitialState();
+  plant::ApplyStand(plant_options.stand, x);
+  MpcOptions options;
+  options.roll_target_deg = 10.0;
+  options.roll_target_time_constant_s = 0.03;
+  MpcLog log;
+  const plant::Controller mpc = MakeMpcController(model, plant_options, options, &log);
+  plant::Trajectory trajectory;
+  const plant::SimulationSummary s =
+      plant::Simulate(model, plant_options, x, mpc, 0.5, &trajectory);
+  ASSERT_TRUE(s.IsUsable()) << s.FullReport();
+  EXPECT_EQ(log.Failures(), 0);
+  double worst = 0.0, peak = 0.0;
+  for (const auto& sample : trajectory.samples) {
+    peak = std::max(peak, sample.roll_deg);
+    if (sample.time_s >= 0.4) worst = std::max(worst, std::abs(sample.roll_deg - 10.0));
+  }
+  EXPECT_LT(worst, 1.5);
+  EXPECT_LT(peak, 15.0);  // no large overshoot
+}
+
 }  // namespace
 }  // namespace primer::control
 
@@ -212,11 +329,16 @@ TEST(MpcOptions, FieldsCheckAndRoundTrip) {
   options.solver = MpcSolver::kCeres;
   options.mode = MpcMode::kConverge;
   options.roll_target_deg = -12.5;
+  options.roll_target_time_constant_s = 0.04;
+  options.roll_target_turn_rate_radps = -0.5;
+  options.primer_modes = MpcPrimerModes::kDifferential;
   MpcOptions back;
   FieldsFromJson(FieldsToJson(options), "test", &back);
   EXPECT_EQ(back.solver, MpcSolver::kCeres);
   EXPECT_EQ(back.mode, MpcMode::kConverge);
   EXPECT_EQ(back.roll_target_deg, -12.5);
+  EXPECT_EQ(back.primer_modes, MpcPrimerModes::kDifferential);
+  EXPECT_EQ(back.roll_target_time_constant_s, 0.04);
   EXPECT_EQ(FieldsToJson(back), FieldsToJson(options));
 }
 
