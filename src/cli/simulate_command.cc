@@ -185,6 +185,10 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
        "controller mpc: the primer modes the MPC moves: all (every primer of both wings: the "
        "symmetric mode, which has pitch authority, and the left-right differential mode) or "
        "differential (left minus right only; the symmetric mode held at the nominal lengths)")
+      ("mpc-actuator-margin", po::value(&mpc.actuator_margin)->default_value(mpc.actuator_margin),
+       "controller mpc: fraction in (0, 1] of the primer actuator's linear range (time constant "
+       "times rate limit) the commands may lead the primer lengths by, i.e. the primer rate "
+       "bound of the MPC as a fraction of the actuator's rate limit")
       ("compare-primer-modes", po::bool_switch(&compare_primer_modes),
        "controller mpc: also fly the same start with the other --mpc-primer-modes setting and "
        "compare the pitch of both in the report and in summary.json (\"pitch\")")
@@ -271,7 +275,8 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   pd.kd_m_per_radps2 = 1e-3 * pd_kd_mm;
   for (const char* name : {"solver", "mpc-mode", "mpc-nodes", "mpc-iterations", "mpc-c1",
                            "mpc-c2", "mpc-cv", "roll-target", "roll-target-time-constant",
-                           "mpc-primer-modes", "compare-primer-modes", "roll-target-turn"}) {
+                           "mpc-primer-modes", "compare-primer-modes", "roll-target-turn",
+                           "mpc-actuator-margin"}) {
     PRIMER_THROW_UNLESS(controller_name == "mpc" || vm[name].defaulted(), "--", name,
                         " applies only to --controller mpc (got --controller ", controller_name,
                         ")");
@@ -604,6 +609,8 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
           PitchRunJson(model, companion_run, reference_run, companion_log, other);
       info.analysis["pitch"]["companion"]["usable"] = companion.IsUsable();
       info.analysis["pitch"]["companion"]["tumble_reason"] = companion.tumble_reason;
+      info.analysis["pitch"]["companion"]["tumble_time_s"] =
+          companion.tumbled ? nlohmann::json(companion.tumble_time_s) : nlohmann::json(nullptr);
     }
     if (pitch_free || compare_primer_modes) {
       info.analysis["pitch"]["run"] = PitchRunJson(model, trajectory, reference_run, mpc_log, mpc);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <numeric>
 #include <sstream>
@@ -636,15 +637,19 @@ std::string JsonNum(const nlohmann::json& j, const char* key) {
 
 // The error of one angle against the undisturbed run (and a target along time), sample by
 // sample, and its mean over each whole gait cycle (the AngleTracking JSON's arrays).
+// Samples after `until_s` (a tumble: the angles of a tumbling body would hide the rest) are
+// left out.
 void AddAngleErrorSeries(const Trajectory& run, const Trajectory& reference,
                          const std::string& name, double (*angle)(const TrajectorySample&),
                          const std::function<double(double)>& target,
-                         const nlohmann::json& tracking, Plot* plot) {
+                         const nlohmann::json& tracking, Plot* plot,
+                         double until_s = std::numeric_limits<double>::infinity()) {
   const std::size_t n = std::min(run.samples.size(), reference.samples.size());
   const std::vector<std::size_t> idx = PlotIndices(n);
   Series s{name, {}, {}};
   for (std::size_t i : idx) {
     const double t = run.samples[i].time_s;
+    if (t > until_s) break;
     s.x.push_back(t);
     s.y.push_back(angle(run.samples[i]) - angle(reference.samples[i]) - (target ? target(t) : 0.0));
   }
@@ -654,6 +659,7 @@ void AddAngleErrorSeries(const Trajectory& run, const Trajectory& reference,
     const auto& ends = tracking["cycle_end_s"];
     const auto& means = tracking["cycle_mean_error_deg"];
     for (std::size_t k = 0; k < ends.size() && k < means.size(); ++k) {
+      if (ends[k].get<double>() > until_s) break;
       m.x.push_back(ends[k].get<double>());
       m.y.push_back(means[k].get<double>());
     }
@@ -667,7 +673,8 @@ double YawOf(const TrajectorySample& s) { return s.yaw_deg; }
 
 // Issue 11, deliverable 7: pitch with and without the symmetric primer mode.
 void AddPitchSection(const PlantModel& model, const Trajectory& traj,
-                     const SimulationRunInfo& info, HtmlReport* report) {
+                     const SimulationSummary& summary, const SimulationRunInfo& info,
+                     HtmlReport* report) {
   if (!info.analysis.contains("pitch") || info.reference_run == nullptr) return;
   const nlohmann::json& pitch = info.analysis["pitch"];
   report->AddSection("Pitch and the primer modes");
@@ -685,15 +692,31 @@ void AddPitchSection(const PlantModel& model, const Trajectory& traj,
   const int ns = static_cast<int>(traj.site_names.size());
   {
     Plot plot = TimePlot("Pitch error against the undisturbed run", "pitch - reference (deg)");
+    const double inf = std::numeric_limits<double>::infinity();
+    std::string cut;
+    const double main_until = summary.tumbled ? summary.tumble_time_s : inf;
+    if (summary.tumbled) cut += "modes " + info.primer_modes + " tumbled at " + Num(main_until) + " s";
     AddAngleErrorSeries(traj, *info.reference_run, "modes " + info.primer_modes, PitchOf, {},
                         pitch.value("run", nlohmann::json::object()).value("pitch", nlohmann::json::object()),
-                        &plot);
+                        &plot, main_until);
     if (info.primer_mode_companion != nullptr && pitch.contains("companion")) {
+      const nlohmann::json& c = pitch["companion"];
+      const double until = c.contains("tumble_time_s") && c["tumble_time_s"].is_number()
+                               ? c["tumble_time_s"].get<double>()
+                               : inf;
+      if (until < inf) {
+        cut += std::string(cut.empty() ? "" : "; ") + "modes " + info.companion_primer_modes +
+               " tumbled at " + Num(until) + " s";
+      }
       AddAngleErrorSeries(*info.primer_mode_companion, *info.reference_run,
                           "modes " + info.companion_primer_modes, PitchOf, {},
-                          pitch["companion"].value("pitch", nlohmann::json::object()), &plot);
+                          c.value("pitch", nlohmann::json::object()), &plot, until);
     }
     report->AddPlot(std::move(plot));
+    if (!cut.empty()) {
+      report->AddNote("The pitch error is drawn up to the tumble (" + cut +
+                      "); summary.json has the whole run.");
+    }
   }
   if (ns > 0) {
     const VectorX nominal = model.NominalCommands();
@@ -769,7 +792,8 @@ void AddPitchSection(const PlantModel& model, const Trajectory& traj,
 }
 
 // Issue 11, deliverable 8: the bank against its target.
-void AddBankSection(const Trajectory& traj, const SimulationRunInfo& info, HtmlReport* report) {
+void AddBankSection(const Trajectory& traj, const SimulationSummary& summary,
+                    const SimulationRunInfo& info, HtmlReport* report) {
   if (!info.analysis.contains("bank") || info.reference_run == nullptr ||
       info.mpc_reference_run == nullptr) {
     return;
@@ -802,6 +826,7 @@ void AddBankSection(const Trajectory& traj, const SimulationRunInfo& info, HtmlR
     Series target{"target", {}, {}};
     for (std::size_t i : idx) {
       const double t = traj.samples[i].time_s;
+      if (summary.tumbled && t > summary.tumble_time_s) break;
       const double orbit = info.reference_run->samples[i].roll_deg;
       bank.x.push_back(t);
       bank.y.push_back(traj.samples[i].roll_deg - orbit);
@@ -815,13 +840,19 @@ void AddBankSection(const Trajectory& traj, const SimulationRunInfo& info, HtmlR
   }
   {
     Plot plot = TimePlot("Attitude against the MPC's reference", "run - reference (deg)");
+    const double until =
+        summary.tumbled ? summary.tumble_time_s : std::numeric_limits<double>::infinity();
     AddAngleErrorSeries(traj, *info.mpc_reference_run, "roll", RollOf, {},
-                        b["roll_against_reference"], &plot);
+                        b["roll_against_reference"], &plot, until);
     AddAngleErrorSeries(traj, *info.mpc_reference_run, "pitch", PitchOf, {},
-                        b["pitch_against_reference"], &plot);
+                        b["pitch_against_reference"], &plot, until);
     AddAngleErrorSeries(traj, *info.mpc_reference_run, "yaw", YawOf, {},
-                        b["yaw_against_reference"], &plot);
+                        b["yaw_against_reference"], &plot, until);
     report->AddPlot(std::move(plot));
+    if (summary.tumbled) {
+      report->AddNote("The robot tumbled at t = " + Num(summary.tumble_time_s) +
+                      " s: the bank plots stop there; summary.json has the whole run.");
+    }
   }
   Table t;
   t.caption = "Attitude against the reference and the bank against the target (summary.json "
@@ -904,8 +935,8 @@ HtmlReport SimulationReport(const PlantModel& model, const Trajectory& trajector
       "body's centre of mass, x forward, y left, z up.");
   AddSummaryTable(summary, model, &report);
   AddClosedLoop(trajectory, info, &report);
-  AddPitchSection(model, trajectory, info, &report);
-  AddBankSection(trajectory, info, &report);
+  AddPitchSection(model, trajectory, summary, info, &report);
+  AddBankSection(trajectory, summary, info, &report);
 
   if (trajectory.samples.empty()) {
     report.AddNote("No trajectory sample was recorded: there is nothing to plot.");
