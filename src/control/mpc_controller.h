@@ -25,8 +25,10 @@
 ///   state (on the roll gimbal they are held anyway), at rest; or, after SetReference, a
 ///   reference along time (in free flight the undisturbed orbit, whose pitch oscillates within
 ///   each cycle) — banked by roll_target_deg about the base's mean nose direction, the bank
-///   shaped from the first update with roll_target_time_constant_s and its rate added to ω_ref
-///   (bank_reference.h). Without a roll target the reference is the base itself.
+///   shaped from the first update with roll_target_time_constant_s and its rate added to ω_ref,
+///   turning at roll_target_turn_rate_radps (bank_reference.h) and, in free flight, its heading
+///   corrected every update by the measured sideslip (turn_sideslip_time_constant_s). Without a
+///   roll target the reference is the base itself (MakeMpcReference).
 ///
 /// ## Warm start
 /// The previous solution shifted by one node (HermiteSimpsonTranscription::ShiftByOneNode),
