@@ -39,7 +39,8 @@
 /// peak_primer_force_n, solves, solve_time_p50_s / p99 / max and max_defect (null without a
 /// solver), failures, usable, status, duration_s, wall_time_s) and "robustness"
 /// (--robustness: one object per row: scenario, kind, kick_radps, flown, note and, when flown,
-/// the same metrics).
+/// the same metrics); then the keys of SimulationRunInfo::analysis (the MPC's "pitch" and
+/// "bank", cli/mpc_flight_analysis.h).
 
 #include <nlohmann/json.hpp>
 #include <string>
@@ -81,7 +82,7 @@ struct SimulationRunInfo {
   const control::MpcLog* mpc_log = nullptr;
   /// The undisturbed run (the same start without the kick, nominal primers), the reference of
   /// the closed-loop metrics; null: none. Drives the report's recovery figures (the seed's
-  /// Fig. 4 and Fig. 5) when the run's start differs from it.
+  /// Fig. 4 and Fig. 5) when the run's start differs from it, and of the pitch and bank plots.
   const plant::Trajectory* reference_run = nullptr;
   /// --compare: the run itself first, then each compared controller (same start).
   std::vector<ComparedRun> compared;
@@ -91,6 +92,19 @@ struct SimulationRunInfo {
   /// --robustness: one object per row (with "scenario", "kind", "kick_radps", "flown",
   /// "note" and, when flown, the metrics), written as "robustness"; null: no table.
   nlohmann::json robustness;
+
+  /// Pitch and bank of an MPC run (issue 11, deliverables 7 and 8; cli/mpc_flight_analysis.h):
+  /// written at the top level of summary.json ("pitch", "bank") and shown in the report's
+  /// "Pitch and the primer modes" and "Bank tracking" sections.
+  nlohmann::json analysis = nlohmann::json::object();
+  /// The MPC's primer modes ("all" or "differential"), and the same flight with the other
+  /// setting (--compare-primer-modes; null if not flown) with its modes.
+  std::string primer_modes;
+  const plant::Trajectory* primer_mode_companion = nullptr;
+  std::string companion_primer_modes;
+  /// The MPC's reference attitude sampled at the run's times (cli/mpc_flight_analysis.h
+  /// ReferenceAttitudeRun; null without a roll target).
+  const plant::Trajectory* mpc_reference_run = nullptr;
 };
 
 /// The column names of trajectory.csv for a trajectory's primer sites (file comment).

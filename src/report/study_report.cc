@@ -340,7 +340,8 @@ HtmlReport StudyHtmlReport(const json& summary,
       // Sort by index (completion order may interleave after a resume).
       std::vector<std::size_t> order(s.x.size());
       for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-      std::sort(order.begin(), order.end(), [&](auto a, auto b) { return s.x[a] < s.x[b]; });
+      const std::vector<double>& x = s.x;  // a lambda may not capture a binding (clang 14)
+      std::sort(order.begin(), order.end(), [&x](auto a, auto b) { return x[a] < x[b]; });
       Series sorted{s.name, {}, {}, SeriesStyle::kLines};
       for (std::size_t i : order) {
         sorted.x.push_back(s.x[i]);
