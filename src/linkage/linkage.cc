@@ -417,6 +417,7 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   const int nb = linkage.num_links() + 1;
   const int npoints = static_cast<int>(linkage.points_.size());
   evaluated_at_ = VectorX::Zero(np_);
+  parameter_changed_.assign(np_, 1);
   local_.assign(npoints, Vector2d::Zero());
   for (const PointDefinition* p : linkage.points_) {
     gradient_offset_x_.push_back(static_cast<int>(gradient_x_.size()));
@@ -768,10 +769,29 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   // Bitwise comparison (a -0 for a 0 only costs a re-evaluation).
   if (!ws.evaluated_ ||
       std::memcmp(p.data(), ws.evaluated_at_.data(), sizeof(double) * p.size()) != 0) {
+    // Only the coordinates that read a changed parameter are evaluated again (a plant with
+    // moving primers changes a few site parameters at every solve; most coordinates read none
+    // of them). The others' values and gradients are those of a fresh evaluation: an
+    // expression reads nothing but its dependencies.
+    const bool all = !ws.evaluated_;
+    for (int k = 0; k < ws.np_; ++k) {
+      ws.parameter_changed_[k] =
+          all || std::memcmp(p.data() + k, ws.evaluated_at_.data() + k, sizeof(double)) != 0;
+    }
+    auto reads_changed = [&](const Expression& e) {
+      for (int dep : e.dependencies()) {
+        if (ws.parameter_changed_[dep]) return true;
+      }
+      return false;
+    };
     for (std::size_t i = 0; i < L.points_.size(); ++i) {
       const PointDefinition& def = *L.points_[i];
-      ws.local_[i].x() = def.x.Evaluate(p, ws.gradient_x_.data() + ws.gradient_offset_x_[i]);
-      ws.local_[i].y() = def.y.Evaluate(p, ws.gradient_y_.data() + ws.gradient_offset_y_[i]);
+      if (all || reads_changed(def.x)) {
+        ws.local_[i].x() = def.x.Evaluate(p, ws.gradient_x_.data() + ws.gradient_offset_x_[i]);
+      }
+      if (all || reads_changed(def.y)) {
+        ws.local_[i].y() = def.y.Evaluate(p, ws.gradient_y_.data() + ws.gradient_offset_y_[i]);
+      }
     }
     ws.evaluated_at_ = p;
     ws.evaluated_ = true;

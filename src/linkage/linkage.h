@@ -326,6 +326,7 @@ class LinkageWorkspace {
   // Local points (SI) and the parameters they were evaluated at.
   VectorX evaluated_at_;
   bool evaluated_ = false;
+  std::vector<char> parameter_changed_;  // per parameter, since evaluated_at_ (Solve scratch)
   double length_scale_ = 1e-3;  // largest local coordinate (m), for round-off targets
   std::vector<Vector2d> local_;
   std::vector<double> gradient_x_, gradient_y_;  // flattened per point, Expression order

@@ -480,8 +480,6 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
   using internal::LinkageQuantities;
   using internal::Value;
   using L = StateLayout;
-  using std::cos;
-  using std::sin;
   using std::sqrt;
   constexpr bool kIsDouble = std::is_same_v<T, double>;
   const PlantParameters& par = model.parameters();
@@ -538,6 +536,9 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
 
   // Linkage per wing: θ, h_φ, h_φφ, h_φp, h_p as T (file comment, "Jets").
   T th[2][2], J[2][2], thd[2][2], thdd_b[2][2];
+  // (cos, sin) of θ per wing and joint as the solve found them (LinkageWorkspace::unit): no
+  // sin and cos of the angle again.
+  double unit_cos[2][2], unit_sin[2][2];
   const double phi_value = Value(phi);
   for (int side = 0; side < 2; ++side) {
     linkage::LinkageWorkspace* lw = side == 0 ? &ws->linkage_left : &ws->linkage_right;
@@ -550,6 +551,14 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     if (!internal::ReadLinkage(model, params, phi_value, with_derivatives, lw, &lq)) {
       ws->failure = (side == 0 ? "left wing: " : "right wing: ") + lw->failure();
       return false;
+    }
+    {
+      const int angle[2] = {model.shoulder_angle(), model.distal_angle()};
+      for (int j = 0; j < 2; ++j) {
+        const Vector2d u = lw->unit(angle[j]);
+        unit_cos[side][j] = u.x();
+        unit_sin[side][j] = u.y();
+      }
     }
     // ṗᵀ h_pp ṗ of (C1), zero (with all its derivatives) while the wing's primers rest.
     internal::PrimerCurvature curvature;
@@ -639,8 +648,16 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
   for (int side = 0; side < 2; ++side) {
     const double sigma = side == 0 ? 1.0 : -1.0;
     for (int j = 0; j < 2; ++j) {
-      cs[side][j] = cos(th[side][j]);
-      sn[side][j] = sin(th[side][j]);
+      if constexpr (kIsDouble) {
+        cs[side][j] = unit_cos[side][j];
+        sn[side][j] = unit_sin[side][j];
+      } else {
+        // cos and sin of the Jet θ to first order about its value, whose cos and sin are the
+        // solve's unit vector: the same values as the double path.
+        const T delta = th[side][j] - T(Value(th[side][j]));
+        cs[side][j] = T(unit_cos[side][j]) - unit_sin[side][j] * delta;
+        sn[side][j] = T(unit_sin[side][j]) + unit_cos[side][j] * delta;
+      }
     }
     // Point on segment `seg` at local vector l (the segment's rotated frame, left wing).
     auto motion = [&](int seg, const Vector3d& l) {
