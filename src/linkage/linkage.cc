@@ -1293,11 +1293,24 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   const int full = ws.np_;
   double* out_da = d_angle_rows != nullptr ? d_angle_rows : ws.out_d_angle_.data();
   double* out_dr = d_rate_rows != nullptr ? d_rate_rows : ws.out_d_rate_.data();
+  // The workspace's own rows are zero outside the differentiated columns (set so with the
+  // columns, never written there): only those columns need writing. A caller's rows get all.
+  const bool sparse = d_angle_rows == nullptr && !ws.all_active_;
+  const int* column_parameter = ws.parameter_of_column_.data();
   for (int i = 0; i < nl; ++i) {
     ws.out_angle_[i] = ws.th_[i + 1];
     ws.out_rate_[i] = ws.thd_[i + 1];
     ws.out_acceleration_[i] = ws.thdd_[i + 1];
-    if (with_derivatives) {
+    if (with_derivatives && sparse) {
+      const double* dth = ws.d_th_.row(i + 1).data();
+      const double* dthd = ws.d_thd_.row(i + 1).data();
+      double* a = out_da + i * full;
+      double* r = out_dr + i * full;
+      for (int c = 0; c < ws.nact_; ++c) {
+        a[column_parameter[c]] = dth[c];
+        r[column_parameter[c]] = dthd[c];
+      }
+    } else if (with_derivatives) {
       ws.ScatterColumns(ws.d_th_.row(i + 1).data(), out_da + i * full);
       ws.ScatterColumns(ws.d_thd_.row(i + 1).data(), out_dr + i * full);
     }
@@ -1317,9 +1330,17 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       const double* __restrict rm = out_dr + rel.minus_link * full;
       double* __restrict a = out_da + i * full;
       double* __restrict r = out_dr + i * full;
-      for (int k = 0; k < full; ++k) {
-        a[k] = ap[k] - am[k];
-        r[k] = rp[k] - rm[k];
+      if (sparse) {
+        for (int c = 0; c < ws.nact_; ++c) {
+          const int k = column_parameter[c];
+          a[k] = ap[k] - am[k];
+          r[k] = rp[k] - rm[k];
+        }
+      } else {
+        for (int k = 0; k < full; ++k) {
+          a[k] = ap[k] - am[k];
+          r[k] = rp[k] - rm[k];
+        }
       }
     }
   }

@@ -73,9 +73,21 @@ inline constexpr int kTaylorBlock = 3;
 /// gradients g[k] over a block of differentiated columns: exact arithmetic modulo ε³ and
 /// products of two parameter infinitesimals (SolveCurvature).
 template <int N>
+struct TaylorGradients {
+  double v[3][N];
+  double* operator[](int i) { return v[i]; }
+  const double* operator[](int i) const { return v[i]; }
+};
+/// Values only (N = 0): no storage, so a values-only pass moves 3 doubles per quantity, not 6
+/// more of unused gradient; its loops over the N columns never read it.
+template <>
+struct TaylorGradients<0> {
+  double* operator[](int) const { return nullptr; }
+};
+template <int N>
 struct TaylorJetN {
   double c[3];
-  double g[3][N > 0 ? N : 1];  // unused when N = 0 (values only)
+  [[no_unique_address]] TaylorGradients<N> g;
 };
 using TaylorJet = TaylorJetN<kTaylorBlock>;
 /// Solve (below) that writes the output derivative rows straight into `d_angle_rows` and
