@@ -71,7 +71,8 @@ BENCHMARK_REGISTER_F(AerobatFixture, BM_LinkageSolve)
 
 // What a plant with moving primers needs per wing and right-hand side: a Solve with the
 // derivatives of its 3 primer sites, then the second derivatives along ṗ (curvature 1: with
-// their parameter gradients, as the Jet path needs; 2: values only, all a double RHS reads).
+// their parameter gradients, as the Jet path needs; 2: values only; 3: the angles' values only,
+// without the rates, all a double RHS reads).
 BENCHMARK_DEFINE_F(AerobatFixture, BM_LinkagePrimerSites)(benchmark::State& state) {
   const int curvature = static_cast<int>(state.range(0));
   workspace_->SetDerivativeParameters({linkage_->ParameterIndex("L3b"),
@@ -82,7 +83,9 @@ BENCHMARK_DEFINE_F(AerobatFixture, BM_LinkagePrimerSites)(benchmark::State& stat
   for (auto _ : state) {
     phi += 1e-3;
     Termination t = Solve(*linkage_, p_, phi, 1.0, 0.0, true, workspace_.get());
-    if (curvature > 0) t = SolveCurvature(*linkage_, pdot, workspace_.get(), curvature == 1);
+    if (curvature > 0) {
+      t = SolveCurvature(*linkage_, pdot, workspace_.get(), curvature == 1, curvature < 3);
+    }
     benchmark::DoNotOptimize(t);
     benchmark::ClobberMemory();
   }
@@ -92,6 +95,7 @@ BENCHMARK_REGISTER_F(AerobatFixture, BM_LinkagePrimerSites)
     ->Arg(0)
     ->Arg(1)
     ->Arg(2)
+    ->Arg(3)
     ->Unit(benchmark::kNanosecond);
 
 }  // namespace

@@ -1637,7 +1637,7 @@ template <int N>
 }  // namespace
 
 Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& direction,
-                           LinkageWorkspace* wsp, bool with_gradients) {
+                           LinkageWorkspace* wsp, bool with_gradients, bool with_rates) {
   PRIMER_DEMAND(wsp != nullptr);
   LinkageWorkspace& ws = *wsp;
   PRIMER_THROW_UNLESS(ws.solved_,
@@ -1729,6 +1729,7 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
         k.rk = ws.r_[b] * local_point(bp.point);
         if (b != L.crank_.body) k.rk = Turn(B(b, kQ), B(b, kS), k.rk);  // the crank's n is 0
         k.p = TVec<N>{B(b, kOx), B(b, kOy)} + k.rk;
+        if (!with_rates) return k;  // k.v is read only by the rates
         k.v = TVec<N>{B(b, kVx), B(b, kVy)};
         MulAdd(-1.0, B(b, kW), k.rk.y, &k.v.x);
         MulAdd(1.0, B(b, kW), k.rk.x, &k.v.y);
@@ -1823,6 +1824,11 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
           const TVec<N> rka = Turn(qa, sa, ws.r_[A] * local_point(d.a1));
           const TVec<N> rkb = Turn(qb, sb, ws.r_[Bb] * local_point(d.b2));
           const TVec<N> oa = k1.p - rka, ob = k2.p - rkb;
+          B(A, kOx) = oa.x;
+          B(A, kOy) = oa.y;
+          B(Bb, kOx) = ob.x;
+          B(Bb, kOy) = ob.y;
+          if (!with_rates) continue;  // the angles' terms never read the rates
           // Rates: the velocity loop equation K̇1 + θ̇A perp(wA) - K̇2 - θ̇B perp(wB) = 0 is
           // linear in them, with the same M.
           for (int it = first; it < kChordSteps; ++it) {
@@ -1846,13 +1852,9 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
           MulAdd(-1.0, va, rka.x, &ova.y);
           MulAdd(1.0, vb, rkb.y, &ovb.x);
           MulAdd(-1.0, vb, rkb.x, &ovb.y);
-          B(A, kOx) = oa.x;
-          B(A, kOy) = oa.y;
           B(A, kW) = va;
           B(A, kVx) = ova.x;
           B(A, kVy) = ova.y;
-          B(Bb, kOx) = ob.x;
-          B(Bb, kOy) = ob.y;
           B(Bb, kW) = vb;
           B(Bb, kVx) = ovb.x;
           B(Bb, kVy) = ovb.y;
@@ -1866,6 +1868,9 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
           const int ngb = static_cast<int>(step.bodies.size());
           for (int i = 0; i < ngb; ++i) {
             const int b = step.bodies[i];
+            // From n = 0 (no increment), as the dyads without a seed: the result does not
+            // depend on what an earlier pass left in this storage.
+            B(b, kN) = B(b, kQ) = B(b, kS) = TConstant<N>(0.0);
             B(b, kOx) = TConstant<N>(ws.o_[b].x());
             B(b, kOy) = TConstant<N>(ws.o_[b].y());
             B(b, kW) = TConstant<N>(ws.thd_[b]);
@@ -1884,7 +1889,7 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
               for (int k = 0; k < N; ++k) t->g[i][k] -= sol(row, 3 + i * N + k);
             }
           };
-          for (int pass = 0; pass < 2; ++pass) {
+          for (int pass = 0; pass < (with_rates ? 2 : 1); ++pass) {
             const bool velocity = pass == 1;
             for (int it = 0; it < kChordSteps; ++it) {
               for (std::size_t e = 0; e < step.joints.size(); ++e) {
@@ -1909,14 +1914,15 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
       auto write = [&](int i, const T& th, const T& w) {
         if (block == 0) {
           ws.out_curvature_[i] = 2.0 * th.c[2];
-          ws.out_curvature_rate_[i] = 2.0 * w.c[2];
+          ws.out_curvature_rate_[i] =
+              with_rates ? 2.0 * w.c[2] : std::numeric_limits<double>::quiet_NaN();
         }
         for (int k = 0; k < N && block + k < ws.nact_; ++k) {
           const int param = ws.parameter_of_column_[block + k];
           ws.out_d_angle_along_(i, param) = th.g[1][k];
           ws.out_d_curvature_(i, param) = 2.0 * th.g[2][k];
         }
-        return AllFinite(th) && AllFinite(w);
+        return AllFinite(th) && (!with_rates || AllFinite(w));
       };
       bool finite = true;
       for (int i = 0; i < nl; ++i) finite = write(i, B(i + 1, kN), B(i + 1, kW)) && finite;

@@ -138,7 +138,7 @@ class Linkage {
   friend Termination Solve(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
-                                    LinkageWorkspace*, bool);
+                                    LinkageWorkspace*, bool, bool);
   friend Termination internal::SolveInto(const Linkage&, const Eigen::Ref<const VectorX>&,
                                          double, double, double, bool, LinkageWorkspace*,
                                          double*, double*);
@@ -275,7 +275,7 @@ class LinkageWorkspace {
   friend Termination Solve(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
-                                    LinkageWorkspace*, bool);
+                                    LinkageWorkspace*, bool, bool);
   friend Termination internal::SolveInto(const Linkage&, const Eigen::Ref<const VectorX>&,
                                          double, double, double, bool, LinkageWorkspace*,
                                          double*, double*);
@@ -412,11 +412,15 @@ Termination Solve(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
 /// "-L3b*cos(alpha3)" in L3b) contribute no higher derivatives; any other coordinate's are
 /// central differences of its exact gradient (relative error ~1e-8).
 /// `with_gradients` false: only curvature and curvature_rate (d_angle_along and d_curvature are
-/// left as they were), about a quarter of the work. Does not allocate.
+/// left as they were), about a quarter of the work. `with_rates` false: the rates are not
+/// carried (curvature_rate reads NaN), only the angles' terms, which are bitwise those of a pass
+/// with rates (they never read the rates): all a plant's double right-hand side needs. Does not
+/// allocate.
 /// @return kConverged, or kNumericalFailure for a non-finite result.
 /// @throws primer::Error if the workspace holds no successful Solve or `direction` has the
 ///   wrong size.
 Termination SolveCurvature(const Linkage& linkage, const Eigen::Ref<const VectorX>& direction,
-                           LinkageWorkspace* workspace, bool with_gradients = true);
+                           LinkageWorkspace* workspace, bool with_gradients = true,
+                           bool with_rates = true);
 
 }  // namespace primer::linkage

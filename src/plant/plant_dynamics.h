@@ -166,8 +166,10 @@ inline bool ReadPrimerCurvature(const PlantModel& model, const double* pdot, boo
   for (int k = 0; k < ns; ++k) {
     PRIMER_DEMAND(lw->derivative_parameters()[k] == model.site_parameter(k));
   }
+  // Without gradients (the double path) only the value is read: the rates are not carried.
   if (linkage::SolveCurvature(model.linkage(), Eigen::Map<const VectorX>(pdot, ns), lw,
-                              with_gradients) != Termination::kConverged) {
+                              with_gradients, /*with_rates=*/with_gradients) !=
+      Termination::kConverged) {
     return false;
   }
   const int angle[2] = {model.shoulder_angle(), model.distal_angle()};

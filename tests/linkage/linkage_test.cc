@@ -514,6 +514,31 @@ TEST_P(LinkageCurvature, ValuesOnlyPassEqualsTheFullOne) {
   }
 }
 
+// Without rates: the angles' curvature bitwise that of the pass with rates (whose angle terms
+// never read the rates), the rate NaN, the rows left as they were.
+TEST_P(LinkageCurvature, AnglesOnlyPassEqualsTheValuesOnlyOne) {
+  const Linkage linkage(TestMechanism(GetParam()));
+  const VectorX p0 = linkage.nominal_parameters();
+  std::mt19937_64 rng = MakeRng();
+  std::uniform_real_distribution<double> angle(-kPi, kPi), rate(-70.0, 70.0);
+  for (int trial = 0; trial < 4; ++trial) {
+    const double phi = angle(rng), omega = rate(rng);
+    LinkageWorkspace ws(linkage);
+    ASSERT_EQ(SolveAt(linkage, p0, phi, omega, 0.0, trial % 2 == 0, &ws), Termination::kConverged);
+    const VectorX v = TestDirection(linkage, ws, &rng);
+    ASSERT_EQ(SolveCurvature(linkage, v, &ws), Termination::kConverged);
+    ASSERT_EQ(SolveCurvature(linkage, v, &ws, false), Termination::kConverged);
+    const LinkageWorkspace with_rates = ws;
+    ASSERT_EQ(SolveCurvature(linkage, v, &ws, false, false), Termination::kConverged);
+    for (int i = 0; i < linkage.num_angles(); ++i) {
+      EXPECT_EQ(ws.curvature(i), with_rates.curvature(i)) << linkage.angle_names()[i];
+      EXPECT_TRUE(std::isnan(ws.curvature_rate(i)));
+      EXPECT_EQ(ws.d_angle_along(i), with_rates.d_angle_along(i));
+      EXPECT_EQ(ws.d_curvature(i), with_rates.d_curvature(i));
+    }
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Mechanisms, LinkageCurvature,
                          ::testing::Values("aerobat", "fourbar", "triad"));
 
