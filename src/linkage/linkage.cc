@@ -584,7 +584,17 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
     }
     return true;
   };
+  differentiated_x_.clear();
+  differentiated_y_.clear();
   for (const PointDefinition* def : L.points_) {
+    auto differentiated = [&](const Expression& e, const int* columns) {
+      for (std::size_t k = 0; k < e.dependencies().size(); ++k) {
+        if (columns[k] >= 0) return char{1};
+      }
+      return char{0};
+    };
+    differentiated_x_.push_back(differentiated(def->x, columns_x_.data() + offset_x));
+    differentiated_y_.push_back(differentiated(def->y, columns_y_.data() + offset_y));
     affine_x_.push_back(affine(def->x, columns_x_.data() + offset_x) ? 1 : 0);
     affine_y_.push_back(affine(def->y, columns_y_.data() + offset_y) ? 1 : 0);
     offset_x += def->x.dependencies().size();
@@ -1686,6 +1696,10 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
           const bool affine = axis == 0 ? ws.affine_x_[i] : ws.affine_y_[i];
           const std::size_t nd = e.dependencies().size();
           T t = TConstant<N>(axis == 0 ? ws.local_[i].x() : ws.local_[i].y());
+          if (!(axis == 0 ? ws.differentiated_x_[i] : ws.differentiated_y_[i])) {
+            local[2 * i + axis] = t;  // reads no differentiated parameter: a constant
+            continue;
+          }
           double gp[Expression::kMaxDependencies], gm[Expression::kMaxDependencies];
           if (!affine) {
             ws.probe_p_ = p;

@@ -362,6 +362,8 @@ class LinkageWorkspace {
   // (its higher derivatives along them vanish), found when they are set; a parameter vector
   // for the others' gradient differences; Taylor scratch (linkage.cc lays it out).
   std::vector<char> affine_x_, affine_y_;
+  // ... and whether it reads any differentiated parameter at all (else it is a constant there).
+  std::vector<char> differentiated_x_, differentiated_y_;
   VectorX probe_p_;
   std::vector<internal::TaylorJet> taylor_;
   std::vector<internal::TaylorJetN<0>> taylor_values_;
