@@ -461,7 +461,7 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
     taylor_rhs_.push_back(MatrixX::Zero(nq, 3 + 3 * internal::kTaylorBlock));
     taylor_sol_.push_back(MatrixX::Zero(nq, 3 + 3 * internal::kTaylorBlock));
   }
-  transmission_deg_.assign(linkage.dyads_.size(), -1.0);
+  transmission_sine_.assign(linkage.dyads_.size(), -1.0);
   dyad_length_.assign(2 * linkage.dyads_.size(), 0.0);
   failure_.reserve(256);
   std::vector<int> all(np_);
@@ -713,6 +713,12 @@ Linkage::BodyPoint LinkageWorkspace::Find(std::string_view body, std::string_vie
 Vector2d LinkageWorkspace::PointPosition(std::string_view body, std::string_view point) const {
   const Linkage::BodyPoint bp = Find(body, point);
   return o_[bp.body] + Rot(th_[bp.body]) * local_[bp.point];
+}
+
+double LinkageWorkspace::transmission_deg(int d) const {
+  const double sine = transmission_sine_[d];
+  if (sine < 0.0) return -1.0;
+  return RadiansToDegrees(std::asin(std::min(1.0, sine)));
 }
 
 Vector2d LinkageWorkspace::unit(int i) const {
@@ -990,7 +996,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       minv << -wb.x(), -wb.y(), -wa.x(), -wa.y();  // adj(M)
       minv /= det;
       const double sine = std::abs(det) / (r1 * r2);
-      ws.transmission_deg_[step_id] = RadiansToDegrees(std::asin(std::min(1.0, sine)));
+      ws.transmission_sine_[step_id] = sine;
       if (!(sine > kDeadPointSine) || !std::isfinite(tha) || !std::isfinite(thb)) {
         ws.failed_group_ = d.group;
         ws.failure_ = ::primer::internal::Concatenate(

@@ -236,7 +236,7 @@ class LinkageWorkspace {
   auto d_angle(int i) const { return out_d_angle_.row(i); }
   auto d_rate(int i) const { return out_d_rate_.row(i); }
   /// Transmission angle (deg, [0, 90]) of dyad d at the last solve.
-  double transmission_deg(int d) const { return transmission_deg_[d]; }
+  double transmission_deg(int d) const;
   /// Largest loop-closure residual (m) over all joints at the last solve.
   double residual_m() const { return residual_m_; }
   /// After a failed Solve: the group that failed (index into Linkage::groups()) and why.
@@ -376,7 +376,9 @@ class LinkageWorkspace {
   RowMajorMatrixX out_d_angle_along_, out_d_curvature_;
   VectorX out_angle_, out_rate_, out_acceleration_;
   RowMajorMatrixX out_d_angle_, out_d_rate_;
-  std::vector<double> transmission_deg_;
+  // Per dyad |sin| of the transmission angle at the last solve (-1 before any): the angle is
+  // taken (asin) only when asked for, as a plant never does.
+  std::vector<double> transmission_sine_;
   double residual_m_ = -1.0;
   int failed_group_ = -1;
   std::string failure_;
