@@ -417,6 +417,7 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   const int nb = linkage.num_links() + 1;
   const int npoints = static_cast<int>(linkage.points_.size());
   evaluated_at_ = VectorX::Zero(np_);
+  parameter_changed_.assign(np_, 1);
   local_.assign(npoints, Vector2d::Zero());
   for (const PointDefinition* p : linkage.points_) {
     gradient_offset_x_.push_back(static_cast<int>(gradient_x_.size()));
@@ -460,7 +461,7 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
     taylor_rhs_.push_back(MatrixX::Zero(nq, 3 + 3 * internal::kTaylorBlock));
     taylor_sol_.push_back(MatrixX::Zero(nq, 3 + 3 * internal::kTaylorBlock));
   }
-  transmission_deg_.assign(linkage.dyads_.size(), -1.0);
+  transmission_sine_.assign(linkage.dyads_.size(), -1.0);
   dyad_length_.assign(2 * linkage.dyads_.size(), 0.0);
   failure_.reserve(256);
   std::vector<int> all(np_);
@@ -583,7 +584,17 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
     }
     return true;
   };
+  differentiated_x_.clear();
+  differentiated_y_.clear();
   for (const PointDefinition* def : L.points_) {
+    auto differentiated = [&](const Expression& e, const int* columns) {
+      for (std::size_t k = 0; k < e.dependencies().size(); ++k) {
+        if (columns[k] >= 0) return char{1};
+      }
+      return char{0};
+    };
+    differentiated_x_.push_back(differentiated(def->x, columns_x_.data() + offset_x));
+    differentiated_y_.push_back(differentiated(def->y, columns_y_.data() + offset_y));
     affine_x_.push_back(affine(def->x, columns_x_.data() + offset_x) ? 1 : 0);
     affine_y_.push_back(affine(def->y, columns_y_.data() + offset_y) ? 1 : 0);
     offset_x += def->x.dependencies().size();
@@ -704,6 +715,12 @@ Vector2d LinkageWorkspace::PointPosition(std::string_view body, std::string_view
   return o_[bp.body] + Rot(th_[bp.body]) * local_[bp.point];
 }
 
+double LinkageWorkspace::transmission_deg(int d) const {
+  const double sine = transmission_sine_[d];
+  if (sine < 0.0) return -1.0;
+  return RadiansToDegrees(std::asin(std::min(1.0, sine)));
+}
+
 Vector2d LinkageWorkspace::unit(int i) const {
   const int nl = linkage_->num_links();
   if (i < nl) return Vector2d(r_[i + 1](0, 0), r_[i + 1](1, 0));
@@ -768,10 +785,29 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   // Bitwise comparison (a -0 for a 0 only costs a re-evaluation).
   if (!ws.evaluated_ ||
       std::memcmp(p.data(), ws.evaluated_at_.data(), sizeof(double) * p.size()) != 0) {
+    // Only the coordinates that read a changed parameter are evaluated again (a plant with
+    // moving primers changes a few site parameters at every solve; most coordinates read none
+    // of them). The others' values and gradients are those of a fresh evaluation: an
+    // expression reads nothing but its dependencies.
+    const bool all = !ws.evaluated_;
+    for (int k = 0; k < ws.np_; ++k) {
+      ws.parameter_changed_[k] =
+          all || std::memcmp(p.data() + k, ws.evaluated_at_.data() + k, sizeof(double)) != 0;
+    }
+    auto reads_changed = [&](const Expression& e) {
+      for (int dep : e.dependencies()) {
+        if (ws.parameter_changed_[dep]) return true;
+      }
+      return false;
+    };
     for (std::size_t i = 0; i < L.points_.size(); ++i) {
       const PointDefinition& def = *L.points_[i];
-      ws.local_[i].x() = def.x.Evaluate(p, ws.gradient_x_.data() + ws.gradient_offset_x_[i]);
-      ws.local_[i].y() = def.y.Evaluate(p, ws.gradient_y_.data() + ws.gradient_offset_y_[i]);
+      if (all || reads_changed(def.x)) {
+        ws.local_[i].x() = def.x.Evaluate(p, ws.gradient_x_.data() + ws.gradient_offset_x_[i]);
+      }
+      if (all || reads_changed(def.y)) {
+        ws.local_[i].y() = def.y.Evaluate(p, ws.gradient_y_.data() + ws.gradient_offset_y_[i]);
+      }
     }
     ws.evaluated_at_ = p;
     ws.evaluated_ = true;
@@ -960,7 +996,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       minv << -wb.x(), -wb.y(), -wa.x(), -wa.y();  // adj(M)
       minv /= det;
       const double sine = std::abs(det) / (r1 * r2);
-      ws.transmission_deg_[step_id] = RadiansToDegrees(std::asin(std::min(1.0, sine)));
+      ws.transmission_sine_[step_id] = sine;
       if (!(sine > kDeadPointSine) || !std::isfinite(tha) || !std::isfinite(thb)) {
         ws.failed_group_ = d.group;
         ws.failure_ = ::primer::internal::Concatenate(
@@ -1273,11 +1309,24 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   const int full = ws.np_;
   double* out_da = d_angle_rows != nullptr ? d_angle_rows : ws.out_d_angle_.data();
   double* out_dr = d_rate_rows != nullptr ? d_rate_rows : ws.out_d_rate_.data();
+  // The workspace's own rows are zero outside the differentiated columns (set so with the
+  // columns, never written there): only those columns need writing. A caller's rows get all.
+  const bool sparse = d_angle_rows == nullptr && !ws.all_active_;
+  const int* column_parameter = ws.parameter_of_column_.data();
   for (int i = 0; i < nl; ++i) {
     ws.out_angle_[i] = ws.th_[i + 1];
     ws.out_rate_[i] = ws.thd_[i + 1];
     ws.out_acceleration_[i] = ws.thdd_[i + 1];
-    if (with_derivatives) {
+    if (with_derivatives && sparse) {
+      const double* dth = ws.d_th_.row(i + 1).data();
+      const double* dthd = ws.d_thd_.row(i + 1).data();
+      double* a = out_da + i * full;
+      double* r = out_dr + i * full;
+      for (int c = 0; c < ws.nact_; ++c) {
+        a[column_parameter[c]] = dth[c];
+        r[column_parameter[c]] = dthd[c];
+      }
+    } else if (with_derivatives) {
       ws.ScatterColumns(ws.d_th_.row(i + 1).data(), out_da + i * full);
       ws.ScatterColumns(ws.d_thd_.row(i + 1).data(), out_dr + i * full);
     }
@@ -1297,9 +1346,17 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       const double* __restrict rm = out_dr + rel.minus_link * full;
       double* __restrict a = out_da + i * full;
       double* __restrict r = out_dr + i * full;
-      for (int k = 0; k < full; ++k) {
-        a[k] = ap[k] - am[k];
-        r[k] = rp[k] - rm[k];
+      if (sparse) {
+        for (int c = 0; c < ws.nact_; ++c) {
+          const int k = column_parameter[c];
+          a[k] = ap[k] - am[k];
+          r[k] = rp[k] - rm[k];
+        }
+      } else {
+        for (int k = 0; k < full; ++k) {
+          a[k] = ap[k] - am[k];
+          r[k] = rp[k] - rm[k];
+        }
       }
     }
   }
@@ -1596,7 +1653,7 @@ template <int N>
 }  // namespace
 
 Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& direction,
-                           LinkageWorkspace* wsp, bool with_gradients) {
+                           LinkageWorkspace* wsp, bool with_gradients, bool with_rates) {
   PRIMER_DEMAND(wsp != nullptr);
   LinkageWorkspace& ws = *wsp;
   PRIMER_THROW_UNLESS(ws.solved_,
@@ -1645,6 +1702,10 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
           const bool affine = axis == 0 ? ws.affine_x_[i] : ws.affine_y_[i];
           const std::size_t nd = e.dependencies().size();
           T t = TConstant<N>(axis == 0 ? ws.local_[i].x() : ws.local_[i].y());
+          if (!(axis == 0 ? ws.differentiated_x_[i] : ws.differentiated_y_[i])) {
+            local[2 * i + axis] = t;  // reads no differentiated parameter: a constant
+            continue;
+          }
           double gp[Expression::kMaxDependencies], gm[Expression::kMaxDependencies];
           if (!affine) {
             ws.probe_p_ = p;
@@ -1688,6 +1749,7 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
         k.rk = ws.r_[b] * local_point(bp.point);
         if (b != L.crank_.body) k.rk = Turn(B(b, kQ), B(b, kS), k.rk);  // the crank's n is 0
         k.p = TVec<N>{B(b, kOx), B(b, kOy)} + k.rk;
+        if (!with_rates) return k;  // k.v is read only by the rates
         k.v = TVec<N>{B(b, kVx), B(b, kVy)};
         MulAdd(-1.0, B(b, kW), k.rk.y, &k.v.x);
         MulAdd(1.0, B(b, kW), k.rk.x, &k.v.y);
@@ -1782,6 +1844,11 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
           const TVec<N> rka = Turn(qa, sa, ws.r_[A] * local_point(d.a1));
           const TVec<N> rkb = Turn(qb, sb, ws.r_[Bb] * local_point(d.b2));
           const TVec<N> oa = k1.p - rka, ob = k2.p - rkb;
+          B(A, kOx) = oa.x;
+          B(A, kOy) = oa.y;
+          B(Bb, kOx) = ob.x;
+          B(Bb, kOy) = ob.y;
+          if (!with_rates) continue;  // the angles' terms never read the rates
           // Rates: the velocity loop equation K̇1 + θ̇A perp(wA) - K̇2 - θ̇B perp(wB) = 0 is
           // linear in them, with the same M.
           for (int it = first; it < kChordSteps; ++it) {
@@ -1805,13 +1872,9 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
           MulAdd(-1.0, va, rka.x, &ova.y);
           MulAdd(1.0, vb, rkb.y, &ovb.x);
           MulAdd(-1.0, vb, rkb.x, &ovb.y);
-          B(A, kOx) = oa.x;
-          B(A, kOy) = oa.y;
           B(A, kW) = va;
           B(A, kVx) = ova.x;
           B(A, kVy) = ova.y;
-          B(Bb, kOx) = ob.x;
-          B(Bb, kOy) = ob.y;
           B(Bb, kW) = vb;
           B(Bb, kVx) = ovb.x;
           B(Bb, kVy) = ovb.y;
@@ -1825,6 +1888,9 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
           const int ngb = static_cast<int>(step.bodies.size());
           for (int i = 0; i < ngb; ++i) {
             const int b = step.bodies[i];
+            // From n = 0 (no increment), as the dyads without a seed: the result does not
+            // depend on what an earlier pass left in this storage.
+            B(b, kN) = B(b, kQ) = B(b, kS) = TConstant<N>(0.0);
             B(b, kOx) = TConstant<N>(ws.o_[b].x());
             B(b, kOy) = TConstant<N>(ws.o_[b].y());
             B(b, kW) = TConstant<N>(ws.thd_[b]);
@@ -1843,7 +1909,7 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
               for (int k = 0; k < N; ++k) t->g[i][k] -= sol(row, 3 + i * N + k);
             }
           };
-          for (int pass = 0; pass < 2; ++pass) {
+          for (int pass = 0; pass < (with_rates ? 2 : 1); ++pass) {
             const bool velocity = pass == 1;
             for (int it = 0; it < kChordSteps; ++it) {
               for (std::size_t e = 0; e < step.joints.size(); ++e) {
@@ -1868,14 +1934,15 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
       auto write = [&](int i, const T& th, const T& w) {
         if (block == 0) {
           ws.out_curvature_[i] = 2.0 * th.c[2];
-          ws.out_curvature_rate_[i] = 2.0 * w.c[2];
+          ws.out_curvature_rate_[i] =
+              with_rates ? 2.0 * w.c[2] : std::numeric_limits<double>::quiet_NaN();
         }
         for (int k = 0; k < N && block + k < ws.nact_; ++k) {
           const int param = ws.parameter_of_column_[block + k];
           ws.out_d_angle_along_(i, param) = th.g[1][k];
           ws.out_d_curvature_(i, param) = 2.0 * th.g[2][k];
         }
-        return AllFinite(th) && AllFinite(w);
+        return AllFinite(th) && (!with_rates || AllFinite(w));
       };
       bool finite = true;
       for (int i = 0; i < nl; ++i) finite = write(i, B(i + 1, kN), B(i + 1, kW)) && finite;

@@ -73,9 +73,21 @@ inline constexpr int kTaylorBlock = 3;
 /// gradients g[k] over a block of differentiated columns: exact arithmetic modulo ε³ and
 /// products of two parameter infinitesimals (SolveCurvature).
 template <int N>
+struct TaylorGradients {
+  double v[3][N];
+  double* operator[](int i) { return v[i]; }
+  const double* operator[](int i) const { return v[i]; }
+};
+/// Values only (N = 0): no storage, so a values-only pass moves 3 doubles per quantity, not 6
+/// more of unused gradient; its loops over the N columns never read it.
+template <>
+struct TaylorGradients<0> {
+  double* operator[](int) const { return nullptr; }
+};
+template <int N>
 struct TaylorJetN {
   double c[3];
-  double g[3][N > 0 ? N : 1];  // unused when N = 0 (values only)
+  [[no_unique_address]] TaylorGradients<N> g;
 };
 using TaylorJet = TaylorJetN<kTaylorBlock>;
 /// Solve (below) that writes the output derivative rows straight into `d_angle_rows` and
@@ -126,7 +138,7 @@ class Linkage {
   friend Termination Solve(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
-                                    LinkageWorkspace*, bool);
+                                    LinkageWorkspace*, bool, bool);
   friend Termination internal::SolveInto(const Linkage&, const Eigen::Ref<const VectorX>&,
                                          double, double, double, bool, LinkageWorkspace*,
                                          double*, double*);
@@ -224,7 +236,7 @@ class LinkageWorkspace {
   auto d_angle(int i) const { return out_d_angle_.row(i); }
   auto d_rate(int i) const { return out_d_rate_.row(i); }
   /// Transmission angle (deg, [0, 90]) of dyad d at the last solve.
-  double transmission_deg(int d) const { return transmission_deg_[d]; }
+  double transmission_deg(int d) const;
   /// Largest loop-closure residual (m) over all joints at the last solve.
   double residual_m() const { return residual_m_; }
   /// After a failed Solve: the group that failed (index into Linkage::groups()) and why.
@@ -263,7 +275,7 @@ class LinkageWorkspace {
   friend Termination Solve(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
-                                    LinkageWorkspace*, bool);
+                                    LinkageWorkspace*, bool, bool);
   friend Termination internal::SolveInto(const Linkage&, const Eigen::Ref<const VectorX>&,
                                          double, double, double, bool, LinkageWorkspace*,
                                          double*, double*);
@@ -326,6 +338,7 @@ class LinkageWorkspace {
   // Local points (SI) and the parameters they were evaluated at.
   VectorX evaluated_at_;
   bool evaluated_ = false;
+  std::vector<char> parameter_changed_;  // per parameter, since evaluated_at_ (Solve scratch)
   double length_scale_ = 1e-3;  // largest local coordinate (m), for round-off targets
   std::vector<Vector2d> local_;
   std::vector<double> gradient_x_, gradient_y_;  // flattened per point, Expression order
@@ -349,6 +362,8 @@ class LinkageWorkspace {
   // (its higher derivatives along them vanish), found when they are set; a parameter vector
   // for the others' gradient differences; Taylor scratch (linkage.cc lays it out).
   std::vector<char> affine_x_, affine_y_;
+  // ... and whether it reads any differentiated parameter at all (else it is a constant there).
+  std::vector<char> differentiated_x_, differentiated_y_;
   VectorX probe_p_;
   std::vector<internal::TaylorJet> taylor_;
   std::vector<internal::TaylorJetN<0>> taylor_values_;
@@ -361,7 +376,9 @@ class LinkageWorkspace {
   RowMajorMatrixX out_d_angle_along_, out_d_curvature_;
   VectorX out_angle_, out_rate_, out_acceleration_;
   RowMajorMatrixX out_d_angle_, out_d_rate_;
-  std::vector<double> transmission_deg_;
+  // Per dyad |sin| of the transmission angle at the last solve (-1 before any): the angle is
+  // taken (asin) only when asked for, as a plant never does.
+  std::vector<double> transmission_sine_;
   double residual_m_ = -1.0;
   int failed_group_ = -1;
   std::string failure_;
@@ -399,11 +416,15 @@ Termination Solve(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
 /// "-L3b*cos(alpha3)" in L3b) contribute no higher derivatives; any other coordinate's are
 /// central differences of its exact gradient (relative error ~1e-8).
 /// `with_gradients` false: only curvature and curvature_rate (d_angle_along and d_curvature are
-/// left as they were), about a quarter of the work. Does not allocate.
+/// left as they were), about a quarter of the work. `with_rates` false: the rates are not
+/// carried (curvature_rate reads NaN), only the angles' terms, which are bitwise those of a pass
+/// with rates (they never read the rates): all a plant's double right-hand side needs. Does not
+/// allocate.
 /// @return kConverged, or kNumericalFailure for a non-finite result.
 /// @throws primer::Error if the workspace holds no successful Solve or `direction` has the
 ///   wrong size.
 Termination SolveCurvature(const Linkage& linkage, const Eigen::Ref<const VectorX>& direction,
-                           LinkageWorkspace* workspace, bool with_gradients = true);
+                           LinkageWorkspace* workspace, bool with_gradients = true,
+                           bool with_rates = true);
 
 }  // namespace primer::linkage
