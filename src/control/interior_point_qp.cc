@@ -123,16 +123,8 @@ void InteriorPointQpSolver::Solve(const SparseQp& qp, const QpOptions& options, 
   PRIMER_DEMAND(result != nullptr);
   std::string why;
   PRIMER_THROW_UNLESS(options.IsValid(&why), why);
-  const int n = static_cast<int>(qp.gradient.size());
-  const int me = static_cast<int>(qp.equality_rhs.size());
-  const int mg = static_cast<int>(qp.inequality_upper.size());
-  PRIMER_THROW_UNLESS(qp.hessian.rows() == n && qp.hessian.cols() == n && qp.lower.size() == n &&
-                          qp.upper.size() == n && qp.equality_matrix.rows() == me &&
-                          (me == 0 || qp.equality_matrix.cols() == n) &&
-                          qp.inequality_matrix.rows() == mg &&
-                          (mg == 0 || qp.inequality_matrix.cols() == n),
-                      "InteriorPointQpSolver: inconsistent QP sizes (n = ", n, ", m_e = ", me,
-                      ", m_i = ", mg, ")");
+  const Eigen::Vector3i sizes = CheckQpSizes(qp, "InteriorPointQpSolver");
+  const int n = sizes[0], me = sizes[1], mg = sizes[2];
   *result = QpResult{};
   const auto start = Clock::now();
 

@@ -35,6 +35,7 @@
 #include <Eigen/SparseCore>
 
 #include "common/eigen_types.h"
+#include "common/error.h"
 #include "common/termination.h"
 
 namespace primer::control {
@@ -81,6 +82,23 @@ struct QpResult {
   double factor_time_s = 0.0;     ///< Time in AMD + LDL factorization (s).
   int symbolic_factorizations = 0;  ///< AMD + symbolic analyses done in this solve (0 = reused).
 };
+
+/// Checks that a QP's parts agree in size (SparseQp, or DenseQp of active_set_qp.h: the same
+/// field names). Returns n, m_e, m_i. @throws primer::Error naming `solver` and the sizes.
+template <typename Qp>
+Eigen::Vector3i CheckQpSizes(const Qp& qp, const char* solver) {
+  const int n = static_cast<int>(qp.gradient.size());
+  const int me = static_cast<int>(qp.equality_rhs.size());
+  const int mg = static_cast<int>(qp.inequality_upper.size());
+  PRIMER_THROW_UNLESS(qp.hessian.rows() == n && qp.hessian.cols() == n && qp.lower.size() == n &&
+                          qp.upper.size() == n && qp.equality_matrix.rows() == me &&
+                          (me == 0 || qp.equality_matrix.cols() == n) &&
+                          qp.inequality_matrix.rows() == mg &&
+                          (mg == 0 || qp.inequality_matrix.cols() == n),
+                      solver, ": inconsistent QP sizes (n = ", n, ", m_e = ", me, ", m_i = ", mg,
+                      ")");
+  return {n, me, mg};
+}
 
 /// Interior-point solver. Keeps the symbolic factorization of the last KKT pattern, so solving
 /// QPs of one sparsity pattern in a row (an SQP, an MPC loop) orders and analyses it once.
