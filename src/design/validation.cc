@@ -159,12 +159,63 @@ bool ValidationOptions::IsValid(std::string* why) const {
         << ") is true, must be free flight (the trim is of free flight)";
     }
   }
+  if (m.tellp() == 0 && series_points == 1) {
+    m << "ValidationOptions: field 'series_points' = 1, must be 0 (none) or >= 2";
+  }
   if (m.tellp() == 0 && controller_period_s < time_step_s) {
     m << "ValidationOptions: field 'controller_period_s' = " << controller_period_s
       << ", must be >= time_step_s = " << time_step_s;
   }
   if (why != nullptr) *why = m.str();
   return m.tellp() == 0;
+}
+
+std::vector<int> DecimatedIndices(int n, int max_points) {
+  PRIMER_THROW_UNLESS(max_points >= 2, "DecimatedIndices: max_points = ", max_points,
+                      ", must be >= 2");
+  std::vector<int> idx;
+  if (n <= 0) return idx;
+  const int m = std::min(n, max_points);
+  if (m == 1) return {0};
+  idx.reserve(m);
+  const long long span = n - 1, den = m - 1;
+  for (long long k = 0; k < m; ++k) idx.push_back(static_cast<int>((k * span + den / 2) / den));
+  return idx;
+}
+
+FlightSeries DecimateFlight(const plant::Trajectory& flight, const plant::Trajectory* reference,
+                            int max_points) {
+  const std::vector<int> idx =
+      DecimatedIndices(static_cast<int>(flight.samples.size()), max_points);
+  FlightSeries s;
+  s.site_names = flight.site_names;
+  const int ns = static_cast<int>(flight.site_names.size());
+  s.left_length_m.assign(ns, {});
+  s.right_length_m.assign(ns, {});
+  if (idx.empty()) return s;
+  const plant::TrajectorySample& first = flight.samples.front();
+  const bool with_ref = reference != nullptr && !reference->samples.empty();
+  for (int i : idx) {
+    const plant::TrajectorySample& x = flight.samples[i];
+    double bank_ref = 0.0, pitch_ref = first.pitch_deg, yaw_ref = first.yaw_deg;
+    if (with_ref) {
+      const int j = std::min(i, static_cast<int>(reference->samples.size()) - 1);
+      const plant::TrajectorySample& r = reference->samples[j];
+      bank_ref = RadiansToDegrees(Bank(r.quaternion));
+      pitch_ref = r.pitch_deg;
+      yaw_ref = r.yaw_deg;
+    }
+    s.time_s.push_back(x.time_s);
+    s.roll_error_deg.push_back(RadiansToDegrees(Bank(x.quaternion)) - bank_ref);
+    s.pitch_error_deg.push_back(x.pitch_deg - pitch_ref);
+    s.yaw_error_deg.push_back(x.yaw_deg - yaw_ref);
+    s.roll_rate_radps.push_back(x.body_rates_radps[0]);
+    for (int k = 0; k < ns; ++k) {
+      s.left_length_m[k].push_back(x.primer_length_m(0, k));
+      s.right_length_m[k].push_back(x.primer_length_m(1, k));
+    }
+  }
+  return s;
 }
 
 std::string ValidationResult::BriefReport() const {
@@ -187,7 +238,8 @@ ScenarioResult FlyScenario(const plant::PlantModel& model, const Scenario& sc,
                            const ValidationOptions& vo, const ControllerFactory& factory,
                            const Evaluation& evaluation, double roll_rate_radps,
                            std::string* controller_name,
-                           std::unique_ptr<plant::TrimSummary>* trim_cache) {
+                           std::unique_ptr<plant::TrimSummary>* trim_cache,
+                           std::vector<FlownScenario>* flights) {
   const auto t0 = std::chrono::steady_clock::now();
   ScenarioResult res;
   res.name = sc.name;
@@ -319,6 +371,8 @@ ScenarioResult FlyScenario(const plant::PlantModel& model, const Scenario& sc,
   const control::PrimerLoads loads = control::ComputePrimerLoads(model, traj);
   res.primer_work_j = loads.work_j;
   res.peak_primer_force_n = loads.peak_force_n;
+  if (vo.series_points > 0) res.series = DecimateFlight(traj, free ? ref_traj.get() : nullptr, vo.series_points);
+  if (flights != nullptr) flights->push_back({sc.name, traj, free ? *ref_traj : plant::Trajectory()});
   res.wall_time_s = Seconds(t0);
 
   if (sum.termination != Termination::kConverged || !sum.finite) {
@@ -342,7 +396,8 @@ ScenarioResult FlyScenario(const plant::PlantModel& model, const Scenario& sc,
 }  // namespace
 
 ValidationResult ValidateDesign(const DesignProblem& problem, const Candidate& candidate,
-                                const ValidationOptions& options, const ControllerFactory& factory) {
+                                const ValidationOptions& options, const ControllerFactory& factory,
+                                std::vector<FlownScenario>* flights) {
   const auto t0 = std::chrono::steady_clock::now();
   std::string why;
   PRIMER_THROW_UNLESS(options.IsValid(&why), why);
@@ -371,7 +426,7 @@ ValidationResult ValidateDesign(const DesignProblem& problem, const Candidate& c
   for (const Scenario& sc : options.scenarios) {
     ScenarioResult r = FlyScenario(*model, sc, options, factory, evaluation,
                                    problem.options().roll_rate_to_stop_radps, &out.controller,
-                                   &trim);
+                                   &trim, flights);
     if (r.status != Termination::kConverged && first == Termination::kConverged) {
       first = r.status;
       first_reason = sc.name + ": " + r.reason;

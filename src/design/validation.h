@@ -33,6 +33,8 @@
 /// - Controller call times (s): 50th, 90th, 99th percentile and max of the wall time of each
 ///   controller call; solver failures from the controller's own counter (0 if it has none) and
 ///   exceptions it threw.
+/// - Flight series (ScenarioResult::series): the flown trajectory decimated to at most
+///   ValidationOptions::series_points samples (DecimateFlight), for the report's plots.
 /// Status: kConverged if every scenario flew its duration without tumbling, its roll rate
 /// settled and (require_attitude_settle) its attitude settled; otherwise the first failure's
 /// Termination (kNoProgress for "did not settle") and a reason naming the scenario.
@@ -115,6 +117,34 @@ ControllerFactory MakePdFactory(const PdFactoryOptions& options = {});
 /// failed (control::MpcLog::Failures). @throws primer::Error for invalid options.
 ControllerFactory MakeMpcFactory(const control::MpcOptions& options = {});
 
+/// A validation flight's time series, decimated (DecimateFlight): column vectors of equal
+/// length, one entry per kept sample of the flown trajectory.
+struct FlightSeries {
+  std::vector<std::string> site_names;  ///< the plant's primer sites (the length columns)
+  std::vector<double> time_s;
+  /// Attitude errors (deg) against the reference: roll = bank - bank_ref (bank =
+  /// atan2(R_WB(2,1), R_WB(2,2)), as the metrics), pitch and yaw from the samples'
+  /// continuous Euler angles.
+  std::vector<double> roll_error_deg, pitch_error_deg, yaw_error_deg;
+  std::vector<double> roll_rate_radps;  ///< p, body frame
+  /// Primer lengths (m) [site][sample], left and right wing.
+  std::vector<std::vector<double>> left_length_m, right_length_m;
+  bool empty() const { return time_s.empty(); }
+  bool operator==(const FlightSeries&) const = default;
+};
+
+/// The series of `flight` at most `max_points` samples (>= 2; fewer if the flight has fewer):
+/// sample indices round(k (n-1) / (m-1)), k = 0..m-1, m = min(n, max_points), so the first and
+/// last samples are always kept. `reference` (the undisturbed run, same time step) gives the
+/// attitude the errors are measured against at the same sample index (its last sample past its
+/// end); null (the roll gimbal) means bank 0 and the flight's first pitch and yaw.
+/// An empty flight gives an empty series. @throws primer::Error if max_points < 2.
+FlightSeries DecimateFlight(const plant::Trajectory& flight, const plant::Trajectory* reference,
+                            int max_points);
+
+/// The sample indices DecimateFlight keeps of an n-sample flight (same rule).
+std::vector<int> DecimatedIndices(int n, int max_points);
+
 /// Where a scenario flies.
 enum class ScenarioStand { kRollGimbal, kFree };
 /// "roll_gimbal" / "free".
@@ -163,6 +193,8 @@ struct ValidationOptions {
   /// A scenario that does not settle in attitude fails validation (the roll rate must settle
   /// always).
   bool require_attitude_settle = true;
+  /// Samples kept of each flight for the report (FlightSeries); 0: none kept, else >= 2.
+  int series_points = 300;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -172,6 +204,8 @@ struct ValidationOptions {
     a->Visit(Field("time_step_s", &time_step_s).Above(0.0).AtMost(1e-2).Unit("s"));
     a->Visit(Field("controller_period_s", &controller_period_s).Positive().Unit("s"));
     a->Visit(Field("require_attitude_settle", &require_attitude_settle));
+    a->Visit(Field("series_points", &series_points).NonNegative()
+                 .Doc("samples kept of each flight for the report; 0: none"));
   }
   /// True if usable; else false and "ValidationOptions: <field> = <value>, must be <rule>".
   bool IsValid(std::string* why) const;
@@ -195,6 +229,9 @@ struct ScenarioResult {
   bool tumbled = false;
   double trim_orbit_residual = -1.0;  ///< if started from trim
   double wall_time_s = -1.0;
+  /// The flight, decimated (empty if it did not fly or series_points = 0). Not a Serialize
+  /// field: the study writes it as columns (study/design_study.h).
+  FlightSeries series;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -250,10 +287,17 @@ struct ValidationResult {
 };
 
 /// Validates a candidate (file comment); evaluates its screening first (for the factory).
+/// `flights` (if not null) receives each flown scenario's full trajectory and its reference
+/// (empty on the gimbal), by scenario name (tests).
 /// @throws primer::Error for invalid options, a malformed candidate (DesignProblem::Evaluate) or
 ///   an empty factory.
+struct FlownScenario {
+  std::string name;
+  plant::Trajectory flight, reference;
+};
 ValidationResult ValidateDesign(const DesignProblem& problem, const Candidate& candidate,
                                 const ValidationOptions& options,
-                                const ControllerFactory& factory);
+                                const ControllerFactory& factory,
+                                std::vector<FlownScenario>* flights = nullptr);
 
 }  // namespace primer::design

@@ -7,6 +7,7 @@
 
 #include "common/error.h"
 #include "report/sensitivity_report.h"
+#include "study/design_study.h"
 #include "sensitivity/sensitivity.h"
 
 namespace primer::report {
@@ -111,6 +112,81 @@ void ValidationRows(const std::string& label, const json& validation, Table* t) 
                        Num(At(s, "roll_rate_settle_cycles")), Num(At(s, "attitude_settle_cycles")),
                        Num(At(s, "peak_attitude_error_deg")), Num(At(s, "primer_work_j")),
                        Num(At(s, "peak_primer_force_n")), s.value("reason", "")});
+  }
+}
+
+// One flown design's series for the response plots.
+struct Flown {
+  std::string label;
+  bool best = false;
+  bool paper = false;
+  const json* result = nullptr;  // the record's result (scenarios with series)
+};
+
+// Per scenario: the bank (roll error) and roll rate of the best design, the paper's sites and
+// the other finalists, from the series stored in the validation records.
+void ClosedLoopResponses(const json& summary, const std::vector<study::EvaluationRecord>& records,
+                         HtmlReport* page) {
+  std::vector<Flown> flown;
+  const int best = summary.value("best_finalist", -2);
+  const study::EvaluationRecord* paper = nullptr;
+  std::vector<const study::EvaluationRecord*> finalists;
+  for (const study::EvaluationRecord& r : records) {
+    if (r.kind == study::RecordKind::kReference && r.index == 1) paper = &r;
+    if (r.kind == study::RecordKind::kValidation) finalists.push_back(&r);
+  }
+  std::sort(finalists.begin(), finalists.end(),
+            [](const auto* a, const auto* b) { return a->task < b->task; });
+  for (const study::EvaluationRecord* r : finalists) {
+    if (r->task == best) {
+      flown.insert(flown.begin(), {"best (finalist " + std::to_string(r->task + 1) + "): " +
+                                       Sites(r->design), true, false, &r->result});
+    }
+  }
+  if (paper != nullptr) flown.push_back({"paper's sites: " + Sites(paper->design), false, true, &paper->result});
+  for (const study::EvaluationRecord* r : finalists) {
+    if (r->task != best) {
+      flown.push_back({"finalist " + std::to_string(r->task + 1) + ": " + Sites(r->design),
+                       false, false, &r->result});
+    }
+  }
+  // Scenario names in the study's order.
+  std::vector<std::string> names;
+  for (const Flown& f : flown) {
+    for (const json& s : f.result->value("scenarios", json::array())) {
+      const std::string n = s.value("name", std::string("?"));
+      if (s.contains("series") && std::find(names.begin(), names.end(), n) == names.end()) {
+        names.push_back(n);
+      }
+    }
+  }
+  if (names.empty()) return;
+  page->AddSection("Closed-loop responses");
+  page->AddParagraph("The bank (roll error against the undisturbed run in free flight, against "
+                     "level on the roll gimbal) and the roll rate after the kick, per scenario: "
+                     "the best design (thick), the paper's sites and the other finalists, each "
+                     "on its own plant. The curves are the stored samples of each flight "
+                     "(at most validation's series points per flight, first and last kept).");
+  for (const std::string& name : names) {
+    Plot bank, rate;
+    bank.title = name + ": bank after the kick";
+    bank.x_label = "time (s)";
+    bank.y_label = "roll error (deg)";
+    rate.title = name + ": roll rate after the kick";
+    rate.x_label = "time (s)";
+    rate.y_label = "roll rate p (rad/s)";
+    for (const Flown& f : flown) {
+      for (const json& s : f.result->value("scenarios", json::array())) {
+        if (s.value("name", std::string()) != name || !s.contains("series")) continue;
+        const design::FlightSeries fs =
+            study::FlightSeriesFromJson(s["series"], "study report: " + f.label + ", " + name);
+        const double width = f.best ? 3.0 : 1.5;
+        bank.series.push_back({f.label, fs.time_s, fs.roll_error_deg, SeriesStyle::kLines, width});
+        rate.series.push_back({f.label, fs.time_s, fs.roll_rate_radps, SeriesStyle::kLines, width});
+      }
+    }
+    page->AddPlot(bank, "Scenario '" + name + "': bank (roll error) against time.");
+    page->AddPlot(rate, "Scenario '" + name + "': roll rate against time.");
   }
 }
 
@@ -233,7 +309,8 @@ HtmlReport StudyHtmlReport(const json& summary,
                     "(screening.actuator). Settle cycles: wingbeats until the roll "
                     "rate (and the attitude) stay within the bands; -1 never. Primer work and "
                     "peak primer force come from the plant's joint loads, not the screening. "
-                    "The flights' time series are not stored; the metrics are.");
+                    "Each flight's time series, decimated, is stored in its record in "
+                    "evaluations.jsonl (result.scenarios[].series) and plotted below.");
   if (study.contains("validation") &&
       study["validation"].value("controller", std::string()) == "pd") {
     page.AddNote("These flights used the PD baseline, which stops the roll rate but neither "
@@ -263,6 +340,8 @@ HtmlReport StudyHtmlReport(const json& summary,
       page.AddTable(t);
     }
   }
+
+  ClosedLoopResponses(summary, records, &page);
 
   // Pareto front.
   page.AddSection("Pareto front (feasible screening evaluations)");

@@ -234,6 +234,71 @@ design::Evaluation EvaluationFromRecord(const EvaluationRecord& r) {
   return e;
 }
 
+nlohmann::json FlightSeriesToJson(const design::FlightSeries& s) {
+  auto column = [](const std::vector<double>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (double x : v) a.push_back(Num(x));
+    return a;
+  };
+  auto columns = [&](const std::vector<std::vector<double>>& v) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const std::vector<double>& c : v) a.push_back(column(c));
+    return a;
+  };
+  return {{"site_names", s.site_names},
+          {"time_s", column(s.time_s)},
+          {"roll_error_deg", column(s.roll_error_deg)},
+          {"pitch_error_deg", column(s.pitch_error_deg)},
+          {"yaw_error_deg", column(s.yaw_error_deg)},
+          {"roll_rate_radps", column(s.roll_rate_radps)},
+          {"left_length_m", columns(s.left_length_m)},
+          {"right_length_m", columns(s.right_length_m)}};
+}
+
+design::FlightSeries FlightSeriesFromJson(const nlohmann::json& j, const std::string& what) {
+  PRIMER_THROW_UNLESS(j.is_object(), what, ": a flight series must be a JSON object");
+  auto need = [&](const char* key) -> const nlohmann::json& {
+    PRIMER_THROW_UNLESS(j.contains(key) && j.at(key).is_array(), what, ": key '", key,
+                        "' is missing or not an array");
+    return j.at(key);
+  };
+  auto column = [&](const nlohmann::json& a, const std::string& key) {
+    std::vector<double> v;
+    PRIMER_THROW_UNLESS(a.is_array(), what, ": '", key, "' is not an array");
+    for (const nlohmann::json& x : a) v.push_back(ToDouble(x, what + ": '" + key + "'"));
+    return v;
+  };
+  design::FlightSeries s;
+  for (const nlohmann::json& n : need("site_names")) {
+    PRIMER_THROW_UNLESS(n.is_string(), what, ": 'site_names' holds a non-string");
+    s.site_names.push_back(n.get<std::string>());
+  }
+  s.time_s = column(need("time_s"), "time_s");
+  s.roll_error_deg = column(need("roll_error_deg"), "roll_error_deg");
+  s.pitch_error_deg = column(need("pitch_error_deg"), "pitch_error_deg");
+  s.yaw_error_deg = column(need("yaw_error_deg"), "yaw_error_deg");
+  s.roll_rate_radps = column(need("roll_rate_radps"), "roll_rate_radps");
+  for (const char* key : {"left_length_m", "right_length_m"}) {
+    std::vector<std::vector<double>>& out =
+        std::string(key) == "left_length_m" ? s.left_length_m : s.right_length_m;
+    for (const nlohmann::json& c : need(key)) out.push_back(column(c, key));
+    PRIMER_THROW_UNLESS(out.size() == s.site_names.size(), what, ": '", key, "' has ",
+                        out.size(), " columns for ", s.site_names.size(), " sites");
+  }
+  const std::size_t n = s.time_s.size();
+  auto same = [&](const std::vector<double>& v, const std::string& key) {
+    PRIMER_THROW_UNLESS(v.size() == n, what, ": '", key, "' has ", v.size(),
+                        " samples, 'time_s' has ", n);
+  };
+  same(s.roll_error_deg, "roll_error_deg");
+  same(s.pitch_error_deg, "pitch_error_deg");
+  same(s.yaw_error_deg, "yaw_error_deg");
+  same(s.roll_rate_radps, "roll_rate_radps");
+  for (const auto& c : s.left_length_m) same(c, "left_length_m");
+  for (const auto& c : s.right_length_m) same(c, "right_length_m");
+  return s;
+}
+
 nlohmann::json ValidationToJson(const design::ValidationResult& v) {
   nlohmann::json scenarios = nlohmann::json::array();
   for (const design::ScenarioResult& s : v.scenarios) {
@@ -250,6 +315,7 @@ nlohmann::json ValidationToJson(const design::ValidationResult& v) {
                          {"solver_failures", s.solver_failures},
                          {"tumbled", s.tumbled},
                          {"trim_orbit_residual", Num(s.trim_orbit_residual)}});
+    if (!s.series.empty()) scenarios.back()["series"] = FlightSeriesToJson(s.series);
   }
   return {{"passed", v.IsUsable()},
           {"controller", v.controller},
@@ -530,10 +596,17 @@ double ObjectiveOf(const EvaluationRecord& r) {
   return ToDouble(*it, "objective");
 }
 
+// A record for summary.json: the flights' series stay in evaluations.jsonl only.
 nlohmann::json Brief(const EvaluationRecord& r) {
+  nlohmann::json result = r.result;
+  if (result.is_object() && result.contains("scenarios") && result["scenarios"].is_array()) {
+    for (nlohmann::json& s : result["scenarios"]) {
+      if (s.is_object()) s.erase("series");
+    }
+  }
   return {{"kind", ToString(r.kind)}, {"task", r.task},     {"index", r.index},
           {"status", r.status},       {"reason", r.reason}, {"design", r.design},
-          {"result", r.result}};
+          {"result", result}};
 }
 
 }  // namespace

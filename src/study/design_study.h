@@ -45,7 +45,19 @@ EvaluationRecord EvaluationToRecord(const design::Evaluation& evaluation,
 /// The evaluation a screening record holds (the inverse of EvaluationToRecord but the time).
 /// @throws primer::Error for a malformed record.
 design::Evaluation EvaluationFromRecord(const EvaluationRecord& record);
+/// A validation's record result; each flown scenario's entry holds its FlightSeries under
+/// "series" (FlightSeriesToJson), so a record carries its own flights and a resumed study
+/// has exactly the data of an uninterrupted one (one line, one write).
 nlohmann::json ValidationToJson(const design::ValidationResult& validation);
+
+/// A flight series as columns: {"site_names": [..], "time_s": [..], "roll_error_deg": [..],
+/// "pitch_error_deg": [..], "yaw_error_deg": [..], "roll_rate_radps": [..], "left_length_m":
+/// [[..] per site], "right_length_m": [[..] per site]}; non-finite values as "nan"/"inf"/"-inf".
+/// Full double precision: FlightSeriesFromJson(FlightSeriesToJson(s)) == s for finite s.
+nlohmann::json FlightSeriesToJson(const design::FlightSeries& series);
+/// @throws primer::Error naming `what` and the missing or malformed key, or columns of
+///   different lengths.
+design::FlightSeries FlightSeriesFromJson(const nlohmann::json& json, const std::string& what);
 
 /// The status text of a record for a Termination: "ok" for kConverged, else its name.
 std::string StatusText(Termination status);

@@ -117,6 +117,11 @@ TEST_F(StudyCommandTest, ReportIsRebuiltFromTheFilesOnDisk) {
   EXPECT_EQ(after, before);
   EXPECT_NE(after.find("Pareto front"), std::string::npos);
   EXPECT_NE(after.find("</html>"), std::string::npos);
+  // The finalists' flights are plotted from the series stored in the records.
+  EXPECT_NE(after.find("Closed-loop responses"), std::string::npos);
+  EXPECT_NE(after.find("gimbal: bank after the kick"), std::string::npos);
+  EXPECT_NE(after.find("gimbal: roll rate after the kick"), std::string::npos);
+  EXPECT_EQ(after.find("time series are not stored"), std::string::npos);
   // The tiny study validates with the PD: the report says what that does not show.
   EXPECT_NE(after.find("PD baseline, which stops the roll rate but neither restores the bank"),
             std::string::npos);
@@ -136,6 +141,12 @@ TEST_F(StudyCommandTest, TwoJobsGiveTheRecordsOfOne) {
 // run, nothing repeated (keys are unique in the log) and nothing lost.
 TEST_F(StudyCommandTest, ResumeAfterKillNineMidWriteEqualsAnUninterruptedRun) {
   const std::string reference = Reference();
+  // Record 9 is the finalist's validation, the long line that carries its flight's series: a
+  // kill mid-way through it must not leave a half series behind either.
+  const std::vector<study::EvaluationRecord> in_order = study::ReadLog(reference);
+  ASSERT_GE(in_order.size(), 9u);
+  EXPECT_EQ(in_order[8].kind, study::RecordKind::kValidation);
+  EXPECT_TRUE(in_order[8].result["scenarios"][0].contains("series"));
   for (const char* at : {"1", "4", "9"}) {
     const std::string dir = Path(std::string("killed") + at);
     const pid_t pid = Spawn({kPrimer, "study", kTiny, "--out", dir},

@@ -1,8 +1,10 @@
 #include "design/validation.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -173,4 +175,92 @@ TEST(ValidationFields, OptionsAndResultsRoundTrip) {
 }
 
 }  // namespace
+
+TEST(DecimatedIndices, KeepsFirstAndLastAndAtMostTheLimit) {
+  EXPECT_TRUE(DecimatedIndices(0, 300).empty());
+  EXPECT_EQ(DecimatedIndices(1, 300), std::vector<int>({0}));
+  EXPECT_EQ(DecimatedIndices(4, 300), std::vector<int>({0, 1, 2, 3}));
+  EXPECT_EQ(DecimatedIndices(5, 2), std::vector<int>({0, 4}));
+  EXPECT_EQ(DecimatedIndices(5, 3), std::vector<int>({0, 2, 4}));
+  for (int n : {299, 300, 301, 5001, 10001}) {
+    const std::vector<int> idx = DecimatedIndices(n, 300);
+    ASSERT_EQ(idx.size(), static_cast<size_t>(std::min(n, 300))) << n;
+    EXPECT_EQ(idx.front(), 0);
+    EXPECT_EQ(idx.back(), n - 1);
+    // Evenly spread: every gap within one sample of (n-1)/(m-1).
+    const double gap = (n - 1.0) / (static_cast<double>(idx.size()) - 1.0);
+    for (size_t k = 1; k < idx.size(); ++k) {
+      EXPECT_GT(idx[k], idx[k - 1]);
+      EXPECT_LE(std::abs((idx[k] - idx[k - 1]) - gap), 1.0) << n << " " << k;
+    }
+  }
+  EXPECT_THROW(DecimatedIndices(10, 1), Error);
+}
+
+// The stored series is the flown trajectory at the kept indices: the same times, roll rates
+// and primer lengths, the bank from the attitude (on the gimbal the flight's own roll angle),
+// and nothing off the samples.
+TEST(ValidateDesign, SeriesIsTheFlownTrajectoryDecimated) {
+  ValidationOptions o = Gimbal(1.0, 6.0);
+  o.require_attitude_settle = false;
+  o.series_points = 40;
+  std::vector<FlownScenario> flights;
+  const ValidationResult r = ValidateDesign(Problem(), {{36.0}, {1}}, o, MakePdFactory(), &flights);
+  ASSERT_EQ(r.scenarios.size(), 1u) << r.BriefReport();
+  ASSERT_EQ(flights.size(), 1u);
+  const plant::Trajectory& traj = flights[0].flight;
+  const FlightSeries& s = r.scenarios[0].series;
+  const int n = static_cast<int>(traj.samples.size());
+  ASSERT_GT(n, 40);
+  ASSERT_EQ(s.time_s.size(), 40u);
+  EXPECT_EQ(s.site_names, traj.site_names);
+  ASSERT_EQ(s.left_length_m.size(), traj.site_names.size());
+  double peak_bank = 0.0;
+  for (int k = 0; k < 40; ++k) {
+    const int i = static_cast<int>(std::lround(k * (n - 1.0) / 39.0));
+    const plant::TrajectorySample& x = traj.samples[i];
+    EXPECT_EQ(s.time_s[k], x.time_s) << k;
+    EXPECT_EQ(s.roll_rate_radps[k], x.body_rates_radps[0]) << k;
+    EXPECT_NEAR(s.roll_error_deg[k], x.roll_deg, 1e-9) << k;  // gimbal: bank = roll
+    EXPECT_EQ(s.pitch_error_deg[k], x.pitch_deg - traj.samples[0].pitch_deg) << k;
+    for (size_t j = 0; j < traj.site_names.size(); ++j) {
+      EXPECT_EQ(s.left_length_m[j][k], x.primer_length_m(0, j)) << k;
+      EXPECT_EQ(s.right_length_m[j][k], x.primer_length_m(1, j)) << k;
+    }
+    peak_bank = std::max(peak_bank, std::abs(s.roll_error_deg[k]));
+  }
+  EXPECT_EQ(s.roll_rate_radps.front(), 6.0);  // the kick, from a start at rest in roll
+  EXPECT_EQ(s.time_s.back(), traj.samples.back().time_s);
+  EXPECT_LE(peak_bank, r.scenarios[0].peak_attitude_error_deg + 1e-12);
+  // The primer moves (the controller acts), so the length columns are not constant.
+  EXPECT_NE(s.left_length_m[0].front(), s.left_length_m[0].back());
+  EXPECT_EQ(DecimateFlight(traj, nullptr, 40), s);
+
+  o.series_points = 0;
+  const ValidationResult none = ValidateDesign(Problem(), {{36.0}, {1}}, o, MakePdFactory());
+  EXPECT_TRUE(none.scenarios[0].series.empty());
+  o.series_points = 1;
+  EXPECT_THROW(ValidateDesign(Problem(), {{36.0}, {1}}, o, MakePdFactory()), Error);
+}
+
+TEST(ValidateDesign, FreeFlightSeriesErrorsAreAgainstTheUndisturbedRun) {
+  // No kick: the flight is its own reference, so every error is zero while the attitude moves.
+  ValidationOptions o;
+  o.scenarios = {{"free", ScenarioStand::kFree, false, 0.0, 0.0, 0.0, 1.0}};
+  o.require_attitude_settle = false;
+  std::vector<FlownScenario> flights;
+  const ValidationResult r = ValidateDesign(Problem(), {{36.0}, {1}}, o, MakePdFactory(), &flights);
+  ASSERT_EQ(flights.size(), 1u) << r.BriefReport();
+  const FlightSeries& s = r.scenarios[0].series;
+  ASSERT_FALSE(s.empty());
+  for (size_t k = 0; k < s.time_s.size(); ++k) {
+    EXPECT_LT(std::abs(s.roll_error_deg[k]), 1e-9) << k;
+    EXPECT_LT(std::abs(s.pitch_error_deg[k]), 1e-9) << k;
+    EXPECT_LT(std::abs(s.yaw_error_deg[k]), 1e-9) << k;
+  }
+  const plant::Trajectory& f = flights[0].flight;
+  EXPECT_GT(std::abs(f.samples.back().pitch_deg - f.samples.front().pitch_deg), 1e-3)
+      << "the untrimmed robot should pitch, or this test shows nothing";
+}
+
 }  // namespace primer::design

@@ -2,12 +2,15 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <filesystem>
+#include <limits>
 #include <fstream>
 #include <string>
 
 #include <gtest/gtest.h>
 
+#include "common/error.h"
 #include "plant/plant_io.h"
 #include "plant/plant_model.h"
 #include "study/study_file.h"
@@ -57,6 +60,82 @@ TEST(DesignStudy, BestPlantFileFliesWhatTheValidationFlew) {
   EXPECT_NEAR(b.site_max(0) - b.site_min(0), 6e-3, 1e-12);
   EXPECT_NEAR(0.5 * (b.site_max(0) + b.site_min(0)), b.site_nominal(0), 1e-12);
   fs::remove_all(dir);
+}
+
+// A validation record's flight series survives the store exactly: written with the record
+// (one line of evaluations.jsonl), read back by ReadLog (what `primer report` reads) and
+// parsed into the same columns, bit for bit; non-finite values come back non-finite.
+TEST(FlightSeriesJson, RoundTripsThroughTheStoreExactly) {
+  design::FlightSeries s;
+  s.site_names = {"L3b", "L6"};
+  for (int k = 0; k < 257; ++k) {
+    const double t = k / 3.0e3;
+    s.time_s.push_back(t);
+    s.roll_error_deg.push_back(std::sin(7.1 * t) * 17.0 / 3.0);
+    s.pitch_error_deg.push_back(k == 5 ? -0.0 : 1e-310 * k);
+    s.yaw_error_deg.push_back(1e300 / (k + 1));
+    s.roll_rate_radps.push_back(6.0 * std::exp(-t / 0.0123));
+  }
+  s.left_length_m = {s.roll_rate_radps, s.time_s};
+  s.right_length_m = {s.time_s, s.roll_error_deg};
+  design::ValidationResult v;
+  v.status = Termination::kConverged;
+  v.controller = "pd";
+  design::ScenarioResult sc;
+  sc.name = "gimbal";
+  sc.status = Termination::kConverged;
+  sc.series = s;
+  v.scenarios = {sc};
+
+  const fs::path dir = fs::temp_directory_path() / ("flight_series_test." + std::to_string(getpid()));
+  fs::remove_all(dir);
+  {
+    ResultsStore store(dir.string(), OpenMode::kFresh, {{"name", "series"}});
+    EvaluationRecord r;
+    r.kind = RecordKind::kValidation;
+    r.task = 0;
+    r.index = 0;
+    r.status = "ok";
+    r.result = ValidationToJson(v);
+    store.Append(r);
+  }
+  const std::vector<EvaluationRecord> back = ReadLog(dir.string());
+  ASSERT_EQ(back.size(), 1u);
+  const nlohmann::json& scenario = back[0].result.at("scenarios").at(0);
+  ASSERT_TRUE(scenario.contains("series"));
+  const design::FlightSeries read = FlightSeriesFromJson(scenario["series"], "test");
+  EXPECT_TRUE(read == s);
+  EXPECT_TRUE(std::signbit(read.pitch_error_deg[5]));
+  EXPECT_EQ(read.pitch_error_deg[3], 3e-310);
+
+  // Non-finite samples (a diverging flight) are written as text and come back as such.
+  design::FlightSeries bad = s;
+  bad.roll_rate_radps[1] = std::numeric_limits<double>::quiet_NaN();
+  bad.roll_rate_radps[2] = -std::numeric_limits<double>::infinity();
+  const design::FlightSeries bad_back = FlightSeriesFromJson(
+      nlohmann::json::parse(FlightSeriesToJson(bad).dump()), "test");
+  EXPECT_TRUE(std::isnan(bad_back.roll_rate_radps[1]));
+  EXPECT_EQ(bad_back.roll_rate_radps[2], -std::numeric_limits<double>::infinity());
+  EXPECT_EQ(bad_back.roll_rate_radps[3], s.roll_rate_radps[3]);
+
+  // Malformed series name the key.
+  nlohmann::json j = FlightSeriesToJson(s);
+  j["roll_rate_radps"].erase(0);
+  try {
+    FlightSeriesFromJson(j, "f:7");
+    ADD_FAILURE() << "a short column was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("'roll_rate_radps'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("f:7"), std::string::npos) << e.what();
+  }
+  j = FlightSeriesToJson(s);
+  j.erase("time_s");
+  EXPECT_THROW(FlightSeriesFromJson(j, "f:7"), Error);
+  j = FlightSeriesToJson(s);
+  j["left_length_m"].erase(1);
+  EXPECT_THROW(FlightSeriesFromJson(j, "f:7"), Error);
+  fs::remove_all(dir);
+  fs::remove(dir.parent_path() / ("." + dir.filename().string() + ".primer-lock"));
 }
 
 }  // namespace
