@@ -119,9 +119,14 @@ void ValidationRows(const std::string& label, const json& validation, Table* t) 
 struct Flown {
   std::string label;
   bool best = false;
-  bool paper = false;
   const json* result = nullptr;  // the record's result (scenarios with series)
+  std::string where;             // the record, for messages
 };
+
+std::string Where(const study::EvaluationRecord& r) {
+  return std::string("evaluations.jsonl, ") + study::ToString(r.kind) + " record (task " +
+         std::to_string(r.task) + ", index " + std::to_string(r.index) + ")";
+}
 
 // Per scenario: the bank (roll error) and roll rate of the best design, the paper's sites and
 // the other finalists, from the series stored in the validation records.
@@ -140,24 +145,27 @@ void ClosedLoopResponses(const json& summary, const std::vector<study::Evaluatio
   for (const study::EvaluationRecord* r : finalists) {
     if (r->task == best) {
       flown.insert(flown.begin(), {"best (finalist " + std::to_string(r->task + 1) + "): " +
-                                       Sites(r->design), true, false, &r->result});
+                                       Sites(r->design), true, &r->result, Where(*r)});
     }
   }
-  if (paper != nullptr) flown.push_back({"paper's sites: " + Sites(paper->design), false, true, &paper->result});
+  if (paper != nullptr) {
+    flown.push_back({"paper's sites: " + Sites(paper->design), false, &paper->result,
+                     Where(*paper)});
+  }
   for (const study::EvaluationRecord* r : finalists) {
     if (r->task != best) {
       flown.push_back({"finalist " + std::to_string(r->task + 1) + ": " + Sites(r->design),
-                       false, false, &r->result});
+                       false, &r->result, Where(*r)});
     }
   }
   // Scenario names in the study's order.
   std::vector<std::string> names;
   for (const Flown& f : flown) {
+    if (!f.result->is_object()) continue;
     for (const json& s : f.result->value("scenarios", json::array())) {
+      if (!s.is_object() || !s.contains("series")) continue;
       const std::string n = s.value("name", std::string("?"));
-      if (s.contains("series") && std::find(names.begin(), names.end(), n) == names.end()) {
-        names.push_back(n);
-      }
+      if (std::find(names.begin(), names.end(), n) == names.end()) names.push_back(n);
     }
   }
   if (names.empty()) return;
@@ -165,8 +173,8 @@ void ClosedLoopResponses(const json& summary, const std::vector<study::Evaluatio
   page->AddParagraph("The bank (roll error against the undisturbed run in free flight, against "
                      "level on the roll gimbal) and the roll rate after the kick, per scenario: "
                      "the best design (thick), the paper's sites and the other finalists, each "
-                     "on its own plant. The curves are the stored samples of each flight "
-                     "(at most validation's series points per flight, first and last kept).");
+                     "on its own plant. The curves are the samples stored with each flight's record "
+                     "(decimated, the first and last kept).");
   for (const std::string& name : names) {
     Plot bank, rate;
     bank.title = name + ": bank after the kick";
@@ -176,10 +184,13 @@ void ClosedLoopResponses(const json& summary, const std::vector<study::Evaluatio
     rate.x_label = "time (s)";
     rate.y_label = "roll rate p (rad/s)";
     for (const Flown& f : flown) {
+      if (!f.result->is_object()) continue;
       for (const json& s : f.result->value("scenarios", json::array())) {
-        if (s.value("name", std::string()) != name || !s.contains("series")) continue;
+        if (!s.is_object() || s.value("name", std::string()) != name || !s.contains("series")) {
+          continue;
+        }
         const design::FlightSeries fs =
-            study::FlightSeriesFromJson(s["series"], "study report: " + f.label + ", " + name);
+            study::FlightSeriesFromJson(s["series"], f.where + ", scenario '" + name + "' series");
         const double width = f.best ? 3.0 : 1.5;
         bank.series.push_back({f.label, fs.time_s, fs.roll_error_deg, SeriesStyle::kLines, width});
         rate.series.push_back({f.label, fs.time_s, fs.roll_rate_radps, SeriesStyle::kLines, width});
