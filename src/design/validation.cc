@@ -371,8 +371,12 @@ ScenarioResult FlyScenario(const plant::PlantModel& model, const Scenario& sc,
   const control::PrimerLoads loads = control::ComputePrimerLoads(model, traj);
   res.primer_work_j = loads.work_j;
   res.peak_primer_force_n = loads.peak_force_n;
-  if (vo.series_points > 0) res.series = DecimateFlight(traj, free ? ref_traj.get() : nullptr, vo.series_points);
-  if (flights != nullptr) flights->push_back({sc.name, traj, free ? *ref_traj : plant::Trajectory()});
+  if (vo.series_points > 0) {
+    res.series = DecimateFlight(traj, free ? ref_traj.get() : nullptr, vo.series_points);
+  }
+  if (flights != nullptr) {
+    flights->push_back({sc.name, traj, free ? *ref_traj : plant::Trajectory()});
+  }
   res.wall_time_s = Seconds(t0);
 
   if (sum.termination != Termination::kConverged || !sum.finite) {

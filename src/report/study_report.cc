@@ -173,8 +173,8 @@ void ClosedLoopResponses(const json& summary, const std::vector<study::Evaluatio
   page->AddParagraph("The bank (roll error against the undisturbed run in free flight, against "
                      "level on the roll gimbal) and the roll rate after the kick, per scenario: "
                      "the best design (thick), the paper's sites and the other finalists, each "
-                     "on its own plant. The curves are the samples stored with each flight's record "
-                     "(decimated, the first and last kept).");
+                     "on its own plant. The curves are the samples stored with each flight's "
+                     "record (decimated, the first and last kept).");
   for (const std::string& name : names) {
     Plot bank, rate;
     bank.title = name + ": bank after the kick";

@@ -122,6 +122,9 @@ TEST_F(StudyCommandTest, ReportIsRebuiltFromTheFilesOnDisk) {
   EXPECT_NE(after.find("gimbal: bank after the kick"), std::string::npos);
   EXPECT_NE(after.find("gimbal: roll rate after the kick"), std::string::npos);
   EXPECT_EQ(after.find("time series are not stored"), std::string::npos);
+  EXPECT_NE(after.find("best (finalist 1): L6"), std::string::npos);
+  // The series live in the records only, not again in summary.json.
+  EXPECT_EQ(Read(fs::path(dir) / "summary.json").find("\"series\""), std::string::npos);
   // The tiny study validates with the PD: the report says what that does not show.
   EXPECT_NE(after.find("PD baseline, which stops the roll rate but neither restores the bank"),
             std::string::npos);

@@ -87,7 +87,8 @@ TEST(FlightSeriesJson, RoundTripsThroughTheStoreExactly) {
   sc.series = s;
   v.scenarios = {sc};
 
-  const fs::path dir = fs::temp_directory_path() / ("flight_series_test." + std::to_string(getpid()));
+  const fs::path dir =
+      fs::temp_directory_path() / ("flight_series_test." + std::to_string(getpid()));
   fs::remove_all(dir);
   {
     ResultsStore store(dir.string(), OpenMode::kFresh, {{"name", "series"}});
