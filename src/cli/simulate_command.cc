@@ -337,6 +337,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   std::string robustness_roll_kicks = "3,6,9";
   double robustness_pitch_yaw_kick = 6.0;
   std::string mpc_primer_modes = "all";
+  std::string mpc_predictor_states(control::ToString(control::MpcOptions{}.predictor_states));
   bool compare_primer_modes = false;
   std::string roll_target_turn = "auto";
   po::options_description options(
@@ -412,6 +413,12 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
        "controller mpc: the primer modes the MPC moves: all (every primer of both wings: the "
        "symmetric mode, which has pitch authority, and the left-right differential mode) or "
        "differential (left minus right only; the symmetric mode held at the nominal lengths)")
+      ("mpc-predictor-states",
+       po::value(&mpc_predictor_states)->default_value(mpc_predictor_states),
+       "controller mpc: the predictor's state vector: full (all of the plant's states) or "
+       "reduced (without the aerodynamic mode amplitudes, which the lifting line's linear "
+       "invariant determines: exact on the invariant, which every run from rest, a steady or "
+       "a trimmed state keeps; fewer states, a faster solve)")
       ("mpc-actuator-margin", po::value(&mpc.actuator_margin)->default_value(mpc.actuator_margin),
        "controller mpc: fraction in (0, 1] of the primer actuator's linear range (time constant "
        "times rate limit) the commands may lead the primer lengths by, i.e. the primer rate "
@@ -537,7 +544,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   pd.kd_m_per_radps2 = 1e-3 * pd_kd_mm;
   for (const char* name : {"solver", "mpc-mode", "mpc-nodes", "mpc-iterations", "mpc-c1",
                            "mpc-c2", "mpc-cv", "roll-target", "roll-target-time-constant",
-                           "roll-target-turn", "mpc-actuator-margin"}) {
+                           "roll-target-turn", "mpc-actuator-margin", "mpc-predictor-states"}) {
     PRIMER_THROW_UNLESS(mpc_flown || vm[name].defaulted(), "--", name,
                         " applies only to --controller mpc or --compare mpc (got "
                         "--controller ",
@@ -552,6 +559,7 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
   mpc.solver = control::MpcSolverFromString(mpc_solver);
   mpc.mode = control::MpcModeFromString(mpc_mode);
   mpc.primer_modes = control::MpcPrimerModesFromString(mpc_primer_modes);
+  mpc.predictor_states = control::PredictorStatesFromString(mpc_predictor_states);
   PRIMER_THROW_UNLESS(
       roll_target_turn == "auto" || roll_target_turn == "none" || roll_target_turn == "coordinated",
       "--roll-target-turn = '", roll_target_turn, "', must be one of: auto, none, coordinated");

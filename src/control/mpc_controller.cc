@@ -101,7 +101,7 @@ namespace {
 
 OcpConstraints MakeConstraints(const plant::PlantModel& model, const MpcOptions& options,
                                const MpcProblem& problem) {
-  const int nx = model.nx(), nu = model.nu(), ns = model.num_sites(), nv = problem.nu();
+  const int nx = problem.nx(), nu = model.nu(), ns = model.num_sites(), nv = problem.nu();
   const MatrixX& map = problem.control_map();
   const VectorX& offset = problem.control_offset();
   OcpConstraints c;
@@ -155,7 +155,7 @@ struct MpcController::Impl {
   Impl(const plant::PlantModel& m, const plant::PlantOptions& plant_options,
        const MpcOptions& options)
       : model(m),
-        problem(m, plant_options, options.cost, options.primer_modes),
+        problem(m, plant_options, options.cost, options.primer_modes, options.predictor_states),
         transcription(&problem, MakeCollocation(options), MakeConstraints(m, options, problem)),
         sqp(&transcription) {
     const auto& par = m.parameters();
@@ -264,8 +264,9 @@ const VectorX& MpcController::Prepare(double time_s, const Eigen::Ref<const Vect
   Impl& m = *impl_;
   HermiteSimpsonTranscription& t = m.transcription;
   const int nx = t.nx(), nu = t.nu(), N = t.num_nodes();
-  PRIMER_THROW_UNLESS(x.size() == nx && x.allFinite(), "MpcController: the state has size ",
-                      x.size(), " (expected ", nx, ") or is not finite");
+  PRIMER_THROW_UNLESS(x.size() == m.model.nx() && x.allFinite(),
+                      "MpcController: the state has size ", x.size(), " (expected ",
+                      m.model.nx(), ") or is not finite");
   const VectorX x_scaled = m.problem.ToScaled(x);
   if (!m.initialized) {
     m.reference = MakeMpcReference(m.model, options_,

@@ -131,6 +131,15 @@ struct MpcOptions {
   /// only, the symmetric mode held at nominal: the seed's planar-primer roll control, without
   /// the symmetric mode's pitch authority).
   MpcPrimerModes primer_modes = MpcPrimerModes::kAll;
+  /// The predictor's state vector (mpc_problem.h, "State vector"): kFull (the plant's 69
+  /// states) or kReduced (53: without the 16 aerodynamic mode amplitudes G̃, which the lifting
+  /// line's linear invariant determines). [choice] kReduced: exact on the invariant, which every
+  /// state the plant reaches from rest, a steady or a trimmed aerodynamic state satisfies (the
+  /// same closed loop to round-off, tests/control/mpc_controller_test.cc), and the dense
+  /// condensing and defect products scale as nx³ and nx²: one real-time update costs ~40 %
+  /// fewer instructions (benchmarks/track mpc_realtime against mpc_realtime_reduced). kFull
+  /// for a measured state off the invariant (an aerodynamic state from elsewhere).
+  PredictorStates predictor_states = PredictorStates::kReduced;
 
   /// True if usable; else false and "MpcOptions: field '<name>': <problem>" (CheckFields).
   bool IsValid(std::string* why) const;
@@ -184,6 +193,11 @@ struct MpcOptions {
                  .Doc("all: every primer command of both wings (symmetric and differential "
                       "modes); differential: left minus right only, the symmetric mode at "
                       "nominal"));
+    a->Visit(Field("predictor_states", &predictor_states)
+                 .Enum({{"full", PredictorStates::kFull}, {"reduced", PredictorStates::kReduced}})
+                 .Doc("full: the plant's states; reduced: without the aerodynamic mode "
+                      "amplitudes the lifting line's linear invariant determines (exact on "
+                      "the invariant)"));
   }
 };
 

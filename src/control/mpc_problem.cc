@@ -37,14 +37,15 @@ PredictorCost UnusedCost() { return PredictorCost{}; }
 }  // namespace
 
 MpcProblem::MpcProblem(const plant::PlantModel& model, const plant::PlantOptions& options,
-                       const MpcCost& cost, MpcPrimerModes modes)
-    : model_(model), predictor_(model, options, UnusedCost()), cost_(cost), modes_(modes) {
+                       const MpcCost& cost, MpcPrimerModes modes, PredictorStates states)
+    : model_(model), predictor_(model, options, UnusedCost(), states), cost_(cost),
+      modes_(modes) {
   std::string why;
   PRIMER_THROW_UNLESS(cost.IsValid(&why), why);
-  state_scale_ = VectorX::Ones(model.nx());
+  state_scale_ = VectorX::Ones(predictor_.nx());
   state_scale_.segment(plant::StateLayout::kPrimers, model.nu()).setConstant(kControlScale);
   nominal_u_scaled_ = model.NominalCommands() / kControlScale;
-  x_plant_.resize(model.nx());
+  x_plant_.resize(predictor_.nx());
   u_plant_.resize(model.nu());
   const int nu = model.nu(), ns = model.num_sites();
   if (modes == MpcPrimerModes::kAll) {
@@ -91,11 +92,13 @@ void MpcProblem::SetReference(Reference reference) {
 }
 
 VectorX MpcProblem::ToScaled(const Eigen::Ref<const VectorX>& x) const {
-  return x.cwiseQuotient(state_scale_);
+  return predictor_.PredictorState(x).cwiseQuotient(state_scale_);
 }
 
 VectorX MpcProblem::FromScaled(const Eigen::Ref<const VectorX>& x_scaled) const {
-  return x_scaled.cwiseProduct(state_scale_);
+  PRIMER_THROW_UNLESS(x_scaled.size() == nx(), "MpcProblem::FromScaled: size ", x_scaled.size(),
+                      ", must be ", nx());
+  return predictor_.PlantState(x_scaled.cwiseProduct(state_scale_));
 }
 
 void MpcProblem::Dynamics(double t, const Eigen::Ref<const VectorX>& x,

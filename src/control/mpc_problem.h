@@ -17,6 +17,15 @@
 /// x_s = S⁻¹ x, u_s = 1e3 u, so f_s = S⁻¹ f(S x_s, 1e-3 u_s), ∂f_s/∂x_s = S⁻¹ f_x S,
 /// ∂f_s/∂u_s = 1e-3 S⁻¹ f_u.
 ///
+/// ## State vector
+/// The state is the predictor's (PlantPredictor, PredictorStates): with kFull the plant state
+/// (nx = model.nx(), 69 for the Aerobat); with kReduced the plant state without the 16
+/// aerodynamic mode amplitudes G̃, which the lifting line's linear invariant G̃ = P (a1 g_1 +
+/// a2 g_2) determines (nx = model.nx() - N, 53). The reduction is exact on the invariant,
+/// which holds for every state the plant reaches from ξ = 0, a steady or a trimmed ξ (its time
+/// derivative is identically 0); the first 15 + 2 ns states (up to the primer lengths) are the
+/// plant's in both. ToScaled takes a plant state, FromScaled gives one.
+///
 /// ## Primer modes (issue 11, deliverable 7)
 /// With MpcPrimerModes::kAll the controls are every primer command of both wings (u, 2 ns:
 /// the symmetric and the differential modes). With kDifferential they are the ns
@@ -91,9 +100,11 @@ class MpcProblem : public OptimalControlProblem {
  public:
   /// @throws primer::Error if options or cost are invalid.
   MpcProblem(const plant::PlantModel& model, const plant::PlantOptions& options,
-             const MpcCost& cost, MpcPrimerModes modes = MpcPrimerModes::kAll);
+             const MpcCost& cost, MpcPrimerModes modes = MpcPrimerModes::kAll,
+             PredictorStates states = PredictorStates::kFull);
 
-  int nx() const override { return model_.nx(); }
+  /// The predictor's state count (file comment, "State vector").
+  int nx() const override { return predictor_.nx(); }
   /// The controls: model.nu() plant commands (kAll) or model.num_sites() differential
   /// amplitudes (kDifferential); scaled (mm).
   int nu() const override { return static_cast<int>(control_map_.cols()); }
@@ -112,10 +123,15 @@ class MpcProblem : public OptimalControlProblem {
   /// A reference along time (evaluated at every node's time); replaces the constant one.
   void SetReference(Reference reference);
 
-  /// Plant state (size nx) to scaled state, and back.
+  /// Plant state (size model.nx()) to scaled predictor state (size nx()), and back (in
+  /// kReduced FromScaled sets G̃ from the invariant).
+  /// @throws primer::Error if the size is wrong.
   VectorX ToScaled(const Eigen::Ref<const VectorX>& x) const;
   VectorX FromScaled(const Eigen::Ref<const VectorX>& x_scaled) const;
-  /// Scale of each state: x = scale ⊙ x_s (1e-3 on the primer lengths, 1 elsewhere).
+  /// The predictor's state vector (file comment, "State vector").
+  PredictorStates predictor_states() const { return predictor_.states(); }
+  /// Scale of each state (size nx()): x = scale ⊙ x_s (1e-3 on the primer lengths, 1
+  /// elsewhere).
   const VectorX& state_scale() const { return state_scale_; }
   /// Control unit: u (m) = kControlScale · u_s (mm).
   static constexpr double kControlScale = 1e-3;

@@ -48,6 +48,23 @@ struct PlantPredictor::Workspaces {
   MatrixX plant_f_x, plant_f_u;
 };
 
+std::string_view ToString(PredictorStates states) {
+  switch (states) {
+    case PredictorStates::kFull:
+      return "full";
+    case PredictorStates::kReduced:
+      return "reduced";
+  }
+  PRIMER_DEMAND(false);
+  return {};
+}
+
+PredictorStates PredictorStatesFromString(std::string_view text) {
+  if (text == "full") return PredictorStates::kFull;
+  if (text == "reduced") return PredictorStates::kReduced;
+  PRIMER_THROW("PredictorStates: '", std::string(text), "' is not one of full, reduced");
+}
+
 bool PredictorCost::IsValid(std::string* why) const {
   using ::primer::internal::Concatenate;
   auto fail = [why](const std::string& message) {

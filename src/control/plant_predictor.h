@@ -30,6 +30,7 @@
 
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include <Eigen/Core>
 
@@ -62,6 +63,11 @@ enum class PredictorStates {
   /// integrates from those (PlantPredictor::AeroInvariantResidual checks a state).
   kReduced,
 };
+
+/// "full" / "reduced".
+std::string_view ToString(PredictorStates states);
+/// @throws primer::Error naming the text and the valid values.
+PredictorStates PredictorStatesFromString(std::string_view text);
 
 /// Jet chunk width of the reference (all-input) Jacobian, PlantPredictor::ReferenceDynamics.
 inline constexpr int kJetChunk = 25;

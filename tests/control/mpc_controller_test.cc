@@ -191,6 +191,85 @@ TEST(MpcController, ClosedLoopRollGimbalSettles) {
   EXPECT_GT(std::abs(open_loop.samples.back().roll_deg), 10.0);
 }
 
+// The reduced predictor (MpcOptions::predictor_states, mpc_problem.h "State vector") solves the
+// same problem as the full one: from the kicked gimbal state (on the lifting line's invariant),
+// the warm start, one real-time step and the converged solve give the same costs to 1e-9
+// (relative), and the reduced iterate is the full one without the G̃ rows. Exact in
+// arithmetic: G̃ - P (a1 g_1 + a2 g_2) has zero rate for every state and command, so both the
+// Hermite-Simpson defects and their linearization carry it unchanged from x_0, where it is 0.
+TEST(MpcController, ReducedPredictorSolvesTheSameProblem) {
+  // Relative agreement of costs and absolute agreement (scaled units: rad, rad/s, mm, m²/s) of
+  // the iterates; round-off of two differently ordered 53- and 69-state eliminations.
+  constexpr double kCostTolerance = 1e-9;
+  constexpr double kIterateTolerance = 1e-7;
+  const plant::PlantModel& model = Aerobat();
+  const plant::PlantOptions plant_options = RollGimbal();
+  const VectorX x = KickedState(plant_options, 200);
+  const int a0 = model.layout().aero, n = model.aero().num_strips();
+  PlantPredictor check(model, plant_options, PredictorCost{});
+  ASSERT_LT(check.AeroInvariantResidual(x), 1e-12);
+  MpcOptions options = Converging();
+  options.predictor_states = PredictorStates::kFull;
+  MpcController full(model, plant_options, options);
+  options.predictor_states = PredictorStates::kReduced;
+  MpcController reduced(model, plant_options, options);
+  ASSERT_EQ(full.transcription()->nx(), model.nx());
+  ASSERT_EQ(reduced.transcription()->nx(), model.nx() - n);
+  EXPECT_EQ(reduced.problem()->predictor_states(), PredictorStates::kReduced);
+  // ToScaled / FromScaled round trip through the reduced state.
+  EXPECT_LT((reduced.problem()->FromScaled(reduced.problem()->ToScaled(x)) - x)
+                .lpNorm<Eigen::Infinity>(),
+            1e-12);
+  HermiteSimpsonTranscription* tf = full.transcription();
+  HermiteSimpsonTranscription* tr = reduced.transcription();
+  // z of the full problem without the G̃ rows of every node.
+  auto project = [&](const VectorX& z_full) {
+    VectorX z(tr->num_variables());
+    for (int k = 0; k < tf->num_nodes(); ++k) {
+      const auto xk = z_full.segment(tf->state_offset(k), tf->nx());
+      z.segment(tr->state_offset(k), tr->nx()) << xk.head(a0), xk.tail(2 * n);
+      z.segment(tr->control_offset(k), tr->nu()) =
+          z_full.segment(tf->control_offset(k), tf->nu());
+    }
+    EXPECT_EQ(z.size() - tr->state_offset(tf->num_nodes() - 1) - tr->nx() - tr->nu(),
+              z_full.size() - tf->state_offset(tf->num_nodes() - 1) - tf->nx() - tf->nu());
+    z.tail(z.size() - tr->state_offset(tf->num_nodes() - 1) - tr->nx() - tr->nu()) =
+        z_full.tail(z.size() - tr->state_offset(tf->num_nodes() - 1) - tr->nx() - tr->nu());
+    return z;
+  };
+  const VectorX start_full = full.Prepare(0.0, x);
+  const VectorX start_reduced = reduced.Prepare(0.0, x);
+  EXPECT_LT((project(start_full) - start_reduced).lpNorm<Eigen::Infinity>(), kIterateTolerance);
+  for (const bool converge : {false, true}) {
+    SCOPED_TRACE(converge ? "converged" : "one real-time step");
+    SqpOptions o;
+    o.constraint_tolerance = 1e-10;
+    if (!converge) {
+      o.mode = SqpMode::kRealTimeIteration;
+      o.max_iterations = 1;
+      o.accept_inexact_qp = true;
+    }
+    VectorX z_full = start_full, z_reduced = start_reduced;
+    SqpSolver sqp_full(tf), sqp_reduced(tr);
+    const SolveSummary sf = sqp_full.Solve(o, z_full);
+    const SolveSummary sr = sqp_reduced.Solve(o, z_reduced);
+    if (converge) {
+      ASSERT_EQ(sf.termination, Termination::kConverged) << sf.FullReport();
+      ASSERT_EQ(sr.termination, Termination::kConverged) << sr.FullReport();
+    }
+    EXPECT_EQ(sf.iterations, sr.iterations);
+    EXPECT_NEAR(sr.initial_cost, sf.initial_cost, kCostTolerance * sf.initial_cost);
+    EXPECT_NEAR(sr.cost, sf.cost, kCostTolerance * sf.cost);
+    EXPECT_LT((project(z_full) - z_reduced).lpNorm<Eigen::Infinity>(), kIterateTolerance);
+    // The full solution keeps G̃ on the invariant at every node.
+    for (int k = 0; k < tf->num_nodes(); ++k) {
+      EXPECT_LT(check.AeroInvariantResidual(
+                    full.problem()->FromScaled(z_full.segment(tf->state_offset(k), tf->nx()))),
+                kIterateTolerance);
+    }
+  }
+}
+
 // Differential mode only (issue 11, deliverable 7): the controls are the left-minus-right
 // amplitudes v, u = nominal ± v. Its Jacobians are the full problem's times the map M, and in
 // closed loop on the roll gimbal after the seed's kick every command sent keeps the symmetric
@@ -332,12 +411,14 @@ TEST(MpcOptions, FieldsCheckAndRoundTrip) {
   options.roll_target_time_constant_s = 0.04;
   options.roll_target_turn_rate_radps = -0.5;
   options.primer_modes = MpcPrimerModes::kDifferential;
+  options.predictor_states = PredictorStates::kFull;
   MpcOptions back;
   FieldsFromJson(FieldsToJson(options), "test", &back);
   EXPECT_EQ(back.solver, MpcSolver::kCeres);
   EXPECT_EQ(back.mode, MpcMode::kConverge);
   EXPECT_EQ(back.roll_target_deg, -12.5);
   EXPECT_EQ(back.primer_modes, MpcPrimerModes::kDifferential);
+  EXPECT_EQ(back.predictor_states, PredictorStates::kFull);
   EXPECT_EQ(back.roll_target_time_constant_s, 0.04);
   EXPECT_EQ(FieldsToJson(back), FieldsToJson(options));
 }
