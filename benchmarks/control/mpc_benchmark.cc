@@ -21,6 +21,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include "common/error.h"
 #include "common/rng.h"
 #include "control/ceres_reference.h"
 #include "control/plant_predictor.h"
@@ -186,6 +187,13 @@ enum class Backend { kRealTime, kConverge, kIpopt, kCeres };
   return solver->Solve(options, *z);
 }
 
+// One converging solve (SqpOptions' defaults), out of line for the same reason. Its own
+// options inside keep it from being folded with RealTimeUpdate (identical code would be merged
+// under one name, and benchmarks/track would find neither).
+[[gnu::noinline]] SolveSummary ConvergeSolve(SqpSolver* solver, VectorX* z) {
+  return solver->Solve(SqpOptions{}, *z);
+}
+
 // Solves the sequence's problems in turn (cycling) with one backend; counters from the solvers'
 // own timers.
 void RunMpc(benchmark::State& state, Backend backend, OptimalControlProblem* problem,
@@ -202,7 +210,6 @@ void RunMpc(benchmark::State& state, Backend backend, OptimalControlProblem* pro
   rti.mode = SqpMode::kRealTimeIteration;
   rti.max_iterations = 1;
   rti.accept_inexact_qp = true;  // as the MPC's real-time mode
-  SqpOptions converge;
   std::vector<double> times_ms;
   double iterations = 0.0, max_defect = 0.0, failures = 0.0, eval_ms = 0.0, linalg_ms = 0.0;
   double max_cost_gap = 0.0;
@@ -221,7 +228,7 @@ void RunMpc(benchmark::State& state, Backend backend, OptimalControlProblem* pro
         s = RealTimeUpdate(&solver, rti, &z);
         break;
       case Backend::kConverge:
-        s = solver.Solve(converge, z);
+        s = ConvergeSolve(&solver, &z);
         break;
       case Backend::kIpopt:
         s = SolveWithIpopt(IpoptOptions{}, &t, z);
@@ -285,7 +292,7 @@ struct PlantMpc {
   Sequence sequence;
 };
 
-PlantMpc MakePlantMpc(int nodes) {
+PlantMpc MakePlantMpc(int nodes, PredictorStates states) {
   PlantMpc m;
   m.model = std::make_unique<plant::PlantModel>(plant::LoadPlant("aerobat"));
   plant::PlantOptions options;
@@ -294,6 +301,7 @@ PlantMpc MakePlantMpc(int nodes) {
   options.stand.free_rotations = {true, false, false};
   MpcOptions mpc;
   mpc.horizon_nodes = nodes;
+  mpc.predictor_states = states;
   mpc.mode = MpcMode::kConverge;
   mpc.constraint_tolerance = 1e-10;
   // No wall-time limit on the fixture's solves: under callgrind (~50x slower) the default 1 s
@@ -324,15 +332,24 @@ PlantMpc MakePlantMpc(int nodes) {
   return m;
 }
 
-PlantMpc& Plant(int nodes) {
-  static PlantMpc* five = new PlantMpc(MakePlantMpc(5));
+// `states`: the predictor's state vector. The benchmarks without a /reduced suffix keep kFull
+// (the 69 plant states) so that their tracked counts stay comparable across commits; /reduced
+// is MpcOptions' default (53 states, mpc_problem.h "State vector").
+PlantMpc& Plant(int nodes, PredictorStates states = PredictorStates::kFull) {
+  if (states == PredictorStates::kReduced) {
+    PRIMER_DEMAND(nodes == 5);
+    static PlantMpc* reduced = new PlantMpc(MakePlantMpc(5, PredictorStates::kReduced));
+    return *reduced;
+  }
+  static PlantMpc* five = new PlantMpc(MakePlantMpc(5, PredictorStates::kFull));
   if (nodes == 5) return *five;
-  static PlantMpc* three = new PlantMpc(MakePlantMpc(3));
+  static PlantMpc* three = new PlantMpc(MakePlantMpc(3, PredictorStates::kFull));
   return *three;
 }
 
-void RunPlant(benchmark::State& state, Backend backend, int nodes) {
-  PlantMpc& mpc = Plant(nodes);
+void RunPlant(benchmark::State& state, Backend backend, int nodes,
+              PredictorStates states = PredictorStates::kFull) {
+  PlantMpc& mpc = Plant(nodes, states);
   HermiteSimpsonTranscription* t = mpc.controller->transcription();
   RunMpc(state, backend, mpc.controller->problem(), t->options(), t->constraints(),
          mpc.sequence);
@@ -342,9 +359,21 @@ void BM_MpcSolvePlant_Converge(benchmark::State& state) { RunPlant(state, Backen
 void BM_MpcSolvePlant_Ipopt(benchmark::State& state) { RunPlant(state, Backend::kIpopt, 5); }
 void BM_MpcSolvePlant_Converge3(benchmark::State& state) { RunPlant(state, Backend::kConverge, 3); }
 void BM_MpcSolvePlant_Ceres3(benchmark::State& state) { RunPlant(state, Backend::kCeres, 3); }
+void BM_MpcSolvePlant_RealTimeReduced(benchmark::State& state) {
+  RunPlant(state, Backend::kRealTime, 5, PredictorStates::kReduced);
+}
+void BM_MpcSolvePlant_ConvergeReduced(benchmark::State& state) {
+  RunPlant(state, Backend::kConverge, 5, PredictorStates::kReduced);
+}
 BENCHMARK(BM_MpcSolvePlant_RealTime)->Name("BM_MpcSolvePlant/RealTime")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSolvePlant_Converge)->Name("BM_MpcSolvePlant/Converge")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSolvePlant_Ipopt)->Name("BM_MpcSolvePlant/Ipopt")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolvePlant_RealTimeReduced)
+    ->Name("BM_MpcSolvePlant/RealTime/reduced")
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolvePlant_ConvergeReduced)
+    ->Name("BM_MpcSolvePlant/Converge/reduced")
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSolvePlant_Converge3)->Name("BM_MpcSolvePlant/Converge/nodes:3")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSolvePlant_Ceres3)
     ->Name("BM_MpcSolvePlant/Ceres/nodes:3")
