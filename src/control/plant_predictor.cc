@@ -35,7 +35,8 @@ struct PlantPredictor::Workspaces {
         lift_rhs(7, model.aero().num_strips()),
         scaled_induction(model.aero().num_strips(), model.aero().num_strips()),
         plant_x(model.nx()), plant_f(model.nx()), plant_f_x(model.nx(), model.nx()),
-        plant_f_u(model.nx(), model.nu()) {}
+        plant_f_u(model.nx(), model.nu()),
+        reduce_chain(model.nx() - model.aero().num_strips(), model.aero().num_strips()) {}
   plant::DynamicsWorkspace<double> scalar;
   plant::DynamicsWorkspace<Jet> jet;
   plant::DynamicsWorkspace<JetFast> fast;
@@ -46,6 +47,8 @@ struct PlantPredictor::Workspaces {
   // kReduced: the plant state, its f and Jacobians.
   VectorX plant_x, plant_f;
   MatrixX plant_f_x, plant_f_u;
+  // kReduced: (∂f/∂G̃) P on the predictor's rows (nx() × N), Reduce's scratch.
+  mutable MatrixX reduce_chain;
 };
 
 std::string_view ToString(PredictorStates states) {
@@ -153,36 +156,29 @@ void PlantPredictor::Reduce(Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u,
   const aero::WagnerCoefficients& wagner = lifting.options().wagner;
   const int a0 = model_.layout().aero, n = lifting.num_stations();
   const Workspaces& w = *ws_;
-  // Rows and columns of the predictor = the plant's without [a0, a0 + n).
-  auto plant_index = [a0, n](int i) { return i < a0 ? i : i + n; };
-  const int nr = nx();
-  for (int i = 0; i < nr; ++i) f[i] = w.plant_f[plant_index(i)];
+  // Rows and columns of the predictor = the plant's without [a0, a0 + n): the plant's first a0
+  // and its last 2n, copied as blocks.
+  f.head(a0) = w.plant_f.head(a0);
+  f.tail(2 * n) = w.plant_f.tail(2 * n);
   if (!with_jacobians) return;
   if (f_u) {
-    for (int c = 0; c < model_.nu(); ++c) {
-      for (int i = 0; i < nr; ++i) (*f_u)(i, c) = w.plant_f_u(plant_index(i), c);
-    }
+    f_u->topRows(a0) = w.plant_f_u.topRows(a0);
+    f_u->bottomRows(2 * n) = w.plant_f_u.bottomRows(2 * n);
   }
   if (f_x == nullptr) return;
-  for (int c = 0; c < nr; ++c) {
-    for (int i = 0; i < nr; ++i) (*f_x)(i, c) = w.plant_f_x(plant_index(i), plant_index(c));
-  }
-  // Chain rule through G̃ = P (a1 g_1 + a2 g_2): column g_k,j gains Σ_m ∂f/∂G̃_m a_k P(m, j).
+  const MatrixX& F = w.plant_f_x;
+  f_x->topLeftCorner(a0, a0) = F.topLeftCorner(a0, a0);
+  f_x->topRightCorner(a0, 2 * n) = F.topRightCorner(a0, 2 * n);
+  f_x->bottomLeftCorner(2 * n, a0) = F.bottomLeftCorner(2 * n, a0);
+  f_x->bottomRightCorner(2 * n, 2 * n) = F.bottomRightCorner(2 * n, 2 * n);
+  // Chain rule through G̃ = P (a1 g_1 + a2 g_2): the g_k columns gain a_k (∂f/∂G̃) P, with
+  // ∂f/∂G̃ the plant's G̃ columns on the predictor's rows.
   const MatrixX& P = lifting.collocation_inverse();
-  for (int j = 0; j < n; ++j) {
-    for (int m = 0; m < n; ++m) {
-      const double pmj = P(m, j);
-      if (pmj == 0.0) continue;
-      const double* dg = w.plant_f_x.col(a0 + m).data();
-      double* c1 = f_x->col(a0 + j).data();
-      double* c2 = f_x->col(a0 + n + j).data();
-      for (int i = 0; i < nr; ++i) {
-        const double d = dg[plant_index(i)] * pmj;
-        c1[i] += wagner.a1 * d;
-        c2[i] += wagner.a2 * d;
-      }
-    }
-  }
+  auto& chain = w.reduce_chain;
+  chain.topRows(a0).noalias() = F.block(0, a0, a0, n) * P;
+  chain.bottomRows(2 * n).noalias() = F.block(a0 + n, a0, 2 * n, n) * P;
+  f_x->middleCols(a0, n) += wagner.a1 * chain;
+  f_x->middleCols(a0 + n, n) += wagner.a2 * chain;
 }
 int PlantPredictor::nu() const { return model_.nu(); }
 int PlantPredictor::nr() const { return 12 + model_.nu(); }
