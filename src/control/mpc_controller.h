@@ -8,7 +8,9 @@
 /// primer commands to the actuators.
 ///
 /// ## The problem of one update
-/// - Decisions: node states (all 69 plant states, primers in mm) and node controls (every primer
+/// - Decisions: node states (the predictor's: by default the 53 of predictor_states = kReduced,
+///   the plant's 69 without the aerodynamic mode amplitudes the lifting line's linear invariant
+///   fixes, or all 69 with kFull; primers in mm) and node controls (every primer
 ///   command of both wings, mm: the differential and the symmetric modes; or, with
 ///   primer_modes = kDifferential, the left-minus-right amplitudes only, mpc_problem.h).
 /// - x_0 = the measured state (all components; the crank, primer and aerodynamic states are
