@@ -324,11 +324,23 @@ void HermiteSimpsonTranscription::Evaluate(const Eigen::Ref<const VectorX>& z, b
   const bool simpson = options_.cost_quadrature == CostQuadrature::kSimpson;
   step_ = h;
 
+  // Without the left state blocks, a fixed x_0 (all components, equal to x_initial) and node
+  // cost quadrature, ∂f/∂x at node 0 enters nothing: only ∂d_0/∂x_0 and the Simpson
+  // midpoint residual's ∂/∂x_0 use it, and DefectStateJacobianTimes(0, ·) is needed only
+  // when x_0 moves. Node 0 then gets ∂f/∂u alone.
+  bool skip_x0 = jacobians && !left_state_blocks && !simpson &&
+                 num_initial_conditions_ == nx_;
+  for (int r = 0; skip_x0 && r < num_initial_conditions_; ++r) {
+    const int i = initial_components_[r];
+    skip_x0 = z[state_offset(0) + i] == constraints_.x_initial[i];
+  }
+  node_f_x_valid_0_ = !skip_x0;
   // Node slopes (and Jacobians), each node once.
   for (int k = 0; k < N; ++k) {
     problem_->Dynamics(NodeTime(z, k), z.segment(state_offset(k), nx_),
                        z.segment(control_offset(k), nu_), node_f_.col(k),
-                       jacobians ? &node_f_x_[k] : nullptr, jacobians ? &node_f_u_[k] : nullptr);
+                       jacobians && !(k == 0 && skip_x0) ? &node_f_x_[k] : nullptr,
+                       jacobians ? &node_f_u_[k] : nullptr);
   }
 
   // Boundary conditions.
@@ -434,6 +446,7 @@ void HermiteSimpsonTranscription::DefectStateJacobianTimes(int k, const Eigen::R
                 out.cols() == in.cols());
   // ∂d_k/∂x_k = -I - c f_x,k - 4c f_x,m (½I + (h/8) f_x,k), c = h/6:
   // out = -in - c w - f_x,m (2c in + (ch/2) w) with w = f_x,k in.
+  PRIMER_DEMAND(k > 0 || node_f_x_valid_0_);
   const double h = step_, c = h / 6.0;
   const MatrixX w = node_f_x_[k] * in;
   const MatrixX inner = (2.0 * c) * in + (0.5 * c * h) * w;

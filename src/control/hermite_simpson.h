@@ -157,7 +157,9 @@ class HermiteSimpsonTranscription {
   /// Jacobians (block values only; the layout is fixed). z: size num_variables().
   /// `left_state_blocks` = false leaves the defect blocks' ∂d_k/∂x_k columns unset (stale) and
   /// saves their nx x nx x nx products: for a caller that needs them only times a few columns
-  /// (DefectStateJacobianTimes), e.g. the condensed SQP step.
+  /// (DefectStateJacobianTimes), e.g. the condensed SQP step. If then also x_0 equals
+  /// x_initial in every component and the cost is at the nodes, ∂f/∂x at node 0 is not
+  /// evaluated (nothing uses it; DefectStateJacobianTimes(0, ·) must not be called).
   void Evaluate(const Eigen::Ref<const VectorX>& z, bool jacobians, bool left_state_blocks = true);
   /// out = ∂d_k/∂x_k · in (in, out: nx rows, as many columns) from the node and midpoint
   /// Jacobians of the last Evaluate with jacobians (whether or not it formed that block);
@@ -233,6 +235,7 @@ class HermiteSimpsonTranscription {
   // Scratch, sized at construction: per-node slopes and Jacobians, one midpoint's.
   MatrixX node_f_;  // nx x N
   std::vector<MatrixX> node_f_x_, node_f_u_;
+  bool node_f_x_valid_0_ = true;  // false: the last Evaluate skipped ∂f/∂x at node 0
   VectorX f_m_, x_m_, u_m_, r_;
   // The midpoint Jacobians ∂f/∂x of every interval (DefectStateJacobianTimes), the node
   // spacing h of the last Evaluate.

@@ -15,6 +15,9 @@ namespace primer::control {
 using Jet = ceres::Jet<double, kJetChunk>;
 using Jet4 = ceres::Jet<double, 4>;
 using JetFast = ceres::Jet<double, kPredictorJetWidth>;
+// ∂f/∂u alone (f_x not asked for): Jets over the commands only, up to 3 sites per wing.
+constexpr int kControlJetWidth = 6;
+using JetControl = ceres::Jet<double, kControlJetWidth>;
 
 namespace {
 
@@ -32,6 +35,7 @@ struct PlantPredictor::Workspaces {
   explicit Workspaces(const plant::PlantModel& model)
       : scalar(model), jet(model), fast(model), x(model.nx()), u(model.nu()),
         x_dot(model.nx()), fast_x(model.nx()), fast_u(model.nu()), fast_x_dot(model.nx()),
+        control(model), control_x(model.nx()), control_u(model.nu()), control_x_dot(model.nx()),
         lift_rhs(7, model.aero().num_strips()),
         scaled_induction(model.aero().num_strips(), model.aero().num_strips()),
         plant_x(model.nx()), plant_f(model.nx()), plant_f_x(model.nx(), model.nx()),
@@ -42,6 +46,8 @@ struct PlantPredictor::Workspaces {
   plant::DynamicsWorkspace<JetFast> fast;
   plant::VectorXT<Jet> x, u, x_dot;
   plant::VectorXT<JetFast> fast_x, fast_u, fast_x_dot;
+  plant::DynamicsWorkspace<JetControl> control;
+  plant::VectorXT<JetControl> control_x, control_u, control_x_dot;
   // ∂rhs/∂G̃ (7 × N) and W K (N × N) of the aerodynamic block.
   MatrixX lift_rhs, scaled_induction;
   // kReduced: the plant state, its f and Jacobians.
@@ -193,8 +199,8 @@ void PlantPredictor::Dynamics(double, const Eigen::Ref<const VectorX>& x,
   Workspaces& w = *ws_;
   Expand(x);
   const bool with_jacobians = f_x != nullptr || f_u != nullptr;
-  FullDynamics(w.plant_x, u, w.plant_f, with_jacobians ? &w.plant_f_x : nullptr,
-               with_jacobians ? &w.plant_f_u : nullptr);
+  FullDynamics(w.plant_x, u, w.plant_f, f_x ? &w.plant_f_x : nullptr,
+               f_u ? &w.plant_f_u : nullptr);
   Reduce(f, f_x, f_u, with_jacobians);
 }
 
@@ -227,6 +233,23 @@ void PlantPredictor::FullDynamics(const Eigen::Ref<const VectorX>& x,
   Workspaces& w = *ws_;
   const int nx = model_.nx(), nu = model_.nu();
   const int n_state = NonlinearStateCount(model_);
+  if (f_x == nullptr && nu <= kControlJetWidth) {
+    // ∂f/∂u only (the condensed SQP step needs no ∂f/∂x at a fixed initial node): one pass
+    // with Jets over the commands, a quarter of the structured pass's width.
+    for (int i = 0; i < nx; ++i) w.control_x[i] = JetControl(x[i]);
+    for (int i = 0; i < nu; ++i) w.control_u[i] = JetControl(u[i], i);
+    if (!plant::EvaluateDynamics<JetControl>(model_, options_, w.control_x, w.control_u, false,
+                                             &w.control, w.control_x_dot)) {
+      f.setConstant(std::numeric_limits<double>::quiet_NaN());
+      f_u->setConstant(std::numeric_limits<double>::quiet_NaN());
+      return;
+    }
+    for (int r = 0; r < nx; ++r) f[r] = w.control_x_dot[r].a;
+    for (int c = 0; c < nu; ++c) {
+      for (int r = 0; r < nx; ++r) (*f_u)(r, c) = w.control_x_dot[r].v[c];
+    }
+    return;
+  }
   auto fail = [&] {
     f.setConstant(std::numeric_limits<double>::quiet_NaN());
     if (f_x) f_x->setConstant(std::numeric_limits<double>::quiet_NaN());

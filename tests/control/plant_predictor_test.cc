@@ -277,6 +277,30 @@ TEST(PlantPredictor, ReducedPredictorIsThePlantOnTheInvariant) {
   EXPECT_THROW(reduced.PlantState(flight.x), primer::Error);
 }
 
+// ∂f/∂u alone (f_x null: one pass with Jets over the commands only) is the structured pass's
+// ∂f/∂u, and f the same, in both state vectors; the f_u columns are checked against central
+// differences by the tests above through the structured pass.
+TEST(PlantPredictor, ControlJacobianAloneMatchesTheStructuredPass) {
+  // Both are forward-mode derivatives of the same operations; only the lanes differ.
+  constexpr double kTolerance = 1e-12;
+  const plant::PlantModel& model = Aerobat();
+  const Flight flight = MakeFlight();
+  for (const PredictorStates states : {PredictorStates::kFull, PredictorStates::kReduced}) {
+    SCOPED_TRACE(std::string(ToString(states)));
+    PlantPredictor predictor(model, plant::PlantOptions{}, PredictorCost{}, states);
+    const int nx = predictor.nx(), nu = model.nu();
+    const VectorX x = predictor.PredictorState(flight.x);
+    VectorX f(nx), f_alone(nx);
+    MatrixX f_x(nx, nx), f_u(nx, nu), f_u_alone(nx, nu);
+    predictor.Dynamics(0.0, x, flight.u, f, &f_x, &f_u);
+    predictor.Dynamics(0.0, x, flight.u, f_alone, nullptr, &f_u_alone);
+    EXPECT_LT((f_alone - f).lpNorm<Eigen::Infinity>(), kTolerance * f.lpNorm<Eigen::Infinity>());
+    EXPECT_LT((f_u_alone - f_u).lpNorm<Eigen::Infinity>(),
+              kTolerance * f_u.lpNorm<Eigen::Infinity>());
+    EXPECT_GT(f_u.lpNorm<Eigen::Infinity>(), 0.0);
+  }
+}
+
 TEST(PlantPredictor, ResidualJacobianMatchesFiniteDifferences) {
   const plant::PlantModel& model = Aerobat();
   PredictorCost cost;
