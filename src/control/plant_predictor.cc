@@ -15,6 +15,9 @@ namespace primer::control {
 using Jet = ceres::Jet<double, kJetChunk>;
 using Jet4 = ceres::Jet<double, 4>;
 using JetFast = ceres::Jet<double, kPredictorJetWidth>;
+// ∂f/∂u alone (f_x not asked for): Jets over the commands only, up to 3 sites per wing.
+constexpr int kControlJetWidth = 6;
+using JetControl = ceres::Jet<double, kControlJetWidth>;
 
 namespace {
 
@@ -32,21 +35,44 @@ struct PlantPredictor::Workspaces {
   explicit Workspaces(const plant::PlantModel& model)
       : scalar(model), jet(model), fast(model), x(model.nx()), u(model.nu()),
         x_dot(model.nx()), fast_x(model.nx()), fast_u(model.nu()), fast_x_dot(model.nx()),
+        control(model), control_x(model.nx()), control_u(model.nu()), control_x_dot(model.nx()),
         lift_rhs(7, model.aero().num_strips()),
         scaled_induction(model.aero().num_strips(), model.aero().num_strips()),
         plant_x(model.nx()), plant_f(model.nx()), plant_f_x(model.nx(), model.nx()),
-        plant_f_u(model.nx(), model.nu()) {}
+        plant_f_u(model.nx(), model.nu()),
+        reduce_chain(model.nx() - model.aero().num_strips(), model.aero().num_strips()) {}
   plant::DynamicsWorkspace<double> scalar;
   plant::DynamicsWorkspace<Jet> jet;
   plant::DynamicsWorkspace<JetFast> fast;
   plant::VectorXT<Jet> x, u, x_dot;
   plant::VectorXT<JetFast> fast_x, fast_u, fast_x_dot;
+  plant::DynamicsWorkspace<JetControl> control;
+  plant::VectorXT<JetControl> control_x, control_u, control_x_dot;
   // ∂rhs/∂G̃ (7 × N) and W K (N × N) of the aerodynamic block.
   MatrixX lift_rhs, scaled_induction;
   // kReduced: the plant state, its f and Jacobians.
   VectorX plant_x, plant_f;
   MatrixX plant_f_x, plant_f_u;
+  // kReduced: (∂f/∂G̃) P on the predictor's rows (nx() × N), Reduce's scratch.
+  mutable MatrixX reduce_chain;
 };
+
+std::string_view ToString(PredictorStates states) {
+  switch (states) {
+    case PredictorStates::kFull:
+      return "full";
+    case PredictorStates::kReduced:
+      return "reduced";
+  }
+  PRIMER_DEMAND(false);
+  return {};
+}
+
+PredictorStates PredictorStatesFromString(std::string_view text) {
+  if (text == "full") return PredictorStates::kFull;
+  if (text == "reduced") return PredictorStates::kReduced;
+  PRIMER_THROW("PredictorStates: '", std::string(text), "' is not one of full, reduced");
+}
 
 bool PredictorCost::IsValid(std::string* why) const {
   using ::primer::internal::Concatenate;
@@ -136,36 +162,29 @@ void PlantPredictor::Reduce(Eigen::Ref<VectorX> f, MatrixX* f_x, MatrixX* f_u,
   const aero::WagnerCoefficients& wagner = lifting.options().wagner;
   const int a0 = model_.layout().aero, n = lifting.num_stations();
   const Workspaces& w = *ws_;
-  // Rows and columns of the predictor = the plant's without [a0, a0 + n).
-  auto plant_index = [a0, n](int i) { return i < a0 ? i : i + n; };
-  const int nr = nx();
-  for (int i = 0; i < nr; ++i) f[i] = w.plant_f[plant_index(i)];
+  // Rows and columns of the predictor = the plant's without [a0, a0 + n): the plant's first a0
+  // and its last 2n, copied as blocks.
+  f.head(a0) = w.plant_f.head(a0);
+  f.tail(2 * n) = w.plant_f.tail(2 * n);
   if (!with_jacobians) return;
   if (f_u) {
-    for (int c = 0; c < model_.nu(); ++c) {
-      for (int i = 0; i < nr; ++i) (*f_u)(i, c) = w.plant_f_u(plant_index(i), c);
-    }
+    f_u->topRows(a0) = w.plant_f_u.topRows(a0);
+    f_u->bottomRows(2 * n) = w.plant_f_u.bottomRows(2 * n);
   }
   if (f_x == nullptr) return;
-  for (int c = 0; c < nr; ++c) {
-    for (int i = 0; i < nr; ++i) (*f_x)(i, c) = w.plant_f_x(plant_index(i), plant_index(c));
-  }
-  // Chain rule through G̃ = P (a1 g_1 + a2 g_2): column g_k,j gains Σ_m ∂f/∂G̃_m a_k P(m, j).
+  const MatrixX& F = w.plant_f_x;
+  f_x->topLeftCorner(a0, a0) = F.topLeftCorner(a0, a0);
+  f_x->topRightCorner(a0, 2 * n) = F.topRightCorner(a0, 2 * n);
+  f_x->bottomLeftCorner(2 * n, a0) = F.bottomLeftCorner(2 * n, a0);
+  f_x->bottomRightCorner(2 * n, 2 * n) = F.bottomRightCorner(2 * n, 2 * n);
+  // Chain rule through G̃ = P (a1 g_1 + a2 g_2): the g_k columns gain a_k (∂f/∂G̃) P, with
+  // ∂f/∂G̃ the plant's G̃ columns on the predictor's rows.
   const MatrixX& P = lifting.collocation_inverse();
-  for (int j = 0; j < n; ++j) {
-    for (int m = 0; m < n; ++m) {
-      const double pmj = P(m, j);
-      if (pmj == 0.0) continue;
-      const double* dg = w.plant_f_x.col(a0 + m).data();
-      double* c1 = f_x->col(a0 + j).data();
-      double* c2 = f_x->col(a0 + n + j).data();
-      for (int i = 0; i < nr; ++i) {
-        const double d = dg[plant_index(i)] * pmj;
-        c1[i] += wagner.a1 * d;
-        c2[i] += wagner.a2 * d;
-      }
-    }
-  }
+  auto& chain = w.reduce_chain;
+  chain.topRows(a0).noalias() = F.block(0, a0, a0, n) * P;
+  chain.bottomRows(2 * n).noalias() = F.block(a0 + n, a0, 2 * n, n) * P;
+  f_x->middleCols(a0, n) += wagner.a1 * chain;
+  f_x->middleCols(a0 + n, n) += wagner.a2 * chain;
 }
 int PlantPredictor::nu() const { return model_.nu(); }
 int PlantPredictor::nr() const { return 12 + model_.nu(); }
@@ -180,8 +199,8 @@ void PlantPredictor::Dynamics(double, const Eigen::Ref<const VectorX>& x,
   Workspaces& w = *ws_;
   Expand(x);
   const bool with_jacobians = f_x != nullptr || f_u != nullptr;
-  FullDynamics(w.plant_x, u, w.plant_f, with_jacobians ? &w.plant_f_x : nullptr,
-               with_jacobians ? &w.plant_f_u : nullptr);
+  FullDynamics(w.plant_x, u, w.plant_f, f_x ? &w.plant_f_x : nullptr,
+               f_u ? &w.plant_f_u : nullptr);
   Reduce(f, f_x, f_u, with_jacobians);
 }
 
@@ -214,6 +233,23 @@ void PlantPredictor::FullDynamics(const Eigen::Ref<const VectorX>& x,
   Workspaces& w = *ws_;
   const int nx = model_.nx(), nu = model_.nu();
   const int n_state = NonlinearStateCount(model_);
+  if (f_x == nullptr && nu <= kControlJetWidth) {
+    // ∂f/∂u only (the condensed SQP step needs no ∂f/∂x at a fixed initial node): one pass
+    // with Jets over the commands, a quarter of the structured pass's width.
+    for (int i = 0; i < nx; ++i) w.control_x[i] = JetControl(x[i]);
+    for (int i = 0; i < nu; ++i) w.control_u[i] = JetControl(u[i], i);
+    if (!plant::EvaluateDynamics<JetControl>(model_, options_, w.control_x, w.control_u, false,
+                                             &w.control, w.control_x_dot)) {
+      f.setConstant(std::numeric_limits<double>::quiet_NaN());
+      f_u->setConstant(std::numeric_limits<double>::quiet_NaN());
+      return;
+    }
+    for (int r = 0; r < nx; ++r) f[r] = w.control_x_dot[r].a;
+    for (int c = 0; c < nu; ++c) {
+      for (int r = 0; r < nx; ++r) (*f_u)(r, c) = w.control_x_dot[r].v[c];
+    }
+    return;
+  }
   auto fail = [&] {
     f.setConstant(std::numeric_limits<double>::quiet_NaN());
     if (f_x) f_x->setConstant(std::numeric_limits<double>::quiet_NaN());
