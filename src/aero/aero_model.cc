@@ -3,6 +3,8 @@
 #include <cmath>
 #include <utility>
 
+#include "aero/strip_math.h"
+
 namespace primer::aero {
 namespace {
 
@@ -83,6 +85,83 @@ AeroModel::AeroModel(const WingPlanform& planform, const AeroOptions& options)
     : planform_(planform),
       options_(Checked(options)),
       wing_strips_(MakeStrips(planform)),
-      unsteady_(AerobatLiftingLine(planform), UnsteadyOptionsOf(options)) {}
+      unsteady_(AerobatLiftingLine(planform), UnsteadyOptionsOf(options)) {
+  const int n = num_strips();
+  strip_chord_m_.resize(n);
+  strip_area_m2_.resize(n);
+  for (int j = 0; j < n; ++j) {
+    strip_chord_m_[j] = strip(j).chord_m;
+    strip_area_m2_[j] = strip(j).area_m2;
+  }
+}
+
+StripFlowValues::StripFlowValues(int n)
+    : vx(n), vz(n), speed(n), alpha(n), lift_sign(n), lift_coefficient(n), drag_coefficient(n),
+      sin_alpha(n), alpha_dvx(n), alpha_dvz(n), lift_coefficient_dalpha(n),
+      drag_coefficient_dalpha(n), cos_alpha(n) {}
+
+namespace internal {
+
+// The loop of EvaluateStripFlows. Its own function so that the restrict qualifiers are on
+// parameters (where GCC honours them): with them the loop needs no run-time alias checks and is
+// vectorized.
+template <bool kDerivatives>
+void StripFlowLoop(const QuasiSteadyFit& fit, int n, const double* __restrict vx_,
+                   const double* __restrict vz_, const double* __restrict speed_,
+                   double* __restrict alpha_, double* __restrict sign_, double* __restrict cl_,
+                   double* __restrict cd_, double* __restrict sin_alpha_,
+                   double* __restrict alpha_dvx_, double* __restrict alpha_dvz_,
+                   double* __restrict cl_da_, double* __restrict cd_da_,
+                   double* __restrict cos_alpha_) {
+  for (int j = 0; j < n; ++j) {
+    const double vx = vx_[j], vz = vz_[j], u = speed_[j];
+    // Reversed flow (vx < 0, StripFlow): s = -1, and U - vx = U + |vx| (the same rounding).
+    // s from the sign bit of vx + 0 (which turns -0 into +0, as vx < 0 does): a ?: here GCC
+    // turns into branches that stop the vectorization.
+    const double sign = 2.0 * std::copysign(0.5, vx + 0.0);
+    const double d = u + std::abs(vx);
+    const double tau = -vz * (1.0 / d);  // tan(α/2), |τ| <= 1 since U >= |vz|
+    const double alpha = 2.0 * Atan(tau);
+    const double alpha_deg = alpha * (1.0 / kRadiansPerDegree);
+    double sin_l, cos_l, sin_d, cos_d;
+    SinCos((fit.cl_rate * alpha_deg - fit.cl_phase_deg) * kRadiansPerDegree, &sin_l, &cos_l);
+    SinCos((fit.cd_rate * alpha_deg - fit.cd_phase_deg) * kRadiansPerDegree, &sin_d, &cos_d);
+    const double tau2 = tau * tau;
+    alpha_[j] = alpha;
+    sign_[j] = sign;
+    cl_[j] = (fit.cl0 + fit.cl1 * sin_l) * sign;
+    cd_[j] = fit.cd0 - fit.cd1 * cos_d;
+    sin_alpha_[j] = (2.0 * tau) / (1.0 + tau2);
+    if constexpr (kDerivatives) {
+      // α = 2 atan(-vz/d), d = U + s vx: ∂α/∂vx = 2 vz (vx/U + s) / (d² + vz²),
+      // ∂α/∂vz = 2 (vz²/U - d) / (d² + vz²).
+      const double inv_u = 1.0 / u;
+      const double scale = 2.0 / (d * d + vz * vz);
+      alpha_dvx_[j] = scale * vz * (vx * inv_u + sign);
+      alpha_dvz_[j] = scale * (vz * vz * inv_u - d);
+      cl_da_[j] = sign * (fit.cl1 * fit.cl_rate) * cos_l;
+      cd_da_[j] = (fit.cd1 * fit.cd_rate) * sin_d;
+      cos_alpha_[j] = (1.0 - tau2) / (1.0 + tau2);
+    }
+  }
+}
+
+template <bool kDerivatives>
+void EvaluateStripFlows(const QuasiSteadyFit& fit, double epsilon, StripFlowValues* f) {
+  // U = sqrt(vx² + vz² + ε²) as an Eigen array expression: its square root is the vector
+  // instruction, where std::sqrt in the loop would keep a scalar errno path.
+  f->speed.array() = (f->vx.array().square() + f->vz.array().square() + epsilon * epsilon).sqrt();
+  StripFlowLoop<kDerivatives>(fit, static_cast<int>(f->vx.size()), f->vx.data(), f->vz.data(),
+                              f->speed.data(), f->alpha.data(), f->lift_sign.data(),
+                              f->lift_coefficient.data(), f->drag_coefficient.data(),
+                              f->sin_alpha.data(), f->alpha_dvx.data(), f->alpha_dvz.data(),
+                              f->lift_coefficient_dalpha.data(), f->drag_coefficient_dalpha.data(),
+                              f->cos_alpha.data());
+}
+
+template void EvaluateStripFlows<false>(const QuasiSteadyFit&, double, StripFlowValues*);
+template void EvaluateStripFlows<true>(const QuasiSteadyFit&, double, StripFlowValues*);
+
+}  // namespace internal
 
 }  // namespace primer::aero

@@ -39,6 +39,7 @@
 
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -146,13 +147,73 @@ class AeroModel {
   const AeroOptions& options() const { return options_; }
   /// The unsteady lifting-line model over the N stations.
   const UnsteadyLiftModel& unsteady() const { return unsteady_; }
+  /// Chord c_j (m) of strip j, size N (strip(j).chord_m, contiguous for the strip loop).
+  const Eigen::VectorXd& strip_chord_m() const { return strip_chord_m_; }
+  /// Area A_j (m²) of strip j, size N (strip(j).area_m2).
+  const Eigen::VectorXd& strip_area_m2() const { return strip_area_m2_; }
 
  private:
   WingPlanform planform_;
   AeroOptions options_;
   std::vector<Strip> wing_strips_;
   UnsteadyLiftModel unsteady_;
+  Eigen::VectorXd strip_chord_m_, strip_area_m2_;
 };
+
+/// Per-strip values on doubles (for a Jet, of its value parts), computed by the strip loop of
+/// EvaluateAero in one pass over all strips that GCC vectorizes. Size N each. With τ_j =
+/// tan(α_j/2) = -vz_j / (U_j + |vx_j|) (quasi_steady.h, StripFlow):
+struct StripFlowValues {
+  /// Sizes every member for n strips.
+  explicit StripFlowValues(int n);
+
+  Eigen::VectorXd vx, vz;            ///< chord-plane components of v_S (m/s), copied
+  Eigen::VectorXd speed;             ///< U_j (m/s)
+  Eigen::VectorXd alpha;             ///< fit angle α_j = 2 atan τ_j (rad)
+  Eigen::VectorXd lift_sign;         ///< s_j: +1 forward flow, -1 reversed
+  Eigen::VectorXd lift_coefficient;  ///< s_j CL(α_j)
+  Eigen::VectorXd drag_coefficient;  ///< CD(α_j)
+  Eigen::VectorXd sin_alpha;         ///< sin α_j = 2 τ_j / (1 + τ_j²) (exact identity)
+  /// Partial derivatives, filled for a Jet evaluation only: ∂α/∂vx, ∂α/∂vz (rad s/m),
+  /// s_j dCL/dα, dCD/dα (1/rad) and cos α_j = (1 - τ_j²) / (1 + τ_j²).
+  Eigen::VectorXd alpha_dvx, alpha_dvz, lift_coefficient_dalpha, drag_coefficient_dalpha,
+      cos_alpha;
+};
+
+namespace internal {
+
+/// The strip loop: fills every value of `f` from f->vx, f->vz (sizes n); the partial
+/// derivatives too if kDerivatives. Straight-line code over doubles (no libm call: the
+/// branch-free functions of strip_math.h), vectorized by GCC. Never allocates.
+template <bool kDerivatives>
+void EvaluateStripFlows(const QuasiSteadyFit& fit, double epsilon, StripFlowValues* f);
+
+/// A function of (vx, vz) with value `value` and partial derivatives d_dvx, d_dvz, as a T:
+/// the value alone for double; for a Jet, its derivative part by the chain rule through the
+/// Jets vx and vz (whose values the caller used).
+template <typename T>
+T ComposeStripValue(double value, double d_dvx, double d_dvz, const T& vx, const T& vz) {
+  if constexpr (std::is_arithmetic_v<T>) {
+    return value;
+  } else {
+    T result;
+    result.a = value;
+    result.v = d_dvx * vx.v + d_dvz * vz.v;
+    return result;
+  }
+}
+
+/// The value part of a double or a Jet.
+template <typename T>
+double ValueOf(const T& x) {
+  if constexpr (std::is_arithmetic_v<T>) {
+    return x;
+  } else {
+    return x.a;
+  }
+}
+
+}  // namespace internal
 
 /// Scratch and results of EvaluateAero, sized once from the model (N strips).
 template <typename T>
@@ -160,6 +221,7 @@ struct AeroWorkspace {
   /// Sizes every member from `model`; the workspace must be used with that model only.
   explicit AeroWorkspace(const AeroModel& model)
       : unsteady(model.unsteady()),
+        flow(model.num_strips()),
         speed(model.num_strips()),
         alpha(model.num_strips()),
         lift_coefficient(model.num_strips()),
@@ -172,6 +234,7 @@ struct AeroWorkspace {
         state_dot(model.num_states()) {}
 
   UnsteadyLiftWorkspace<T> unsteady;  ///< modes, circulation Γ_j, circulatory lift, wake
+  StripFlowValues flow;               ///< the strip loop's values on doubles
   VectorXT<T> speed;                  ///< U_j (m/s), size N
   VectorXT<T> alpha;                  ///< fit angle α_j (rad; reflected in reversed flow), size N
   VectorXT<T> lift_coefficient;       ///< quasi-steady s_j CL(α_j) along l_j, size N
@@ -194,40 +257,68 @@ struct AeroWorkspace {
 template <typename T>
 void EvaluateAero(const AeroModel& model, const Eigen::Ref<const Matrix3XT<T>>& v_S,
                   const Eigen::Ref<const VectorXT<T>>& state, AeroWorkspace<T>* ws) {
+  constexpr bool kIsDouble = std::is_arithmetic_v<T>;
   const AeroOptions& o = model.options();
   const int n = model.num_strips();
   PRIMER_ASSERT(v_S.cols() == n && state.size() == model.num_states());
   const double rho = o.air_density_kgpm3;
+  const Eigen::VectorXd& chord = model.strip_chord_m();
+  const Eigen::VectorXd& area = model.strip_area_m2();
+  // Speed, fit angle and coefficients of every strip in one vectorized pass on doubles (for a
+  // Jet on the value parts: both evaluations then round identically), then the Jets' derivative
+  // parts from the partials by the chain rule.
+  StripFlowValues& f = ws->flow;
   for (int j = 0; j < n; ++j) {
-    const Strip& s = model.strip(j);
-    const Vector3<T> v = v_S.col(j);
-    const StripFlow<T> flow = ClassifyStripFlow(v, o.regularization_speed_mps);
-    ws->speed[j] = flow.speed;
-    ws->alpha[j] = flow.fit_alpha;
-    ws->force_offset_x_m[j] = flow.reversed ? -0.5 * s.chord_m : 0.0;
-    QuasiSteadyCoefficients(o.quasi_steady_model, ws->alpha[j], &ws->lift_coefficient[j],
-                            &ws->drag_coefficient[j]);
-    ws->lift_coefficient[j] *= flow.lift_sign;
-    const T half_c_u = (0.5 * s.chord_m) * ws->speed[j];
-    switch (o.circulation_demand) {
-      case CirculationDemand::kQuasiSteadyLift:
-        ws->demand[j] = half_c_u * ws->lift_coefficient[j];
-        break;
-      case CirculationDemand::kNormalVelocity: {
-        using std::sin;
-        ws->demand[j] = half_c_u * ((flow.lift_sign * o.lift_slope_per_rad) * sin(ws->alpha[j]));
-        break;
+    f.vx[j] = internal::ValueOf(v_S(0, j));
+    f.vz[j] = internal::ValueOf(v_S(2, j));
+  }
+  internal::EvaluateStripFlows<!kIsDouble>(QuasiSteadyFitOf(o.quasi_steady_model),
+                                          o.regularization_speed_mps, &f);
+  for (int j = 0; j < n; ++j) {
+    const T& vx = v_S(0, j);
+    const T& vz = v_S(2, j);
+    const double inv_u = kIsDouble ? 0.0 : 1.0 / f.speed[j];
+    const double a_dvx = kIsDouble ? 0.0 : f.alpha_dvx[j];
+    const double a_dvz = kIsDouble ? 0.0 : f.alpha_dvz[j];
+    const double cl_da = kIsDouble ? 0.0 : f.lift_coefficient_dalpha[j];
+    const double cd_da = kIsDouble ? 0.0 : f.drag_coefficient_dalpha[j];
+    ws->speed[j] = internal::ComposeStripValue<T>(f.speed[j], f.vx[j] * inv_u, f.vz[j] * inv_u,
+                                                  vx, vz);
+    ws->alpha[j] = internal::ComposeStripValue<T>(f.alpha[j], a_dvx, a_dvz, vx, vz);
+    ws->lift_coefficient[j] = internal::ComposeStripValue<T>(
+        f.lift_coefficient[j], cl_da * a_dvx, cl_da * a_dvz, vx, vz);
+    ws->drag_coefficient[j] = internal::ComposeStripValue<T>(
+        f.drag_coefficient[j], cd_da * a_dvx, cd_da * a_dvz, vx, vz);
+    ws->force_offset_x_m[j] = f.lift_sign[j] < 0.0 ? -0.5 * chord[j] : 0.0;
+  }
+  switch (o.circulation_demand) {
+    case CirculationDemand::kQuasiSteadyLift:
+      for (int j = 0; j < n; ++j) {
+        ws->demand[j] = ((0.5 * chord[j]) * ws->speed[j]) * ws->lift_coefficient[j];
       }
-      case CirculationDemand::kLinearLiftSlope:
-        ws->demand[j] = half_c_u * ((flow.lift_sign * o.lift_slope_per_rad) * ws->alpha[j]);
-        break;
-    }
+      break;
+    case CirculationDemand::kNormalVelocity:
+      for (int j = 0; j < n; ++j) {
+        const double cos_a = kIsDouble ? 0.0 : f.cos_alpha[j];
+        const double a_dvx = kIsDouble ? 0.0 : f.alpha_dvx[j];
+        const double a_dvz = kIsDouble ? 0.0 : f.alpha_dvz[j];
+        const T sin_alpha = internal::ComposeStripValue<T>(f.sin_alpha[j], cos_a * a_dvx,
+                                                           cos_a * a_dvz, v_S(0, j), v_S(2, j));
+        ws->demand[j] = ((0.5 * chord[j]) * ws->speed[j]) *
+                        ((f.lift_sign[j] * o.lift_slope_per_rad) * sin_alpha);
+      }
+      break;
+    case CirculationDemand::kLinearLiftSlope:
+      for (int j = 0; j < n; ++j) {
+        ws->demand[j] = ((0.5 * chord[j]) * ws->speed[j]) *
+                        ((f.lift_sign[j] * o.lift_slope_per_rad) * ws->alpha[j]);
+      }
+      break;
   }
   EvaluateUnsteadyLift<T>(model.unsteady(), state, ws->demand, ws->speed, &ws->unsteady,
                           ws->state_dot);
   for (int j = 0; j < n; ++j) {
-    const Strip& s = model.strip(j);
-    const T dynamic_force = (0.5 * rho * s.area_m2) * ws->speed[j] * ws->speed[j];
+    const T dynamic_force = (0.5 * rho * area[j]) * ws->speed[j] * ws->speed[j];
     ws->lift[j] = o.unsteady_lift ? T(ws->unsteady.lift[j])
                                   : T(dynamic_force * ws->lift_coefficient[j]);
     ws->drag[j] = dynamic_force * ws->drag_coefficient[j];

@@ -58,22 +58,35 @@ std::string_view ToString(QuasiSteadyModel model);
 /// Inverse of ToString. @throws primer::Error naming the text and the valid values.
 QuasiSteadyModel QuasiSteadyModelFromString(std::string_view text);
 
-/// Lift and drag coefficients (dimensionless) at angle of attack `alpha` (rad) for `model`.
+/// The constants of a coefficient fit, CL = cl0 + cl1 sin(cl_rate α_deg - cl_phase_deg) and
+/// CD = cd0 - cd1 cos(cd_rate α_deg - cd_phase_deg), the trigonometric arguments in degrees.
+struct QuasiSteadyFit {
+  double cl0, cl1, cl_rate, cl_phase_deg;
+  double cd0, cd1, cd_rate, cd_phase_deg;
+};
+
+/// The constants of `model` (the file comment's numbers).
+constexpr QuasiSteadyFit QuasiSteadyFitOf(QuasiSteadyModel model) {
+  switch (model) {
+    case QuasiSteadyModel::kDickinson1999:
+      return {0.225, 1.58, 2.13, 7.20, 1.92, 1.55, 2.04, 9.82};
+    case QuasiSteadyModel::kAerobatLoadCell:
+      return {-0.4802, 6.5892, 2.4974, 6.3210, 2.2481, 1.7594, 2.4843, 9.3407};
+  }
+  return {};
+}
+
+/// Lift and drag coefficients (dimensionless) at angle of attack `alpha` (rad) for `model`,
+/// with std::sin and std::cos (the reference; EvaluateAero's strip loop evaluates the same
+/// expressions with the branch-free functions of strip_math.h).
 template <typename T>
 void QuasiSteadyCoefficients(QuasiSteadyModel model, const T& alpha, T* cl, T* cd) {
   using std::cos;
   using std::sin;
+  const QuasiSteadyFit f = QuasiSteadyFitOf(model);
   const T alpha_deg = alpha * (1.0 / kRadiansPerDegree);
-  switch (model) {
-    case QuasiSteadyModel::kDickinson1999:
-      *cl = 0.225 + 1.58 * sin((2.13 * alpha_deg - 7.20) * kRadiansPerDegree);
-      *cd = 1.92 - 1.55 * cos((2.04 * alpha_deg - 9.82) * kRadiansPerDegree);
-      return;
-    case QuasiSteadyModel::kAerobatLoadCell:
-      *cl = -0.4802 + 6.5892 * sin((2.4974 * alpha_deg - 6.3210) * kRadiansPerDegree);
-      *cd = 2.2481 - 1.7594 * cos((2.4843 * alpha_deg - 9.3407) * kRadiansPerDegree);
-      return;
-  }
+  *cl = f.cl0 + f.cl1 * sin((f.cl_rate * alpha_deg - f.cl_phase_deg) * kRadiansPerDegree);
+  *cd = f.cd0 - f.cd1 * cos((f.cd_rate * alpha_deg - f.cd_phase_deg) * kRadiansPerDegree);
 }
 
 /// The default regularization speed ε (m/s) for zero relative velocity (see the file comment).
