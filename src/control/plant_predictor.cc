@@ -417,12 +417,7 @@ void PlantPredictor::StageResidual(double, const Eigen::Ref<const VectorX>& x,
   // R(q/|q|) - I, differentiated by Jets over the quaternion.
   Eigen::Matrix<Jet4, 4, 1> q;
   for (int i = 0; i < 4; ++i) q[i] = Jet4(x[L::kAttitude + i], i);
-  q /= sqrt(q.squaredNorm());
-  const Jet4 w = q[0], a = q[1], b = q[2], c = q[3];
-  Eigen::Matrix<Jet4, 3, 3> rot;
-  rot << 1.0 - 2.0 * (b * b + c * c), 2.0 * (a * b - w * c), 2.0 * (a * c + w * b),
-      2.0 * (a * b + w * c), 1.0 - 2.0 * (a * a + c * c), 2.0 * (b * c - w * a),
-      2.0 * (a * c - w * b), 2.0 * (b * c + w * a), 1.0 - 2.0 * (a * a + b * b);
+  const Eigen::Matrix<Jet4, 3, 3> rot = plant::RotationFromQuaternion(q);
   if (r_x) r_x->setZero();
   if (r_u) r_u->setZero();
   for (int j = 0; j < 3; ++j) {

@@ -277,16 +277,6 @@ VectorX PlantModel::NominalCommands() const {
   return u;
 }
 
-Matrix3d RotationFromQuaternion(const Vector4d& q) {
-  const Vector4d n = q / q.norm();
-  const double w = n[0], a = n[1], b = n[2], c = n[3];
-  Matrix3d r;
-  r << 1 - 2 * (b * b + c * c), 2 * (a * b - w * c), 2 * (a * c + w * b),  //
-      2 * (a * b + w * c), 1 - 2 * (a * a + c * c), 2 * (b * c - w * a),   //
-      2 * (a * c - w * b), 2 * (b * c + w * a), 1 - 2 * (a * a + b * b);
-  return r;
-}
-
 Vector4d QuaternionFromAttitude(double roll, double pitch, double yaw) {
   // q = qz(yaw) ⊗ qy(-pitch) ⊗ qx(roll).
   const double cr = std::cos(0.5 * roll), sr = std::sin(0.5 * roll);

@@ -292,8 +292,23 @@ void ApplyStand(const TestStand& stand, Eigen::Ref<VectorX> x);
 /// True if x has every held coordinate of `stand` at 0 (ApplyStand's result).
 bool StateRespectsStand(const TestStand& stand, const Eigen::Ref<const VectorX>& x);
 
-/// Rotation matrix R_WB from a unit quaternion (w, x, y, z).
-Matrix3d RotationFromQuaternion(const Vector4d& q);
+/// Rotation matrix R_WB from a quaternion (w, x, y, z), normalized first (so its derivative
+/// is that of R(q/|q|)). Generic in the scalar: double, or Ceres Jets for the MPC's cost.
+template <typename T>
+Eigen::Matrix<T, 3, 3> RotationFromQuaternion(const Eigen::Matrix<T, 4, 1>& q) {
+  using std::sqrt;
+  const Eigen::Matrix<T, 4, 1> n = q / sqrt(q.squaredNorm());
+  const T w = n[0], a = n[1], b = n[2], c = n[3];
+  Eigen::Matrix<T, 3, 3> r;
+  r << 1.0 - 2.0 * (b * b + c * c), 2.0 * (a * b - w * c), 2.0 * (a * c + w * b),  //
+      2.0 * (a * b + w * c), 1.0 - 2.0 * (a * a + c * c), 2.0 * (b * c - w * a),   //
+      2.0 * (a * c - w * b), 2.0 * (b * c + w * a), 1.0 - 2.0 * (a * a + b * b);
+  return r;
+}
+/// The double case, for any 4-vector expression (a state's segment<4>).
+inline Matrix3d RotationFromQuaternion(const Vector4d& q) {
+  return RotationFromQuaternion<double>(q);
+}
 /// Unit quaternion (w, x, y, z) of R = Rz(yaw) Ry(-pitch) Rx(roll) (angles in rad, the
 /// conventions of InitialConditions: pitch nose-up positive, yaw nose-left positive).
 Vector4d QuaternionFromAttitude(double roll, double pitch, double yaw);
