@@ -309,7 +309,7 @@ std::string SimulationSummary::BriefReport() const {
   if (!message.empty()) out << " (" << message << ")";
   if (tumbled) {
     out << "; TUMBLED at t = " << tumble_time_s << " s: " << tumble_reason
-        << " (the open loop diverges; not usable)";
+        << " (the flight diverges with this controller from this start; not usable)";
   }
   return out.str();
 }

@@ -1277,8 +1277,9 @@ HtmlReport SimulationReport(const PlantModel& model, const Trajectory& trajector
   if (summary.tumbled) {
     report.AddNote("The run is not usable: the robot tumbled at t = " +
                    Num(summary.tumble_time_s) + " s: " + summary.tumble_reason +
-                   ". The open loop diverges from this start: the plant is not held at a "
-                   "flight condition, so what follows that instant is a tumbling body, not "
+                   ". The flight diverges from this start with the run's controller (" +
+                   (info.controller == "none" ? std::string("open loop") : info.controller) +
+                   "), so what follows that instant is a tumbling body, not "
                    "flight. The plots show the whole run.");
   } else if (!summary.IsUsable()) {
     report.AddNote("The run is not usable: " + std::string(ToString(summary.termination)) +
