@@ -385,13 +385,15 @@ ScenarioResult FlyScenario(const plant::PlantModel& model, const Scenario& sc,
                 "the flight stopped: " + sum.message);
   }
   if (sum.tumbled) return fail(Termination::kNumericalFailure, "tumbled: " + sum.tumble_reason);
+  std::ostringstream cycles;  // "5", not std::to_string's "5.000000"
+  cycles << sc.cycles;
   if (res.roll_rate_settle_cycles < 0.0) {
-    return fail(Termination::kNoProgress, "the roll rate did not settle within " +
-                                              std::to_string(sc.cycles) + " cycles");
+    return fail(Termination::kNoProgress,
+                "the roll rate did not settle within " + cycles.str() + " cycles");
   }
   if (vo.require_attitude_settle && res.attitude_settle_cycles < 0.0) {
     return fail(Termination::kNoProgress,
-                "the attitude did not settle within " + std::to_string(sc.cycles) + " cycles");
+                "the attitude did not settle within " + cycles.str() + " cycles");
   }
   res.status = Termination::kConverged;
   return res;
