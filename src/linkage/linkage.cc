@@ -452,6 +452,7 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   out_curvature_ = VectorX::Zero(na);
   out_curvature_rate_ = VectorX::Zero(na);
   out_d_angle_along_ = RowMajorMatrixX::Zero(na, np_);
+  out_d_rate_along_ = RowMajorMatrixX::Zero(na, np_);
   out_d_curvature_ = RowMajorMatrixX::Zero(na, np_);
   probe_p_ = VectorX::Zero(np_);
   taylor_.assign(8 * (linkage.num_links() + 1) + 2 * npoints, internal::TaylorJet{});
@@ -553,6 +554,7 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
   out_d_angle_.setZero();
   out_d_rate_.setZero();
   out_d_angle_along_.setZero();
+  out_d_rate_along_.setZero();
   out_d_curvature_.setZero();
   solved_derivatives_ = false;  // the derivative rows were resized
   // Which point coordinates are affine in the differentiated parameters: their gradient in
@@ -1687,6 +1689,11 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
 
     if constexpr (N > 0) {
       ws.out_d_angle_along_.setZero();
+      if (with_rates) {
+        ws.out_d_rate_along_.setZero();
+      } else {
+        ws.out_d_rate_along_.setConstant(std::numeric_limits<double>::quiet_NaN());
+      }
       ws.out_d_curvature_.setZero();
     }
     const int nl = L.num_links();
@@ -1940,6 +1947,7 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
         for (int k = 0; k < N && block + k < ws.nact_; ++k) {
           const int param = ws.parameter_of_column_[block + k];
           ws.out_d_angle_along_(i, param) = th.g[1][k];
+          if (with_rates) ws.out_d_rate_along_(i, param) = w.g[1][k];
           ws.out_d_curvature_(i, param) = 2.0 * th.g[2][k];
         }
         return AllFinite(th) && (!with_rates || AllFinite(w));

@@ -258,6 +258,11 @@ class LinkageWorkspace {
   /// Rows of size num_parameters (0 outside the differentiated parameters): (∂²θ_i/∂p²) v,
   /// the derivative of d_angle(i) along v; and ∂/∂p (vᵀ (∂²θ_i/∂p²) v) at fixed v.
   auto d_angle_along(int i) const { return out_d_angle_along_.row(i); }
+  /// The same for the rate (with gradients and rates): (∂²θ̇_i/∂p²) v, the derivative of
+  /// d_rate(i) along v (NaN after a pass without rates). Half the gradient of curvature_rate
+  /// in v, so a plant gets (∂²θ̇/∂p²) ṗ from the one pass along ṗ instead of polarizing the
+  /// quadratic form over pairs of sites.
+  auto d_rate_along(int i) const { return out_d_rate_along_.row(i); }
   auto d_curvature(int i) const { return out_d_curvature_.row(i); }
 
   /// The differentiated parameters (SetDerivativeParameters), in the order SolveCurvature
@@ -373,7 +378,7 @@ class LinkageWorkspace {
   bool solved_derivatives_ = false;  // ... and computed the first derivatives
   // Outputs.
   VectorX out_curvature_, out_curvature_rate_;
-  RowMajorMatrixX out_d_angle_along_, out_d_curvature_;
+  RowMajorMatrixX out_d_angle_along_, out_d_rate_along_, out_d_curvature_;
   VectorX out_angle_, out_rate_, out_acceleration_;
   RowMajorMatrixX out_d_angle_, out_d_rate_;
   // Per dyad |sin| of the transmission angle at the last solve (-1 before any): the angle is

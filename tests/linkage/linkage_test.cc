@@ -406,8 +406,8 @@ VectorX Along(const LinkageWorkspace& ws, const VectorX& p, const VectorX& v, do
 
 class LinkageCurvature : public ::testing::TestWithParam<const char*> {};
 
-// (∂²θ/∂p²) v, vᵀ(∂²θ/∂p²)v and vᵀ(∂²θ̇/∂p²)v against central differences of the analytic
-// first derivatives d_angle, d_angle·v and d_rate·v along v.
+// (∂²θ/∂p²) v, (∂²θ̇/∂p²) v, vᵀ(∂²θ/∂p²)v and vᵀ(∂²θ̇/∂p²)v against central differences of
+// the analytic first derivatives d_angle, d_rate, d_angle·v and d_rate·v along v.
 TEST_P(LinkageCurvature, SecondDerivativesAlongADirectionMatchDifferencesOfTheFirst) {
   const Linkage linkage(TestMechanism(GetParam()));
   const VectorX p0 = linkage.nominal_parameters();
@@ -421,21 +421,23 @@ TEST_P(LinkageCurvature, SecondDerivativesAlongADirectionMatchDifferencesOfTheFi
         << ws.failure();
     const VectorX v = TestDirection(linkage, ws, &rng);
     ASSERT_EQ(SolveCurvature(linkage, v, &ws), Termination::kConverged);
-    MatrixX analytic(na * (np + 2), 1);
+    MatrixX analytic(na * (2 * np + 2), 1);
     for (int i = 0; i < na; ++i) {
       analytic.block(i * np, 0, np, 1) = ws.d_angle_along(i).transpose();
       analytic(na * np + i, 0) = ws.curvature(i);
       analytic(na * np + na + i, 0) = ws.curvature_rate(i);
+      analytic.block(na * (np + 2) + i * np, 0, np, 1) = ws.d_rate_along(i).transpose();
     }
     auto f = [&](const VectorX& t) {
       LinkageWorkspace w = ws;
       EXPECT_EQ(Solve(linkage, Along(ws, p0, v, t[0]), phi, omega, 0.0, true, &w),
                 Termination::kConverged);
-      VectorX out(na * (np + 2));
+      VectorX out(na * (2 * np + 2));
       for (int i = 0; i < na; ++i) {
         out.segment(i * np, np) = w.d_angle(i).transpose();
         out[na * np + i] = w.d_angle(i).dot(Along(ws, VectorX::Zero(np), v, 1.0).transpose());
         out[na * np + na + i] = w.d_rate(i).dot(Along(ws, VectorX::Zero(np), v, 1.0).transpose());
+        out.segment(na * (np + 2) + i * np, np) = w.d_rate(i).transpose();
       }
       return out;
     };
