@@ -55,9 +55,12 @@
 /// Jets. The linkage solve is double-only. The T path builds first-order Jets for every
 /// linkage quantity q(φ, p) ∈ {θ, h_φ, h_φφ, h_φp, h_p} from its value and its slopes
 /// (internal::ReadLinkageSlopes): θ's slopes are the analytic h_φ and h_p; h_φ's the analytic
-/// h_φφ and h_φp; ∂h_p/∂φ = h_φp; the parameter slopes of h_p and h_φp are the analytic second
-/// derivatives h_pp and (h_φ)_pp (linkage::SolveCurvature by polarization; only while the
-/// wing's primers move, since they multiply ṗ and p̈ alone); the third crank derivatives
+/// h_φφ and h_φp; ∂h_p/∂φ = h_φp; the parameter slopes of h_p and h_φp, the analytic second
+/// derivatives h_pp and (h_φ)_pp, enter only contracted with ṗ and p̈ (so only while the wing's
+/// primers move), as the Hessian-vector products h_pp ṗ, (h_φ)_pp ṗ and h_pp p̈ that the
+/// curvature pass along ṗ already carries (linkage d_angle_along, d_rate_along; p̈ = c ṗ unless
+/// the rate limit holds some sites and not others, which costs one more pass along p̈), not as
+/// the ns × ns matrices (which took ns (ns + 1) / 2 more passes); the third crank derivatives
 /// ∂h_φφ/∂φ and ∂h_φp/∂φ = ∂h_φφ/∂p are fourth-order central differences of the analytic values
 /// along φ (step 1e-3 rad; the linkage has no third crank derivative): the joint kinematics'
 /// Jets agree with 4th-order Richardson differences to 1e-10 relative (tests/plant). No
@@ -154,14 +157,23 @@ struct PrimerCurvature {
   // ∂/∂p_k = Σ_ij ṗ_i ṗ_j ∂³h/∂p_i ∂p_j ∂p_k and ∂/∂ṗ_k = 2 (h_pp ṗ)_k.
   double d_p[2][kMaxPrimerSites] = {};
   double d_pdot[2][kMaxPrimerSites] = {};
+  // Hessian-vector products for the Jet path's ∂/∂p of h_p ṗ, h_φp ṗ and h_p p̈ (file
+  // comment, "Jets"): (h_pp ṗ)_k, ((h_φ)_pp ṗ)_k and (h_pp p̈)_k.
+  double pp_pdot[2][kMaxPrimerSites] = {};
+  double phipp_pdot[2][kMaxPrimerSites] = {};
+  double pp_pddot[2][kMaxPrimerSites] = {};
 };
 
 // The analytic ṗᵀ h_pp ṗ per joint (linkage::SolveCurvature) at the configuration of the last
 // ReadLinkage on `lw` (which must differentiate exactly the primer sites, in site order), and
-// with `with_gradients` its partial derivatives for the Jet path (file comment, "Primer
-// curvature"). pdot: size ns. False if the pass is not finite.
-inline bool ReadPrimerCurvature(const PlantModel& model, const double* pdot, bool with_gradients,
-                                linkage::LinkageWorkspace* lw, PrimerCurvature* out) {
+// with `with_gradients` its partial derivatives and the Hessian-vector products along ṗ and p̈
+// for the Jet path (file comment, "Primer curvature"). pdot, pddot: size ns (pddot read only
+// with gradients). h_pp p̈ = c h_pp ṗ when p̈ = c ṗ (to round-off: every site off its rate
+// limit, c = -1/τ, or every moving site on it, c = 0); else (some sites saturated, some not)
+// one more pass along p̈. False if a pass is not finite.
+inline bool ReadPrimerCurvature(const PlantModel& model, const double* pdot, const double* pddot,
+                                bool with_gradients, linkage::LinkageWorkspace* lw,
+                                PrimerCurvature* out) {
   const int ns = model.num_sites();
   for (int k = 0; k < ns; ++k) {
     PRIMER_DEMAND(lw->derivative_parameters()[k] == model.site_parameter(k));
@@ -179,8 +191,40 @@ inline bool ReadPrimerCurvature(const PlantModel& model, const double* pdot, boo
     out->d_phi[j] = lw->curvature_rate(angle[j]);
     for (int k = 0; k < ns; ++k) {
       const int p = model.site_parameter(k);
-      out->d_pdot[j][k] = 2.0 * lw->d_angle_along(angle[j])[p];
+      out->pp_pdot[j][k] = lw->d_angle_along(angle[j])[p];
+      out->phipp_pdot[j][k] = lw->d_rate_along(angle[j])[p];
+      out->d_pdot[j][k] = 2.0 * out->pp_pdot[j][k];
       out->d_p[j][k] = lw->d_curvature(angle[j])[p];
+    }
+  }
+  if (!with_gradients) return true;
+  // p̈ = c ṗ with one c for every site? (ṗ ≠ 0 at some site: the wing moves.)
+  double c = 0.0;
+  int anchor = -1;
+  for (int k = 0; k < ns; ++k) {
+    if (pdot[k] != 0.0 && (anchor < 0 || std::abs(pdot[k]) > std::abs(pdot[anchor]))) anchor = k;
+  }
+  bool proportional = anchor >= 0;
+  if (proportional) {
+    c = pddot[anchor] / pdot[anchor];
+    for (int k = 0; k < ns; ++k) {
+      proportional = proportional && std::abs(pddot[k] - c * pdot[k]) <= 1e-14 * std::abs(pddot[k]);
+    }
+  }
+  if (proportional) {
+    for (int j = 0; j < 2; ++j) {
+      for (int k = 0; k < ns; ++k) out->pp_pddot[j][k] = c * out->pp_pdot[j][k];
+    }
+    return true;
+  }
+  if (linkage::SolveCurvature(model.linkage(), Eigen::Map<const VectorX>(pddot, ns), lw,
+                              /*with_gradients=*/true, /*with_rates=*/false) !=
+      Termination::kConverged) {
+    return false;
+  }
+  for (int j = 0; j < 2; ++j) {
+    for (int k = 0; k < ns; ++k) {
+      out->pp_pddot[j][k] = lw->d_angle_along(angle[j])[model.site_parameter(k)];
     }
   }
   return true;
@@ -189,21 +233,18 @@ inline bool ReadPrimerCurvature(const PlantModel& model, const double* pdot, boo
 // The slopes of the linkage quantities for the Jet path (file comment, "Jets"): dphi[i] =
 // ∂q_i/∂φ and dp[k][i] = ∂q_i/∂p_k, with lq from the last ReadLinkage with derivatives on lw
 // at (phi, params). Call after ReadPrimerCurvature (this re-solves lw). Analytic:
-// ∂θ = (h_φ, h_p), ∂h_φ = (h_φφ, h_φp), ∂h_p/∂φ = h_φp; and while the wing's primers move,
-// ∂h_p/∂p = h_pp and ∂h_φp/∂p = (h_φ)_pp by polarization of SolveCurvature's quadratic forms
-// vᵀ h_pp v and vᵀ (h_φ)_pp v (values only, along e_k and e_k + e_l; exact, the forms are
-// quadratic in v). At rest those two multiply ṗ = p̈ = 0 only and are left 0. The third crank
-// derivatives ∂h_φφ/∂φ and ∂h_φp/∂φ (= ∂h_φφ/∂p by symmetry of mixed partials) are
+// ∂θ = (h_φ, h_p), ∂h_φ = (h_φφ, h_φp), ∂h_p/∂φ = h_φp. The parameter slopes of h_p and h_φp
+// (h_pp and (h_φ)_pp) are left 0: they enter f only contracted with ṗ and p̈, and
+// EvaluateDynamics adds those contractions from PrimerCurvature's Hessian-vector products. The
+// third crank derivatives ∂h_φφ/∂φ and ∂h_φp/∂φ (= ∂h_φφ/∂p by symmetry of mixed partials) are
 // fourth-order central differences of the analytic h_φφ and h_φp along φ (step 1e-3 rad,
 // truncation ~h⁴/30 of the fifth derivative; round-off ~1e-15 |h_φφ| / h): the linkage has no
 // third crank derivative. False if a solve fails.
 inline bool ReadLinkageSlopes(const PlantModel& model, const VectorX& params, double phi,
-                              const LinkageQuantities& lq, bool moving,
-                              linkage::LinkageWorkspace* lw, double* dphi,
-                              double (*dp)[kMaxLinkageQuantities]) {
+                              const LinkageQuantities& lq, linkage::LinkageWorkspace* lw,
+                              double* dphi, double (*dp)[kMaxLinkageQuantities]) {
   const int ns = model.num_sites();
   const int nq = lq.size();
-  const int angle[2] = {model.shoulder_angle(), model.distal_angle()};
   for (int i = 0; i < nq; ++i) {
     dphi[i] = 0.0;
     for (int k = 0; k < ns; ++k) dp[k][i] = 0.0;
@@ -217,40 +258,6 @@ inline bool ReadLinkageSlopes(const PlantModel& model, const VectorX& params, do
       dphi[lq.H(j, k)] = lq.q[lq.B(j, k)];
     }
   }
-  if (moving) {
-    double v[kMaxPrimerSites] = {};
-    double diag_h[2][kMaxPrimerSites], diag_r[2][kMaxPrimerSites];
-    const Eigen::Map<const VectorX> direction(v, ns);
-    // Diagonals (v = e_k) first, then the pairs (v = e_k + e_l, l > k).
-    for (int pass = 0; pass < 2; ++pass) {
-      for (int k = 0; k < ns; ++k) {
-        for (int l = pass == 0 ? k : k + 1; l < (pass == 0 ? k + 1 : ns); ++l) {
-          v[k] = 1.0;
-          v[l] = 1.0;
-          if (linkage::SolveCurvature(model.linkage(), direction, lw,
-                                      /*with_gradients=*/false) != Termination::kConverged) {
-            return false;
-          }
-          v[k] = 0.0;
-          v[l] = 0.0;
-          for (int j = 0; j < 2; ++j) {
-            const double qh = lw->curvature(angle[j]), qr = lw->curvature_rate(angle[j]);
-            if (pass == 0) {
-              diag_h[j][k] = dp[k][lq.H(j, k)] = qh;
-              diag_r[j][k] = dp[k][lq.B(j, k)] = qr;
-            } else {
-              // (e_k + e_l)ᵀ Q (e_k + e_l) = Q_kk + 2 Q_kl + Q_ll.
-              const double hkl = 0.5 * (qh - diag_h[j][k] - diag_h[j][l]);
-              const double rkl = 0.5 * (qr - diag_r[j][k] - diag_r[j][l]);
-              dp[l][lq.H(j, k)] = dp[k][lq.H(j, l)] = hkl;
-              dp[l][lq.B(j, k)] = dp[k][lq.B(j, l)] = rkl;
-            }
-          }
-        }
-      }
-    }
-  }
-  // Diagonals first: reorder so that every (k, l > k) pair sees both diagonals.
   constexpr double kStep = 1e-3;
   constexpr double kOffset[4] = {-2.0, -1.0, 1.0, 2.0};
   constexpr double kWeight[4] = {1.0, -8.0, 8.0, -1.0};
@@ -564,11 +571,14 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     }
     // ṗᵀ h_pp ṗ of (C1), zero (with all its derivatives) while the wing's primers rest.
     internal::PrimerCurvature curvature;
-    double pdot_value[kMaxPrimerSites];
-    for (int k = 0; k < ns; ++k) pdot_value[k] = Value(pdot[side][k]);
+    double pdot_value[kMaxPrimerSites], pddot_value[kMaxPrimerSites];
+    for (int k = 0; k < ns; ++k) {
+      pdot_value[k] = Value(pdot[side][k]);
+      pddot_value[k] = Value(pddot[side][k]);
+    }
     if (moving[side] &&
-        !internal::ReadPrimerCurvature(model, pdot_value, /*with_gradients=*/!kIsDouble, lw,
-                                       &curvature)) {
+        !internal::ReadPrimerCurvature(model, pdot_value, pddot_value,
+                                       /*with_gradients=*/!kIsDouble, lw, &curvature)) {
       ws->failure =
           (side == 0 ? "left wing (primer curvature): " : "right wing (primer curvature): ") +
           lw->failure();
@@ -576,6 +586,10 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     }
     T qT[internal::kMaxLinkageQuantities];
     T hpp[2];
+    // The p-slopes of h_p ṗ, h_φp ṗ and h_p p̈ through h_pp and (h_φ)_pp (Jet path, moving
+    // wing; ReadLinkageSlopes leaves those second derivatives out of qT): value 0.
+    T pp_pdot[2] = {T(0.0), T(0.0)}, phipp_pdot[2] = {T(0.0), T(0.0)},
+      pp_pddot[2] = {T(0.0), T(0.0)};
     const int nq = lq.size();
     if constexpr (kIsDouble) {
       for (int i = 0; i < nq; ++i) qT[i] = lq.q[i];
@@ -585,7 +599,7 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       // derivatives, which difference the analytic h_φφ and h_φp along φ.
       double dphi[internal::kMaxLinkageQuantities];
       double dp[kMaxPrimerSites][internal::kMaxLinkageQuantities];
-      if (!internal::ReadLinkageSlopes(model, params, phi_value, lq, moving[side], lw, dphi, dp)) {
+      if (!internal::ReadLinkageSlopes(model, params, phi_value, lq, lw, dphi, dp)) {
         ws->failure = (side == 0 ? "left wing (derivatives): " : "right wing (derivatives): ") +
                       lw->failure();
         return false;
@@ -607,12 +621,19 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
                curvature.d_pdot[j][k] * (pdot[side][k] - T(pdot_value[k]));
         }
         hpp[j] = v;
+        if (moving[side]) {
+          for (int k = 0; k < ns; ++k) {
+            pp_pdot[j] += curvature.pp_pdot[j][k] * delta_p[k];
+            phipp_pdot[j] += curvature.phipp_pdot[j][k] * delta_p[k];
+            pp_pddot[j] += curvature.pp_pddot[j][k] * delta_p[k];
+          }
+        }
       }
     }
     for (int j = 0; j < 2; ++j) {
       th[side][j] = qT[LinkageQuantities::Theta(j)];
       J[side][j] = qT[LinkageQuantities::Jphi(j)];
-      T vp = T(0.0), bp = T(0.0), hp = T(0.0);
+      T vp = pp_pdot[j], bp = phipp_pdot[j], hp = pp_pddot[j];
       for (int k = 0; k < ns; ++k) {
         vp += qT[lq.H(j, k)] * pdot[side][k];
         bp += qT[lq.B(j, k)] * pdot[side][k];

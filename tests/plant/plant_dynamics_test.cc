@@ -126,7 +126,9 @@ TEST(PlantDynamics, JetRightHandSideEqualsDoubleAndMatchesFiniteDifferences) {
 // the shared checker at 1e-10 relative — two orders tighter than the whole right-hand side's
 // check, beyond what the former p-differences (step 1e-6 m, ~1e-9) could pass. The regulated
 // crank's φ̈ depends on φ̇ only, so these outputs are the kinematics alone. Primers moving
-// (commands off the lengths) at three random states.
+// (commands off the lengths) at three random states, then with the rate limit holding the
+// first site of each wing only (p̈ no longer proportional to ṗ: the extra curvature pass along
+// p̈) and holding every site (p̈ = 0).
 TEST(PlantDynamics, JetLinkageKinematicsAreExactToTheChecker) {
   const PlantModel& model = Model();
   const int ns = model.num_sites(), nu = model.nu();
@@ -136,10 +138,24 @@ TEST(PlantDynamics, JetLinkageKinematicsAreExactToTheChecker) {
   PlantOptions options;
   auto rng = MakeRng();
   std::uniform_real_distribution<double> uni(-1.0, 1.0);
-  for (int trial = 0; trial < 3; ++trial) {
+  for (int trial = 0; trial < 5; ++trial) {
     VectorX x, u;
     RandomState(model, &x, &u);
     x[StateLayout::kCrank] = 2.0 * uni(rng);  // anywhere in the cycle
+    if (trial >= 3) {
+      // 1.5 mm off the length: (u - p) / τ = 150 mm/s, 1.5 times the rate limit.
+      ASSERT_GT(1.5e-3 / model.parameters().primer_time_constant_s,
+                1.2 * model.parameters().primer_rate_limit_mps);
+      for (int side = 0; side < 2; ++side) {
+        for (int k = 0; k < (trial == 3 ? 1 : ns); ++k) {
+          const int i = side * ns + k;
+          const double p = x[StateLayout::kPrimers + i];
+          u[i] = p + 1.5e-3 < model.site_max(k) ? p + 1.5e-3 : p - 1.5e-3;
+          ASSERT_GT(u[i], model.site_min(k));
+          ASSERT_LT(u[i], model.site_max(k));
+        }
+      }
+    }
     // z = (φ, φ̇, p (mm), u (mm)): the checker's step suits variables of order one.
     VectorX z(kInputs);
     z[0] = x[StateLayout::kCrank];
@@ -210,7 +226,6 @@ TEST(PlantDynamics, JetLinkageKinematicsAreExactToTheChecker) {
     check.relative_tolerance = 1e-10;
     check.absolute_tolerance = 1e-8;
     EXPECT_TRUE(testing::MatricesMatch(jacobian, numeric, check)) << "trial " << trial;
-    (void)ns;
   }
 }
 
