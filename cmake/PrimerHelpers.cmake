@@ -34,6 +34,20 @@ function(primer_configure_target target)
   endif()
 endfunction()
 
+# primer_inline_hot_path(<source>...): sources (of the calling directory) that instantiate the
+# plant's right-hand side, EvaluateDynamics (plant/plant_dynamics.h), for Ceres Jets or doubles
+# on a hot path. GCC's default inlining limits leave each fixed-size Eigen expression of a Jet
+# operation (ceres::Jet<double, 24>: one 24-wide vector expression per +, *) as an out-of-line
+# call; raising them inlines those kernels into the right-hand side. Measured (callgrind,
+# BM_PredictorJacobian, GCC 12 -O3): 898k -> 593k instructions, 102 -> 68 us. Semantics and
+# rounding are unchanged (no new ISA, no fast-math); clang keeps its own heuristics.
+function(primer_inline_hot_path)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS
+      "--param=max-inline-insns-single=2000;--param=max-inline-insns-auto=400;--param=large-function-growth=2000;--param=inline-unit-growth=2000")
+  endif()
+endfunction()
+
 # primer_add_library(<name> SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
 # Builds primer_<name> with alias primer::<name>. Headers include as "<name>/file.h".
 function(primer_add_library name)

@@ -27,3 +27,5 @@ if(IPOPT_FOUND)
   target_link_libraries(primer_control PRIVATE PkgConfig::IPOPT)
   target_compile_definitions(primer_control PRIVATE PRIMER_HAVE_IPOPT)
 endif()
+# The predictor's Jet Jacobian of the plant (cmake/PrimerHelpers.cmake).
+primer_inline_hot_path(plant_predictor.cc)
