@@ -53,6 +53,10 @@ struct PlantPredictor::Workspaces {
   // kReduced: the plant state, its f and Jacobians.
   VectorX plant_x, plant_f;
   MatrixX plant_f_x, plant_f_u;
+  // plant_f_x holds the structured pass's zeros: its last write was a successful structured
+  // pass (which writes the same entries every time, the rest 0), so the next one need not
+  // zero its 8 × nx² bytes again (~7 % of the pass).
+  bool plant_f_x_zeros_kept = false;
   // kReduced: (∂f/∂G̃) P on the predictor's rows (nx() × N), Reduce's scratch.
   mutable MatrixX reduce_chain;
 };
@@ -213,6 +217,7 @@ void PlantPredictor::ReferenceDynamics(const Eigen::Ref<const VectorX>& x,
   }
   Workspaces& w = *ws_;
   Expand(x);
+  w.plant_f_x_zeros_kept = false;
   FullReferenceDynamics(w.plant_x, u, w.plant_f, &w.plant_f_x, &w.plant_f_u);
   Reduce(f, f_x, f_u, true);
 }
@@ -226,11 +231,12 @@ void PlantPredictor::FullDynamics(const Eigen::Ref<const VectorX>& x,
     }
     return;
   }
+  Workspaces& w = *ws_;
   if (!UsesStructuredJacobian()) {
+    if (f_x == &w.plant_f_x) w.plant_f_x_zeros_kept = false;
     FullReferenceDynamics(x, u, f, f_x, f_u);
     return;
   }
-  Workspaces& w = *ws_;
   const int nx = model_.nx(), nu = model_.nu();
   const int n_state = NonlinearStateCount(model_);
   if (f_x == nullptr && nu <= kControlJetWidth) {
@@ -250,7 +256,9 @@ void PlantPredictor::FullDynamics(const Eigen::Ref<const VectorX>& x,
     }
     return;
   }
+  const bool owned_f_x = f_x == &w.plant_f_x;
   auto fail = [&] {
+    if (owned_f_x) w.plant_f_x_zeros_kept = false;
     f.setConstant(std::numeric_limits<double>::quiet_NaN());
     if (f_x) f_x->setConstant(std::numeric_limits<double>::quiet_NaN());
     if (f_u) f_u->setConstant(std::numeric_limits<double>::quiet_NaN());
@@ -275,12 +283,13 @@ void PlantPredictor::FullDynamics(const Eigen::Ref<const VectorX>& x,
     }
   }
   if (f_x == nullptr) return;
-  f_x->setZero();
+  if (!(owned_f_x && w.plant_f_x_zeros_kept)) f_x->setZero();
   for (int c = 0; c < n_state; ++c) {
     double* column = f_x->col(kFirstNonlinearState + c).data();
     for (int r = 0; r < nx; ++r) column[r] = w.fast_x_dot[r].v[c];
   }
   if (options_.aerodynamics) FillAerodynamicColumns(x, f_x);
+  if (owned_f_x) w.plant_f_x_zeros_kept = true;
 }
 
 bool PlantPredictor::UsesStructuredJacobian() const {

@@ -277,6 +277,46 @@ TEST(PlantPredictor, ReducedPredictorIsThePlantOnTheInvariant) {
   EXPECT_THROW(reduced.PlantState(flight.x), primer::Error);
 }
 
+// A predictor's Jacobian depends on its arguments alone, not on what it evaluated before: the
+// reduced predictor keeps its plant Jacobian's structural zeros between passes instead of
+// zeroing it (plant_predictor.cc), so a pass after others — one at another state with the
+// primers at rest, a failed one (NaN everywhere), a reference pass — must equal a fresh
+// predictor's, bit for bit.
+TEST(PlantPredictor, JacobianDoesNotDependOnEarlierEvaluations) {
+  const plant::PlantModel& model = Aerobat();
+  const Flight flight = MakeFlight();
+  for (const PredictorStates states : {PredictorStates::kFull, PredictorStates::kReduced}) {
+    SCOPED_TRACE(std::string(ToString(states)));
+    PlantPredictor fresh(model, plant::PlantOptions{}, PredictorCost{}, states);
+    PlantPredictor used(model, plant::PlantOptions{}, PredictorCost{}, states);
+    const int nx = fresh.nx(), nu = model.nu();
+    const VectorX x = fresh.PredictorState(flight.x);
+    VectorX f(nx), f_expected(nx);
+    MatrixX f_x(nx, nx), f_u(nx, nu), f_x_expected(nx, nx), f_u_expected(nx, nu);
+    fresh.Dynamics(0.0, x, flight.u, f_expected, &f_x_expected, &f_u_expected);
+    ASSERT_TRUE(f_x_expected.allFinite());
+    // Elsewhere: primers at rest (commands = lengths), other rates.
+    VectorX x_rest = x, u_rest = flight.u;
+    x_rest[StateLayout::kBodyRate + 1] += 1.5;
+    for (int i = 0; i < nu; ++i) u_rest[i] = x_rest[StateLayout::kPrimers + i];
+    used.Dynamics(0.0, x_rest, u_rest, f, &f_x, &f_u);
+    ASSERT_TRUE(f_x.allFinite());
+    // A failed pass: a primer 0.5 m long, where the linkage cannot close.
+    VectorX x_broken = x;
+    x_broken[StateLayout::kPrimers] = 0.5;
+    used.Dynamics(0.0, x_broken, flight.u, f, &f_x, &f_u);
+    EXPECT_FALSE(f.allFinite());
+    for (int pass = 0; pass < 2; ++pass) {
+      used.Dynamics(0.0, x, flight.u, f, &f_x, &f_u);
+      EXPECT_EQ((f - f_expected).cwiseAbs().maxCoeff(), 0.0) << "pass " << pass;
+      EXPECT_EQ((f_x - f_x_expected).cwiseAbs().maxCoeff(), 0.0) << "pass " << pass;
+      EXPECT_EQ((f_u - f_u_expected).cwiseAbs().maxCoeff(), 0.0) << "pass " << pass;
+      // Then a reference pass (which writes every entry) before the second structured one.
+      used.ReferenceDynamics(x_rest, u_rest, f, &f_x, &f_u);
+    }
+  }
+}
+
 // ∂f/∂u alone (f_x null: one pass with Jets over the commands only) is the structured pass's
 // ∂f/∂u, and f the same, in both state vectors; the f_u columns are checked against central
 // differences by the tests above through the structured pass.
