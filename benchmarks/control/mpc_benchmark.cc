@@ -284,8 +284,8 @@ BENCHMARK(BM_MpcSolve_Ceres)->Name("BM_MpcSolve/Ceres")->Unit(benchmark::kMillis
 // transcription (MpcProblem: primers and commands in mm, the cost of the seed's Eq. 2 with the
 // primer-rate term, commands within 0.1 of the actuator's linear range) and start point
 // (Prepare: the previous solution shifted, re-rolled from the measured state). The plant
-// moves on with each update's converged command. /Ceres solves the same on a 3-node horizon
-// (dense over all of z, ~50 s per solve on 5 nodes).
+// moves on with each update's converged command. /Ceres solves the same (sparse: per-node
+// blocks, SuiteSparse; ceres_reference.h), on the 5-node horizon and on the 3-node one.
 struct PlantMpc {
   std::unique_ptr<plant::PlantModel> model;
   std::unique_ptr<MpcController> controller;
@@ -358,6 +358,7 @@ void BM_MpcSolvePlant_RealTime(benchmark::State& state) { RunPlant(state, Backen
 void BM_MpcSolvePlant_Converge(benchmark::State& state) { RunPlant(state, Backend::kConverge, 5); }
 void BM_MpcSolvePlant_Ipopt(benchmark::State& state) { RunPlant(state, Backend::kIpopt, 5); }
 void BM_MpcSolvePlant_Converge3(benchmark::State& state) { RunPlant(state, Backend::kConverge, 3); }
+void BM_MpcSolvePlant_Ceres(benchmark::State& state) { RunPlant(state, Backend::kCeres, 5); }
 void BM_MpcSolvePlant_Ceres3(benchmark::State& state) { RunPlant(state, Backend::kCeres, 3); }
 void BM_MpcSolvePlant_RealTimeReduced(benchmark::State& state) {
   RunPlant(state, Backend::kRealTime, 5, PredictorStates::kReduced);
@@ -368,6 +369,10 @@ void BM_MpcSolvePlant_ConvergeReduced(benchmark::State& state) {
 BENCHMARK(BM_MpcSolvePlant_RealTime)->Name("BM_MpcSolvePlant/RealTime")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSolvePlant_Converge)->Name("BM_MpcSolvePlant/Converge")->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSolvePlant_Ipopt)->Name("BM_MpcSolvePlant/Ipopt")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MpcSolvePlant_Ceres)
+    ->Name("BM_MpcSolvePlant/Ceres")
+    ->Iterations(2)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_MpcSolvePlant_RealTimeReduced)
     ->Name("BM_MpcSolvePlant/RealTime/reduced")
     ->Unit(benchmark::kMillisecond);

@@ -1,7 +1,9 @@
 #include "control/ceres_reference.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <utility>
 #include <vector>
 
 #include <ceres/ceres.h>
@@ -13,68 +15,172 @@ namespace {
 
 double InfNorm(const VectorX& v) { return v.size() ? v.lpNorm<Eigen::Infinity>() : 0.0; }
 
-// The augmented-Lagrangian residuals of one round as one Ceres cost function over all of z.
-class AugmentedLagrangianCost : public ceres::CostFunction {
- public:
-  AugmentedLagrangianCost(HermiteSimpsonTranscription* t,
-                          const Eigen::SparseMatrix<double, Eigen::RowMajor>* inequalities,
-                          const VectorX* upper, const VectorX* y, const VectorX* mu, double rho,
-                          double* evaluation_time)
-      : t_(*t), g_(*inequalities), upper_(*upper), y_(*y), mu_(*mu), rho_(rho),
-        evaluation_time_(evaluation_time) {
-    set_num_residuals(t_.num_residuals() + t_.num_constraints() + static_cast<int>(g_.rows()));
-    mutable_parameter_block_sizes()->push_back(t_.num_variables());
-  }
+using RowMajorMatrixX = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-  bool Evaluate(double const* const* parameters, double* residuals,
-                double** jacobians) const override {
+// The augmented-Lagrangian residual of one round, r = [R; √ρ (c + y/ρ); √ρ max(0, Ĝ z - ĝ +
+// μ/ρ)], and its Jacobian, evaluated once per point for every residual block: Ceres calls
+// PrepareForEvaluation with the point already in the user's memory (z), then each block copies
+// its rows.
+class SharedEvaluation : public ceres::EvaluationCallback {
+ public:
+  SharedEvaluation(HermiteSimpsonTranscription* t,
+                   const Eigen::SparseMatrix<double, Eigen::RowMajor>* inequalities,
+                   const VectorX* upper, const double* z, double* evaluation_time)
+      : t_(*t), g_(*inequalities), upper_(*upper), z_(z), evaluation_time_(evaluation_time),
+        residuals_(num_rows()), jacobian_(num_rows(), t->num_variables()) {}
+
+  int num_rows() const {
+    return t_.num_residuals() + t_.num_constraints() + static_cast<int>(g_.rows());
+  }
+  // The round's multipliers and penalty (the next evaluation is a new point).
+  void SetRound(const VectorX* y, const VectorX* mu, double rho) {
+    y_ = y;
+    mu_ = mu;
+    rho_ = rho;
+    valid_ = false;
+  }
+  void PrepareForEvaluation(bool jacobians, bool new_evaluation_point) override {
+    if (valid_ && !new_evaluation_point && (!jacobians || with_jacobians_)) return;
     const int n = t_.num_variables();
-    const int nr = t_.num_residuals(), nc = t_.num_constraints(), ni = static_cast<int>(g_.rows());
-    const Eigen::Map<const VectorX> z(parameters[0], n);
-    const bool jac = jacobians != nullptr && jacobians[0] != nullptr;
+    const int nr = t_.num_residuals(), nc = t_.num_constraints();
+    const int ni = static_cast<int>(g_.rows());
+    const Eigen::Map<const VectorX> z(z_, n);
     const auto start = std::chrono::steady_clock::now();
-    t_.Evaluate(z, jac);
+    t_.Evaluate(z, jacobians);
     *evaluation_time_ +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    if (!std::isfinite(t_.Cost()) || !t_.constraint_values().allFinite()) return false;
+    valid_ = true;
+    with_jacobians_ = jacobians;
+    finite_ = std::isfinite(t_.Cost()) && t_.constraint_values().allFinite();
+    if (!finite_) return;
     const double s = std::sqrt(rho_);
-    Eigen::Map<VectorX> r(residuals, nr + nc + ni);
-    r.head(nr) = t_.residuals();
-    r.segment(nr, nc) = s * (t_.constraint_values() + y_ / rho_);
+    residuals_.head(nr) = t_.residuals();
+    residuals_.segment(nr, nc) = s * (t_.constraint_values() + *y_ / rho_);
     VectorX shifted;
     if (ni) {
-      shifted = g_ * z - upper_ + mu_ / rho_;
-      r.tail(ni) = s * shifted.cwiseMax(0.0);
+      shifted = g_ * z - upper_ + *mu_ / rho_;
+      residuals_.tail(ni) = s * shifted.cwiseMax(0.0);
     }
-    if (jac) {
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>> j(
-          jacobians[0], nr + nc + ni, n);
-      j.setZero();
-      for (const auto& b : t_.residual_jacobian().blocks) {
-        j.block(b.row, b.col, b.value.rows(), b.value.cols()) = b.value;
-      }
-      for (const auto& b : t_.constraint_jacobian().blocks) {
-        j.block(nr + b.row, b.col, b.value.rows(), b.value.cols()) = s * b.value;
-      }
-      for (int row = 0; row < ni; ++row) {
-        if (shifted[row] <= 0.0) continue;
-        for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(g_, row); it; ++it) {
-          j(nr + nc + row, it.col()) = s * it.value();
-        }
+    if (!jacobians) return;
+    jacobian_.setZero();
+    for (const auto& b : t_.residual_jacobian().blocks) {
+      jacobian_.block(b.row, b.col, b.value.rows(), b.value.cols()) = b.value;
+    }
+    for (const auto& b : t_.constraint_jacobian().blocks) {
+      jacobian_.block(nr + b.row, b.col, b.value.rows(), b.value.cols()) = s * b.value;
+    }
+    for (int row = 0; row < ni; ++row) {
+      if (shifted[row] <= 0.0) continue;
+      for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(g_, row); it; ++it) {
+        jacobian_(nr + nc + row, it.col()) = s * it.value();
       }
     }
-    return true;
   }
+  bool finite() const { return finite_; }
+  const VectorX& residuals() const { return residuals_; }
+  const RowMajorMatrixX& jacobian() const { return jacobian_; }
 
  private:
   HermiteSimpsonTranscription& t_;
   const Eigen::SparseMatrix<double, Eigen::RowMajor>& g_;
   const VectorX& upper_;
-  const VectorX& y_;
-  const VectorX& mu_;
-  double rho_;
+  const double* z_;
   double* evaluation_time_;
+  const VectorX* y_ = nullptr;
+  const VectorX* mu_ = nullptr;
+  double rho_ = 1.0;
+  bool valid_ = false, with_jacobians_ = false, finite_ = false;
+  VectorX residuals_;
+  RowMajorMatrixX jacobian_;
 };
+
+// The parameter blocks of z: one per node ([x_k; u_k], contiguous) and T when free; or, dense,
+// one block over all of z.
+struct ParameterBlocks {
+  std::vector<int> offset, size;
+  int BlockOf(int column) const {
+    int b = 0;
+    while (b + 1 < static_cast<int>(offset.size()) && offset[b + 1] <= column) ++b;
+    return b;
+  }
+};
+
+// Rows [first, first + count) of the shared residual, over the parameter blocks their Jacobian
+// can touch.
+class RowBlockCost : public ceres::CostFunction {
+ public:
+  RowBlockCost(const SharedEvaluation* shared, const ParameterBlocks* blocks, int first,
+               int count, std::vector<int> parameters)
+      : shared_(*shared), blocks_(*blocks), first_(first), parameters_(std::move(parameters)) {
+    set_num_residuals(count);
+    for (int p : parameters_) mutable_parameter_block_sizes()->push_back(blocks_.size[p]);
+  }
+
+  bool Evaluate(double const* const*, double* residuals, double** jacobians) const override {
+    if (!shared_.finite()) return false;
+    const int count = num_residuals();
+    Eigen::Map<VectorX>(residuals, count) = shared_.residuals().segment(first_, count);
+    if (jacobians == nullptr) return true;
+    for (std::size_t i = 0; i < parameters_.size(); ++i) {
+      if (jacobians[i] == nullptr) continue;
+      const int p = parameters_[i];
+      Eigen::Map<RowMajorMatrixX>(jacobians[i], count, blocks_.size[p]) =
+          shared_.jacobian().block(first_, blocks_.offset[p], count, blocks_.size[p]);
+    }
+    return true;
+  }
+
+ private:
+  const SharedEvaluation& shared_;
+  const ParameterBlocks& blocks_;
+  int first_;
+  std::vector<int> parameters_;
+};
+
+// The residual rows grouped by the parameter blocks their Jacobian structure touches (the
+// transcription's block layout and Ĝ, fixed at set-up): consecutive rows with the same set
+// form one Ceres residual block.
+struct RowGroup {
+  int first = 0, count = 0;
+  std::vector<int> parameters;
+};
+std::vector<RowGroup> GroupRows(const HermiteSimpsonTranscription& t,
+                                const Eigen::SparseMatrix<double, Eigen::RowMajor>& g,
+                                const ParameterBlocks& blocks) {
+  const int nr = t.num_residuals(), nc = t.num_constraints();
+  const int rows = nr + nc + static_cast<int>(g.rows());
+  std::vector<std::vector<int>> support(rows);
+  auto add = [&](int row, int col, int num_rows, int num_cols) {
+    const int b0 = blocks.BlockOf(col), b1 = blocks.BlockOf(col + num_cols - 1);
+    for (int r = row; r < row + num_rows; ++r) {
+      for (int b = b0; b <= b1; ++b) support[r].push_back(b);
+    }
+  };
+  for (const auto& b : t.residual_jacobian().blocks) {
+    add(b.row, b.col, static_cast<int>(b.value.rows()), static_cast<int>(b.value.cols()));
+  }
+  for (const auto& b : t.constraint_jacobian().blocks) {
+    add(nr + b.row, b.col, static_cast<int>(b.value.rows()), static_cast<int>(b.value.cols()));
+  }
+  for (int row = 0; row < g.rows(); ++row) {
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(g, row); it; ++it) {
+      add(nr + nc + row, static_cast<int>(it.col()), 1, 1);
+    }
+  }
+  std::vector<RowGroup> groups;
+  for (int r = 0; r < rows; ++r) {
+    std::vector<int>& s = support[r];
+    std::sort(s.begin(), s.end());
+    s.erase(std::unique(s.begin(), s.end()), s.end());
+    if (s.empty()) s.push_back(0);  // a row no variable enters: any block carries its 0s
+    if (!groups.empty() && groups.back().parameters == s) {
+      ++groups.back().count;
+    } else {
+      groups.push_back(RowGroup{r, 1, s});
+    }
+  }
+  return groups;
+}
 
 }  // namespace
 
@@ -151,6 +257,25 @@ SolveSummary SolveWithCeres(const CeresReferenceOptions& options,
   auto rate_violation = [&](const VectorX& p) {
     return ni ? (rate * p - upper).cwiseMax(0.0).maxCoeff() : 0.0;
   };
+  // Parameter blocks and residual blocks (fixed for every round).
+  ParameterBlocks blocks;
+  if (options.sparse) {
+    for (int k = 0; k < t.num_nodes(); ++k) {
+      blocks.offset.push_back(t.state_offset(k));
+      blocks.size.push_back(t.nx() + t.nu());
+    }
+    if (t.duration_index() >= 0) {
+      PRIMER_DEMAND(t.duration_index() == t.num_nodes() * (t.nx() + t.nu()));
+      blocks.offset.push_back(t.duration_index());
+      blocks.size.push_back(1);
+    }
+  } else {
+    blocks.offset.push_back(0);
+    blocks.size.push_back(n);
+  }
+  PRIMER_DEMAND(blocks.offset.back() + blocks.size.back() == n);
+  const std::vector<RowGroup> groups = GroupRows(t, rate, blocks);
+  SharedEvaluation shared(&t, &rate, &upper, point.data(), &summary.evaluation_time_s);
   for (int round = 0; round < options.max_rounds; ++round) {
     if (elapsed() >= options.max_time_s) {
       summary.termination = Termination::kIterationLimit;
@@ -160,12 +285,20 @@ SolveSummary SolveWithCeres(const CeresReferenceOptions& options,
     }
     ceres::Problem::Options problem_options;
     problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+    problem_options.evaluation_callback = &shared;
     ceres::Problem problem(problem_options);
-    problem.AddResidualBlock(
-        new AugmentedLagrangianCost(&t, &rate, &upper, &y, &mu, rho, &summary.evaluation_time_s),
-        nullptr, point.data());
+    shared.SetRound(&y, &mu, rho);
+    for (const RowGroup& group : groups) {
+      std::vector<double*> parameters;
+      for (int p : group.parameters) parameters.push_back(point.data() + blocks.offset[p]);
+      problem.AddResidualBlock(
+          new RowBlockCost(&shared, &blocks, group.first, group.count, group.parameters),
+          nullptr, parameters);
+    }
     ceres::Solver::Options solver_options;
-    solver_options.linear_solver_type = ceres::DENSE_QR;
+    solver_options.linear_solver_type =
+        options.sparse ? ceres::SPARSE_NORMAL_CHOLESKY : ceres::DENSE_QR;
+    solver_options.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
     solver_options.max_num_iterations = options.max_ceres_iterations;
     solver_options.function_tolerance = 1e-16;
     solver_options.gradient_tolerance = 1e-16;

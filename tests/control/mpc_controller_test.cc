@@ -56,8 +56,8 @@ MpcOptions Converging() {
 }
 
 // One update converges with the defects satisfied and the rate and stroke limits held; the
-// three backends agree on the optimum of the identical problem. `nodes`: the horizon (the
-// Ceres reference, dense over all of z, takes ~50 s on the 5-node horizon, so its case is 3).
+// three backends agree on the optimum of the identical problem, the seed's 5-node horizon
+// (the sparse Ceres reference takes ~2.5 s there; dense over all of z it took ~50 s).
 void ExpectAgreement(int nodes, bool ceres, bool ipopt) {
   const plant::PlantOptions plant_options = RollGimbal();
   MpcOptions options = Converging();
@@ -97,9 +97,7 @@ void ExpectAgreement(int nodes, bool ceres, bool ipopt) {
   EXPECT_NEAR(u0[0], z_ipopt[t->control_offset(0)], 1e-4);
 }
 
-TEST(MpcController, ConvergedUpdateAgreesWithIpopt) { ExpectAgreement(5, false, true); }
-
-TEST(MpcController, ConvergedShortHorizonAgreesWithCeres) { ExpectAgreement(3, true, false); }
+TEST(MpcController, ConvergedUpdateAgreesWithIpoptAndCeres) { ExpectAgreement(5, true, true); }
 
 // Consecutive updates: the second starts from the first's solution shifted. Measured: the
 // converging SQP does NOT take fewer steps warm (7 warm, 6 cold to 1e-10: the first step

@@ -73,6 +73,22 @@ void ExpectAgreement(Case c) {
 
 TEST(SolverAgreement, BrysonDenham) { ExpectAgreement(BrysonDenham()); }
 
+// The Ceres reference's two linear algebras — per-node blocks with SuiteSparse (the default)
+// and one block over all of z with dense QR — reach the same optimum.
+TEST(SolverAgreement, CeresSparseAndDenseAgree) {
+  Case c = PendulumMpc();
+  HermiteSimpsonTranscription t(c.problem.get(), c.options, c.constraints);
+  VectorX z_sparse = t.InitialGuess(), z_dense = z_sparse;
+  CeresReferenceOptions dense;
+  dense.sparse = false;
+  const SolveSummary s = SolveWithCeres(CeresReferenceOptions{}, &t, z_sparse);
+  const SolveSummary d = SolveWithCeres(dense, &t, z_dense);
+  ASSERT_EQ(s.termination, Termination::kConverged) << s.FullReport();
+  ASSERT_EQ(d.termination, Termination::kConverged) << d.FullReport();
+  EXPECT_NEAR(s.cost, d.cost, kRelativeCostAgreement * std::abs(d.cost));
+  EXPECT_LT((z_sparse - z_dense).lpNorm<Eigen::Infinity>(), 1e-6);
+}
+
 TEST(SolverAgreement, PendulumMpcWithRateLimits) { ExpectAgreement(PendulumMpc()); }
 
 TEST(SolverAgreement, IpoptReportsInfeasibility) {
