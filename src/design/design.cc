@@ -40,6 +40,7 @@ enum ConstraintIndex : int {
   kFold,
   kCrankTorque,
   kCorrectionTime,
+  kGaitDeviation,
   kNumConstraints
 };
 
@@ -173,7 +174,7 @@ const std::vector<std::string>& ConstraintNames() {
   static const std::vector<std::string> kNames = {
       "closure", "transmission", "linearity",       "stroke", "force",
       "lift",    "thrust",       "shoulder_stroke", "fold",   "crank_torque",
-      "correction_time"};
+      "correction_time", "gait_deviation"};
   return kNames;
 }
 
@@ -495,6 +496,9 @@ Evaluation DesignProblem::Evaluate(const Candidate& candidate) const {
   } else {
     e.constraints[kCorrectionTime] = -1.0;
   }
+  const double gait_rms_tol = im.options.gait_deviation_tolerance_deg;
+  e.constraints[kGaitDeviation] =
+      gait_rms_tol > 0.0 ? Cap(e.figures.gait_deviation_deg / gait_rms_tol - 1.0) : -1.0;
   e.status = Termination::kConverged;
   if (std::isnan(e.objective)) {
     e.status = Termination::kNumericalFailure;

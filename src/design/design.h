@@ -63,6 +63,14 @@
 ///                       stroke, which a slow self-locking servo covers only over several
 ///                       wingbeats: the closed loop then cannot make the correction that the
 ///                       requirement asks within one wingbeat (the MPC validation shows it).
+///  11 gait_deviation:   D / D_max - 1, D the gait deviation of the Pareto figures (the RMS
+///                       over the cycle of the shoulder and distal angle changes from the
+///                       baseline gait, deg) and D_max the study's gait_deviation_tolerance_deg;
+///                       -1 (inactive) when that is 0. Stroke and fold (7, 8) hold only the
+///                       peak-to-peak: a reshaped linkage can keep both and still shift the
+///                       gait in phase and shape (RMS 11-14 deg for the three- and four-site
+///                       studies), and the trimmed orbit the free flights start from follows
+///                       the gait (README, "Design studies").
 ///   A candidate that cannot be built or closed has closure from its margin where known and +1
 ///   for every other constraint.
 /// - Pareto figures (ParetoFigures): authority Σ_i A_i (N·m per mm, higher better), peak holding
@@ -187,6 +195,8 @@ struct DesignOptions {
   double crank_torque_tolerance = 0.1;
   /// N_c (wingbeats, >= 0): the correction_time constraint's limit; 0: no limit.
   double max_correction_wingbeats = 0.0;
+  /// D_max (deg, >= 0): the gait_deviation constraint's limit; 0: no limit.
+  double gait_deviation_tolerance_deg = 0.0;
 
   template <typename Archive>
   void Serialize(Archive* a) {
@@ -212,6 +222,8 @@ struct DesignOptions {
     a->Visit(Field("max_correction_wingbeats", &max_correction_wingbeats).NonNegative()
                  .Doc("wingbeats the actuator may take to move the stroke needed at its speed "
                       "limit; 0: no limit"));
+    a->Visit(Field("gait_deviation_tolerance_deg", &gait_deviation_tolerance_deg).NonNegative()
+                 .Unit("deg").Doc("RMS gait change from the baseline allowed; 0: no limit"));
   }
 
   /// True if usable; else false and "DesignOptions: <field> = <value>, must be <rule>".

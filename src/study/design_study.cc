@@ -78,6 +78,7 @@ design::DesignOptions ToDesignOptions(const StudySpec& spec) {
   o.actuator = s.actuator;
   o.min_transmission_deg = s.min_transmission_deg;
   o.lift_tolerance = s.lift_tolerance;
+  o.gait_deviation_tolerance_deg = s.gait_deviation_tolerance_deg;
   o.thrust_tolerance = s.thrust_tolerance;
   o.gait_tolerance_deg = s.gait_tolerance_deg;
   o.crank_torque_tolerance = s.crank_torque_tolerance;

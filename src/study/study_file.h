@@ -26,7 +26,8 @@
 ///     screening:                    # the objective and constraints (design/design.h)
 ///       actuator: micro_servo, num_samples: 60, stroke_samples: 0, peak_sharpness: 100,
 ///       linearity_tolerance: 0.1, min_transmission_deg: 0, lift_tolerance: 0,
-///       thrust_tolerance: 0, gait_tolerance_deg: 2, crank_torque_tolerance: 0.1
+///       thrust_tolerance: 0, gait_tolerance_deg: 2, crank_torque_tolerance: 0.1,
+///       gait_deviation_tolerance_deg: 0  # [0] RMS gait change allowed (0: no limit)
 ///     optimizer:
 ///       algorithm: LN_COBYLA, local_algorithm: LN_COBYLA, max_evaluations: 200, starts: 1,
 ///       relative_f_tolerance: 1e-6, relative_x_tolerance: 1e-6, constraint_tolerance: 1e-6,
@@ -139,6 +140,7 @@ struct ScreeningSpec {
   double thrust_tolerance = 0.0;
   double gait_tolerance_deg = 2.0;
   double crank_torque_tolerance = 0.1;
+  double gait_deviation_tolerance_deg = 0.0;
   /// Field by field.
   bool operator==(const ScreeningSpec&) const = default;
   template <typename A>
@@ -170,6 +172,11 @@ struct ScreeningSpec {
     a->Visit(Field("crank_torque_tolerance", &crank_torque_tolerance)
                  .NonNegative()
                  .Doc("peak crank torque allowed above the baseline's, relative"));
+    a->Visit(Field("gait_deviation_tolerance_deg", &gait_deviation_tolerance_deg)
+                 .NonNegative()
+                 .Unit("deg")
+                 .Doc("RMS change of the shoulder and distal angles from the baseline gait "
+                      "allowed (0: no limit)"));
   }
 };
 

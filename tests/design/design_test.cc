@@ -56,6 +56,27 @@ TEST(DesignProblem, CorrectionTimeIsTheStrokeNeededAtTheActuatorsSpeed) {
   EXPECT_LT(p.Baseline({2}).constraints[10], 0.0);
 }
 
+TEST(DesignProblem, GaitDeviationConstraintIsTheRmsGaitChangeOverItsLimit) {
+  // Off by default (-1); with the limit D_max it is D / D_max - 1, D the Pareto figure's RMS
+  // gait change from the baseline: -1 at the baseline, positive once L4 moves the gait past it.
+  const Evaluation off = Problem().Evaluate({{35.0, 37.0}, {1}});
+  ASSERT_EQ(off.status, Termination::kConverged) << off.reason;
+  EXPECT_EQ(ConstraintNames()[11], "gait_deviation");
+  EXPECT_DOUBLE_EQ(off.constraints[11], -1.0);
+  DesignOptions limited;
+  limited.gait_deviation_tolerance_deg = 0.5;
+  const DesignProblem p(AerobatParameters(), PaperSpace(), limited);
+  const Evaluation base = p.Baseline({1});
+  ASSERT_EQ(base.status, Termination::kConverged) << base.reason;
+  EXPECT_DOUBLE_EQ(base.constraints[11], -1.0);
+  const Evaluation moved = p.Evaluate({{35.0, 37.0}, {1}});
+  ASSERT_EQ(moved.status, Termination::kConverged) << moved.reason;
+  EXPECT_DOUBLE_EQ(moved.figures.gait_deviation_deg, off.figures.gait_deviation_deg);
+  EXPECT_DOUBLE_EQ(moved.constraints[11], moved.figures.gait_deviation_deg / 0.5 - 1.0);
+  EXPECT_GT(moved.constraints[11], 0.0) << moved.figures.gait_deviation_deg;
+  EXPECT_FALSE(moved.feasible);
+}
+
 TEST(DesignProblem, BaselineConstraintsSitOnTheirBaselineValues) {
   const DesignProblem& p = Problem();
   const Evaluation e = p.Baseline({1});  // L5a
@@ -305,7 +326,7 @@ TEST(DesignProblem, BoxStartsAtTheBaselineScaledByItsWork) {
   EXPECT_EQ(box.names, (std::vector<std::string>{"L2a", "L4"}));
   EXPECT_DOUBLE_EQ(box.start[0], 35.0);
   EXPECT_DOUBLE_EQ(box.start[1], 36.0);
-  EXPECT_EQ(box.num_constraints, 11);
+  EXPECT_EQ(box.num_constraints, 12);  // ConstraintNames(): closure .. gait_deviation
   EXPECT_EQ(box.objective_scale, p.Baseline({1}).objective);
 }
 
