@@ -1,7 +1,7 @@
 # Issue 12's claim, searched further: the best trade-off found, NOT the claim's answer. Four
 # micro-servo primers per wing (rod 4 length L4, the paper's rocker pins L5a and L5b, the rocker's
 # ground pivot P8y) sharing the correction, with six linkage lengths reshaped so that each holds
-# at most the micro servo's rated 30 N. Found here (8 COBYLA starts, 2678 evaluations, 20 s at
+# at most the micro servo's rated 30 N. Found here (8 COBYLA starts, 1997 evaluations, 20 s at
 # load 2-6): L2b -0.43, L2c 7.74, L5c 85.42, P8x 9.36, L2a 34.48, L6 37.70 mm; W 0.039 J per
 # correction (23x less than the paper's three sites' 0.90 J; the claim asks 2x), authority
 # 15.8e-3 N*m/mm together (the paper's sites 14.3e-3), peak 30 / 14.6 / 20.5 / 27.2 N.
