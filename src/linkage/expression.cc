@@ -397,6 +397,20 @@ double Expression::Evaluate(const Eigen::Ref<const VectorX>& p, double* gradient
   // n dependencies.
   const int n = static_cast<int>(dependencies_.size());
   PRIMER_ASSERT(n == 0 || gradient != nullptr);
+  // Most coordinates in a mechanism file are a constant, a parameter or a negated one: those
+  // without the stack machine (the same values and partials it gives).
+  if (nodes_.size() == 1 && nodes_[0].op == Op::kConstant) return nodes_[0].value;
+  if (nodes_.size() <= 2 && nodes_[0].op == Op::kParameter &&
+      (nodes_.size() == 1 || nodes_[1].op == Op::kNegate)) {
+    PRIMER_ASSERT(n == 1 && dependencies_[0] < p.size());
+    const double x = p[dependencies_[0]];
+    if (nodes_.size() == 1) {
+      gradient[0] = 1.0;
+      return x;
+    }
+    gradient[0] = -1.0;
+    return -x;
+  }
   std::array<double, kMaxDepth> value;
   std::array<std::array<double, kMaxDependencies>, kMaxDepth> partial;
   int top = -1;

@@ -83,60 +83,74 @@ inline double AngleNear(double c, double s, double near) {
   return Unwrap(std::atan2(s, c), near);
 }
 
-// Row kernels over the parameter columns. Rows are padded to a multiple of 4 columns (the pad
-// stays zero), so these loops have no remainder and vectorize without runtime checks; at
-// np ~ 24 the per-expression overhead of dynamic-size Eigen rows would dominate.
-constexpr int kColumnBlock = 4;
+// Row kernels over the parameter columns. Rows are padded to a multiple of 2 columns (the pad
+// stays zero), so these loops run in whole vectors of two (Col2) without remainder; at np ~ 24
+// the per-expression overhead of dynamic-size Eigen rows would dominate.
+constexpr int kColumnBlock = 2;
 inline int PaddedColumns(int n) { return (n + kColumnBlock - 1) / kColumnBlock * kColumnBlock; }
-inline void Combine(double* __restrict out, double s, const double* __restrict a, double t,
-                    const double* __restrict b, int n) {
-  for (int k = 0; k < n; k += kColumnBlock) {
-    for (int i = 0; i < kColumnBlock; ++i) out[k + i] = s * a[k + i] + t * b[k + i];
-  }
+// Two columns of a row as one vector (GCC/Clang vector extension: one SSE2 register on
+// x86-64), loaded and stored unaligned. The row kernels below are written in it: the
+// auto-vectorizer leaves their multi-row loops scalar.
+typedef double Col2 __attribute__((vector_size(2 * sizeof(double))));
+inline Col2 Load2(const double* p) {
+  Col2 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
 }
-inline void Combine3(double* __restrict out, double s, const double* __restrict a, double t,
-                     const double* __restrict b, double u, const double* __restrict c, int n) {
-  for (int k = 0; k < n; k += kColumnBlock) {
-    for (int i = 0; i < kColumnBlock; ++i) {
-      out[k + i] = s * a[k + i] + t * b[k + i] + u * c[k + i];
-    }
-  }
-}
-inline void Combine4(double* __restrict out, double s, const double* __restrict a, double t,
-                     const double* __restrict b, double u, const double* __restrict c, double v,
-                     const double* __restrict e, int n) {
-  for (int k = 0; k < n; k += kColumnBlock) {
-    for (int i = 0; i < kColumnBlock; ++i) {
-      out[k + i] = s * a[k + i] + t * b[k + i] + u * c[k + i] + v * e[k + i];
-    }
-  }
-}
+inline void Store2(double* p, Col2 v) { std::memcpy(p, &v, sizeof v); }
+static_assert(kColumnBlock * sizeof(double) == sizeof(Col2), "one Col2 per column block");
 
-// (a, b) = m (x, y) column by column: the 2x2 solves of a dyad, both rows in one pass.
-inline void Solve2(double* __restrict a, double* __restrict b, const Matrix2d& m,
-                   const double* __restrict x, const double* __restrict y, int n) {
+// A dyad's known-point differences, its four rows in one pass: (px, py, vx, vy) =
+// k2 - k1 row by row, k1 and k2 the (δK x, δK y, δK̇ x, δK̇ y) rows of its known points.
+inline void KnownDifference(double* const* out, const double* const* k1, const double* const* k2,
+                            int n) {
+  for (int c = 0; c < n; c += kColumnBlock) {
+    for (int r = 0; r < 4; ++r) Store2(out[r] + c, Load2(k2[r] + c) - Load2(k1[r] + c));
+  }
+}
+// A dyad's angle and rate rows, register-blocked in one pass over the columns:
+// (δθA, δθB) = m (px, py); then the rate right-hand side (vx, vy) + u δθA + v δθB and
+// (δθ̇A, δθ̇B) = m of it: rhs = (px, py, vx, vy), out = (δθA, δθB, δθ̇A, δθ̇B). With kCopy, the
+// four rows are written to `copy` (the output rows) as well.
+template <bool kCopy>
+inline void SolveDyadRows(double* const* out, const double* const* rhs, const Matrix2d& m,
+                          const Vector2d& u, const Vector2d& v, double* const* copy, int n) {
   const double m00 = m(0, 0), m01 = m(0, 1), m10 = m(1, 0), m11 = m(1, 1);
-  for (int k = 0; k < n; k += kColumnBlock) {
-    for (int i = 0; i < kColumnBlock; ++i) {
-      const double xi = x[k + i], yi = y[k + i];
-      a[k + i] = m00 * xi + m01 * yi;
-      b[k + i] = m10 * xi + m11 * yi;
+  const double ux = u.x(), uy = u.y(), wx = v.x(), wy = v.y();
+  for (int c = 0; c < n; c += kColumnBlock) {
+    const Col2 x = Load2(rhs[0] + c), y = Load2(rhs[1] + c);
+    const Col2 a = m00 * x + m01 * y, b = m10 * x + m11 * y;
+    const Col2 rx = Load2(rhs[2] + c) + ux * a + wx * b;
+    const Col2 ry = Load2(rhs[3] + c) + uy * a + wy * b;
+    const Col2 ra = m00 * rx + m01 * ry, rb = m10 * rx + m11 * ry;
+    Store2(out[0] + c, a);
+    Store2(out[1] + c, b);
+    Store2(out[2] + c, ra);
+    Store2(out[3] + c, rb);
+    if constexpr (kCopy) {
+      Store2(copy[0] + c, a);
+      Store2(copy[1] + c, b);
+      Store2(copy[2] + c, ra);
+      Store2(copy[3] + c, rb);
     }
   }
 }
-// A dyad's rate right-hand side, both rows in one pass:
-// (ox, oy) = (px, py) - (qx, qy) + u s + v t.
-inline void RateRhs(double* __restrict ox, double* __restrict oy, const double* __restrict px,
-                    const double* __restrict py, const double* __restrict qx,
-                    const double* __restrict qy, const Vector2d& u, const double* __restrict s,
-                    const Vector2d& v, const double* __restrict t, int n) {
-  const double ux = u.x(), uy = u.y(), vx = v.x(), vy = v.y();
-  for (int k = 0; k < n; k += kColumnBlock) {
-    for (int i = 0; i < kColumnBlock; ++i) {
-      const double si = s[k + i], ti = t[k + i];
-      ox[k + i] = px[k + i] - qx[k + i] + ux * si + vx * ti;
-      oy[k + i] = py[k + i] - qy[k + i] + uy * si + vy * ti;
-    }
+// The four rows of a point Q = K + q on a body with angle rows (dth, dw) and rate w, from the
+// rows k of its known point K (q = R (q - k) in world axes), in one pass:
+// δQ = δK + perp(q) δθ, δQ̇ = δK̇ + perp(q) δθ̇ - w q δθ (the local terms are added after).
+inline void PointRows(double* const* out, const double* const* k, const Vector2d& q, double w,
+                      const double* dth, const double* dw, int n) {
+  const double px = -q.y(), py = q.x(), cx = -w * q.x(), cy = -w * q.y();
+  for (int c = 0; c < n; c += kColumnBlock) {
+    const Col2 t = Load2(dth + c), r = Load2(dw + c);
+    const Col2 o0 = Load2(k[0] + c) + px * t;
+    const Col2 o1 = Load2(k[1] + c) + py * t;
+    const Col2 o2 = Load2(k[2] + c) + px * r + cx * t;
+    const Col2 o3 = Load2(k[3] + c) + py * r + cy * t;
+    Store2(out[0] + c, o0);
+    Store2(out[1] + c, o1);
+    Store2(out[2] + c, o2);
+    Store2(out[3] + c, o3);
   }
 }
 
@@ -834,6 +848,24 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       y_row[e->col] += m10 * e->gx + m11 * e->gy;
     }
   };
+  // The position and velocity rows of a vector fixed on a body with rotation r and rate w:
+  // rows[0], rows[1] += r δv and rows[2], rows[3] += w perp(r δv), δv = d(list)/dp.
+  auto add_local_moving = [&](int list, const Matrix2d& r, double w, double* const* rows) {
+    const LinkageWorkspace::GradEntry* e = ws.grad_entries_.data() + ws.grad_begin_[list];
+    const LinkageWorkspace::GradEntry* end = ws.grad_entries_.data() + ws.grad_begin_[list + 1];
+    const double r00 = r(0, 0), r01 = r(0, 1), r10 = r(1, 0), r11 = r(1, 1);
+    double* __restrict px = rows[0];
+    double* __restrict py = rows[1];
+    double* __restrict vx = rows[2];
+    double* __restrict vy = rows[3];
+    for (; e != end; ++e) {
+      const double x = r00 * e->gx + r01 * e->gy, y = r10 * e->gx + r11 * e->gy;
+      px[e->col] += x;
+      py[e->col] += y;
+      vx[e->col] -= w * y;
+      vy[e->col] += w * x;
+    }
+  };
   const int num_points = static_cast<int>(L.points_.size());
   auto link_vector_a = [&](int dyad) { return num_points + 2 * dyad; };
   auto link_vector_b = [&](int dyad) { return num_points + 2 * dyad + 1; };
@@ -864,20 +896,13 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
                 ws.scratch_.row(row + 1).data());
       return;
     }
-    const Vector2d prk = Perp(k.rk);
     const double w = ws.thd_[b];
-    double* px = ws.scratch_.row(row).data();
-    double* py = ws.scratch_.row(row + 1).data();
-    double* vx = ws.scratch_.row(row + 2).data();
-    double* vy = ws.scratch_.row(row + 3).data();
-    const double* dth = ws.d_th_.row(b).data();
-    const double* dthd = ws.d_thd_.row(b).data();
-    Combine(px, 1.0, ws.d_o_.row(2 * b).data(), prk.x(), dth, np);
-    Combine(py, 1.0, ws.d_o_.row(2 * b + 1).data(), prk.y(), dth, np);
-    add_local(bp.point, k.r, px, py);
-    Combine3(vx, 1.0, ws.d_od_.row(2 * b).data(), prk.x(), dthd, -w * k.rk.x(), dth, np);
-    Combine3(vy, 1.0, ws.d_od_.row(2 * b + 1).data(), prk.y(), dthd, -w * k.rk.y(), dth, np);
-    add_local(bp.point, w * PerpOf(k.r), vx, vy);
+    double* out[4] = {ws.scratch_.row(row).data(), ws.scratch_.row(row + 1).data(),
+                      ws.scratch_.row(row + 2).data(), ws.scratch_.row(row + 3).data()};
+    const double* origin[4] = {ws.d_o_.row(2 * b).data(), ws.d_o_.row(2 * b + 1).data(),
+                               ws.d_od_.row(2 * b).data(), ws.d_od_.row(2 * b + 1).data()};
+    PointRows(out, origin, k.rk, w, ws.d_th_.row(b).data(), ws.d_thd_.row(b).data(), np);
+    add_local_moving(bp.point, k.r, w, out);
   };
 
   // --- Crank.
@@ -905,12 +930,18 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       std::fill_n(vx, np, 0.0);
       std::fill_n(vy, np, 0.0);
       add_local(c.ground_point.point, Matrix2d::Identity(), ox, oy);
-      add_local(c.crank_point, -r, ox, oy);
-      add_local(c.crank_point, -crank_rate * PerpOf(r), vx, vy);
+      double* const rows[4] = {ox, oy, vx, vy};
+      add_local_moving(c.crank_point, -r, crank_rate, rows);
     }
   }
 
   const double scale = ws.length_scale_;  // for round-off targets
+  // The output derivative rows: the caller's or the workspace's. When the differentiated
+  // columns are all parameters in order and need no padding, the dyads write their angle and
+  // rate rows there directly (no copy at the end).
+  double* const out_da = d_angle_rows != nullptr ? d_angle_rows : ws.out_d_angle_.data();
+  double* const out_dr = d_rate_rows != nullptr ? d_rate_rows : ws.out_d_rate_.data();
+  const bool direct_rows = with_derivatives && ws.all_active_ && ws.ncols_ == ws.np_;
 
   auto crank_deg = [&] { return RadiansToDegrees(crank_angle); };
 
@@ -1026,9 +1057,12 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         auto& S = ws.scratch_;
         // Every row of this dyad is zero beyond the columns its inputs reach.
         const int np = ws.dyad_width_[step_id];
-        // δK1, δK̇1 (x, y each) and the same for K2: an earlier dyad's export slot, or built
-        // from the origin rows into scratch rows 0-3 and 4-7.
+        // δK1, δK̇1 (x, y each) and the same for K2: an earlier dyad's export slot, a ground
+        // point's rows, the crank's origin rows (its angle rows are zero: the point's own
+        // local terms are added below), or built from a Newton body's rows into scratch rows
+        // 0-3 and 4-7.
         const double* kr[2][4];
+        bool on_crank[2] = {false, false};
         for (int side = 0; side < 2; ++side) {
           const int slot = d.k_slot[side];
           const BodyPoint& k = side == 0 ? d.k1 : d.k2;
@@ -1037,33 +1071,50 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
           } else if (k.body == 0) {
             // A ground point: its rows are its own gradient (no velocity), set per parameters.
             for (int r = 0; r < 4; ++r) kr[side][r] = ws.ground_rows_.row(4 * k.point + r).data();
+          } else if (k.body == L.crank_.body) {
+            kr[side][0] = ws.d_o_.row(2 * k.body).data();
+            kr[side][1] = ws.d_o_.row(2 * k.body + 1).data();
+            kr[side][2] = ws.d_od_.row(2 * k.body).data();
+            kr[side][3] = ws.d_od_.row(2 * k.body + 1).data();
+            on_crank[side] = true;
           } else {
-            point_tangent(side == 0 ? d.k1 : d.k2, side == 0 ? k1 : k2, 4 * side, np);
+            point_tangent(k, side == 0 ? k1 : k2, 4 * side, np);
             for (int r = 0; r < 4; ++r) kr[side][r] = S.row(4 * side + r).data();
           }
         }
         // M [δθA; δθB] = -(δK1 - δK2 + R_A δuA - R_B δuB)
-        double* rpx = S.row(8).data();
-        double* rpy = S.row(9).data();
-        Combine(rpx, 1.0, kr[1][0], -1.0, kr[0][0], np);
-        Combine(rpy, 1.0, kr[1][1], -1.0, kr[0][1], np);
-        add_local(link_vector_a(step_id), -ra, rpx, rpy);  // -R_A δuA, uA = a_j - a1
-        add_local(link_vector_b(step_id), rb, rpx, rpy);   // +R_B δuB, uB = b_j - b2
-        double* dtha = ws.d_th_.row(A).data();
-        double* dthb = ws.d_th_.row(B).data();
-        Solve2(dtha, dthb, minv, rpx, rpy, np);
         // M [δθ̇A; δθ̇B] = -(δK̇1 - δK̇2) + θ̇A wA δθA - θ̇B wB δθB
         //                  - θ̇A perp(R_A δuA) + θ̇B perp(R_B δuB)
-        double* rvx = S.row(10).data();
-        double* rvy = S.row(11).data();
-        RateRhs(rvx, rvy, kr[1][2], kr[1][3], kr[0][2], kr[0][3], wA * wa, dtha, -wB * wb, dthb,
-                np);
-        const Matrix2d pra = PerpOf(ra), prb = PerpOf(rb);
-        add_local(link_vector_a(step_id), -wA * pra, rvx, rvy);
-        add_local(link_vector_b(step_id), wB * prb, rvx, rvy);
+        // The right-hand sides' parts without δθ first (dense known-point rows, then the
+        // sparse local terms), then both solves in one pass.
+        double* const rhs[4] = {S.row(8).data(), S.row(9).data(), S.row(10).data(),
+                                S.row(11).data()};
+        KnownDifference(rhs, kr[0], kr[1], np);
+        // A known point on the crank: δK = δo + R δk, δK̇ = δȯ + θ̇ perp(R δk), its local
+        // terms added with `sign` to rows built from kr[side] (K1 enters rp, rv with a minus).
+        auto add_crank_terms = [&](int side, double sign, double* const* rows) {
+          if (!on_crank[side]) return;
+          const BodyPoint& k = side == 0 ? d.k1 : d.k2;
+          add_local_moving(k.point, sign * ws.r_[k.body], ws.thd_[k.body], rows);
+        };
+        add_crank_terms(0, -1.0, rhs);
+        add_crank_terms(1, 1.0, rhs);
+        add_local_moving(link_vector_a(step_id), -ra, wA, rhs);  // -R_A δuA, uA = a_j - a1
+        add_local_moving(link_vector_b(step_id), rb, wB, rhs);   // +R_B δuB, uB = b_j - b2
+        double* dtha = ws.d_th_.row(A).data();
+        double* dthb = ws.d_th_.row(B).data();
         double* dwa = ws.d_thd_.row(A).data();
         double* dwb = ws.d_thd_.row(B).data();
-        Solve2(dwa, dwb, minv, rvx, rvy, np);
+        double* const rows[4] = {dtha, dthb, dwa, dwb};
+        if (direct_rows) {
+          // Straight into the output rows too (links A - 1 and B - 1), zero beyond the width.
+          double* const out[4] = {out_da + (A - 1) * ws.np_, out_da + (B - 1) * ws.np_,
+                                  out_dr + (A - 1) * ws.np_, out_dr + (B - 1) * ws.np_};
+          SolveDyadRows<true>(rows, rhs, minv, wA * wa, -wB * wb, out, np);
+          for (double* row : out) std::fill(row + np, row + ws.np_, 0.0);
+        } else {
+          SolveDyadRows<false>(rows, rhs, minv, wA * wa, -wB * wb, nullptr, np);
+        }
         // Points later dyads read: Q = K + R (q - k) on the same body, so
         // δQ = δK + perp(R (q - k)) δθ + R δ(q - k),
         // δQ̇ = δK̇ + perp(R (q - k)) δθ̇ - θ̇ R (q - k) δθ + θ̇ perp(R δ(q - k)).
@@ -1073,35 +1124,22 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
           const int side = slot.side;
           const Matrix2d& r = side == 0 ? ra : rb;
           const double w = side == 0 ? wA : wB;
-          const double* dth = side == 0 ? dtha : dthb;
-          const double* dw = side == 0 ? dwa : dwb;
           const Vector2d rq = r * (ws.local_[slot.point] - ws.local_[slot.anchor]);
-          double* qx = ws.export_rows_.row(4 * e).data();
-          double* qy = ws.export_rows_.row(4 * e + 1).data();
-          double* vx = ws.export_rows_.row(4 * e + 2).data();
-          double* vy = ws.export_rows_.row(4 * e + 3).data();
-          Combine(qx, 1.0, kr[side][0], -rq.y(), dth, np);
-          Combine(qy, 1.0, kr[side][1], rq.x(), dth, np);
+          double* q[4];
+          for (int i = 0; i < 4; ++i) q[i] = ws.export_rows_.row(4 * e + i).data();
+          PointRows(q, kr[side], rq, w, side == 0 ? dtha : dthb, side == 0 ? dwa : dwb, np);
+          add_crank_terms(side, 1.0, q);
           const int list = link_vector_a(static_cast<int>(L.dyads_.size())) + static_cast<int>(e);
-          add_local(list, r, qx, qy);
-          Combine3(vx, 1.0, kr[side][2], -rq.y(), dw, -w * rq.x(), dth, np);
-          Combine3(vy, 1.0, kr[side][3], rq.x(), dw, -w * rq.y(), dth, np);
-          add_local(list, w * PerpOf(r), vx, vy);
+          add_local_moving(list, r, w, q);
         }
         // Origins (for Newton groups that read these bodies): o = K - R k, ȯ = K̇ - θ̇ perp(R k).
         auto origin = [&](int body, int side, const Vector2d& rk, const Matrix2d& r, int point,
                           double w, const double* dth, const double* dw) {
-          const Vector2d prk = Perp(rk);
-          double* ox = ws.d_o_.row(2 * body).data();
-          double* oy = ws.d_o_.row(2 * body + 1).data();
-          Combine(ox, 1.0, kr[side][0], -prk.x(), dth, np);
-          Combine(oy, 1.0, kr[side][1], -prk.y(), dth, np);
-          add_local(point, -r, ox, oy);
-          double* vx = ws.d_od_.row(2 * body).data();
-          double* vy = ws.d_od_.row(2 * body + 1).data();
-          Combine3(vx, 1.0, kr[side][2], -prk.x(), dw, w * rk.x(), dth, np);
-          Combine3(vy, 1.0, kr[side][3], -prk.y(), dw, w * rk.y(), dth, np);
-          add_local(point, -w * PerpOf(r), vx, vy);
+          double* o[4] = {ws.d_o_.row(2 * body).data(), ws.d_o_.row(2 * body + 1).data(),
+                          ws.d_od_.row(2 * body).data(), ws.d_od_.row(2 * body + 1).data()};
+          PointRows(o, kr[side], -rk, w, dth, dw, np);
+          add_crank_terms(side, 1.0, o);
+          add_local_moving(point, -r, w, o);
         };
         if (L.needs_origin_[A]) origin(A, 0, ra1, ra, d.a1, wA, dtha, dwa);
         if (L.needs_origin_[B]) origin(B, 1, rb2, rb, d.b2, wB, dthb, dwb);
@@ -1307,8 +1345,6 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   // workspace's.
   const int nl = L.num_links();
   const int full = ws.np_;
-  double* out_da = d_angle_rows != nullptr ? d_angle_rows : ws.out_d_angle_.data();
-  double* out_dr = d_rate_rows != nullptr ? d_rate_rows : ws.out_d_rate_.data();
   // The workspace's own rows are zero outside the differentiated columns (set so with the
   // columns, never written there): only those columns need writing. A caller's rows get all.
   const bool sparse = d_angle_rows == nullptr && !ws.all_active_;
@@ -1326,7 +1362,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         a[column_parameter[c]] = dth[c];
         r[column_parameter[c]] = dthd[c];
       }
-    } else if (with_derivatives) {
+    } else if (with_derivatives && !(direct_rows && L.dyad_of_body_[i + 1] >= 0)) {
       ws.ScatterColumns(ws.d_th_.row(i + 1).data(), out_da + i * full);
       ws.ScatterColumns(ws.d_thd_.row(i + 1).data(), out_dr + i * full);
     }

@@ -308,7 +308,7 @@ class LinkageWorkspace {
   const Linkage* linkage_ = nullptr;  // only for name lookups in the accessors above
   int np_ = 0;
   // Differentiated parameters: nact_ of them, in columns 0..nact_-1 of the derivative rows,
-  // padded to ncols_ (a multiple of 4) for the row kernels.
+  // padded to ncols_ (a multiple of 2) for the row kernels.
   int nact_ = 0;
   int ncols_ = 0;
   bool all_active_ = true;  // every parameter, in order (the output needs no scatter)
