@@ -614,6 +614,15 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
     offset_x += def->x.dependencies().size();
     offset_y += def->y.dependencies().size();
   }
+  // SolveHessian's jets, of the kind for this many columns (none beyond its limit).
+  const std::size_t njets = 8 * static_cast<std::size_t>(nb) + 2 * L.points_.size();
+  const bool hessian = nact_ <= internal::kMaxHessianParameters;
+  hessian_small_.assign(nact_ <= 3 ? njets : 0, internal::HessianJet<3>{});
+  hessian_large_.assign(hessian && nact_ > 3 ? njets : 0,
+                        internal::HessianJet<internal::kMaxHessianParameters>{});
+  out_hessian_ = VectorX::Zero(hessian ? L.num_angles() * nact_ * nact_ : 0);
+  out_hessian_rate_ = VectorX::Zero(out_hessian_.size());
+  hessian_direction_ = VectorX::Zero(nact_);
 }
 
 void LinkageWorkspace::BuildGradStructure() {
@@ -1997,6 +2006,343 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
     return pass(std::integral_constant<int, internal::kTaylorBlock>{}, ws.taylor_.data());
   }
   return pass(std::integral_constant<int, 0>{}, ws.taylor_values_.data());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Full second-order parameter derivatives (SolveHessian).
+
+namespace {
+
+template <int N>
+using HJet = internal::HessianJet<N>;
+template <int N>
+constexpr int kTriangle = N * (N + 1) / 2;
+
+template <int N>
+[[gnu::always_inline]] inline HJet<N> HConstant(double v) {
+  HJet<N> r{};
+  r.v = v;
+  return r;
+}
+// r += s a.
+template <int N>
+[[gnu::always_inline]] inline void HAxpy(double s, const HJet<N>& a, HJet<N>* r) {
+  r->v += s * a.v;
+  for (int k = 0; k < N; ++k) r->g[k] += s * a.g[k];
+  for (int t = 0; t < kTriangle<N>; ++t) r->h[t] += s * a.h[t];
+}
+// s a + t b.
+template <int N>
+[[gnu::always_inline]] inline HJet<N> HLin(double s, const HJet<N>& a, double t,
+                                           const HJet<N>& b) {
+  HJet<N> r;
+  r.v = s * a.v + t * b.v;
+  for (int k = 0; k < N; ++k) r.g[k] = s * a.g[k] + t * b.g[k];
+  for (int i = 0; i < kTriangle<N>; ++i) r.h[i] = s * a.h[i] + t * b.h[i];
+  return r;
+}
+// r += s a b: ∂²(ab)/∂k∂l = a_kl b + a b_kl + a_k b_l + a_l b_k.
+template <int N>
+[[gnu::always_inline]] inline void HMulAdd(double s, const HJet<N>& a, const HJet<N>& b,
+                                           HJet<N>* r) {
+  const double av = s * a.v, bv = b.v;
+  double ag[N];
+  for (int k = 0; k < N; ++k) ag[k] = s * a.g[k];
+  r->v += av * bv;
+  for (int k = 0; k < N; ++k) r->g[k] += av * b.g[k] + ag[k] * bv;
+  int t = 0;
+  for (int k = 0; k < N; ++k) {
+    for (int l = k; l < N; ++l, ++t) {
+      r->h[t] += av * b.h[t] + s * a.h[t] * bv + ag[k] * b.g[l] + ag[l] * b.g[k];
+    }
+  }
+}
+
+// The same for a nilpotent a (a.v = 0, as an angle increment): without the terms of a.v.
+template <int N>
+[[gnu::always_inline]] inline void HMulNilpotentAdd(double s, const HJet<N>& a, const HJet<N>& b,
+                                                    HJet<N>* r) {
+  const double bv = b.v;
+  double ag[N];
+  for (int k = 0; k < N; ++k) ag[k] = s * a.g[k];
+  for (int k = 0; k < N; ++k) r->g[k] += ag[k] * bv;
+  int t = 0;
+  for (int k = 0; k < N; ++k) {
+    for (int l = k; l < N; ++l, ++t) r->h[t] += s * a.h[t] * bv + ag[k] * b.g[l] + ag[l] * b.g[k];
+  }
+}
+
+template <int N>
+struct HVec {
+  HJet<N> x, y;
+};
+template <int N>
+[[gnu::always_inline]] inline HVec<N> operator*(const Matrix2d& m, const HVec<N>& v) {
+  return {HLin(m(0, 0), v.x, m(0, 1), v.y), HLin(m(1, 0), v.x, m(1, 1), v.y)};
+}
+template <int N>
+[[gnu::always_inline]] inline HVec<N> HAdd(double s, const HVec<N>& a, double t,
+                                           const HVec<N>& b) {
+  return {HLin(s, a.x, t, b.x), HLin(s, a.y, t, b.y)};
+}
+// The rotation by the nilpotent angle increment n (n.v = 0) applied to v: (1 - q) v + n perp(v)
+// with q = 1 - cos n = n²/2 (q has second partials n_k n_l only) and sin n = n.
+template <int N>
+[[gnu::always_inline]] inline HVec<N> HTurn(const HJet<N>& n, const HVec<N>& v) {
+  HVec<N> r = v;
+  HMulNilpotentAdd(-1.0, n, v.y, &r.x);
+  HMulNilpotentAdd(1.0, n, v.x, &r.y);
+  int t = 0;
+  for (int k = 0; k < N; ++k) {
+    for (int l = k; l < N; ++l, ++t) {
+      const double q = n.g[k] * n.g[l];
+      r.x.h[t] -= q * v.x.v;
+      r.y.h[t] -= q * v.y.v;
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+Termination SolveHessian(const Linkage& L, LinkageWorkspace* wsp) {
+  PRIMER_DEMAND(wsp != nullptr);
+  LinkageWorkspace& ws = *wsp;
+  PRIMER_THROW_UNLESS(ws.solved_ && ws.solved_derivatives_,
+                      "linkage SolveHessian: the workspace holds no successful Solve with "
+                      "derivatives of mechanism '",
+                      L.mechanism_.name, "'");
+  PRIMER_THROW_UNLESS(ws.nact_ <= internal::kMaxHessianParameters,
+                      "linkage SolveHessian: the workspace differentiates ", ws.nact_,
+                      " parameters, at most ", internal::kMaxHessianParameters, " are supported");
+  const int n = ws.nact_;
+  const int na = L.num_angles();
+  if (!L.newton_.empty()) {
+    // Polarization of SolveCurvature's quadratic forms: Q_kl = (Q(e_k + e_l) - Q_kk - Q_ll) / 2.
+    VectorX& v = ws.hessian_direction_;
+    v.setZero();
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int k = 0; k < n; ++k) {
+        for (int l = pass == 0 ? k : k + 1; l < (pass == 0 ? k + 1 : n); ++l) {
+          v[k] = v[l] = 1.0;
+          const Termination t = SolveCurvature(L, v, &ws, false, true);
+          v[k] = v[l] = 0.0;
+          if (t != Termination::kConverged) return t;
+          for (int i = 0; i < na; ++i) {
+            double* h = ws.out_hessian_.data() + i * n * n;
+            double* r = ws.out_hessian_rate_.data() + i * n * n;
+            if (pass == 0) {
+              h[k * n + k] = ws.out_curvature_[i];
+              r[k * n + k] = ws.out_curvature_rate_[i];
+            } else {
+              h[k * n + l] = h[l * n + k] =
+                  0.5 * (ws.out_curvature_[i] - h[k * n + k] - h[l * n + l]);
+              r[k * n + l] = r[l * n + k] =
+                  0.5 * (ws.out_curvature_rate_[i] - r[k * n + k] - r[l * n + l]);
+            }
+          }
+        }
+      }
+    }
+    return Termination::kConverged;
+  }
+  auto pass = [&](auto columns, auto* storage) -> Termination {
+    constexpr int N = decltype(columns)::value;
+    using T = HJet<N>;
+    using V = HVec<N>;
+    const int nb = L.num_links() + 1;
+    const int npoints = static_cast<int>(L.points_.size());
+    T* body = storage;            // 8 per body
+    T* local = storage + 8 * nb;  // 2 per point
+    enum { kN = 0, kOx, kOy, kW, kVx, kVy };
+    auto B = [&](int b, int field) -> T& { return body[8 * b + field]; };
+    const VectorX& p = ws.evaluated_at_;
+
+    // Local coordinates: value, gradient and (for the non-affine ones) second partials as
+    // central differences of the exact gradient, step 1e-4 of each parameter's size.
+    for (int i = 0; i < npoints; ++i) {
+      const PointDefinition& def = *L.points_[i];
+      for (int axis = 0; axis < 2; ++axis) {
+        const Expression& e = axis == 0 ? def.x : def.y;
+        const int offset = axis == 0 ? ws.gradient_offset_x_[i] : ws.gradient_offset_y_[i];
+        const double* g = (axis == 0 ? ws.gradient_x_.data() : ws.gradient_y_.data()) + offset;
+        const int* cols = (axis == 0 ? ws.columns_x_.data() : ws.columns_y_.data()) + offset;
+        T& t = local[2 * i + axis];
+        t = HConstant<N>(axis == 0 ? ws.local_[i].x() : ws.local_[i].y());
+        if (!(axis == 0 ? ws.differentiated_x_[i] : ws.differentiated_y_[i])) continue;
+        const std::size_t nd = e.dependencies().size();
+        for (std::size_t k = 0; k < nd; ++k) {
+          if (cols[k] >= 0) t.g[cols[k]] = g[k];
+        }
+        if (axis == 0 ? ws.affine_x_[i] : ws.affine_y_[i]) continue;
+        double gp[Expression::kMaxDependencies], gm[Expression::kMaxDependencies];
+        double second[N][N] = {};
+        for (int l = 0; l < n; ++l) {
+          const int param = ws.parameter_of_column_[l];
+          const double size = L.mechanism_.parameters[param].dimension == Dimension::kAngle
+                                  ? std::max(std::abs(p[param]), 1.0)
+                                  : std::max(std::abs(p[param]), ws.length_scale_);
+          const double h = 1e-4 * size;
+          ws.probe_p_ = p;
+          ws.probe_p_[param] = p[param] + h;
+          e.Evaluate(ws.probe_p_, gp);
+          ws.probe_p_[param] = p[param] - h;
+          e.Evaluate(ws.probe_p_, gm);
+          for (std::size_t k = 0; k < nd; ++k) {
+            if (cols[k] >= 0) second[cols[k]][l] = (gp[k] - gm[k]) / (2.0 * h);
+          }
+        }
+        int s = 0;
+        for (int k = 0; k < N; ++k) {
+          for (int l = k; l < N; ++l, ++s) t.h[s] = 0.5 * (second[k][l] + second[l][k]);
+        }
+      }
+    }
+    auto local_point = [&](int i) { return V{local[2 * i], local[2 * i + 1]}; };
+    struct HKin {
+      V p, v;
+    };
+    auto kin = [&](const Linkage::BodyPoint& bp) {
+      const int b = bp.body;
+      HKin k;
+      if (b == 0) {  // a ground point: its local coordinates, at rest
+        k.p = local_point(bp.point);
+        k.v = V{HConstant<N>(0.0), HConstant<N>(0.0)};
+        return k;
+      }
+      V rk = ws.r_[b] * local_point(bp.point);
+      if (b != L.crank_.body) rk = HTurn(B(b, kN), rk);  // the crank's increment is 0
+      k.p = HAdd(1.0, V{B(b, kOx), B(b, kOy)}, 1.0, rk);
+      k.v = V{B(b, kVx), B(b, kVy)};
+      HMulAdd(-1.0, B(b, kW), rk.y, &k.v.x);
+      HMulAdd(1.0, B(b, kW), rk.x, &k.v.y);
+      return k;
+    };
+    // A body's angle increment and rate with the Solve's exact first derivatives.
+    auto seed = [&](int b, T* inc, T* w) {
+      *inc = HConstant<N>(0.0);
+      *w = HConstant<N>(ws.thd_[b]);
+      for (int k = 0; k < n; ++k) {
+        inc->g[k] = ws.d_th_(b, k);
+        w->g[k] = ws.d_thd_(b, k);
+      }
+    };
+    {
+      const Linkage::CrankStep& c = L.crank_;
+      const V ra = ws.r_[c.body] * local_point(c.crank_point);
+      const V o = HAdd(1.0, local_point(c.ground_point.point), -1.0, ra);
+      const double w = ws.thd_[c.body];
+      B(c.body, kN) = HConstant<N>(0.0);
+      B(c.body, kOx) = o.x;
+      B(c.body, kOy) = o.y;
+      B(c.body, kW) = HConstant<N>(w);
+      // ȯ = -θ̇ perp(R a)
+      B(c.body, kVx) = HConstant<N>(0.0);
+      B(c.body, kVy) = HConstant<N>(0.0);
+      HAxpy(w, ra.y, &B(c.body, kVx));
+      HAxpy(-w, ra.x, &B(c.body, kVy));
+    }
+    for (int step_id : L.step_order_) {
+      const Linkage::DyadStep& d = L.dyads_[step_id];
+      const int A = d.body_a, Bb = d.body_b;
+      const HKin k1 = kin(d.k1), k2 = kin(d.k2);
+      const V w0a = ws.r_[A] * HAdd(1.0, local_point(d.a_j), -1.0, local_point(d.a1));
+      const V w0b = ws.r_[Bb] * HAdd(1.0, local_point(d.b_j), -1.0, local_point(d.b2));
+      // The double Jacobian M = [perp(wA), -perp(wB)] of the converged solve, inverted.
+      const double wax = w0a.x.v, way = w0a.y.v, wbx = w0b.x.v, wby = w0b.y.v;
+      const double det = way * wbx - wax * wby;
+      const double m00 = -wbx / det, m01 = -wby / det, m10 = -wax / det, m11 = -way / det;
+      T na, nbb, va, vb;
+      seed(A, &na, &va);
+      seed(Bb, &nbb, &vb);
+      // One chord step on the loop equation: the residual's second-order part is linear in
+      // the increments' second partials, with the matrix M.
+      V ga = HTurn(na, w0a), gb = HTurn(nbb, w0b);
+      {
+        V res = k1.p;
+        HAxpy(1.0, ga.x, &res.x);
+        HAxpy(1.0, ga.y, &res.y);
+        HAxpy(-1.0, k2.p.x, &res.x);
+        HAxpy(-1.0, k2.p.y, &res.y);
+        HAxpy(-1.0, gb.x, &res.x);
+        HAxpy(-1.0, gb.y, &res.y);
+        HAxpy(-m00, res.x, &na);
+        HAxpy(-m01, res.y, &na);
+        HAxpy(-m10, res.x, &nbb);
+        HAxpy(-m11, res.y, &nbb);
+        na.v = nbb.v = 0.0;  // the double solve is the expansion point
+      }
+      ga = HTurn(na, w0a);
+      gb = HTurn(nbb, w0b);
+      const V rka = HTurn(na, ws.r_[A] * local_point(d.a1));
+      const V rkb = HTurn(nbb, ws.r_[Bb] * local_point(d.b2));
+      const V oa = HAdd(1.0, k1.p, -1.0, rka), ob = HAdd(1.0, k2.p, -1.0, rkb);
+      // Rates: K̇1 + θ̇A perp(gA) - K̇2 - θ̇B perp(gB) = 0 is linear in them, with the same M.
+      {
+        V res = k1.v;
+        HMulAdd(-1.0, va, ga.y, &res.x);
+        HMulAdd(1.0, va, ga.x, &res.y);
+        HAxpy(-1.0, k2.v.x, &res.x);
+        HAxpy(-1.0, k2.v.y, &res.y);
+        HMulAdd(1.0, vb, gb.y, &res.x);
+        HMulAdd(-1.0, vb, gb.x, &res.y);
+        HAxpy(-m00, res.x, &va);
+        HAxpy(-m01, res.y, &va);
+        HAxpy(-m10, res.x, &vb);
+        HAxpy(-m11, res.y, &vb);
+        va.v = ws.thd_[A];
+        vb.v = ws.thd_[Bb];
+      }
+      // ȯ = K̇ - θ̇ perp(R k).
+      V ova = k1.v, ovb = k2.v;
+      HMulAdd(1.0, va, rka.y, &ova.x);
+      HMulAdd(-1.0, va, rka.x, &ova.y);
+      HMulAdd(1.0, vb, rkb.y, &ovb.x);
+      HMulAdd(-1.0, vb, rkb.x, &ovb.y);
+      B(A, kN) = na;
+      B(A, kOx) = oa.x;
+      B(A, kOy) = oa.y;
+      B(A, kW) = va;
+      B(A, kVx) = ova.x;
+      B(A, kVy) = ova.y;
+      B(Bb, kN) = nbb;
+      B(Bb, kOx) = ob.x;
+      B(Bb, kOy) = ob.y;
+      B(Bb, kW) = vb;
+      B(Bb, kVx) = ovb.x;
+      B(Bb, kVy) = ovb.y;
+    }
+    // Outputs: the packed second partials unfolded into full symmetric n x n blocks.
+    bool finite = true;
+    auto write = [&](int i, int plus, int minus) {
+      double* h = ws.out_hessian_.data() + i * n * n;
+      double* r = ws.out_hessian_rate_.data() + i * n * n;
+      int t = 0;
+      for (int k = 0; k < N; ++k) {
+        for (int l = k; l < N; ++l, ++t) {
+          if (l >= n) continue;
+          double hv = B(plus, kN).h[t], rv = B(plus, kW).h[t];
+          if (minus >= 0) {
+            hv -= B(minus, kN).h[t];
+            rv -= B(minus, kW).h[t];
+          }
+          h[k * n + l] = h[l * n + k] = hv;
+          r[k * n + l] = r[l * n + k] = rv;
+          finite = finite && std::isfinite(hv) && std::isfinite(rv);
+        }
+      }
+    };
+    const int nl = L.num_links();
+    for (int i = 0; i < nl; ++i) write(i, i + 1, -1);
+    for (std::size_t r = 0; r < L.mechanism_.relative_angles.size(); ++r) {
+      const RelativeAngle& rel = L.mechanism_.relative_angles[r];
+      write(nl + static_cast<int>(r), rel.plus_link + 1, rel.minus_link + 1);
+    }
+    return finite ? Termination::kConverged : Termination::kNumericalFailure;
+  };
+  if (n <= 3) return pass(std::integral_constant<int, 3>{}, ws.hessian_small_.data());
+  return pass(std::integral_constant<int, internal::kMaxHessianParameters>{},
+              ws.hessian_large_.data());
 }
 
 }  // namespace primer::linkage

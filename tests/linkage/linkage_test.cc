@@ -4,6 +4,9 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <string>
+#include <tuple>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -634,6 +637,146 @@ TEST(Linkage, SolveCurvatureDoesNotAllocate) {
   }
   EXPECT_EQ(t, Termination::kConverged);
   EXPECT_EQ(allocations, 0);
+}
+
+// Full second-order parameter derivatives (SolveHessian).
+
+// The differentiated parameters of the Hessian tests: the Aerobat's primer sites (3, the
+// plant's case) or 8 of its parameters with the non-affine bend angle; the first (up to) 3
+// parameters of the other mechanisms.
+std::vector<int> HessianParameters(const Linkage& linkage, bool large) {
+  if (linkage.mechanism().name == "aerobat_armwing") {
+    std::vector<std::string> names = {"L3b", "L5a", "L5b"};
+    if (large) names = {"L3b", "L5a", "L5b", "alpha3", "L2a", "P5x", "L6", "L7c"};
+    std::vector<int> out;
+    for (const std::string& name : names) out.push_back(linkage.ParameterIndex(name));
+    return out;
+  }
+  std::vector<int> out;
+  for (int i = 0; i < std::min(linkage.num_parameters(), large ? 8 : 3); ++i) out.push_back(i);
+  return out;
+}
+
+class LinkageHessian : public ::testing::TestWithParam<std::tuple<const char*, bool>> {};
+
+// hessian(i, k, l) and hessian_rate(i, k, l) against the polarization of SolveCurvature's
+// quadratic forms (the plant's former use), and against central differences of the analytic
+// first derivatives d_angle and d_rate.
+TEST_P(LinkageHessian, MatchesPolarizedCurvatureAndDifferencesOfTheFirstDerivatives) {
+  const auto [name, large] = GetParam();
+  const Linkage linkage(TestMechanism(name));
+  const VectorX p0 = linkage.nominal_parameters();
+  const int na = linkage.num_angles();
+  const std::vector<int> params = HessianParameters(linkage, large);
+  const int n = static_cast<int>(params.size());
+  std::mt19937_64 rng = MakeRng();
+  std::uniform_real_distribution<double> angle(-kPi, kPi), rate(-70.0, 70.0);
+  for (int trial = 0; trial < 4; ++trial) {
+    const double phi = angle(rng), omega = rate(rng);
+    LinkageWorkspace ws(linkage);
+    ws.SetDerivativeParameters(params);
+    ASSERT_EQ(SolveAt(linkage, p0, phi, omega, 0.0, true, &ws), Termination::kConverged)
+        << ws.failure();
+    LinkageWorkspace polar = ws;
+    ASSERT_EQ(SolveHessian(linkage, &ws), Termination::kConverged);
+    // (hessian, hessian_rate) stacked per angle: rows (i, k), columns l.
+    MatrixX analytic(2 * na * n, n), polarized(2 * na * n, n);
+    VectorX v = VectorX::Zero(n);
+    MatrixX diag(2 * na, n);
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int k = 0; k < n; ++k) {
+        for (int l = pass == 0 ? k : k + 1; l < (pass == 0 ? k + 1 : n); ++l) {
+          v[k] = v[l] = 1.0;
+          ASSERT_EQ(SolveCurvature(linkage, v, &polar, false), Termination::kConverged);
+          v[k] = v[l] = 0.0;
+          for (int i = 0; i < na; ++i) {
+            for (int r = 0; r < 2; ++r) {
+              const double q = r == 0 ? polar.curvature(i) : polar.curvature_rate(i);
+              const int row = (r * na + i) * n;
+              if (pass == 0) {
+                diag(r * na + i, k) = polarized(row + k, k) = q;
+              } else {
+                polarized(row + k, l) = polarized(row + l, k) =
+                    0.5 * (q - diag(r * na + i, k) - diag(r * na + i, l));
+              }
+            }
+          }
+        }
+      }
+    }
+    for (int i = 0; i < na; ++i) {
+      for (int k = 0; k < n; ++k) {
+        for (int l = 0; l < n; ++l) {
+          analytic((0 * na + i) * n + k, l) = ws.hessian(i, k, l);
+          analytic((1 * na + i) * n + k, l) = ws.hessian_rate(i, k, l);
+        }
+      }
+    }
+    primer::testing::DerivativeCheckOptions options;
+    options.relative_tolerance = 1e-6;
+    options.absolute_tolerance = 1e-9 * analytic.cwiseAbs().maxCoeff();
+    EXPECT_TRUE(primer::testing::MatricesMatch(analytic, polarized, options))
+        << name << " at crank " << RadiansToDegrees(phi) << " deg, seed " << Seed();
+    // x_l in units of 0.1 of parameter l's size (the checker's step is then ~6e-7 of it).
+    VectorX unit(n);
+    for (int l = 0; l < n; ++l) {
+      unit[l] = 0.1 * ParameterSize(linkage.mechanism().parameters[params[l]]);
+    }
+    auto f = [&](const VectorX& x) {
+      LinkageWorkspace w = ws;
+      VectorX p = p0;
+      for (int l = 0; l < n; ++l) p[params[l]] += unit[l] * x[l];
+      EXPECT_EQ(Solve(linkage, p, phi, omega, 0.0, true, &w), Termination::kConverged);
+      VectorX out(2 * na * n);
+      for (int i = 0; i < na; ++i) {
+        for (int k = 0; k < n; ++k) {
+          out[(0 * na + i) * n + k] = w.d_angle(i)[params[k]];
+          out[(1 * na + i) * n + k] = w.d_rate(i)[params[k]];
+        }
+      }
+      return out;
+    };
+    const MatrixX scaled = analytic * unit.asDiagonal();
+    options.absolute_tolerance = 1e-9 * scaled.cwiseAbs().maxCoeff();
+    EXPECT_TRUE(primer::testing::JacobianMatches(f, VectorX::Zero(n), scaled, options))
+        << name << " at crank " << RadiansToDegrees(phi) << " deg, seed " << Seed();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Mechanisms, LinkageHessian,
+                         ::testing::Combine(::testing::Values("aerobat", "fourbar", "triad"),
+                                            ::testing::Bool()));
+
+TEST(Linkage, SolveHessianDoesNotAllocate) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  LinkageWorkspace ws(linkage);
+  ws.SetDerivativeParameters(HessianParameters(linkage, false));
+  ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), 0.1, 1.0, 0, true, &ws),
+            Termination::kConverged);
+  long allocations = -1;
+  Termination t = Termination::kNotRun;
+  {
+    primer::testing::AllocationCounter counter;
+    t = SolveHessian(linkage, &ws);
+    allocations = counter.count();
+  }
+  EXPECT_EQ(t, Termination::kConverged);
+  EXPECT_EQ(allocations, 0);
+}
+
+TEST(Linkage, SolveHessianNeedsASolveWithDerivativesAndAtMostItsLimitOfParameters) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  LinkageWorkspace ws(linkage);
+  ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), 0.1, 1.0, 0, true, &ws),
+            Termination::kConverged);
+  EXPECT_THROW(SolveHessian(linkage, &ws), Error);  // all 24 parameters differentiated
+  ws.SetDerivativeParameters(HessianParameters(linkage, false));
+  ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), 0.1, 1.0, 0, false, &ws),
+            Termination::kConverged);
+  EXPECT_THROW(SolveHessian(linkage, &ws), Error);  // no first derivatives
+  ASSERT_EQ(Solve(linkage, linkage.nominal_parameters(), 0.1, 1.0, 0, true, &ws),
+            Termination::kConverged);
+  EXPECT_EQ(SolveHessian(linkage, &ws), Termination::kConverged);
 }
 
 TEST(Linkage, SolveCurvatureNeedsASolveAndADirectionPerDifferentiatedParameter) {
