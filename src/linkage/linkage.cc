@@ -58,7 +58,7 @@ struct SectorTable {
   }
 };
 const SectorTable kSectorTable;
-inline double AngleNear(double c, double s, double near) {
+[[gnu::always_inline]] inline double AngleNear(double c, double s, double near) {
   const double x = near * (1.0 / kSectorAngle);
   if (std::abs(x) < 1e9) {
     const long long k = static_cast<long long>(x + (x >= 0.0 ? 0.5 : -0.5));
@@ -66,17 +66,14 @@ inline double AngleNear(double c, double s, double near) {
     const double ck = kSectorTable.c[i], sk = kSectorTable.s[i];
     const double cr = c * ck + s * sk, sr = s * ck - c * sk;
     if (cr > 0.0 && std::abs(sr) <= 0.125 * cr) {
+      // atan(t) = t - t z p(z), p(z) = 1/3 - z/5 + z²/7 - ... - z⁹/21, by Estrin's scheme
+      // (four dependent multiply-adds, not ten: the solve is latency-bound).
       const double t = sr / cr, z = t * t;
-      double p = 1.0 / 21.0;
-      p = 1.0 / 19.0 - z * p;
-      p = 1.0 / 17.0 - z * p;
-      p = 1.0 / 15.0 - z * p;
-      p = 1.0 / 13.0 - z * p;
-      p = 1.0 / 11.0 - z * p;
-      p = 1.0 / 9.0 - z * p;
-      p = 1.0 / 7.0 - z * p;
-      p = 1.0 / 5.0 - z * p;
-      p = 1.0 / 3.0 - z * p;
+      const double z2 = z * z, z4 = z2 * z2, z8 = z4 * z4;
+      const double a0 = 1.0 / 3.0 - z * (1.0 / 5.0), a1 = 1.0 / 7.0 - z * (1.0 / 9.0);
+      const double a2 = 1.0 / 11.0 - z * (1.0 / 13.0), a3 = 1.0 / 15.0 - z * (1.0 / 17.0);
+      const double a4 = 1.0 / 19.0 - z * (1.0 / 21.0);
+      const double p = (a0 + z2 * a1) + z4 * (a2 + z2 * a3) + z8 * a4;
       return static_cast<double>(k) * kSectorAngle + (t - t * z * p);
     }
   }
@@ -964,10 +961,13 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       const Vector2d ub = ws.local_[d.b_j] - ws.local_[d.b2];
       const Vector2d dk = k2.p - k1.p;
       // |uA| and |uB| depend on the parameters only (computed with the local points).
-      const double dist = dk.norm(), r1 = ws.dyad_length_[2 * step_id],
+      // In squared distances: the solve's chain of dependent square roots and divisions (dyad
+      // after dyad) is its latency.
+      const double dist2 = dk.squaredNorm(), r1 = ws.dyad_length_[2 * step_id],
                    r2 = ws.dyad_length_[2 * step_id + 1];
-      if (!(dist > 0.0) || dist > r1 + r2 || dist < std::abs(r1 - r2) || !(r1 > 0.0) ||
-          !(r2 > 0.0)) {
+      if (!(dist2 > 0.0) || dist2 > (r1 + r2) * (r1 + r2) || dist2 < (r1 - r2) * (r1 - r2) ||
+          !(r1 > 0.0) || !(r2 > 0.0)) {
+        const double dist = std::sqrt(dist2);
         ws.failed_group_ = d.group;
         ws.failure_ = ::primer::internal::Concatenate(
             L.groups_[d.group].name, " cannot close at crank angle ", crank_deg(),
@@ -978,10 +978,12 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       }
       // J on branch sigma: the intersection of |J - K1| = r1 and |J - K2| = r2, polished by
       // Newton on those two circle equations (no trigonometry on the hot path).
-      const double a = (r1 * r1 - r2 * r2 + dist * dist) / (2.0 * dist);
-      const double h = std::sqrt(std::max(0.0, r1 * r1 - a * a));
+      // J = K1 + (a/d) dk ± (h/d) perp(dk), a = (r1² - r2² + d²)/(2d), h = sqrt(r1² - a²).
+      const double inv_dist2 = 1.0 / dist2;
+      const double a_d = 0.5 * (r1 * r1 - r2 * r2 + dist2) * inv_dist2;  // a/d
+      const double h_d = std::sqrt(std::max(0.0, r1 * r1 * inv_dist2 - a_d * a_d));  // h/d
       auto joint_for = [&](double sigma) {
-        Vector2d j = k1.p + (a / dist) * dk + (sigma * h / dist) * Perp(dk);
+        Vector2d j = k1.p + a_d * dk + (sigma * h_d) * Perp(dk);
         for (int it = 0; it < 2; ++it) {
           const Vector2d e1 = j - k1.p, e2 = j - k2.p;
           const Vector2d f(e1.squaredNorm() - r1 * r1, e2.squaredNorm() - r2 * r2);
@@ -996,9 +998,16 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       };
       // The rotation taking local u to world w (|w| = |u| up to round-off), and its angle.
       // (`u_norm` = |u|.)
+      // 1/(|u| |w|) = y²/sqrt(e) with y = 1/|u| and e = |w|² y² = 1 up to the polish's
+      // residual: one Newton step for 1/sqrt from 1, y² (1.5 - 0.5 e), error (3/8)(e - 1)²,
+      // at round-off for |e - 1| < 1e-8 (else the square root): no square root and no division
+      // on the solve's dependent chain.
       auto set_rotation = [](const Vector2d& u, double u_norm, const Vector2d& w, Matrix2d* r) {
-        const double n = u_norm * w.norm();
-        const double c = u.dot(w) / n, s = Cross(u, w) / n;
+        const double y2 = 1.0 / (u_norm * u_norm);  // depends on the parameters only
+        const double e = w.squaredNorm() * y2;
+        const double inv_n =
+            std::abs(e - 1.0) < 1e-8 ? y2 * (1.5 - 0.5 * e) : 1.0 / (u_norm * w.norm());
+        const double c = u.dot(w) * inv_n, s = Cross(u, w) * inv_n;
         *r << c, -s, s, c;
       };
       // The same and its angle in (-π, π] (for the branch choice; the solve uses AngleNear).
@@ -1034,7 +1043,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       const double det = wa.y() * wb.x() - wa.x() * wb.y();  // = -cross(wA, wB)
       Matrix2d minv;
       minv << -wb.x(), -wb.y(), -wa.x(), -wa.y();  // adj(M)
-      minv /= det;
+      minv *= 1.0 / det;
       const double sine = std::abs(det) / (r1 * r2);
       ws.transmission_sine_[step_id] = sine;
       if (!(sine > kDeadPointSine) || !std::isfinite(tha) || !std::isfinite(thb)) {
