@@ -58,7 +58,7 @@ struct SectorTable {
   }
 };
 const SectorTable kSectorTable;
-inline double AngleNear(double c, double s, double near) {
+[[gnu::always_inline]] inline double AngleNear(double c, double s, double near) {
   const double x = near * (1.0 / kSectorAngle);
   if (std::abs(x) < 1e9) {
     const long long k = static_cast<long long>(x + (x >= 0.0 ? 0.5 : -0.5));
@@ -66,77 +66,88 @@ inline double AngleNear(double c, double s, double near) {
     const double ck = kSectorTable.c[i], sk = kSectorTable.s[i];
     const double cr = c * ck + s * sk, sr = s * ck - c * sk;
     if (cr > 0.0 && std::abs(sr) <= 0.125 * cr) {
+      // atan(t) = t - t z p(z), p(z) = 1/3 - z/5 + z²/7 - ... - z⁹/21, by Estrin's scheme
+      // (four dependent multiply-adds, not ten: the solve is latency-bound).
       const double t = sr / cr, z = t * t;
-      double p = 1.0 / 21.0;
-      p = 1.0 / 19.0 - z * p;
-      p = 1.0 / 17.0 - z * p;
-      p = 1.0 / 15.0 - z * p;
-      p = 1.0 / 13.0 - z * p;
-      p = 1.0 / 11.0 - z * p;
-      p = 1.0 / 9.0 - z * p;
-      p = 1.0 / 7.0 - z * p;
-      p = 1.0 / 5.0 - z * p;
-      p = 1.0 / 3.0 - z * p;
+      const double z2 = z * z, z4 = z2 * z2, z8 = z4 * z4;
+      const double a0 = 1.0 / 3.0 - z * (1.0 / 5.0), a1 = 1.0 / 7.0 - z * (1.0 / 9.0);
+      const double a2 = 1.0 / 11.0 - z * (1.0 / 13.0), a3 = 1.0 / 15.0 - z * (1.0 / 17.0);
+      const double a4 = 1.0 / 19.0 - z * (1.0 / 21.0);
+      const double p = (a0 + z2 * a1) + z4 * (a2 + z2 * a3) + z8 * a4;
       return static_cast<double>(k) * kSectorAngle + (t - t * z * p);
     }
   }
   return Unwrap(std::atan2(s, c), near);
 }
 
-// Row kernels over the parameter columns. Rows are padded to a multiple of 4 columns (the pad
-// stays zero), so these loops have no remainder and vectorize without runtime checks; at
-// np ~ 24 the per-expression overhead of dynamic-size Eigen rows would dominate.
-constexpr int kColumnBlock = 4;
+// Row kernels over the parameter columns. Rows are padded to a multiple of 2 columns (the pad
+// stays zero), so these loops run in whole vectors of two (Col2) without remainder; at np ~ 24
+// the per-expression overhead of dynamic-size Eigen rows would dominate.
+constexpr int kColumnBlock = 2;
 inline int PaddedColumns(int n) { return (n + kColumnBlock - 1) / kColumnBlock * kColumnBlock; }
-inline void Combine(double* __restrict out, double s, const double* __restrict a, double t,
-                    const double* __restrict b, int n) {
-  for (int k = 0; k < n; k += kColumnBlock) {
-    for (int i = 0; i < kColumnBlock; ++i) out[k + i] = s * a[k + i] + t * b[k + i];
-  }
+// Two columns of a row as one vector (GCC/Clang vector extension: one SSE2 register on
+// x86-64), loaded and stored unaligned. The row kernels below are written in it: the
+// auto-vectorizer leaves their multi-row loops scalar.
+typedef double Col2 __attribute__((vector_size(2 * sizeof(double))));
+inline Col2 Load2(const double* p) {
+  Col2 v;
+  std::memcpy(&v, p, sizeof v);
+  return v;
 }
-inline void Combine3(double* __restrict out, double s, const double* __restrict a, double t,
-                     const double* __restrict b, double u, const double* __restrict c, int n) {
-  for (int k = 0; k < n; k += kColumnBlock) {
-    for (int i = 0; i < kColumnBlock; ++i) {
-      out[k + i] = s * a[k + i] + t * b[k + i] + u * c[k + i];
-    }
-  }
-}
-inline void Combine4(double* __restrict out, double s, const double* __restrict a, double t,
-                     const double* __restrict b, double u, const double* __restrict c, double v,
-                     const double* __restrict e, int n) {
-  for (int k = 0; k < n; k += kColumnBlock) {
-    for (int i = 0; i < kColumnBlock; ++i) {
-      out[k + i] = s * a[k + i] + t * b[k + i] + u * c[k + i] + v * e[k + i];
-    }
-  }
-}
+inline void Store2(double* p, Col2 v) { std::memcpy(p, &v, sizeof v); }
+static_assert(kColumnBlock * sizeof(double) == sizeof(Col2), "one Col2 per column block");
 
-// (a, b) = m (x, y) column by column: the 2x2 solves of a dyad, both rows in one pass.
-inline void Solve2(double* __restrict a, double* __restrict b, const Matrix2d& m,
-                   const double* __restrict x, const double* __restrict y, int n) {
+// A dyad's known-point differences, its four rows in one pass: (px, py, vx, vy) =
+// k2 - k1 row by row, k1 and k2 the (δK x, δK y, δK̇ x, δK̇ y) rows of its known points.
+inline void KnownDifference(double* const* out, const double* const* k1, const double* const* k2,
+                            int n) {
+  for (int c = 0; c < n; c += kColumnBlock) {
+    for (int r = 0; r < 4; ++r) Store2(out[r] + c, Load2(k2[r] + c) - Load2(k1[r] + c));
+  }
+}
+// A dyad's angle and rate rows, register-blocked in one pass over the columns:
+// (δθA, δθB) = m (px, py); then the rate right-hand side (vx, vy) + u δθA + v δθB and
+// (δθ̇A, δθ̇B) = m of it: rhs = (px, py, vx, vy), out = (δθA, δθB, δθ̇A, δθ̇B). With kCopy, the
+// four rows are written to `copy` (the output rows) as well.
+template <bool kCopy>
+inline void SolveDyadRows(double* const* out, const double* const* rhs, const Matrix2d& m,
+                          const Vector2d& u, const Vector2d& v, double* const* copy, int n) {
   const double m00 = m(0, 0), m01 = m(0, 1), m10 = m(1, 0), m11 = m(1, 1);
-  for (int k = 0; k < n; k += kColumnBlock) {
-    for (int i = 0; i < kColumnBlock; ++i) {
-      const double xi = x[k + i], yi = y[k + i];
-      a[k + i] = m00 * xi + m01 * yi;
-      b[k + i] = m10 * xi + m11 * yi;
+  const double ux = u.x(), uy = u.y(), wx = v.x(), wy = v.y();
+  for (int c = 0; c < n; c += kColumnBlock) {
+    const Col2 x = Load2(rhs[0] + c), y = Load2(rhs[1] + c);
+    const Col2 a = m00 * x + m01 * y, b = m10 * x + m11 * y;
+    const Col2 rx = Load2(rhs[2] + c) + ux * a + wx * b;
+    const Col2 ry = Load2(rhs[3] + c) + uy * a + wy * b;
+    const Col2 ra = m00 * rx + m01 * ry, rb = m10 * rx + m11 * ry;
+    Store2(out[0] + c, a);
+    Store2(out[1] + c, b);
+    Store2(out[2] + c, ra);
+    Store2(out[3] + c, rb);
+    if constexpr (kCopy) {
+      Store2(copy[0] + c, a);
+      Store2(copy[1] + c, b);
+      Store2(copy[2] + c, ra);
+      Store2(copy[3] + c, rb);
     }
   }
 }
-// A dyad's rate right-hand side, both rows in one pass:
-// (ox, oy) = (px, py) - (qx, qy) + u s + v t.
-inline void RateRhs(double* __restrict ox, double* __restrict oy, const double* __restrict px,
-                    const double* __restrict py, const double* __restrict qx,
-                    const double* __restrict qy, const Vector2d& u, const double* __restrict s,
-                    const Vector2d& v, const double* __restrict t, int n) {
-  const double ux = u.x(), uy = u.y(), vx = v.x(), vy = v.y();
-  for (int k = 0; k < n; k += kColumnBlock) {
-    for (int i = 0; i < kColumnBlock; ++i) {
-      const double si = s[k + i], ti = t[k + i];
-      ox[k + i] = px[k + i] - qx[k + i] + ux * si + vx * ti;
-      oy[k + i] = py[k + i] - qy[k + i] + uy * si + vy * ti;
-    }
+// The four rows of a point Q = K + q on a body with angle rows (dth, dw) and rate w, from the
+// rows k of its known point K (q = R (q - k) in world axes), in one pass:
+// δQ = δK + perp(q) δθ, δQ̇ = δK̇ + perp(q) δθ̇ - w q δθ (the local terms are added after).
+inline void PointRows(double* const* out, const double* const* k, const Vector2d& q, double w,
+                      const double* dth, const double* dw, int n) {
+  const double px = -q.y(), py = q.x(), cx = -w * q.x(), cy = -w * q.y();
+  for (int c = 0; c < n; c += kColumnBlock) {
+    const Col2 t = Load2(dth + c), r = Load2(dw + c);
+    const Col2 o0 = Load2(k[0] + c) + px * t;
+    const Col2 o1 = Load2(k[1] + c) + py * t;
+    const Col2 o2 = Load2(k[2] + c) + px * r + cx * t;
+    const Col2 o3 = Load2(k[3] + c) + py * r + cy * t;
+    Store2(out[0] + c, o0);
+    Store2(out[1] + c, o1);
+    Store2(out[2] + c, o2);
+    Store2(out[3] + c, o3);
   }
 }
 
@@ -602,6 +613,15 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
     offset_x += def->x.dependencies().size();
     offset_y += def->y.dependencies().size();
   }
+  // SolveHessian's jets, of the kind for this many columns (none beyond its limit).
+  const std::size_t njets = 8 * static_cast<std::size_t>(nb) + 2 * L.points_.size();
+  const bool hessian = nact_ <= internal::kMaxHessianParameters;
+  hessian_small_.assign(nact_ <= 3 ? njets : 0, internal::HessianJet<3>{});
+  hessian_large_.assign(hessian && nact_ > 3 ? njets : 0,
+                        internal::HessianJet<internal::kMaxHessianParameters>{});
+  out_hessian_ = VectorX::Zero(hessian ? L.num_angles() * nact_ * nact_ : 0);
+  out_hessian_rate_ = VectorX::Zero(out_hessian_.size());
+  hessian_direction_ = VectorX::Zero(nact_);
 }
 
 void LinkageWorkspace::BuildGradStructure() {
@@ -836,6 +856,24 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       y_row[e->col] += m10 * e->gx + m11 * e->gy;
     }
   };
+  // The position and velocity rows of a vector fixed on a body with rotation r and rate w:
+  // rows[0], rows[1] += r δv and rows[2], rows[3] += w perp(r δv), δv = d(list)/dp.
+  auto add_local_moving = [&](int list, const Matrix2d& r, double w, double* const* rows) {
+    const LinkageWorkspace::GradEntry* e = ws.grad_entries_.data() + ws.grad_begin_[list];
+    const LinkageWorkspace::GradEntry* end = ws.grad_entries_.data() + ws.grad_begin_[list + 1];
+    const double r00 = r(0, 0), r01 = r(0, 1), r10 = r(1, 0), r11 = r(1, 1);
+    double* __restrict px = rows[0];
+    double* __restrict py = rows[1];
+    double* __restrict vx = rows[2];
+    double* __restrict vy = rows[3];
+    for (; e != end; ++e) {
+      const double x = r00 * e->gx + r01 * e->gy, y = r10 * e->gx + r11 * e->gy;
+      px[e->col] += x;
+      py[e->col] += y;
+      vx[e->col] -= w * y;
+      vy[e->col] += w * x;
+    }
+  };
   const int num_points = static_cast<int>(L.points_.size());
   auto link_vector_a = [&](int dyad) { return num_points + 2 * dyad; };
   auto link_vector_b = [&](int dyad) { return num_points + 2 * dyad + 1; };
@@ -866,20 +904,13 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
                 ws.scratch_.row(row + 1).data());
       return;
     }
-    const Vector2d prk = Perp(k.rk);
     const double w = ws.thd_[b];
-    double* px = ws.scratch_.row(row).data();
-    double* py = ws.scratch_.row(row + 1).data();
-    double* vx = ws.scratch_.row(row + 2).data();
-    double* vy = ws.scratch_.row(row + 3).data();
-    const double* dth = ws.d_th_.row(b).data();
-    const double* dthd = ws.d_thd_.row(b).data();
-    Combine(px, 1.0, ws.d_o_.row(2 * b).data(), prk.x(), dth, np);
-    Combine(py, 1.0, ws.d_o_.row(2 * b + 1).data(), prk.y(), dth, np);
-    add_local(bp.point, k.r, px, py);
-    Combine3(vx, 1.0, ws.d_od_.row(2 * b).data(), prk.x(), dthd, -w * k.rk.x(), dth, np);
-    Combine3(vy, 1.0, ws.d_od_.row(2 * b + 1).data(), prk.y(), dthd, -w * k.rk.y(), dth, np);
-    add_local(bp.point, w * PerpOf(k.r), vx, vy);
+    double* out[4] = {ws.scratch_.row(row).data(), ws.scratch_.row(row + 1).data(),
+                      ws.scratch_.row(row + 2).data(), ws.scratch_.row(row + 3).data()};
+    const double* origin[4] = {ws.d_o_.row(2 * b).data(), ws.d_o_.row(2 * b + 1).data(),
+                               ws.d_od_.row(2 * b).data(), ws.d_od_.row(2 * b + 1).data()};
+    PointRows(out, origin, k.rk, w, ws.d_th_.row(b).data(), ws.d_thd_.row(b).data(), np);
+    add_local_moving(bp.point, k.r, w, out);
   };
 
   // --- Crank.
@@ -907,12 +938,18 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       std::fill_n(vx, np, 0.0);
       std::fill_n(vy, np, 0.0);
       add_local(c.ground_point.point, Matrix2d::Identity(), ox, oy);
-      add_local(c.crank_point, -r, ox, oy);
-      add_local(c.crank_point, -crank_rate * PerpOf(r), vx, vy);
+      double* const rows[4] = {ox, oy, vx, vy};
+      add_local_moving(c.crank_point, -r, crank_rate, rows);
     }
   }
 
   const double scale = ws.length_scale_;  // for round-off targets
+  // The output derivative rows: the caller's or the workspace's. When the differentiated
+  // columns are all parameters in order and need no padding, the dyads write their angle and
+  // rate rows there directly (no copy at the end).
+  double* const out_da = d_angle_rows != nullptr ? d_angle_rows : ws.out_d_angle_.data();
+  double* const out_dr = d_rate_rows != nullptr ? d_rate_rows : ws.out_d_rate_.data();
+  const bool direct_rows = with_derivatives && ws.all_active_ && ws.ncols_ == ws.np_;
 
   auto crank_deg = [&] { return RadiansToDegrees(crank_angle); };
 
@@ -926,10 +963,13 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       const Vector2d ub = ws.local_[d.b_j] - ws.local_[d.b2];
       const Vector2d dk = k2.p - k1.p;
       // |uA| and |uB| depend on the parameters only (computed with the local points).
-      const double dist = dk.norm(), r1 = ws.dyad_length_[2 * step_id],
+      // In squared distances: the solve's chain of dependent square roots and divisions (dyad
+      // after dyad) is its latency.
+      const double dist2 = dk.squaredNorm(), r1 = ws.dyad_length_[2 * step_id],
                    r2 = ws.dyad_length_[2 * step_id + 1];
-      if (!(dist > 0.0) || dist > r1 + r2 || dist < std::abs(r1 - r2) || !(r1 > 0.0) ||
-          !(r2 > 0.0)) {
+      if (!(dist2 > 0.0) || dist2 > (r1 + r2) * (r1 + r2) || dist2 < (r1 - r2) * (r1 - r2) ||
+          !(r1 > 0.0) || !(r2 > 0.0)) {
+        const double dist = std::sqrt(dist2);
         ws.failed_group_ = d.group;
         ws.failure_ = ::primer::internal::Concatenate(
             L.groups_[d.group].name, " cannot close at crank angle ", crank_deg(),
@@ -940,10 +980,12 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       }
       // J on branch sigma: the intersection of |J - K1| = r1 and |J - K2| = r2, polished by
       // Newton on those two circle equations (no trigonometry on the hot path).
-      const double a = (r1 * r1 - r2 * r2 + dist * dist) / (2.0 * dist);
-      const double h = std::sqrt(std::max(0.0, r1 * r1 - a * a));
+      // J = K1 + (a/d) dk ± (h/d) perp(dk), a = (r1² - r2² + d²)/(2d), h = sqrt(r1² - a²).
+      const double inv_dist2 = 1.0 / dist2;
+      const double a_d = 0.5 * (r1 * r1 - r2 * r2 + dist2) * inv_dist2;  // a/d
+      const double h_d = std::sqrt(std::max(0.0, r1 * r1 * inv_dist2 - a_d * a_d));  // h/d
       auto joint_for = [&](double sigma) {
-        Vector2d j = k1.p + (a / dist) * dk + (sigma * h / dist) * Perp(dk);
+        Vector2d j = k1.p + a_d * dk + (sigma * h_d) * Perp(dk);
         for (int it = 0; it < 2; ++it) {
           const Vector2d e1 = j - k1.p, e2 = j - k2.p;
           const Vector2d f(e1.squaredNorm() - r1 * r1, e2.squaredNorm() - r2 * r2);
@@ -958,9 +1000,16 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       };
       // The rotation taking local u to world w (|w| = |u| up to round-off), and its angle.
       // (`u_norm` = |u|.)
+      // 1/(|u| |w|) = y²/sqrt(e) with y = 1/|u| and e = |w|² y² = 1 up to the polish's
+      // residual: one Newton step for 1/sqrt from 1, y² (1.5 - 0.5 e), error (3/8)(e - 1)²,
+      // at round-off for |e - 1| < 1e-8 (else the square root): no square root and no division
+      // on the solve's dependent chain.
       auto set_rotation = [](const Vector2d& u, double u_norm, const Vector2d& w, Matrix2d* r) {
-        const double n = u_norm * w.norm();
-        const double c = u.dot(w) / n, s = Cross(u, w) / n;
+        const double y2 = 1.0 / (u_norm * u_norm);  // depends on the parameters only
+        const double e = w.squaredNorm() * y2;
+        const double inv_n =
+            std::abs(e - 1.0) < 1e-8 ? y2 * (1.5 - 0.5 * e) : 1.0 / (u_norm * w.norm());
+        const double c = u.dot(w) * inv_n, s = Cross(u, w) * inv_n;
         *r << c, -s, s, c;
       };
       // The same and its angle in (-π, π] (for the branch choice; the solve uses AngleNear).
@@ -996,7 +1045,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       const double det = wa.y() * wb.x() - wa.x() * wb.y();  // = -cross(wA, wB)
       Matrix2d minv;
       minv << -wb.x(), -wb.y(), -wa.x(), -wa.y();  // adj(M)
-      minv /= det;
+      minv *= 1.0 / det;
       const double sine = std::abs(det) / (r1 * r2);
       ws.transmission_sine_[step_id] = sine;
       if (!(sine > kDeadPointSine) || !std::isfinite(tha) || !std::isfinite(thb)) {
@@ -1028,9 +1077,12 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         auto& S = ws.scratch_;
         // Every row of this dyad is zero beyond the columns its inputs reach.
         const int np = ws.dyad_width_[step_id];
-        // δK1, δK̇1 (x, y each) and the same for K2: an earlier dyad's export slot, or built
-        // from the origin rows into scratch rows 0-3 and 4-7.
+        // δK1, δK̇1 (x, y each) and the same for K2: an earlier dyad's export slot, a ground
+        // point's rows, the crank's origin rows (its angle rows are zero: the point's own
+        // local terms are added below), or built from a Newton body's rows into scratch rows
+        // 0-3 and 4-7.
         const double* kr[2][4];
+        bool on_crank[2] = {false, false};
         for (int side = 0; side < 2; ++side) {
           const int slot = d.k_slot[side];
           const BodyPoint& k = side == 0 ? d.k1 : d.k2;
@@ -1039,33 +1091,50 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
           } else if (k.body == 0) {
             // A ground point: its rows are its own gradient (no velocity), set per parameters.
             for (int r = 0; r < 4; ++r) kr[side][r] = ws.ground_rows_.row(4 * k.point + r).data();
+          } else if (k.body == L.crank_.body) {
+            kr[side][0] = ws.d_o_.row(2 * k.body).data();
+            kr[side][1] = ws.d_o_.row(2 * k.body + 1).data();
+            kr[side][2] = ws.d_od_.row(2 * k.body).data();
+            kr[side][3] = ws.d_od_.row(2 * k.body + 1).data();
+            on_crank[side] = true;
           } else {
-            point_tangent(side == 0 ? d.k1 : d.k2, side == 0 ? k1 : k2, 4 * side, np);
+            point_tangent(k, side == 0 ? k1 : k2, 4 * side, np);
             for (int r = 0; r < 4; ++r) kr[side][r] = S.row(4 * side + r).data();
           }
         }
         // M [δθA; δθB] = -(δK1 - δK2 + R_A δuA - R_B δuB)
-        double* rpx = S.row(8).data();
-        double* rpy = S.row(9).data();
-        Combine(rpx, 1.0, kr[1][0], -1.0, kr[0][0], np);
-        Combine(rpy, 1.0, kr[1][1], -1.0, kr[0][1], np);
-        add_local(link_vector_a(step_id), -ra, rpx, rpy);  // -R_A δuA, uA = a_j - a1
-        add_local(link_vector_b(step_id), rb, rpx, rpy);   // +R_B δuB, uB = b_j - b2
-        double* dtha = ws.d_th_.row(A).data();
-        double* dthb = ws.d_th_.row(B).data();
-        Solve2(dtha, dthb, minv, rpx, rpy, np);
         // M [δθ̇A; δθ̇B] = -(δK̇1 - δK̇2) + θ̇A wA δθA - θ̇B wB δθB
         //                  - θ̇A perp(R_A δuA) + θ̇B perp(R_B δuB)
-        double* rvx = S.row(10).data();
-        double* rvy = S.row(11).data();
-        RateRhs(rvx, rvy, kr[1][2], kr[1][3], kr[0][2], kr[0][3], wA * wa, dtha, -wB * wb, dthb,
-                np);
-        const Matrix2d pra = PerpOf(ra), prb = PerpOf(rb);
-        add_local(link_vector_a(step_id), -wA * pra, rvx, rvy);
-        add_local(link_vector_b(step_id), wB * prb, rvx, rvy);
+        // The right-hand sides' parts without δθ first (dense known-point rows, then the
+        // sparse local terms), then both solves in one pass.
+        double* const rhs[4] = {S.row(8).data(), S.row(9).data(), S.row(10).data(),
+                                S.row(11).data()};
+        KnownDifference(rhs, kr[0], kr[1], np);
+        // A known point on the crank: δK = δo + R δk, δK̇ = δȯ + θ̇ perp(R δk), its local
+        // terms added with `sign` to rows built from kr[side] (K1 enters rp, rv with a minus).
+        auto add_crank_terms = [&](int side, double sign, double* const* rows) {
+          if (!on_crank[side]) return;
+          const BodyPoint& k = side == 0 ? d.k1 : d.k2;
+          add_local_moving(k.point, sign * ws.r_[k.body], ws.thd_[k.body], rows);
+        };
+        add_crank_terms(0, -1.0, rhs);
+        add_crank_terms(1, 1.0, rhs);
+        add_local_moving(link_vector_a(step_id), -ra, wA, rhs);  // -R_A δuA, uA = a_j - a1
+        add_local_moving(link_vector_b(step_id), rb, wB, rhs);   // +R_B δuB, uB = b_j - b2
+        double* dtha = ws.d_th_.row(A).data();
+        double* dthb = ws.d_th_.row(B).data();
         double* dwa = ws.d_thd_.row(A).data();
         double* dwb = ws.d_thd_.row(B).data();
-        Solve2(dwa, dwb, minv, rvx, rvy, np);
+        double* const rows[4] = {dtha, dthb, dwa, dwb};
+        if (direct_rows) {
+          // Straight into the output rows too (links A - 1 and B - 1), zero beyond the width.
+          double* const out[4] = {out_da + (A - 1) * ws.np_, out_da + (B - 1) * ws.np_,
+                                  out_dr + (A - 1) * ws.np_, out_dr + (B - 1) * ws.np_};
+          SolveDyadRows<true>(rows, rhs, minv, wA * wa, -wB * wb, out, np);
+          for (double* row : out) std::fill(row + np, row + ws.np_, 0.0);
+        } else {
+          SolveDyadRows<false>(rows, rhs, minv, wA * wa, -wB * wb, nullptr, np);
+        }
         // Points later dyads read: Q = K + R (q - k) on the same body, so
         // δQ = δK + perp(R (q - k)) δθ + R δ(q - k),
         // δQ̇ = δK̇ + perp(R (q - k)) δθ̇ - θ̇ R (q - k) δθ + θ̇ perp(R δ(q - k)).
@@ -1075,35 +1144,22 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
           const int side = slot.side;
           const Matrix2d& r = side == 0 ? ra : rb;
           const double w = side == 0 ? wA : wB;
-          const double* dth = side == 0 ? dtha : dthb;
-          const double* dw = side == 0 ? dwa : dwb;
           const Vector2d rq = r * (ws.local_[slot.point] - ws.local_[slot.anchor]);
-          double* qx = ws.export_rows_.row(4 * e).data();
-          double* qy = ws.export_rows_.row(4 * e + 1).data();
-          double* vx = ws.export_rows_.row(4 * e + 2).data();
-          double* vy = ws.export_rows_.row(4 * e + 3).data();
-          Combine(qx, 1.0, kr[side][0], -rq.y(), dth, np);
-          Combine(qy, 1.0, kr[side][1], rq.x(), dth, np);
+          double* q[4];
+          for (int i = 0; i < 4; ++i) q[i] = ws.export_rows_.row(4 * e + i).data();
+          PointRows(q, kr[side], rq, w, side == 0 ? dtha : dthb, side == 0 ? dwa : dwb, np);
+          add_crank_terms(side, 1.0, q);
           const int list = link_vector_a(static_cast<int>(L.dyads_.size())) + static_cast<int>(e);
-          add_local(list, r, qx, qy);
-          Combine3(vx, 1.0, kr[side][2], -rq.y(), dw, -w * rq.x(), dth, np);
-          Combine3(vy, 1.0, kr[side][3], rq.x(), dw, -w * rq.y(), dth, np);
-          add_local(list, w * PerpOf(r), vx, vy);
+          add_local_moving(list, r, w, q);
         }
         // Origins (for Newton groups that read these bodies): o = K - R k, ȯ = K̇ - θ̇ perp(R k).
         auto origin = [&](int body, int side, const Vector2d& rk, const Matrix2d& r, int point,
                           double w, const double* dth, const double* dw) {
-          const Vector2d prk = Perp(rk);
-          double* ox = ws.d_o_.row(2 * body).data();
-          double* oy = ws.d_o_.row(2 * body + 1).data();
-          Combine(ox, 1.0, kr[side][0], -prk.x(), dth, np);
-          Combine(oy, 1.0, kr[side][1], -prk.y(), dth, np);
-          add_local(point, -r, ox, oy);
-          double* vx = ws.d_od_.row(2 * body).data();
-          double* vy = ws.d_od_.row(2 * body + 1).data();
-          Combine3(vx, 1.0, kr[side][2], -prk.x(), dw, w * rk.x(), dth, np);
-          Combine3(vy, 1.0, kr[side][3], -prk.y(), dw, w * rk.y(), dth, np);
-          add_local(point, -w * PerpOf(r), vx, vy);
+          double* o[4] = {ws.d_o_.row(2 * body).data(), ws.d_o_.row(2 * body + 1).data(),
+                          ws.d_od_.row(2 * body).data(), ws.d_od_.row(2 * body + 1).data()};
+          PointRows(o, kr[side], -rk, w, dth, dw, np);
+          add_crank_terms(side, 1.0, o);
+          add_local_moving(point, -r, w, o);
         };
         if (L.needs_origin_[A]) origin(A, 0, ra1, ra, d.a1, wA, dtha, dwa);
         if (L.needs_origin_[B]) origin(B, 1, rb2, rb, d.b2, wB, dthb, dwb);
@@ -1309,8 +1365,6 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   // workspace's.
   const int nl = L.num_links();
   const int full = ws.np_;
-  double* out_da = d_angle_rows != nullptr ? d_angle_rows : ws.out_d_angle_.data();
-  double* out_dr = d_rate_rows != nullptr ? d_rate_rows : ws.out_d_rate_.data();
   // The workspace's own rows are zero outside the differentiated columns (set so with the
   // columns, never written there): only those columns need writing. A caller's rows get all.
   const bool sparse = d_angle_rows == nullptr && !ws.all_active_;
@@ -1328,7 +1382,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
         a[column_parameter[c]] = dth[c];
         r[column_parameter[c]] = dthd[c];
       }
-    } else if (with_derivatives) {
+    } else if (with_derivatives && !(direct_rows && L.dyad_of_body_[i + 1] >= 0)) {
       ws.ScatterColumns(ws.d_th_.row(i + 1).data(), out_da + i * full);
       ws.ScatterColumns(ws.d_thd_.row(i + 1).data(), out_dr + i * full);
     }
@@ -1969,6 +2023,343 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
     return pass(std::integral_constant<int, internal::kTaylorBlock>{}, ws.taylor_.data());
   }
   return pass(std::integral_constant<int, 0>{}, ws.taylor_values_.data());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Full second-order parameter derivatives (SolveHessian).
+
+namespace {
+
+template <int N>
+using HJet = internal::HessianJet<N>;
+template <int N>
+constexpr int kTriangle = N * (N + 1) / 2;
+
+template <int N>
+[[gnu::always_inline]] inline HJet<N> HConstant(double v) {
+  HJet<N> r{};
+  r.v = v;
+  return r;
+}
+// r += s a.
+template <int N>
+[[gnu::always_inline]] inline void HAxpy(double s, const HJet<N>& a, HJet<N>* r) {
+  r->v += s * a.v;
+  for (int k = 0; k < N; ++k) r->g[k] += s * a.g[k];
+  for (int t = 0; t < kTriangle<N>; ++t) r->h[t] += s * a.h[t];
+}
+// s a + t b.
+template <int N>
+[[gnu::always_inline]] inline HJet<N> HLin(double s, const HJet<N>& a, double t,
+                                           const HJet<N>& b) {
+  HJet<N> r;
+  r.v = s * a.v + t * b.v;
+  for (int k = 0; k < N; ++k) r.g[k] = s * a.g[k] + t * b.g[k];
+  for (int i = 0; i < kTriangle<N>; ++i) r.h[i] = s * a.h[i] + t * b.h[i];
+  return r;
+}
+// r += s a b: ∂²(ab)/∂k∂l = a_kl b + a b_kl + a_k b_l + a_l b_k.
+template <int N>
+[[gnu::always_inline]] inline void HMulAdd(double s, const HJet<N>& a, const HJet<N>& b,
+                                           HJet<N>* r) {
+  const double av = s * a.v, bv = b.v;
+  double ag[N];
+  for (int k = 0; k < N; ++k) ag[k] = s * a.g[k];
+  r->v += av * bv;
+  for (int k = 0; k < N; ++k) r->g[k] += av * b.g[k] + ag[k] * bv;
+  int t = 0;
+  for (int k = 0; k < N; ++k) {
+    for (int l = k; l < N; ++l, ++t) {
+      r->h[t] += av * b.h[t] + s * a.h[t] * bv + ag[k] * b.g[l] + ag[l] * b.g[k];
+    }
+  }
+}
+
+// The same for a nilpotent a (a.v = 0, as an angle increment): without the terms of a.v.
+template <int N>
+[[gnu::always_inline]] inline void HMulNilpotentAdd(double s, const HJet<N>& a, const HJet<N>& b,
+                                                    HJet<N>* r) {
+  const double bv = b.v;
+  double ag[N];
+  for (int k = 0; k < N; ++k) ag[k] = s * a.g[k];
+  for (int k = 0; k < N; ++k) r->g[k] += ag[k] * bv;
+  int t = 0;
+  for (int k = 0; k < N; ++k) {
+    for (int l = k; l < N; ++l, ++t) r->h[t] += s * a.h[t] * bv + ag[k] * b.g[l] + ag[l] * b.g[k];
+  }
+}
+
+template <int N>
+struct HVec {
+  HJet<N> x, y;
+};
+template <int N>
+[[gnu::always_inline]] inline HVec<N> operator*(const Matrix2d& m, const HVec<N>& v) {
+  return {HLin(m(0, 0), v.x, m(0, 1), v.y), HLin(m(1, 0), v.x, m(1, 1), v.y)};
+}
+template <int N>
+[[gnu::always_inline]] inline HVec<N> HAdd(double s, const HVec<N>& a, double t,
+                                           const HVec<N>& b) {
+  return {HLin(s, a.x, t, b.x), HLin(s, a.y, t, b.y)};
+}
+// The rotation by the nilpotent angle increment n (n.v = 0) applied to v: (1 - q) v + n perp(v)
+// with q = 1 - cos n = n²/2 (q has second partials n_k n_l only) and sin n = n.
+template <int N>
+[[gnu::always_inline]] inline HVec<N> HTurn(const HJet<N>& n, const HVec<N>& v) {
+  HVec<N> r = v;
+  HMulNilpotentAdd(-1.0, n, v.y, &r.x);
+  HMulNilpotentAdd(1.0, n, v.x, &r.y);
+  int t = 0;
+  for (int k = 0; k < N; ++k) {
+    for (int l = k; l < N; ++l, ++t) {
+      const double q = n.g[k] * n.g[l];
+      r.x.h[t] -= q * v.x.v;
+      r.y.h[t] -= q * v.y.v;
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+Termination SolveHessian(const Linkage& L, LinkageWorkspace* wsp) {
+  PRIMER_DEMAND(wsp != nullptr);
+  LinkageWorkspace& ws = *wsp;
+  PRIMER_THROW_UNLESS(ws.solved_ && ws.solved_derivatives_,
+                      "linkage SolveHessian: the workspace holds no successful Solve with "
+                      "derivatives of mechanism '",
+                      L.mechanism_.name, "'");
+  PRIMER_THROW_UNLESS(ws.nact_ <= internal::kMaxHessianParameters,
+                      "linkage SolveHessian: the workspace differentiates ", ws.nact_,
+                      " parameters, at most ", internal::kMaxHessianParameters, " are supported");
+  const int n = ws.nact_;
+  const int na = L.num_angles();
+  if (!L.newton_.empty()) {
+    // Polarization of SolveCurvature's quadratic forms: Q_kl = (Q(e_k + e_l) - Q_kk - Q_ll) / 2.
+    VectorX& v = ws.hessian_direction_;
+    v.setZero();
+    for (int pass = 0; pass < 2; ++pass) {
+      for (int k = 0; k < n; ++k) {
+        for (int l = pass == 0 ? k : k + 1; l < (pass == 0 ? k + 1 : n); ++l) {
+          v[k] = v[l] = 1.0;
+          const Termination t = SolveCurvature(L, v, &ws, false, true);
+          v[k] = v[l] = 0.0;
+          if (t != Termination::kConverged) return t;
+          for (int i = 0; i < na; ++i) {
+            double* h = ws.out_hessian_.data() + i * n * n;
+            double* r = ws.out_hessian_rate_.data() + i * n * n;
+            if (pass == 0) {
+              h[k * n + k] = ws.out_curvature_[i];
+              r[k * n + k] = ws.out_curvature_rate_[i];
+            } else {
+              h[k * n + l] = h[l * n + k] =
+                  0.5 * (ws.out_curvature_[i] - h[k * n + k] - h[l * n + l]);
+              r[k * n + l] = r[l * n + k] =
+                  0.5 * (ws.out_curvature_rate_[i] - r[k * n + k] - r[l * n + l]);
+            }
+          }
+        }
+      }
+    }
+    return Termination::kConverged;
+  }
+  auto pass = [&](auto columns, auto* storage) -> Termination {
+    constexpr int N = decltype(columns)::value;
+    using T = HJet<N>;
+    using V = HVec<N>;
+    const int nb = L.num_links() + 1;
+    const int npoints = static_cast<int>(L.points_.size());
+    T* body = storage;            // 8 per body
+    T* local = storage + 8 * nb;  // 2 per point
+    enum { kN = 0, kOx, kOy, kW, kVx, kVy };
+    auto B = [&](int b, int field) -> T& { return body[8 * b + field]; };
+    const VectorX& p = ws.evaluated_at_;
+
+    // Local coordinates: value, gradient and (for the non-affine ones) second partials as
+    // central differences of the exact gradient, step 1e-4 of each parameter's size.
+    for (int i = 0; i < npoints; ++i) {
+      const PointDefinition& def = *L.points_[i];
+      for (int axis = 0; axis < 2; ++axis) {
+        const Expression& e = axis == 0 ? def.x : def.y;
+        const int offset = axis == 0 ? ws.gradient_offset_x_[i] : ws.gradient_offset_y_[i];
+        const double* g = (axis == 0 ? ws.gradient_x_.data() : ws.gradient_y_.data()) + offset;
+        const int* cols = (axis == 0 ? ws.columns_x_.data() : ws.columns_y_.data()) + offset;
+        T& t = local[2 * i + axis];
+        t = HConstant<N>(axis == 0 ? ws.local_[i].x() : ws.local_[i].y());
+        if (!(axis == 0 ? ws.differentiated_x_[i] : ws.differentiated_y_[i])) continue;
+        const std::size_t nd = e.dependencies().size();
+        for (std::size_t k = 0; k < nd; ++k) {
+          if (cols[k] >= 0) t.g[cols[k]] = g[k];
+        }
+        if (axis == 0 ? ws.affine_x_[i] : ws.affine_y_[i]) continue;
+        double gp[Expression::kMaxDependencies], gm[Expression::kMaxDependencies];
+        double second[N][N] = {};
+        for (int l = 0; l < n; ++l) {
+          const int param = ws.parameter_of_column_[l];
+          const double size = L.mechanism_.parameters[param].dimension == Dimension::kAngle
+                                  ? std::max(std::abs(p[param]), 1.0)
+                                  : std::max(std::abs(p[param]), ws.length_scale_);
+          const double h = 1e-4 * size;
+          ws.probe_p_ = p;
+          ws.probe_p_[param] = p[param] + h;
+          e.Evaluate(ws.probe_p_, gp);
+          ws.probe_p_[param] = p[param] - h;
+          e.Evaluate(ws.probe_p_, gm);
+          for (std::size_t k = 0; k < nd; ++k) {
+            if (cols[k] >= 0) second[cols[k]][l] = (gp[k] - gm[k]) / (2.0 * h);
+          }
+        }
+        int s = 0;
+        for (int k = 0; k < N; ++k) {
+          for (int l = k; l < N; ++l, ++s) t.h[s] = 0.5 * (second[k][l] + second[l][k]);
+        }
+      }
+    }
+    auto local_point = [&](int i) { return V{local[2 * i], local[2 * i + 1]}; };
+    struct HKin {
+      V p, v;
+    };
+    auto kin = [&](const Linkage::BodyPoint& bp) {
+      const int b = bp.body;
+      HKin k;
+      if (b == 0) {  // a ground point: its local coordinates, at rest
+        k.p = local_point(bp.point);
+        k.v = V{HConstant<N>(0.0), HConstant<N>(0.0)};
+        return k;
+      }
+      V rk = ws.r_[b] * local_point(bp.point);
+      if (b != L.crank_.body) rk = HTurn(B(b, kN), rk);  // the crank's increment is 0
+      k.p = HAdd(1.0, V{B(b, kOx), B(b, kOy)}, 1.0, rk);
+      k.v = V{B(b, kVx), B(b, kVy)};
+      HMulAdd(-1.0, B(b, kW), rk.y, &k.v.x);
+      HMulAdd(1.0, B(b, kW), rk.x, &k.v.y);
+      return k;
+    };
+    // A body's angle increment and rate with the Solve's exact first derivatives.
+    auto seed = [&](int b, T* inc, T* w) {
+      *inc = HConstant<N>(0.0);
+      *w = HConstant<N>(ws.thd_[b]);
+      for (int k = 0; k < n; ++k) {
+        inc->g[k] = ws.d_th_(b, k);
+        w->g[k] = ws.d_thd_(b, k);
+      }
+    };
+    {
+      const Linkage::CrankStep& c = L.crank_;
+      const V ra = ws.r_[c.body] * local_point(c.crank_point);
+      const V o = HAdd(1.0, local_point(c.ground_point.point), -1.0, ra);
+      const double w = ws.thd_[c.body];
+      B(c.body, kN) = HConstant<N>(0.0);
+      B(c.body, kOx) = o.x;
+      B(c.body, kOy) = o.y;
+      B(c.body, kW) = HConstant<N>(w);
+      // ȯ = -θ̇ perp(R a)
+      B(c.body, kVx) = HConstant<N>(0.0);
+      B(c.body, kVy) = HConstant<N>(0.0);
+      HAxpy(w, ra.y, &B(c.body, kVx));
+      HAxpy(-w, ra.x, &B(c.body, kVy));
+    }
+    for (int step_id : L.step_order_) {
+      const Linkage::DyadStep& d = L.dyads_[step_id];
+      const int A = d.body_a, Bb = d.body_b;
+      const HKin k1 = kin(d.k1), k2 = kin(d.k2);
+      const V w0a = ws.r_[A] * HAdd(1.0, local_point(d.a_j), -1.0, local_point(d.a1));
+      const V w0b = ws.r_[Bb] * HAdd(1.0, local_point(d.b_j), -1.0, local_point(d.b2));
+      // The double Jacobian M = [perp(wA), -perp(wB)] of the converged solve, inverted.
+      const double wax = w0a.x.v, way = w0a.y.v, wbx = w0b.x.v, wby = w0b.y.v;
+      const double det = way * wbx - wax * wby;
+      const double m00 = -wbx / det, m01 = -wby / det, m10 = -wax / det, m11 = -way / det;
+      T na, nbb, va, vb;
+      seed(A, &na, &va);
+      seed(Bb, &nbb, &vb);
+      // One chord step on the loop equation: the residual's second-order part is linear in
+      // the increments' second partials, with the matrix M.
+      V ga = HTurn(na, w0a), gb = HTurn(nbb, w0b);
+      {
+        V res = k1.p;
+        HAxpy(1.0, ga.x, &res.x);
+        HAxpy(1.0, ga.y, &res.y);
+        HAxpy(-1.0, k2.p.x, &res.x);
+        HAxpy(-1.0, k2.p.y, &res.y);
+        HAxpy(-1.0, gb.x, &res.x);
+        HAxpy(-1.0, gb.y, &res.y);
+        HAxpy(-m00, res.x, &na);
+        HAxpy(-m01, res.y, &na);
+        HAxpy(-m10, res.x, &nbb);
+        HAxpy(-m11, res.y, &nbb);
+        na.v = nbb.v = 0.0;  // the double solve is the expansion point
+      }
+      ga = HTurn(na, w0a);
+      gb = HTurn(nbb, w0b);
+      const V rka = HTurn(na, ws.r_[A] * local_point(d.a1));
+      const V rkb = HTurn(nbb, ws.r_[Bb] * local_point(d.b2));
+      const V oa = HAdd(1.0, k1.p, -1.0, rka), ob = HAdd(1.0, k2.p, -1.0, rkb);
+      // Rates: K̇1 + θ̇A perp(gA) - K̇2 - θ̇B perp(gB) = 0 is linear in them, with the same M.
+      {
+        V res = k1.v;
+        HMulAdd(-1.0, va, ga.y, &res.x);
+        HMulAdd(1.0, va, ga.x, &res.y);
+        HAxpy(-1.0, k2.v.x, &res.x);
+        HAxpy(-1.0, k2.v.y, &res.y);
+        HMulAdd(1.0, vb, gb.y, &res.x);
+        HMulAdd(-1.0, vb, gb.x, &res.y);
+        HAxpy(-m00, res.x, &va);
+        HAxpy(-m01, res.y, &va);
+        HAxpy(-m10, res.x, &vb);
+        HAxpy(-m11, res.y, &vb);
+        va.v = ws.thd_[A];
+        vb.v = ws.thd_[Bb];
+      }
+      // ȯ = K̇ - θ̇ perp(R k).
+      V ova = k1.v, ovb = k2.v;
+      HMulAdd(1.0, va, rka.y, &ova.x);
+      HMulAdd(-1.0, va, rka.x, &ova.y);
+      HMulAdd(1.0, vb, rkb.y, &ovb.x);
+      HMulAdd(-1.0, vb, rkb.x, &ovb.y);
+      B(A, kN) = na;
+      B(A, kOx) = oa.x;
+      B(A, kOy) = oa.y;
+      B(A, kW) = va;
+      B(A, kVx) = ova.x;
+      B(A, kVy) = ova.y;
+      B(Bb, kN) = nbb;
+      B(Bb, kOx) = ob.x;
+      B(Bb, kOy) = ob.y;
+      B(Bb, kW) = vb;
+      B(Bb, kVx) = ovb.x;
+      B(Bb, kVy) = ovb.y;
+    }
+    // Outputs: the packed second partials unfolded into full symmetric n x n blocks.
+    bool finite = true;
+    auto write = [&](int i, int plus, int minus) {
+      double* h = ws.out_hessian_.data() + i * n * n;
+      double* r = ws.out_hessian_rate_.data() + i * n * n;
+      int t = 0;
+      for (int k = 0; k < N; ++k) {
+        for (int l = k; l < N; ++l, ++t) {
+          if (l >= n) continue;
+          double hv = B(plus, kN).h[t], rv = B(plus, kW).h[t];
+          if (minus >= 0) {
+            hv -= B(minus, kN).h[t];
+            rv -= B(minus, kW).h[t];
+          }
+          h[k * n + l] = h[l * n + k] = hv;
+          r[k * n + l] = r[l * n + k] = rv;
+          finite = finite && std::isfinite(hv) && std::isfinite(rv);
+        }
+      }
+    };
+    const int nl = L.num_links();
+    for (int i = 0; i < nl; ++i) write(i, i + 1, -1);
+    for (std::size_t r = 0; r < L.mechanism_.relative_angles.size(); ++r) {
+      const RelativeAngle& rel = L.mechanism_.relative_angles[r];
+      write(nl + static_cast<int>(r), rel.plus_link + 1, rel.minus_link + 1);
+    }
+    return finite ? Termination::kConverged : Termination::kNumericalFailure;
+  };
+  if (n <= 3) return pass(std::integral_constant<int, 3>{}, ws.hessian_small_.data());
+  return pass(std::integral_constant<int, internal::kMaxHessianParameters>{},
+              ws.hessian_large_.data());
 }
 
 }  // namespace primer::linkage
