@@ -33,8 +33,15 @@
 
 namespace primer {
 
-/// Inputs larger than this are refused before parsing (ReadTextFile): 16 MiB.
+/// Inputs read whole (ReadTextFile: study, mechanism, plant, actuator files, a study's
+/// summary and marker) larger than this are refused before parsing: 16 MiB.
 inline constexpr std::uintmax_t kMaxInputFileBytes = 16u << 20;
+
+/// A line of an input read line by line (a study's log `evaluations.jsonl`, which grows with
+/// the study and has no limit on its whole size) longer than this is refused as damage: 16 MiB.
+/// One record is a few kB (a validation with its flight series about 130 kB), so a longer line
+/// is no record; the limit also stops an endless input (/dev/zero) without a newline.
+inline constexpr std::uintmax_t kMaxInputLineBytes = 16u << 20;
 
 /// Device and inode of an existing file (symlinks followed).
 struct FileIdentity {

@@ -227,27 +227,99 @@ std::string ResultsStore::PathOf(const std::string& name) const {
 
 namespace {
 
-// Splits a log's text into whole lines; `torn` is set if the last line has no newline or does
-// not parse. `parsed_bytes` is the length of the whole, parsed lines.
-std::vector<EvaluationRecord> ParseLog(const std::string& text, const std::string& path,
-                                       bool* torn, std::size_t* parsed_bytes) {
+// Reads a file one line at a time through a fixed buffer, so that a log of any size is never
+// held whole (a study of thousands of evaluations writes hundreds of MB); only one line is.
+class LineReader {
+ public:
+  // Opens `path` (`what` names it in messages). @throws primer::Error if it is a directory or
+  // not a regular file, or cannot be opened.
+  LineReader(const std::string& path, const std::string& what) : path_(path) {
+    std::error_code ec;
+    const fs::file_status status = fs::status(path, ec);
+    PRIMER_THROW_UNLESS(!fs::is_directory(status), "cannot read ", what, " '", path,
+                        "': it is a directory, not a file");
+    PRIMER_THROW_UNLESS(!fs::exists(status) || fs::is_regular_file(status), "cannot read ", what,
+                        " '", path, "': it is not a regular file");
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    PRIMER_THROW_UNLESS(fd_ >= 0, "cannot open ", what, " '", path, "': ", Errno());
+  }
+  ~LineReader() { ::close(fd_); }
+  LineReader(const LineReader&) = delete;
+  LineReader& operator=(const LineReader&) = delete;
+
+  // The next line, without its '\n', in `line`; `newline` tells whether it ended with one (only
+  // the file's last line may not). False, and `line` empty, at the end of the file.
+  // @throws primer::Error naming file and line if the line is longer than kMaxInputLineBytes or
+  // the file cannot be read.
+  bool Next(std::string* line, bool* newline) {
+    line->clear();
+    *newline = false;
+    ++line_number_;
+    while (Fill()) {
+      const char* begin = buffer_.data() + pos_;
+      const auto* found = static_cast<const char*>(std::memchr(begin, '\n', end_ - pos_));
+      const std::size_t take = found != nullptr ? static_cast<std::size_t>(found - begin)
+                                                : end_ - pos_;
+      PRIMER_THROW_UNLESS(line->size() + take <= kMaxInputLineBytes, path_, ":", line_number_,
+                          ": line is longer than ", kMaxInputLineBytes >> 20,
+                          " MiB, the limit for one record; the store is damaged");
+      line->append(begin, take);
+      pos_ += take;
+      if (found != nullptr) {
+        ++pos_;
+        *newline = true;
+        return true;
+      }
+    }
+    return !line->empty();
+  }
+
+  // True if nothing follows the lines returned so far.
+  bool AtEnd() { return !Fill(); }
+  // The 1-based number of the line Next() returned last.
+  int line_number() const { return line_number_; }
+
+ private:
+  // Makes sure the buffer holds an unread byte; false at the end of the file.
+  bool Fill() {
+    if (pos_ < end_) return true;
+    pos_ = end_ = 0;
+    ssize_t n;
+    do {
+      n = ::read(fd_, buffer_.data(), buffer_.size());
+    } while (n < 0 && errno == EINTR);
+    PRIMER_THROW_UNLESS(n >= 0, path_, ":", line_number_, ": cannot read: ", Errno());
+    end_ = static_cast<std::size_t>(n);
+    return end_ > 0;
+  }
+
+  std::string path_;
+  int fd_ = -1;
+  std::vector<char> buffer_ = std::vector<char>(std::size_t{1} << 16);
+  std::size_t pos_ = 0;  // next unread byte in buffer_
+  std::size_t end_ = 0;  // bytes in buffer_
+  int line_number_ = 0;
+};
+
+// Reads a log line by line; `torn` is set if the last line has no newline or does not parse.
+// `parsed_bytes` is the length of the whole, parsed lines (where a torn line begins).
+std::vector<EvaluationRecord> ParseLog(const std::string& path, bool* torn,
+                                       std::uint64_t* parsed_bytes) {
+  LineReader reader(path, "the study's evaluations");
   std::vector<EvaluationRecord> records;
   std::set<std::tuple<int, int, int>> keys;
   *torn = false;
-  std::size_t begin = 0;
-  int line_number = 0;
-  while (begin < text.size()) {
-    ++line_number;
-    const std::size_t end = text.find('\n', begin);
-    const bool last = end == std::string::npos || end + 1 == text.size();
-    const std::string line =
-        text.substr(begin, (end == std::string::npos ? text.size() : end) - begin);
-    const std::string where = path + ":" + std::to_string(line_number);
+  *parsed_bytes = 0;
+  std::string line;
+  bool newline = false;
+  while (reader.Next(&line, &newline)) {
+    const std::string where = path + ":" + std::to_string(reader.line_number());
     nlohmann::json j = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
-    if (end == std::string::npos || j.is_discarded()) {
+    if (!newline || j.is_discarded()) {
       // Only the last line may be torn (a kill mid-write); anywhere else it is damage.
-      PRIMER_THROW_UNLESS(last, where, ": line does not parse as JSON; the store is damaged "
-                                       "(only a torn last line is dropped on resume)");
+      PRIMER_THROW_UNLESS(!newline || reader.AtEnd(), where,
+                          ": line does not parse as JSON; the store is damaged "
+                          "(only a torn last line is dropped on resume)");
       *torn = true;
       break;
     }
@@ -256,8 +328,7 @@ std::vector<EvaluationRecord> ParseLog(const std::string& text, const std::strin
                         ToString(record.kind), " task ", record.task, " index ", record.index,
                         "; the store is damaged");
     records.push_back(std::move(record));
-    begin = end + 1;
-    *parsed_bytes = begin;
+    *parsed_bytes += line.size() + 1;
   }
   return records;
 }
@@ -268,9 +339,8 @@ void ResultsStore::LoadLog() {
   const std::string path = PathOf(kLogName);
   std::error_code ec;
   if (!fs::exists(path, ec)) return;
-  const std::string text = ReadTextFile(path, "the study's evaluations");
-  std::size_t parsed_bytes = 0;
-  loaded_ = ParseLog(text, path, &dropped_torn_line_, &parsed_bytes);
+  std::uint64_t parsed_bytes = 0;
+  loaded_ = ParseLog(path, &dropped_torn_line_, &parsed_bytes);
   if (dropped_torn_line_) {
     // Cut the torn line so that the next append starts on a line of its own.
     PRIMER_THROW_UNLESS(::truncate(path.c_str(), static_cast<off_t>(parsed_bytes)) == 0,
@@ -312,10 +382,9 @@ void ResultsStore::MarkComplete() { WriteMarker(true); }
 
 std::vector<EvaluationRecord> ReadLog(const std::string& directory) {
   const std::string path = (fs::path(directory) / ResultsStore::kLogName).string();
-  const std::string text = ReadTextFile(path, "the study's evaluations");
   bool torn = false;
-  std::size_t parsed_bytes = 0;
-  return ParseLog(text, path, &torn, &parsed_bytes);
+  std::uint64_t parsed_bytes = 0;
+  return ParseLog(path, &torn, &parsed_bytes);
 }
 
 nlohmann::json ReadMarker(const std::string& directory) {

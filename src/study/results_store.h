@@ -12,6 +12,10 @@
 ///   `dropped_torn_line()`, and truncates the file back to the last whole line; the evaluation
 ///   is then computed again. A line that does not parse anywhere else (or a duplicate key) is
 ///   damage, not a kill: the store refuses to open (primer::Error).
+/// - The log is read one line at a time, never whole, so it has no size limit (a long study
+///   writes hundreds of MB; the 16 MiB limit of whole-file inputs does not apply). A line longer
+///   than kMaxInputLineBytes (16 MiB, common/output.h) is no record but damage: refused, naming
+///   the file and the line.
 /// - The directory is locked while a study runs: `.<name>.primer-lock` beside it, the same
 ///   flock the output layer's RunDirectory takes (common/output.h), so a second `primer study`
 ///   (or any other command) into the same directory fails at once. The kernel releases it when
@@ -136,8 +140,9 @@ class ResultsStore {
   std::map<std::tuple<int, int, int>, bool> keys_;
 };
 
-/// Reads a study directory's log without locking or changing it (`primer report`): whole
-/// lines only; a torn last line is skipped. @throws primer::Error if it is missing or damaged.
+/// Reads a study directory's log without locking or changing it (`primer report`), line by
+/// line (any size): whole lines only; a torn last line is skipped.
+/// @throws primer::Error if it is missing or damaged, naming the file and the line.
 std::vector<EvaluationRecord> ReadLog(const std::string& directory);
 
 /// Reads a study directory's marker (`primer report`). @throws primer::Error if missing.

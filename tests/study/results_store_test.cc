@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 
 #include "common/error.h"
+#include "common/output.h"
 
 namespace primer::study {
 namespace {
@@ -132,6 +133,95 @@ TEST_F(ResultsStoreTest, DamageInsideTheLogIsRefused) {
     FAIL() << "a damaged store was opened";
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("evaluations.jsonl:2"), std::string::npos) << e.what();
+  }
+}
+
+// A record whose result carries `bytes` of payload, as a validation's flight series does.
+EvaluationRecord MakeBigRecord(int task, int index, std::size_t bytes) {
+  EvaluationRecord r = MakeRecord(task, index);
+  r.result["series"] = std::string(bytes, static_cast<char>('a' + index % 26));
+  return r;
+}
+
+// The i-th record of a long study's log: every other one 1 MiB, so that a few dozen lines make
+// a log larger than the 16 MiB limit of whole-file inputs (a real study gets there with
+// ~5,000 records of a few kB), and lines straddle the reader's buffer in many places.
+EvaluationRecord LongStudyRecord(int i) {
+  return i % 2 == 0 ? MakeBigRecord(0, i, (std::size_t{1} << 20) + 7 * i) : MakeRecord(0, i);
+}
+
+TEST_F(ResultsStoreTest, LogLargerThanTheInputFileLimitIsReadAndResumed) {
+  constexpr int kRecords = 34;  // 17 of 1 MiB
+  { ResultsStore store(dir_, OpenMode::kFresh, fingerprint_); }
+  const fs::path log = fs::path(dir_) / ResultsStore::kLogName;
+  {
+    std::ofstream out(log, std::ios::app | std::ios::binary);
+    for (int i = 0; i < kRecords; ++i) out << RecordToJson(LongStudyRecord(i)).dump() << "\n";
+  }
+  ASSERT_GT(fs::file_size(log), kMaxInputFileBytes);
+  {
+    ResultsStore store(dir_, OpenMode::kResume, fingerprint_);
+    EXPECT_TRUE(store.resumed());
+    EXPECT_FALSE(store.dropped_torn_line());
+    ASSERT_EQ(store.loaded().size(), static_cast<std::size_t>(kRecords));
+    EXPECT_EQ(store.loaded()[kRecords - 2], LongStudyRecord(kRecords - 2));
+    EXPECT_EQ(store.loaded().back(), LongStudyRecord(kRecords - 1));
+    EXPECT_THROW(store.Append(LongStudyRecord(3)), Error);  // the loaded keys are known
+    store.Append(LongStudyRecord(kRecords));
+  }
+  // A kill in the middle of writing a big record, past the old 16 MiB limit.
+  const std::uintmax_t whole_bytes = fs::file_size(log);
+  {
+    const std::string torn = RecordToJson(LongStudyRecord(kRecords + 2)).dump();
+    std::ofstream(log, std::ios::app | std::ios::binary) << torn.substr(0, torn.size() / 2);
+  }
+  {
+    ResultsStore store(dir_, OpenMode::kResume, fingerprint_);
+    EXPECT_TRUE(store.dropped_torn_line());
+    ASSERT_EQ(store.loaded().size(), static_cast<std::size_t>(kRecords + 1));
+    EXPECT_EQ(store.loaded().back(), LongStudyRecord(kRecords));
+    EXPECT_EQ(fs::file_size(log), whole_bytes);  // cut back to the last whole line
+    store.Append(LongStudyRecord(kRecords + 2));
+  }
+  const std::vector<EvaluationRecord> all = ReadLog(dir_);  // what `primer report` reads
+  ASSERT_EQ(all.size(), static_cast<std::size_t>(kRecords + 2));
+  EXPECT_EQ(all[kRecords], LongStudyRecord(kRecords));
+  EXPECT_EQ(all.back(), LongStudyRecord(kRecords + 2));
+}
+
+TEST_F(ResultsStoreTest, LineLongerThanTheLineLimitIsDamageNamingFileAndLine) {
+  {
+    ResultsStore store(dir_, OpenMode::kFresh, fingerprint_);
+    store.Append(MakeRecord(0, 0));
+  }
+  const fs::path log = fs::path(dir_) / ResultsStore::kLogName;
+  const std::string overlong(kMaxInputLineBytes + 1, 'x');
+  // In the middle of the log, and as its last line with no newline: no record is that long,
+  // so neither is a torn record to drop; nothing is cut.
+  for (const bool last : {false, true}) {
+    SCOPED_TRACE(last ? "last line" : "inside the log");
+    fs::resize_file(log, RecordToJson(MakeRecord(0, 0)).dump().size() + 1);
+    {
+      std::ofstream out(log, std::ios::app | std::ios::binary);
+      out << overlong;
+      if (!last) out << "\n" << RecordToJson(MakeRecord(0, 1)).dump() << "\n";
+    }
+    const std::uintmax_t bytes = fs::file_size(log);
+    for (const bool resume : {false, true}) {
+      try {
+        if (resume) {
+          ResultsStore store(dir_, OpenMode::kResume, fingerprint_);
+        } else {
+          ReadLog(dir_);
+        }
+        FAIL() << "a line of " << overlong.size() << " bytes was read";
+      } catch (const Error& e) {
+        const std::string what = e.what();
+        EXPECT_NE(what.find("evaluations.jsonl:2: line is longer than 16 MiB"), std::string::npos)
+            << what;
+      }
+      EXPECT_EQ(fs::file_size(log), bytes);
+    }
   }
 }
 
