@@ -98,41 +98,6 @@ BENCHMARK_REGISTER_F(AerobatFixture, BM_LinkagePrimerSites)
     ->Arg(3)
     ->Unit(benchmark::kNanosecond);
 
-// The full matrices h_pp and (h_φ)_pp of a plant's 3 primer sites per output angle (the Jet
-// path's ∂h_p/∂p and ∂h_φp/∂p): a Solve with their derivatives, then (method 0) the plant's
-// polarization of 6 values-only SolveCurvature passes along e_k and e_k + e_l, or (method 1)
-// one SolveHessian.
-BENCHMARK_DEFINE_F(AerobatFixture, BM_LinkagePrimerHessian)(benchmark::State& state) {
-  const bool one_pass = state.range(0) != 0;
-  workspace_->SetDerivativeParameters({linkage_->ParameterIndex("L3b"),
-                                       linkage_->ParameterIndex("L5a"),
-                                       linkage_->ParameterIndex("L5b")});
-  VectorX v = VectorX::Zero(3);
-  double phi = 0.3;
-  for (auto _ : state) {
-    phi += 1e-3;
-    Termination t = Solve(*linkage_, p_, phi, 1.0, 0.0, true, workspace_.get());
-    if (one_pass) {
-      t = SolveHessian(*linkage_, workspace_.get());
-    } else {
-      for (int k = 0; k < 3; ++k) {
-        for (int l = k; l < 3; ++l) {
-          v[k] = v[l] = 1.0;
-          t = SolveCurvature(*linkage_, v, workspace_.get(), false);
-          v[k] = v[l] = 0.0;
-        }
-      }
-    }
-    benchmark::DoNotOptimize(t);
-    benchmark::ClobberMemory();
-  }
-}
-BENCHMARK_REGISTER_F(AerobatFixture, BM_LinkagePrimerHessian)
-    ->ArgNames({"one_pass"})
-    ->Arg(0)
-    ->Arg(1)
-    ->Unit(benchmark::kNanosecond);
-
 }  // namespace
 }  // namespace primer::linkage
 

@@ -69,8 +69,6 @@ class LinkageWorkspace;
 namespace internal {
 /// Block of differentiated columns one SolveCurvature pass carries (a plant has 3 sites).
 inline constexpr int kTaylorBlock = 3;
-/// Most differentiated parameters SolveHessian takes (a plant's kMaxPrimerSites).
-inline constexpr int kMaxHessianParameters = 8;
 /// A second-order Taylor polynomial c[0] + c[1] ε + c[2] ε² whose coefficients carry
 /// gradients g[k] over a block of differentiated columns: exact arithmetic modulo ε³ and
 /// products of two parameter infinitesimals (SolveCurvature).
@@ -92,14 +90,6 @@ struct TaylorJetN {
   [[no_unique_address]] TaylorGradients<N> g;
 };
 using TaylorJet = TaylorJetN<kTaylorBlock>;
-/// A second-order multivariate Taylor polynomial over N differentiated columns (SolveHessian):
-/// value v, gradient g[k] and the second partials h over k <= l, packed row by row.
-template <int N>
-struct HessianJet {
-  double v;
-  double g[N];
-  double h[N * (N + 1) / 2];
-};
 /// Solve (below) that writes the output derivative rows straight into `d_angle_rows` and
 /// `d_rate_rows` (num_angles rows of num_parameters, contiguous) instead of the workspace's
 /// d_angle / d_rate, which are then left as they were: what ComputeGait uses to fill its rows
@@ -149,7 +139,6 @@ class Linkage {
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
                                     LinkageWorkspace*, bool, bool);
-  friend Termination SolveHessian(const Linkage&, LinkageWorkspace*);
   friend Termination internal::SolveInto(const Linkage&, const Eigen::Ref<const VectorX>&,
                                          double, double, double, bool, LinkageWorkspace*,
                                          double*, double*);
@@ -276,14 +265,6 @@ class LinkageWorkspace {
   auto d_rate_along(int i) const { return out_d_rate_along_.row(i); }
   auto d_curvature(int i) const { return out_d_curvature_.row(i); }
 
-  /// After SolveHessian, for output angle i and differentiated columns k, l (positions in
-  /// derivative_parameters(), each < its size): ∂²θ_i/∂p_k∂p_l and ∂²θ̇_i/∂p_k∂p_l (symmetric in
-  /// k, l). For a plant's primer sites and a crank rate of 1 these are h_pp and (h_φ)_pp.
-  double hessian(int i, int k, int l) const { return out_hessian_[(i * nact_ + k) * nact_ + l]; }
-  double hessian_rate(int i, int k, int l) const {
-    return out_hessian_rate_[(i * nact_ + k) * nact_ + l];
-  }
-
   /// The differentiated parameters (SetDerivativeParameters), in the order SolveCurvature
   /// reads its direction.
   const std::vector<int>& derivative_parameters() const { return parameter_of_column_; }
@@ -300,7 +281,6 @@ class LinkageWorkspace {
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
                                     LinkageWorkspace*, bool, bool);
-  friend Termination SolveHessian(const Linkage&, LinkageWorkspace*);
   friend Termination internal::SolveInto(const Linkage&, const Eigen::Ref<const VectorX>&,
                                          double, double, double, bool, LinkageWorkspace*,
                                          double*, double*);
@@ -394,13 +374,6 @@ class LinkageWorkspace {
   std::vector<internal::TaylorJetN<0>> taylor_values_;
   // Per Newton group: equations x (3 + 3 kTaylorBlock), one column per Taylor-Jet entry.
   std::vector<MatrixX> taylor_rhs_, taylor_sol_;
-  // SolveHessian: its jets (8 per body, 2 per point; sized for the differentiated columns when
-  // they are set: the 3-column or the kMaxHessianParameters-column kind), the outputs
-  // (num_angles blocks of nact_ x nact_) and a direction for the polarization fallback.
-  std::vector<internal::HessianJet<3>> hessian_small_;
-  std::vector<internal::HessianJet<internal::kMaxHessianParameters>> hessian_large_;
-  VectorX out_hessian_, out_hessian_rate_;
-  VectorX hessian_direction_;
   bool solved_ = false;              // the last Solve succeeded
   bool solved_derivatives_ = false;  // ... and computed the first derivatives
   // Outputs.
@@ -458,26 +431,5 @@ Termination Solve(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
 Termination SolveCurvature(const Linkage& linkage, const Eigen::Ref<const VectorX>& direction,
                            LinkageWorkspace* workspace, bool with_gradients = true,
                            bool with_rates = true);
-
-/// The full matrices of second parameter derivatives over the differentiated parameters (at
-/// most internal::kMaxHessianParameters of them), of every output angle and its rate, at the
-/// configuration of the last successful Solve with first derivatives (the same workspace):
-/// workspace->hessian(i, k, l) = ∂²θ_i/∂p_k∂p_l and hessian_rate(i, k, l) = ∂²θ̇_i/∂p_k∂p_l, in
-/// the column order of derivative_parameters(). What polarizing SolveCurvature's quadratic
-/// forms (values only, along e_k and e_k + e_l) gives, in one pass instead of n(n+1)/2: for a
-/// plant's 3 primer sites, h_pp and (h_φ)_pp per joint (with the crank rate 1 in the Solve).
-///
-/// Method: as SolveCurvature, with every quantity a second-order multivariate Taylor
-/// polynomial over the differentiated parameters (value, gradient, second partials): each dyad
-/// starts from the Solve's exact first derivatives and one chord step with the double Jacobian
-/// gives the second-order terms exactly (angles as the rotation by the nilpotent increment n,
-/// cos n = 1 - n²/2, sin n = n). Coordinates affine in the differentiated parameters have no
-/// second partials; the others' are central differences of their exact gradients (relative
-/// error ~1e-8). Mechanisms with Newton groups are handled by the polarization itself (which
-/// leaves curvature and curvature_rate as its last pass set them). Does not allocate.
-/// @return kConverged, or kNumericalFailure for a non-finite result.
-/// @throws primer::Error if the workspace holds no successful Solve with first derivatives or
-///   differentiates more than internal::kMaxHessianParameters parameters.
-Termination SolveHessian(const Linkage& linkage, LinkageWorkspace* workspace);
 
 }  // namespace primer::linkage
