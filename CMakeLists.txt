@@ -16,6 +16,15 @@ option(PRIMER_WERROR "Treat warnings in our targets as errors" OFF)
 option(PRIMER_SANITIZE "Build our targets with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
 option(PRIMER_FUZZ "Build libFuzzer targets for every file loader (needs clang)" OFF)
 option(PRIMER_NATIVE "Compile our targets for this machine's CPU (-march=native): faster, not portable" OFF)
+# The predictor's Jet passes also for AVX2 and AVX-512, picked at run time (control/jet_code.h):
+# GCC on x86-64 only (the build checks the variants' objects with GNU binutils), and not in the
+# sanitizer, fuzz or native builds, which test or run one code.
+set(primer_jet_variants_default OFF)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$"
+   AND NOT PRIMER_SANITIZE AND NOT PRIMER_FUZZ AND NOT PRIMER_NATIVE)
+  set(primer_jet_variants_default ON)
+endif()
+option(PRIMER_JET_VARIANTS "Build the predictor's Jet passes for AVX2 and AVX-512 too, chosen at run time" ${primer_jet_variants_default})
 add_feature_info(tests PRIMER_BUILD_TESTS "GoogleTest suite under tests/")
 add_feature_info(benchmarks PRIMER_BUILD_BENCHMARKS "Google Benchmark binaries under benchmarks/")
 add_feature_info(check_malloc PRIMER_CHECK_MALLOC "EIGEN_RUNTIME_NO_MALLOC in tests")
@@ -24,6 +33,7 @@ add_feature_info(werror PRIMER_WERROR "-Werror on our targets")
 add_feature_info(sanitize PRIMER_SANITIZE "ASan + UBSan on our targets")
 add_feature_info(fuzz PRIMER_FUZZ "libFuzzer targets under tests/fuzz")
 add_feature_info(native PRIMER_NATIVE "-march=native on every target (binaries run only on this CPU type)")
+add_feature_info(jet_variants PRIMER_JET_VARIANTS "AVX2 / AVX-512 predictor Jet passes, dispatched at run time")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)

@@ -17,6 +17,7 @@
 #include <limits>
 #include <memory>
 #include <random>
+#include <string>
 #include <vector>
 
 #include <benchmark/benchmark.h>
@@ -24,6 +25,7 @@
 #include "common/error.h"
 #include "common/rng.h"
 #include "control/ceres_reference.h"
+#include "control/jet_code.h"
 #include "control/plant_predictor.h"
 #include "control/ipopt_solver.h"
 #include "control/mpc_controller.h"
@@ -449,6 +451,37 @@ BENCHMARK(BM_PredictorJacobian)
     ->Args({1, 0, 1})
     ->Args({1, 1, 1})
     ->Args({0, 0, 0})
+    ->Unit(benchmark::kMicrosecond);
+
+// The same Jacobian (primers moving, aerodynamics on) in each machine code of the Jet passes
+// (control/jet_code.h) side by side: 0 baseline (SSE2), 1 AVX2, 2 AVX-512. BM_PredictorJacobian
+// runs the default code (the best this CPU has, or PRIMER_JET_CODE).
+void BM_PredictorJacobianCode(benchmark::State& state) {
+  const JetCode code = static_cast<JetCode>(state.range(0));
+  if (!JetCodeAvailable(code)) {
+    state.SkipWithError("this build or CPU does not have this code");
+    return;
+  }
+  const PredictorFixture& fixture = PredictorState();
+  const plant::PlantModel& model = *fixture.model;
+  const int nx = model.nx(), nu = model.nu();
+  PlantPredictor predictor(model, plant::PlantOptions{}, PredictorCost{});
+  predictor.set_jet_code(code);
+  const VectorX x = fixture.x;
+  VectorX u = x.segment(plant::StateLayout::kPrimers, nu);
+  for (int i = 0; i < nu; ++i) u[i] += i % 2 ? 1e-4 : -1.5e-4;
+  VectorX f(nx);
+  MatrixX f_x(nx, nx), f_u(nx, nu);
+  for (auto _ : state) {
+    predictor.Dynamics(0.0, x, u, f, &f_x, &f_u);
+    benchmark::DoNotOptimize(f_x.data());
+    benchmark::ClobberMemory();
+  }
+  state.SetLabel(std::string(ToString(code)));
+}
+BENCHMARK(BM_PredictorJacobianCode)
+    ->ArgName("code")
+    ->DenseRange(0, 2)
     ->Unit(benchmark::kMicrosecond);
 
 // One double right-hand side at the same states (the floor a Jacobian is measured against).

@@ -22,6 +22,7 @@
 #include "common/units.h"
 #include "control/closed_loop_flight.h"
 #include "control/closed_loop_metrics.h"
+#include "control/jet_code.h"
 #include "control/mpc_controller.h"
 #include "control/roll_rate_pd.h"
 #include "plant/plant_io.h"
@@ -850,6 +851,9 @@ int RunSimulate(const std::vector<std::string>& args, std::ostream& out, std::os
     m["failures"] = mpc_log.Failures();
     m["mean_iterations"] = mpc_log.MeanIterations();
     m["inexact_qp_steps"] = mpc_log.InexactQpSteps();
+    // The solve times depend on which machine code ran the predictor's Jet passes (the
+    // results do not: control/jet_code.h).
+    m["jet_code"] = std::string(control::ToString(control::DefaultJetCode()));
     std::map<std::string, int> statuses;
     for (const auto& r : mpc_log.solves) ++statuses[std::string(ToString(r.summary.termination))];
     m["statuses"] = statuses;

@@ -12,7 +12,7 @@ target_link_libraries(primer_suitesparse_ldl INTERFACE "${PRIMER_LDL_LIBRARY}"
 primer_add_library(control
   SOURCES active_set_qp.cc bank_reference.cc ceres_reference.cc closed_loop_flight.cc
           closed_loop_metrics.cc hermite_simpson.cc interior_point_qp.cc ipopt_solver.cc
-          mpc_controller.cc mpc_problem.cc plant_predictor.cc roll_rate_pd.cc solve_summary.cc
+          jet_code.cc mpc_controller.cc mpc_problem.cc plant_predictor.cc roll_rate_pd.cc solve_summary.cc
           sqp_solver.cc
   PUBLIC_DEPS primer::common primer::plant Eigen3::Eigen
   PRIVATE_DEPS primer_suitesparse_ldl Ceres::ceres)
@@ -28,4 +28,43 @@ if(IPOPT_FOUND)
   target_compile_definitions(primer_control PRIVATE PRIMER_HAVE_IPOPT)
 endif()
 # The predictor's Jet Jacobian of the plant (cmake/PrimerHelpers.cmake).
-primer_inline_hot_path(plant_predictor.cc)
+primer_inline_hot_path(plant_predictor.cc jet_code.cc)
+
+# The same Jet passes for AVX2 and AVX-512 (control/jet_code.h): one object library per
+# variant, each object checked for symbols the linker could merge with the baseline's.
+if(PRIMER_JET_VARIANTS)
+  foreach(variant Avx2 Avx512)
+    string(TOLOWER ${variant} lower)
+    set(isa_flags -mavx2)
+    if(variant STREQUAL "Avx512")
+      # Eigen refuses -mavx512f without -mfma (its bug 1638); -ffp-contract=off below keeps
+      # GCC from fusing, and CheckJetVariant.cmake fails the build on any FMA instruction.
+      set(isa_flags -mavx512f -mfma)
+    endif()
+    add_library(primer_control_jet_${lower} OBJECT jet_code_variant.cc)
+    primer_configure_target(primer_control_jet_${lower})
+    target_include_directories(primer_control_jet_${lower} PRIVATE "${PROJECT_SOURCE_DIR}/src")
+    target_link_libraries(primer_control_jet_${lower} PRIVATE primer::plant Eigen3::Eigen
+                          Ceres::ceres)
+    # The baseline's alignment (16 bytes, SSE2) for Eigen's fixed-size objects, so that a Jet,
+    # a workspace or a model has the same layout in both builds (jet_code.h, "Layout").
+    target_compile_definitions(primer_control_jet_${lower} PRIVATE PRIMER_JET_VARIANT=${variant}
+                               EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
+    target_compile_options(primer_control_jet_${lower} PRIVATE ${isa_flags} -ffp-contract=off)
+    set(stamp "${CMAKE_CURRENT_BINARY_DIR}/jet_${lower}.checked")
+    add_custom_command(
+      OUTPUT "${stamp}"
+      COMMAND "${CMAKE_COMMAND}" "-DOBJECTS=$<TARGET_OBJECTS:primer_control_jet_${lower}>"
+              "-DNM=${CMAKE_NM}" "-DOBJDUMP=${CMAKE_OBJDUMP}" "-DSTAMP=${stamp}"
+              -P "${PROJECT_SOURCE_DIR}/cmake/CheckJetVariant.cmake"
+      DEPENDS primer_control_jet_${lower} $<TARGET_OBJECTS:primer_control_jet_${lower}>
+              "${PROJECT_SOURCE_DIR}/cmake/CheckJetVariant.cmake"
+      COMMENT "Checking the ${variant} Jet variant for mergeable symbols"
+      VERBATIM COMMAND_EXPAND_LISTS)
+    add_custom_target(primer_control_jet_${lower}_check DEPENDS "${stamp}")
+    target_sources(primer_control PRIVATE $<TARGET_OBJECTS:primer_control_jet_${lower}>)
+    add_dependencies(primer_control primer_control_jet_${lower}_check)
+    string(TOUPPER ${variant} upper)
+    target_compile_definitions(primer_control PRIVATE PRIMER_HAVE_JET_${upper})
+  endforeach()
+endif()

@@ -14,10 +14,8 @@ namespace primer::control {
 
 using Jet = ceres::Jet<double, kJetChunk>;
 using Jet4 = ceres::Jet<double, 4>;
-using JetFast = ceres::Jet<double, kPredictorJetWidth>;
-// ∂f/∂u alone (f_x not asked for): Jets over the commands only, up to 3 sites per wing.
-constexpr int kControlJetWidth = 6;
-using JetControl = ceres::Jet<double, kControlJetWidth>;
+using internal::JetControl;
+using internal::JetFast;
 
 namespace {
 
@@ -99,13 +97,21 @@ bool PredictorCost::IsValid(std::string* why) const {
 PlantPredictor::PlantPredictor(const plant::PlantModel& model, const plant::PlantOptions& options,
                                const PredictorCost& cost, PredictorStates states)
     : model_(model), options_(options), cost_(cost), nominal_u_(model.NominalCommands()),
-      states_(states), ws_(std::make_unique<Workspaces>(model)) {
+      states_(states), jet_code_(DefaultJetCode()), ws_(std::make_unique<Workspaces>(model)) {
   std::string why;
   PRIMER_THROW_UNLESS(options.IsValid(&why), why);
   PRIMER_THROW_UNLESS(cost.IsValid(&why), why);
 }
 
 PlantPredictor::~PlantPredictor() = default;
+
+void PlantPredictor::set_jet_code(JetCode code) {
+  PRIMER_THROW_UNLESS(JetCodeAvailable(code),
+                      ::primer::internal::Concatenate("PlantPredictor::set_jet_code: '",
+                                                      ToString(code),
+                                                      "' is not available in this build or CPU"));
+  jet_code_ = code;
+}
 
 int PlantPredictor::nx() const {
   return states_ == PredictorStates::kFull ? model_.nx() : model_.nx() - model_.aero().num_strips();
@@ -244,8 +250,8 @@ void PlantPredictor::FullDynamics(const Eigen::Ref<const VectorX>& x,
     // with Jets over the commands, a quarter of the structured pass's width.
     for (int i = 0; i < nx; ++i) w.control_x[i] = JetControl(x[i]);
     for (int i = 0; i < nu; ++i) w.control_u[i] = JetControl(u[i], i);
-    if (!plant::EvaluateDynamics<JetControl>(model_, options_, w.control_x, w.control_u, false,
-                                             &w.control, w.control_x_dot)) {
+    if (!internal::EvaluateJetDynamics(jet_code_, model_, options_, w.control_x, w.control_u,
+                                       &w.control, &w.control_x_dot)) {
       f.setConstant(std::numeric_limits<double>::quiet_NaN());
       f_u->setConstant(std::numeric_limits<double>::quiet_NaN());
       return;
@@ -271,8 +277,8 @@ void PlantPredictor::FullDynamics(const Eigen::Ref<const VectorX>& x,
     if (lane >= 0 && lane < n_state) w.fast_x[i].v[lane] = 1.0;
   }
   for (int i = 0; i < nu; ++i) w.fast_u[i] = JetFast(u[i], n_state + i);
-  if (!plant::EvaluateDynamics<JetFast>(model_, options_, w.fast_x, w.fast_u, false, &w.fast,
-                                        w.fast_x_dot)) {
+  if (!internal::EvaluateJetDynamics(jet_code_, model_, options_, w.fast_x, w.fast_u, &w.fast,
+                                     &w.fast_x_dot)) {
     fail();
     return;
   }

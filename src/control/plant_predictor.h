@@ -35,6 +35,7 @@
 #include <Eigen/Core>
 
 #include "common/eigen_types.h"
+#include "control/jet_code.h"
 #include "control/optimal_control_problem.h"
 #include "plant/plant_model.h"
 
@@ -71,9 +72,6 @@ PredictorStates PredictorStatesFromString(std::string_view text);
 
 /// Jet chunk width of the reference (all-input) Jacobian, PlantPredictor::ReferenceDynamics.
 inline constexpr int kJetChunk = 25;
-/// Jet width of the structured Jacobian: the nonlinear inputs of a plant with up to 3 primer
-/// sites per wing (12 + 4 ns).
-inline constexpr int kPredictorJetWidth = 24;
 
 /// The plant model as the MPC's prediction problem. Holds a reference to `model`, which must
 /// outlive it. Not thread-safe (it owns workspaces).
@@ -117,6 +115,12 @@ class PlantPredictor : public OptimalControlProblem {
   /// nonlinear inputs), false if it falls back to ReferenceDynamics.
   bool UsesStructuredJacobian() const;
 
+  /// The machine code of the structured Jet passes (jet_code.h): DefaultJetCode() at
+  /// construction. Every code gives the same results bit for bit.
+  JetCode jet_code() const { return jet_code_; }
+  /// @throws primer::Error if `code` is not available in this build or on this CPU.
+  void set_jet_code(JetCode code);
+
  private:
   // The aerodynamic states' columns of ∂f/∂x after a structured Jet pass (file comment).
   void FillAerodynamicColumns(const Eigen::Ref<const VectorX>& x, MatrixX* f_x);
@@ -137,6 +141,7 @@ class PlantPredictor : public OptimalControlProblem {
   PredictorCost cost_;
   VectorX nominal_u_;
   PredictorStates states_;
+  JetCode jet_code_;
   std::unique_ptr<Workspaces> ws_;
 };
 

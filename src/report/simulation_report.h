@@ -32,7 +32,8 @@
 /// duration_requested_s, steps_requested, time_step_s, samples, and the run's settings; then
 /// the keys of SimulationRunInfo::results (primer simulate: attitude_settle_cycles (null if
 /// never settled), attitude_band, peak_bank_error_deg, and with the MPC "mpc": solves,
-/// solve_time_p50_s / p99 / max, max_defect, failures, mean_iterations, statuses); then
+/// solve_time_p50_s / p99 / max, max_defect, failures, mean_iterations, statuses, jet_code: the
+/// machine code of the predictor's Jet passes, control/jet_code.h); then
 /// "compare" (--compare: one object per controller, the run first: controller, run,
 /// attitude_settle_cycles, roll_rate_settle_cycles (null: never settled),
 /// peak_attitude_error_deg, peak_bank_error_deg, max_abs_roll_deg, primer_work_j,

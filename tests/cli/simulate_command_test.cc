@@ -11,6 +11,7 @@
 
 #include "cli/commands.h"
 #include "cli_test_util.h"
+#include "control/jet_code.h"
 #include "plant/plant_io.h"
 #include "plant/plant_model.h"
 #include "report/plot.h"
@@ -299,6 +300,7 @@ TEST_F(SimulateCommand, MpcOnTheRollGimbalWritesItsSolveStatistics) {
   EXPECT_EQ(s["settings"]["controller"]["options"]["cost"]["primer_rate_weight"], 1e-3);
   EXPECT_EQ(s["mpc"]["solves"], 10);
   EXPECT_EQ(s["mpc"]["failures"], 0);
+  EXPECT_EQ(s["mpc"]["jet_code"], std::string(control::ToString(control::DefaultJetCode())));
   EXPECT_GT(s["mpc"]["solve_time_p50_s"].get<double>(), 0.0);
   EXPECT_GE(s["mpc"]["solve_time_p99_s"].get<double>(), s["mpc"]["solve_time_p50_s"].get<double>());
   EXPECT_GE(s["mpc"]["solve_time_max_s"].get<double>(), s["mpc"]["solve_time_p99_s"].get<double>());
