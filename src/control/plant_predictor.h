@@ -25,6 +25,8 @@
 /// Jacobian (three passes of kJetChunk = 25) as the reference the structured one is tested
 /// and benchmarked against; models with more than kPredictorJetWidth nonlinear inputs (more
 /// than 3 sites) use it. ∂r by Jets over q (4) and directly.
+/// The Jet passes run in the portable, AVX2 or AVX-512 code the CPU has (control/jet_code.h;
+/// the same results bit for bit).
 /// A failed plant evaluation (a linkage that cannot close, a mass matrix that is not positive
 /// definite) returns NaN in f, which the solvers report as a numerical failure or backtrack on.
 
