@@ -36,6 +36,8 @@ struct PlantPredictor::Workspaces {
         control(model), control_x(model.nx()), control_u(model.nu()), control_x_dot(model.nx()),
         lift_rhs(7, model.aero().num_strips()),
         scaled_induction(model.aero().num_strips(), model.aero().num_strips()),
+        lift_generalized(7, model.aero().num_strips()), lift_free(7, model.aero().num_strips()),
+        lag_rate_1(model.aero().num_strips()), lag_rate_2(model.aero().num_strips()),
         plant_x(model.nx()), plant_f(model.nx()), plant_f_x(model.nx(), model.nx()),
         plant_f_u(model.nx(), model.nu()),
         reduce_chain(model.nx() - model.aero().num_strips(), model.aero().num_strips()) {}
@@ -46,8 +48,11 @@ struct PlantPredictor::Workspaces {
   plant::VectorXT<JetFast> fast_x, fast_u, fast_x_dot;
   plant::DynamicsWorkspace<JetControl> control;
   plant::VectorXT<JetControl> control_x, control_u, control_x_dot;
-  // ∂rhs/∂G̃ (7 × N) and W K (N × N) of the aerodynamic block.
-  MatrixX lift_rhs, scaled_induction;
+  // ∂rhs/∂G̃ (7 × N) and W K (N × N) of the aerodynamic block; the strips' generalized
+  // lift columns g_j (7 × N) and M_ff⁻¹ ∂rhs_f/∂G̃ (n_free × N, capacity 7 × N).
+  MatrixX lift_rhs, scaled_induction, lift_generalized, lift_free;
+  // λ_1,j = ε1 U_j / b_j and λ_2,j (1/s), size N.
+  VectorX lag_rate_1, lag_rate_2;
   // kReduced: the plant state, its f and Jacobians.
   VectorX plant_x, plant_f;
   MatrixX plant_f_x, plant_f_u;
@@ -313,30 +318,49 @@ void PlantPredictor::FillAerodynamicColumns(const Eigen::Ref<const VectorX>& x, 
   const MatrixX& K = lifting.induction();
   const MatrixX& S = lifting.sine();
   MatrixX& J = *f_x;
-  // ξ̇ = A(U) ξ + B(U) q (unsteady_lift.h, Eq. 8) with U the strip speeds of this evaluation.
+  // ξ̇ = A(U) ξ + B(U) q (unsteady_lift.h, Eq. 8) with U the strip speeds of this evaluation,
+  // written column by column (J is column-major).
+  double* l1 = w.lag_rate_1.data();
+  double* l2 = w.lag_rate_2.data();
   for (int j = 0; j < n; ++j) {
     const double rate = w.fast.aero.speed[j].a / lifting.semichord()[j];
-    const double l1 = wagner.eps1 * rate, l2 = wagner.eps2 * rate;
-    const double weight = wagner.a1 * l1 + wagner.a2 * l2;
-    for (int m = 0; m < n; ++m) {
-      J(a0 + n + j, a0 + m) = -l1 * K(j, m);
-      J(a0 + 2 * n + j, a0 + m) = -l2 * K(j, m);
-      w.scaled_induction(j, m) = weight * K(j, m);
-    }
-    J(a0 + n + j, a0 + n + j) = -l1;
-    J(a0 + 2 * n + j, a0 + 2 * n + j) = -l2;
-    for (int i = 0; i < n; ++i) {
-      J(a0 + i, a0 + n + j) = -wagner.a1 * l1 * P(i, j);
-      J(a0 + i, a0 + 2 * n + j) = -wagner.a2 * l2 * P(i, j);
+    l1[j] = wagner.eps1 * rate;
+    l2[j] = wagner.eps2 * rate;
+  }
+  for (int m = 0; m < n; ++m) {
+    // G̃_m's column: -Λ_i K on the lag rows; W K for the G̃ rows below.
+    double* column = J.col(a0 + m).data();
+    const double* k = K.col(m).data();
+    double* wk = w.scaled_induction.col(m).data();
+    for (int j = 0; j < n; ++j) {
+      column[a0 + n + j] = -l1[j] * k[j];
+      column[a0 + 2 * n + j] = -l2[j] * k[j];
+      wk[j] = (wagner.a1 * l1[j] + wagner.a2 * l2[j]) * k[j];
     }
   }
-  J.block(a0, a0, n, n).noalias() = -P * w.scaled_induction;
+  for (int j = 0; j < n; ++j) {
+    // g_1,j's and g_2,j's columns: -a_k λ_k,j P(:, j) on the G̃ rows, -λ_k,j on their own row.
+    double* c1 = J.col(a0 + n + j).data();
+    double* c2 = J.col(a0 + 2 * n + j).data();
+    const double* pj = P.col(j).data();
+    const double s1 = -wagner.a1 * l1[j], s2 = -wagner.a2 * l2[j];
+    for (int i = 0; i < n; ++i) {
+      c1[a0 + i] = s1 * pj[i];
+      c2[a0 + i] = s2 * pj[i];
+    }
+    c1[a0 + n + j] = -l1[j];
+    c2[a0 + 2 * n + j] = -l2[j];
+  }
+  // -P W K: a 16 × 16 product, cheaper coefficient by coefficient than through Eigen's
+  // blocked GEMM at this size.
+  J.block(a0, a0, n, n).noalias() = -(P.lazyProduct(w.scaled_induction));
   if (!am.options().unsteady_lift) return;  // the mechanics see the quasi-steady lift only
   // The mechanics: L_j = ρ w_j U_j (S G)_j with G = ψ0 P q + G̃, so ∂L_j/∂G̃ = ρ w_j U_j S_j·;
-  // one newton of lift on strip j adds g_j = [F; p × F; jv · F] to the right-hand side of (K4).
+  // one newton of lift on strip j adds g_j = [F; p × F; jv · F] to the right-hand side of (K4):
+  // ∂rhs/∂G̃ = [g_0 ... g_N-1] S.
   const double rho = lifting.options().air_density_kgpm3;
   const auto& width = lifting.geometry().width_m;
-  w.lift_rhs.setZero();
+  MatrixX& g_columns = w.lift_generalized;
   for (int j = 0; j < n; ++j) {
     const Vector3d force = w.fast.strip_lift_direction_B.col(j);
     Vector3d p, jv;
@@ -345,12 +369,11 @@ void PlantPredictor::FillAerodynamicColumns(const Eigen::Ref<const VectorX>& x, 
       jv[k] = w.fast.strip_jv(k, j).a;
     }
     const double c = rho * width[j] * w.fast.aero.speed[j].a;
-    Eigen::Matrix<double, 7, 1> g;
-    g << force, p.cross(force), jv.dot(force);
-    g *= c;
-    for (int m = 0; m < n; ++m) w.lift_rhs.col(m) += g * S(j, m);
+    g_columns.col(j) << c * force, c * p.cross(force), c * jv.dot(force);
   }
-  // ∂ẇ'/∂G̃ on the free rows of (K4) (plant_dynamics.h): M_ff⁻¹ ∂rhs_f; prescribed rows 0.
+  w.lift_rhs.noalias() = g_columns.lazyProduct(S);
+  // ∂ẇ'/∂G̃ on the free rows of (K4) (plant_dynamics.h): M_ff⁻¹ ∂rhs_f, all N columns in one
+  // solve; prescribed rows 0.
   bool prescribed[7];
   for (int i = 0; i < 6; ++i) prescribed[i] = options_.stand.Holds(i);
   prescribed[6] = options_.crank_mode == plant::CrankMode::kRegulated;
@@ -365,25 +388,26 @@ void PlantPredictor::FillAerodynamicColumns(const Eigen::Ref<const VectorX>& x, 
     for (int b = 0; b < n_free; ++b) mf(a, b) = w.fast.mass_matrix(free_rows[a], free_rows[b]).a;
   }
   const Eigen::LLT<SmallMatrix> llt(mf);
-  Eigen::Matrix<double, 7, 1> rhs;
+  auto b = w.lift_free.topRows(n_free);
+  for (int a = 0; a < n_free; ++a) b.row(a) = w.lift_rhs.row(free_rows[a]);
+  llt.solveInPlace(b);
   // R_WB from q/|q| (the plant's formula).
   using L = plant::StateLayout;
   Eigen::Quaterniond q(x[L::kAttitude], x[L::kAttitude + 1], x[L::kAttitude + 2],
                        x[L::kAttitude + 3]);
   q.normalize();
   const Matrix3d R = q.toRotationMatrix();
-  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 7, 1> b(n_free);
+  Eigen::Matrix<double, 7, 1> rhs;
   for (int m = 0; m < n; ++m) {
-    for (int a = 0; a < n_free; ++a) b[a] = w.lift_rhs(free_rows[a], m);
-    b = llt.solve(b);
     rhs.setZero();
-    for (int a = 0; a < n_free; ++a) rhs[free_rows[a]] = b[a];
+    for (int a = 0; a < n_free; ++a) rhs[free_rows[a]] = b(a, m);
     const Vector3d a_w = R * rhs.head<3>();
+    double* column = J.col(a0 + m).data();
     for (int k = 0; k < 3; ++k) {
-      J(L::kVelocity + k, a0 + m) = a_w[k];
-      J(L::kBodyRate + k, a0 + m) = rhs[3 + k];
+      column[L::kVelocity + k] = a_w[k];
+      column[L::kBodyRate + k] = rhs[3 + k];
     }
-    J(L::kCrankRate, a0 + m) = rhs[6];
+    column[L::kCrankRate] = rhs[6];
   }
 }
 
