@@ -405,7 +405,8 @@ HtmlReport StudyHtmlReport(const json& summary,
     for (const json& task : summary.value("tasks", json::array())) {
       std::string sites;
       for (const json& n : task["description"].value("site_names", json::array())) {
-        sites += (sites.empty() ? "" : "+") + n.get<std::string>();
+        if (!sites.empty()) sites += '+';
+        sites += n.get<std::string>();
       }
       labels[task.value("id", -1)] =
           sites + " start " + std::to_string(task["description"].value("start", 0));

@@ -145,8 +145,11 @@ ResultsStore::ResultsStore(const std::string& directory, OpenMode mode,
   PRIMER_THROW_UNLESS(!ec, what, ": cannot create its parent: ", ec.message());
 
   // The same lock RunDirectory takes (common/output.h), beside the directory.
-  const std::string lock_path =
-      (real.parent_path() / ("." + real.filename().string() + ".primer-lock")).string();
+  // Appended piecewise: GCC 12 warns (-Wrestrict, a false positive) on "." + std::string.
+  std::string lock_name = ".";
+  lock_name += real.filename().string();
+  lock_name += ".primer-lock";
+  const std::string lock_path = (real.parent_path() / lock_name).string();
   lock_fd_ = ::open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
   PRIMER_THROW_UNLESS(lock_fd_ >= 0, what, ": cannot create the lock file '", lock_path, "': ",
                       Errno());
