@@ -59,6 +59,9 @@ list(APPEND CMAKE_MODULE_PATH "${PROJECT_SOURCE_DIR}/cmake")
 include(PrimerHelpers)
 
 add_subdirectory(src)
+if(PRIMER_BUILD_TESTS OR PRIMER_BUILD_BENCHMARKS)
+  include(PrimerMujoco)
+endif()
 
 if(PRIMER_BUILD_TESTS)
   find_package(GTest REQUIRED)

@@ -1,6 +1,9 @@
 // The plant: 1 s of flight (10,000 RK4 steps, 16 strips, unsteady aero), one right-hand side,
-// and one right-hand side with Jets (its Jacobian with respect to the state and inputs).
+// and one right-hand side with Jets (its Jacobian with respect to the state and inputs); the
+// same second without aerodynamics, and (where MuJoCo is found) MuJoCo stepping the same five
+// rigid parts, the peer the rigid-body share is measured against.
 
+#include <cmath>
 #include <memory>
 
 #include <benchmark/benchmark.h>
@@ -9,6 +12,14 @@
 #include "plant/plant_dynamics.h"
 #include "plant/plant_io.h"
 #include "plant/simulate.h"
+
+#if PRIMER_HAVE_MUJOCO
+#include <string>
+
+#include <mujoco/mujoco.h>
+
+#include "support/mujoco_aerobat.h"
+#endif
 
 namespace primer::plant {
 namespace {
@@ -57,6 +68,59 @@ BENCHMARK_DEFINE_F(PlantFixture, BM_PlantOneSecond)(benchmark::State& state) {
                          benchmark::Counter::kIsRate);
 }
 BENCHMARK_REGISTER_F(PlantFixture, BM_PlantOneSecond)->Unit(benchmark::kMillisecond);
+
+// The same second without aerodynamics (primers settling at nominal): the five rigid parts,
+// the wings slaved to the linkage (one linkage solve per wing and right-hand side) and RK4,
+// what MuJoCo is compared with below.
+BENCHMARK_DEFINE_F(PlantFixture, BM_PlantOneSecondNoAero)(benchmark::State& state) {
+  PlantOptions options;
+  options.aerodynamics = false;
+  VectorX x = x0_;
+  const VectorX u_fixed = model_->NominalCommands();
+  for (auto _ : state) {
+    x = x0_;
+    for (int i = 0; i < 10000; ++i) Step(*model_, options, u_fixed, 1e-4, false, x, ws_.get());
+    benchmark::DoNotOptimize(x.data());
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK_REGISTER_F(PlantFixture, BM_PlantOneSecondNoAero)
+    ->Name("PlantFixture/BM_PlantOneSecond/no_aero")
+    ->Unit(benchmark::kMillisecond);
+
+#if PRIMER_HAVE_MUJOCO
+// MuJoCo (Todorov's recursive algorithms) stepping the plant's five rigid parts — a free body
+// and four hinges, tests/support/mujoco_aerobat.h — for 1 s by RK4 at 1e-4 s, gravity on, no
+// contacts or constraints, hinge torques applied as a 10 Hz flapping pattern. Its cost per step
+// does not depend on the forcing. The plant does more per step (the linkage that drives the
+// wings, the primers, the aerodynamics): the fair comparison is with the plant's rigid-body and
+// integrator share (benchmarks/README.md).
+void BM_MujocoOneSecond(benchmark::State& state) {
+  const PlantModel model(LoadPlant("aerobat"));
+  std::string error;
+  const testing::MujocoModel m = testing::LoadAerobatMujoco(model, true, false, 1e-4, &error);
+  if (m == nullptr) {
+    state.SkipWithError(error.c_str());
+    return;
+  }
+  const testing::MujocoData d(mj_makeData(m.get()));
+  int dof[4];
+  const char* joints[4] = {"shoulder_left", "elbow_left", "shoulder_right", "elbow_right"};
+  for (int j = 0; j < 4; ++j) dof[j] = m->jnt_dofadr[mj_name2id(m.get(), mjOBJ_JOINT, joints[j])];
+  for (auto _ : state) {
+    mj_resetData(m.get(), d.get());
+    for (int i = 0; i < 10000; ++i) {
+      const double torque = (i / 500) % 2 == 0 ? 2e-3 : -2e-3;  // N·m, flips every 50 ms
+      for (int j = 0; j < 4; ++j) d->qfrc_applied[dof[j]] = torque;
+      mj_step(m.get(), d.get());
+    }
+    benchmark::DoNotOptimize(d->qpos);
+    benchmark::ClobberMemory();
+  }
+  if (!std::isfinite(d->qpos[0])) state.SkipWithError("MuJoCo's state is not finite");
+}
+BENCHMARK(BM_MujocoOneSecond)->Unit(benchmark::kMillisecond);
+#endif
 
 // 1 s of flight with the primers moving, as a controller makes them: square-wave commands that
 // flip every 5 ms between a quarter of each site's stroke above and below nominal, the two

@@ -50,6 +50,8 @@
 
 #if PRIMER_HAVE_MUJOCO
 #include <mujoco/mujoco.h>
+
+#include "support/mujoco_aerobat.h"
 #endif
 
 namespace primer::plant {
@@ -72,10 +74,10 @@ constexpr int kSteps = 1000;        // 0.1 s (one flapping cycle at 10 Hz)
 
 // Tolerances. Issue 3 asks for 1e-3 rad; the test holds the engines 100× tighter, because
 // 1e-3 would pass real modelling errors: writing MuJoCo's balanced radius inertia (Iz 0.14 %
-// low, see Balanced) instead of the plant's already moves the attitude by 1.3e-4 rad. The two
-// engines integrate the same ODE by RK4 at the same step, so what remains is RK4's own error
-// in each formulation, the torque interpolation and the open-loop drift of a torque-driven
-// tree: measured maxima 2.9e-7 rad (attitude, asymmetric case), 2.5e-8 rad (joints) and
+// low, see LoadAerobatMujoco in tests/support/mujoco_aerobat.h) instead of the plant's already
+// moves the attitude by 1.3e-4 rad. The two engines integrate the same ODE by RK4 at the same
+// step, so what remains is RK4's own error in each formulation, the torque interpolation and
+// the open-loop drift of a torque-driven tree: measured maxima 2.9e-7 rad (attitude, asymmetric case), 2.5e-8 rad (joints) and
 // 2.3e-9 m (position) over 0.1 s, i.e. >= 35× inside the bounds below.
 constexpr double kAngleTolerance = 1e-5;     // rad, attitude and the four joint angles
 constexpr double kPositionTolerance = 1e-7;  // m, body CoM (it travels ~0.2 m in 0.1 s)
@@ -215,120 +217,6 @@ double Interpolate(const std::vector<Eigen::Matrix2d>& y, int w, int j, double t
   return sum;
 }
 
-std::string Vec(const Vector3d& v) {
-  std::ostringstream out;
-  out.precision(17);
-  out << v[0] << ' ' << v[1] << ' ' << v[2];
-  return out.str();
-}
-
-Vector3d Mirror(const Vector3d& v) { return Vector3d(v[0], -v[1], v[2]); }
-
-// The MJCF model: a free body with, per wing, a humerus hinge at the shoulder and a radius
-// hinge at the elbow, both about body x (+x left, -x right); parts as the plant's data (the
-// body frame is at the body's CoM; each segment's principal axes are its hinge frame at zero
-// angle, plant_model.h). No geoms: nothing collides, nothing is inferred from geometry.
-std::string Mjcf(const Case& c) {
-  const PlantModel& model = Model();
-  const PlantParameters& par = model.parameters();
-  auto inertial = [](const Vector3d& pos, const MassProperties& mp) {
-    std::ostringstream out;
-    out.precision(17);
-    out << "<inertial pos='" << Vec(pos) << "' mass='" << mp.mass_kg << "' diaginertia='"
-        << Vec(mp.inertia_kgm2) << "'/>";
-    return out.str();
-  };
-  std::ostringstream x;
-  x.precision(17);
-  x << "<mujoco model='aerobat_crosscheck'>"
-    << "<compiler angle='radian' inertiafromgeom='false' boundmass='0' boundinertia='0'/>"
-    << "<option timestep='" << kTimeStep << "' integrator='RK4' gravity='0 0 "
-    << (c.gravity ? -par.gravity_mps2 : 0.0) << "'>"
-    << "<flag contact='disable' constraint='disable'/></option>"
-    << "<worldbody><body name='body'><freejoint name='root'/>"
-    << inertial(Vector3d::Zero(), par.body);
-  for (int side = 0; side < 2; ++side) {
-    const char* wing = side == 0 ? "left" : "right";
-    auto m = [side](const Vector3d& v) { return side == 0 ? v : Mirror(v); };
-    const char* axis = side == 0 ? "1 0 0" : "-1 0 0";
-    const double cs = c.joint_damping ? par.shoulder_damping_nms : 0.0;
-    const double ce = c.joint_damping ? par.elbow_damping_nms : 0.0;
-    x << "<body name='humerus_" << wing << "' pos='" << Vec(m(model.shoulder_B())) << "'>"
-      << "<joint name='shoulder_" << wing << "' type='hinge' axis='" << axis << "' damping='" << cs
-      << "'/>" << inertial(m(model.humerus_com_H()), par.humerus) << "<body name='radius_" << wing
-      << "' pos='" << Vec(m(model.elbow_H())) << "'>"
-      << "<joint name='elbow_" << wing << "' type='hinge' axis='" << axis << "' damping='" << ce
-      << "'/>" << inertial(m(model.radius_com_R()), par.radius) << "</body></body>";
-  }
-  x << "</body></worldbody></mujoco>";
-  return x.str();
-}
-
-// MuJoCo's compiler rejects principal inertias that break A + B >= C (a rigid body's
-// triangle inequality) beyond round-off. A thin plate sits on that boundary (Ix + Iy - Iz =
-// m t²/6), so values rounded to a few digits can fall just outside it: the plant file's radius,
-// a 130 × 70 × 0.5 mm plate, has Ix + Iy = 7.266e-6 < Iz = 7.267e-6 kg·m² (4 digits; the plant
-// accepts it, PlantParameters::Validate). The model is compiled with Iz lowered to Ix + Iy and
-// the plant's values are then written into mjModel::body_inertia, which MuJoCo reads on every
-// step (mj_comPos); only constraint-solver scalings, unused here, derive from the compiled
-// value.
-struct MassOverride {
-  std::string body;
-  Vector3d inertia;
-};
-
-std::string Balanced(std::string xml, std::vector<MassOverride>* overrides) {
-  const PlantModel& model = Model();
-  const PlantParameters& par = model.parameters();
-  const std::pair<const char*, const MassProperties*> parts[] = {
-      {"body", &par.body}, {"humerus", &par.humerus}, {"radius", &par.radius}};
-  for (const auto& [name, mp] : parts) {
-    Vector3d i = mp->inertia_kgm2;
-    bool changed = false;
-    for (int a = 0; a < 3; ++a) {
-      const double others = i[(a + 1) % 3] + i[(a + 2) % 3];
-      if (i[a] > others) {
-        i[a] = others;
-        changed = true;
-      }
-    }
-    if (!changed) continue;
-    const std::string from = "diaginertia='" + Vec(mp->inertia_kgm2) + "'";
-    const std::string to = "diaginertia='" + Vec(i) + "'";
-    for (size_t at = xml.find(from); at != std::string::npos; at = xml.find(from, at)) {
-      xml.replace(at, from.size(), to);
-    }
-    if (std::strcmp(name, "body") == 0) {
-      overrides->push_back({"body", mp->inertia_kgm2});
-    } else {
-      overrides->push_back({std::string(name) + "_left", mp->inertia_kgm2});
-      overrides->push_back({std::string(name) + "_right", mp->inertia_kgm2});
-    }
-  }
-  return xml;
-}
-
-struct ModelDeleter {
-  void operator()(mjModel* m) const { mj_deleteModel(m); }
-};
-struct DataDeleter {
-  void operator()(mjData* d) const { mj_deleteData(d); }
-};
-
-std::unique_ptr<mjModel, ModelDeleter> LoadMjcf(const std::string& xml) {
-  auto vfs = std::make_unique<mjVFS>();
-  mj_defaultVFS(vfs.get());
-  const char* kFile = "aerobat_crosscheck.xml";
-  EXPECT_EQ(mj_makeEmptyFileVFS(vfs.get(), kFile, static_cast<int>(xml.size())), 0);
-  const int index = mj_findFileVFS(vfs.get(), kFile);
-  std::memcpy(vfs->filedata[index], xml.data(), xml.size());
-  char error[1000] = "";
-  mjModel* m = mj_loadXML(kFile, vfs.get(), error, sizeof(error));
-  mj_deleteVFS(vfs.get());
-  EXPECT_NE(m, nullptr) << "MuJoCo: " << error << "\n" << xml;
-  return std::unique_ptr<mjModel, ModelDeleter>(m);
-}
-
 // What mjcb_control reads (a C callback: no closure).
 struct Replay {
   const PlantRecord* record = nullptr;
@@ -358,16 +246,13 @@ struct Difference {
 // Runs MuJoCo from the plant's initial state with the plant's torques and returns the largest
 // differences over the run (every step).
 Difference RunMuJoCo(const Case& c, const PlantRecord& rec, double right_sign = 1.0) {
-  std::vector<MassOverride> overrides;
-  const std::string xml = Balanced(Mjcf(c), &overrides);
-  auto m = LoadMjcf(xml);
+  std::string error;
+  // The MJCF (tests/support/mujoco_aerobat.h) with the plant's inertias written back.
+  const primer::testing::MujocoModel m = primer::testing::LoadAerobatMujoco(
+      Model(), c.gravity, c.joint_damping, kTimeStep, &error);
+  EXPECT_NE(m, nullptr) << error;
   if (m == nullptr) return {};
-  for (const MassOverride& o : overrides) {
-    const int id = mj_name2id(m.get(), mjOBJ_BODY, o.body.c_str());
-    EXPECT_GE(id, 0) << o.body;
-    for (int a = 0; a < 3; ++a) m->body_inertia[3 * id + a] = o.inertia[a];
-  }
-  std::unique_ptr<mjData, DataDeleter> d(mj_makeData(m.get()));
+  const primer::testing::MujocoData d(mj_makeData(m.get()));
   // The model is what the plant says it is.
   EXPECT_EQ(m->nq, 7 + 4);
   EXPECT_EQ(m->nv, 6 + 4);
