@@ -12,8 +12,8 @@ target_link_libraries(primer_suitesparse_ldl INTERFACE "${PRIMER_LDL_LIBRARY}"
 primer_add_library(control
   SOURCES active_set_qp.cc bank_reference.cc ceres_reference.cc closed_loop_flight.cc
           closed_loop_metrics.cc hermite_simpson.cc interior_point_qp.cc ipopt_solver.cc
-          jet_code.cc mpc_controller.cc mpc_problem.cc plant_predictor.cc roll_rate_pd.cc solve_summary.cc
-          sqp_solver.cc
+          jet_code.cc mpc_controller.cc mpc_problem.cc plant_predictor.cc roll_rate_pd.cc
+          solve_summary.cc sqp_solver.cc
   PUBLIC_DEPS primer::common primer::plant Eigen3::Eigen
   PRIVATE_DEPS primer_suitesparse_ldl Ceres::ceres)
 

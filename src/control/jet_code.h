@@ -5,8 +5,9 @@
 ///
 /// The structured Jacobian of the plant is ~5000 operations on 24-wide Jets (ceres::Jet<double,
 /// 24>), each a 24-wide vector expression. The portable build (x86-64 baseline: SSE2, two
-/// doubles per instruction) runs it at ~65 µs; the same source compiled for AVX2 (four) or
-/// AVX-512 (eight) is 2-3× faster. Rather than giving up portability (PRIMER_NATIVE) the build
+/// doubles per instruction) runs the whole Jacobian at ~62 µs; the same source compiled for AVX2
+/// (four; 16 registers hold fewer than three 24-wide Jets) takes ~50 µs, for AVX-512 (eight, 32
+/// registers) ~26 µs (BM_PredictorJacobianCode, benchmarks/README.md). Rather than giving up portability (PRIMER_NATIVE) the build
 /// compiles the two Jet passes a second and third time for those instruction sets
 /// (jet_code_variant.cc, CMake option PRIMER_JET_VARIANTS, on by default for GCC on x86-64)
 /// and PlantPredictor picks one at run time from what the CPU has.
@@ -90,8 +91,6 @@ namespace internal {
 using JetFast = ceres::Jet<double, kPredictorJetWidth>;
 using JetControl = ceres::Jet<double, kControlJetWidth>;
 
-/// plant::EvaluateDynamics without outputs on the structured (JetFast) or control (JetControl)
-/// Jets, compiled for `code`. Precondition: JetCodeAvailable(code).
 /// Sizes and alignments of the types the baseline and a variant share, folded into one number
 /// (the same function in every build: jet_code.h, "Layout").
 inline std::size_t SharedLayoutFingerprint() {
@@ -119,6 +118,8 @@ inline std::size_t SharedLayoutFingerprint() {
   return h;
 }
 
+/// plant::EvaluateDynamics without outputs on the structured (JetFast) or control (JetControl)
+/// Jets, compiled for `code`. Precondition: JetCodeAvailable(code).
 bool EvaluateJetDynamics(JetCode code, const plant::PlantModel& model,
                          const plant::PlantOptions& options, const plant::VectorXT<JetFast>& x,
                          const plant::VectorXT<JetFast>& u, plant::DynamicsWorkspace<JetFast>* ws,
