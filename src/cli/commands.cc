@@ -6,6 +6,7 @@
 #include <boost/program_options/errors.hpp>
 
 #include "common/error.h"
+#include "control/jet_code.h"
 
 namespace primer::cli {
 namespace {
@@ -65,6 +66,9 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   }
   const std::vector<std::string> rest(args.begin() + 1, args.end());
   try {
+    // The commands that may build the MPC's predictor read PRIMER_JET_CODE
+    // (control/jet_code.h): a bad value is refused here, before any work or output.
+    if (name == "simulate" || name == "study") control::DefaultJetCode();
     return command->run(rest, out, err);
   } catch (const Error& e) {
     err << "error: " << e.what() << "\n(see 'primer " << name << " --help')\n";

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -283,6 +284,24 @@ TEST_F(SimulateCommand, RollGimbalRunsAndHoldsTheBody) {
   }
   EXPECT_GT(std::abs(csv.columns.at("roll_deg").back()), 1.0);
   EXPECT_NE(csv.columns.at("stand_my_nm")[3], 0.0);  // the gimbal holds pitch
+}
+
+// A misspelled PRIMER_JET_CODE (control/jet_code.h) is bad input, refused before any output.
+TEST_F(SimulateCommand, BadJetCodeVariableIsRefusedBeforeAnyOutput) {
+  const char* old = std::getenv("PRIMER_JET_CODE");
+  const std::string saved = old ? old : "";
+  ::setenv("PRIMER_JET_CODE", "avx3", 1);
+  const Result r = Primer({"simulate", "--stand", "wind_tunnel", "--free-rotations", "roll",
+                           "--controller", "mpc", "--roll-rate", "6", "--duration", "0.01",
+                           "--out", Path("o")});
+  if (old) {
+    ::setenv("PRIMER_JET_CODE", saved.c_str(), 1);
+  } else {
+    ::unsetenv("PRIMER_JET_CODE");
+  }
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_NE(r.err.find("PRIMER_JET_CODE = 'avx3'"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "o"));
 }
 
 // Ten 5 ms MPC updates on the roll gimbal after the seed's kick: every update recorded and
