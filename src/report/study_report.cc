@@ -203,6 +203,38 @@ void ClosedLoopResponses(const json& summary, const std::vector<study::Evaluatio
 
 }  // namespace
 
+std::vector<ParetoRow> FoldParetoRepeats(const json& pareto) {
+  static constexpr const char* kFigures[] = {"objective", "authority_nm_per_mm",
+                                             "peak_force_n", "gait_deviation_deg"};
+  auto same = [](const json& a, const json& b) {
+    if (a.value("site_names", json::array()) != b.value("site_names", json::array())) {
+      return false;
+    }
+    for (const char* key : kFigures) {
+      const double x = At(a, key), y = At(b, key);
+      if (!(std::abs(x - y) <=
+            kParetoRepeatTolerance * std::max(std::abs(x), std::abs(y)) + 1e-12)) {
+        return false;
+      }
+    }
+    return true;
+  };
+  std::vector<ParetoRow> rows;
+  if (!pareto.is_array()) return rows;
+  for (const json& e : pareto) {
+    bool repeat = false;
+    for (ParetoRow& row : rows) {
+      if (same(row.entry, e)) {
+        row.repeats.push_back(e);
+        repeat = true;
+        break;
+      }
+    }
+    if (!repeat) rows.push_back({e, {}});
+  }
+  return rows;
+}
+
 HtmlReport StudyHtmlReport(const json& summary,
                            const std::vector<study::EvaluationRecord>& records) {
   PRIMER_THROW_UNLESS(summary.is_object() && summary.contains("study") &&
@@ -372,22 +404,41 @@ HtmlReport StudyHtmlReport(const json& summary,
     }
     Table t;
     t.header = {"task", "index", "sites", "W (J)", "authority (N*m/mm)", "peak force (N)",
-                "gait deviation (deg)"};
-    for (const json& e : pareto) {
+                "gait deviation (deg)", "also reached by (task:index)"};
+    const std::vector<ParetoRow> rows = FoldParetoRepeats(pareto);
+    int folded = 0;
+    for (const ParetoRow& row : rows) {
+      const json& e = row.entry;
       front.x.push_back(At(e, "authority_nm_per_mm"));
       front.y.push_back(At(e, "objective"));
       std::string sites;
       for (const json& n : e.value("site_names", json::array())) {
-        sites += (sites.empty() ? "" : ", ") + n.get<std::string>();
+        if (!sites.empty()) sites += ", ";
+        sites += n.get<std::string>();
       }
+      std::string also;
+      for (const json& r : row.repeats) {
+        if (!also.empty()) also += ", ";
+        also += std::to_string(r.value("task", -1)) + ":" + std::to_string(r.value("index", -1));
+      }
+      folded += static_cast<int>(row.repeats.size());
       t.rows.push_back({std::to_string(e.value("task", -1)), std::to_string(e.value("index", -1)),
                         sites, Num(At(e, "objective")), Num(At(e, "authority_nm_per_mm")),
-                        Num(At(e, "peak_force_n")), Num(At(e, "gait_deviation_deg"))});
+                        Num(At(e, "peak_force_n")), Num(At(e, "gait_deviation_deg")),
+                        also.empty() ? "-" : also});
     }
     if (!all.x.empty()) {
       p.series = {all, front};
       page.AddPlot(p, "Minimize W, maximize authority, minimize peak force and gait deviation; "
                       "the non-dominated set over all four is listed below.");
+      if (folded > 0) {
+        page.AddNote(::primer::internal::Concatenate(
+            pareto.size(), " non-dominated evaluations, ", rows.size(),
+            " distinct design points: ", folded,
+            " evaluations at the same sites agree with a row above to ", kParetoRepeatTolerance,
+            " (relative) in all four figures (optimizer starts that converged to the same "
+            "optimum) and are listed in its last column."));
+      }
       page.AddTable(t);
     } else {
       page.AddNote("No feasible evaluation: no Pareto front.");

@@ -22,6 +22,26 @@
 
 namespace primer::report {
 
+/// One row of the report's Pareto table: an entry of summary.json's "pareto" list and the later
+/// entries that repeat it (FoldParetoRepeats).
+struct ParetoRow {
+  nlohmann::json entry;
+  std::vector<nlohmann::json> repeats;
+};
+
+/// Relative agreement (in each of W, authority, peak force and gait deviation) under which two
+/// Pareto entries at the same sites are one design point reached twice.
+inline constexpr double kParetoRepeatTolerance = 1e-3;
+
+/// The Pareto list (sorted by W, then evaluation) with each entry that agrees with an earlier
+/// row's entry — the same site names and every figure within kParetoRepeatTolerance relative (a
+/// floor of 1e-12 in the figure's units, for zeros) — folded into that row: different
+/// optimizer starts that converged to one optimum are not distinct trade-offs. Order-preserving
+/// and deterministic for a given list. The archive itself keeps them (design/design.h: only
+/// exact repeats are dropped there, so that its content does not depend on the order in which
+/// parallel evaluations arrive).
+std::vector<ParetoRow> FoldParetoRepeats(const nlohmann::json& pareto);
+
 /// The report page. `summary` is summary.json, `records` the log.
 /// @throws primer::Error naming the key for a summary that lacks what the report needs.
 HtmlReport StudyHtmlReport(const nlohmann::json& summary,
