@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <sstream>
+#include <utility>
 
 #include "common/error.h"
 #include "report/sensitivity_report.h"
@@ -13,6 +15,11 @@
 namespace primer::report {
 
 namespace {
+
+// "1 finalist", "3 finalists".
+std::string Count(long long n, const std::string& noun) {
+  return std::to_string(n) + " " + noun + (n == 1 ? "" : "s");
+}
 
 using nlohmann::json;
 
@@ -235,6 +242,42 @@ std::vector<ParetoRow> FoldParetoRepeats(const json& pareto) {
   return rows;
 }
 
+ConvergenceLines BestSoFarByTask(const std::vector<study::EvaluationRecord>& records,
+                                 const std::map<int, std::string>& labels,
+                                 std::size_t max_lines) {
+  // Per task its screening evaluations as (index, feasible W or NaN).
+  std::map<int, std::vector<std::pair<int, double>>> by_task;
+  for (const study::EvaluationRecord& r : records) {
+    if (r.kind != study::RecordKind::kScreening) continue;
+    const bool feasible = r.status == "ok" && r.result.value("feasible", false);
+    by_task[r.task].emplace_back(
+        r.index, feasible ? At(r.result, "objective") : std::numeric_limits<double>::quiet_NaN());
+  }
+  ConvergenceLines out;
+  std::vector<std::pair<double, Series>> lines;
+  for (auto& [task, points] : by_task) {
+    std::sort(points.begin(), points.end());
+    const auto label = labels.find(task);
+    Series s{label != labels.end() ? label->second : "task " + std::to_string(task), {}, {},
+             SeriesStyle::kLines};
+    double best = std::numeric_limits<double>::quiet_NaN();
+    for (const auto& [index, w] : points) {
+      if (!std::isnan(w) && (std::isnan(best) || w < best)) best = w;
+      s.x.push_back(index);
+      s.y.push_back(best);
+    }
+    ++out.tasks;
+    if (!std::isnan(best)) lines.emplace_back(best, std::move(s));
+  }
+  out.tasks_feasible = static_cast<int>(lines.size());
+  std::stable_sort(lines.begin(), lines.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (std::size_t i = 0; i < lines.size() && i < max_lines; ++i) {
+    out.lines.push_back(std::move(lines[i].second));
+  }
+  return out;
+}
+
 HtmlReport StudyHtmlReport(const json& summary,
                            const std::vector<study::EvaluationRecord>& records) {
   PRIMER_THROW_UNLESS(summary.is_object() && summary.contains("study") &&
@@ -251,7 +294,7 @@ HtmlReport StudyHtmlReport(const json& summary,
                    std::to_string(counts.value("evaluations", 0)) + " screening (" +
                        std::to_string(counts.value("feasible", 0)) + " feasible, " +
                        std::to_string(counts.value("failed", 0)) + " failed), " +
-                       std::to_string(counts.value("finalists", 0)) + " finalists validated, " +
+                       Count(counts.value("finalists", 0), "finalist") + " validated, " +
                        std::to_string(counts.value("tasks", 0)) + " optimizer tasks");
   page.AddMetadata("parallelism", std::to_string(summary.value("jobs", 1)) + " jobs x " +
                                       std::to_string(summary.value("ranks", 1)) + " ranks, " +
@@ -462,38 +505,25 @@ HtmlReport StudyHtmlReport(const json& summary,
       labels[task.value("id", -1)] =
           sites + " start " + std::to_string(task["description"].value("start", 0));
     }
-    std::map<int, Series> by_task;
-    std::map<int, double> best_so_far;
-    for (const study::EvaluationRecord& r : records) {
-      if (r.kind != study::RecordKind::kScreening) continue;
-      // Records are in completion order; per task their indices ascend.
-      Series& s = by_task[r.task];
-      s.name = labels.count(r.task) ? labels[r.task] : "task " + std::to_string(r.task);
-      double& b = best_so_far.try_emplace(r.task, std::numeric_limits<double>::quiet_NaN())
-                      .first->second;
-      if (r.status == "ok" && r.result.value("feasible", false)) {
-        const double w = At(r.result, "objective");
-        if (std::isnan(b) || w < b) b = w;
-      }
-      s.x.push_back(r.index);
-      s.y.push_back(b);
-    }
-    for (auto& [task, s] : by_task) {
-      // Sort by index (completion order may interleave after a resume).
-      std::vector<std::size_t> order(s.x.size());
-      for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-      const std::vector<double>& x = s.x;  // a lambda may not capture a binding (clang 14)
-      std::sort(order.begin(), order.end(), [&x](auto a, auto b) { return x[a] < x[b]; });
-      Series sorted{s.name, {}, {}, SeriesStyle::kLines};
-      for (std::size_t i : order) {
-        sorted.x.push_back(s.x[i]);
-        sorted.y.push_back(s.y[i]);
-      }
-      if (p.series.size() < 24) p.series.push_back(sorted);
-    }
+    constexpr std::size_t kMaxLines = 24;
+    ConvergenceLines c = BestSoFarByTask(records, labels, kMaxLines);
+    p.series = std::move(c.lines);
     if (!p.series.empty()) {
-      page.AddPlot(p, "Each line is one optimizer task (site choice x start); gaps before the "
-                      "first feasible evaluation.");
+      std::string caption =
+          "Each line is one optimizer task (site choice x start) that reached a feasible "
+          "design; it starts at its first feasible evaluation.";
+      if (c.tasks_feasible > static_cast<int>(kMaxLines)) {
+        caption += " The " + std::to_string(kMaxLines) + " with the lowest W of " +
+                   std::to_string(c.tasks_feasible) + " are drawn.";
+      }
+      if (c.tasks_feasible < c.tasks) {
+        caption += " " + std::to_string(c.tasks - c.tasks_feasible) + " of " +
+                   std::to_string(c.tasks) +
+                   " tasks found no feasible design (not drawn; the table below lists every task).";
+      }
+      page.AddPlot(p, caption);
+    } else if (c.tasks > 0) {
+      page.AddNote("No optimizer task reached a feasible design: no convergence line to draw.");
     }
     Table t;
     t.header = {"task", "sites", "start", "termination", "NLopt", "evaluations"};
@@ -554,7 +584,7 @@ std::string StudyBriefReport(const json& summary) {
   const json& counts = summary.value("counts", json::object());
   s << "study '" << summary["study"].value("name", "?") << "': " << counts.value("evaluations", 0)
     << " evaluations (" << counts.value("failed", 0) << " failed, " << counts.value("feasible", 0)
-    << " feasible), " << counts.value("finalists", 0) << " finalists validated\n";
+    << " feasible), " << Count(counts.value("finalists", 0), "finalist") << " validated\n";
   const json& best = summary.value("best", json());
   if (best.is_null()) {
     s << "no design passed validation\n";
@@ -567,6 +597,30 @@ std::string StudyBriefReport(const json& summary) {
     << Num(At(best, "paper_objective_j")) << " J";
   if (best.contains("paper_over_best")) s << ": " << Num(At(best, "paper_over_best")) << "x less";
   s << ")\n";
+  // Its flights, each against the paper's sites' flight of the same scenario.
+  const json& finalists = summary.value("finalists", json::array());
+  const int rank = summary.value("best_finalist", -1);
+  if (rank < 0 || rank >= static_cast<int>(finalists.size())) return s.str();
+  const json& validation = finalists[rank]["validation"]["result"];
+  const json& paper = summary.value("paper", json::object());
+  const json no_flights = json::array();
+  const json& paper_flights =
+      paper.contains("validation") && paper["validation"].is_object()
+          ? paper["validation"].value("result", json::object()).value("scenarios", no_flights)
+          : no_flights;
+  s << "  flown with the " << validation.value("controller", "?")
+    << " (attitude settle in wingbeats, peak attitude error):\n";
+  for (const json& f : validation.value("scenarios", json::array())) {
+    const std::string name = f.value("name", "?");
+    s << "    " << name << ": " << Num(At(f, "attitude_settle_cycles")) << ", "
+      << Num(At(f, "peak_attitude_error_deg")) << " deg";
+    for (const json& q : paper_flights) {
+      if (q.value("name", "") != name) continue;
+      s << " (paper's sites: " << Num(At(q, "attitude_settle_cycles")) << ", "
+        << Num(At(q, "peak_attitude_error_deg")) << " deg)";
+    }
+    s << "\n";
+  }
   return s.str();
 }
 

@@ -9,15 +9,18 @@
 /// sites (work per correction and the ratio), the linkage drawings side by side (nominal with
 /// the paper's sites, best with its sites) and the gait overlay, figures of merit, the
 /// closed-loop validation metrics of the finalists and of the paper's sites, the Pareto front,
-/// the convergence history of every task, the finalists and the reasons the other
+/// the convergence history of the tasks that reached a feasible design, the finalists and the reasons the other
 /// evaluations were rejected, and the study in effect.
 
+#include <cstddef>
+#include <map>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "report/html_report.h"
+#include "report/plot.h"
 #include "study/results_store.h"
 
 namespace primer::report {
@@ -41,6 +44,19 @@ inline constexpr double kParetoRepeatTolerance = 1e-3;
 /// exact repeats are dropped there, so that its content does not depend on the order in which
 /// parallel evaluations arrive).
 std::vector<ParetoRow> FoldParetoRepeats(const nlohmann::json& pareto);
+
+/// The convergence history's lines: per optimizer task that reached a feasible design, the
+/// best feasible W so far against the evaluation index (NaN before its first feasible one),
+/// taken in index order whatever order the records arrived in (a resume interleaves them).
+struct ConvergenceLines {
+  std::vector<Series> lines;  ///< the tasks with the lowest best W first, at most max_lines
+  int tasks = 0;              ///< tasks with at least one screening record
+  int tasks_feasible = 0;     ///< ... of which reached a feasible design (may exceed lines)
+};
+/// `labels`: the legend text per task id (a task without one is "task <id>").
+ConvergenceLines BestSoFarByTask(const std::vector<study::EvaluationRecord>& records,
+                                 const std::map<int, std::string>& labels,
+                                 std::size_t max_lines);
 
 /// The report page. `summary` is summary.json, `records` the log.
 /// @throws primer::Error naming the key for a summary that lacks what the report needs.

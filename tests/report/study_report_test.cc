@@ -2,6 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <map>
+#include <string>
+#include <vector>
+
 #include <nlohmann/json.hpp>
 
 namespace primer::report {
@@ -59,6 +64,88 @@ TEST(FoldParetoRepeats, KeepsEntriesThatDifferInAnyFigureOrSite) {
   EXPECT_EQ(rows[2].entry["task"], 1);
   EXPECT_EQ(rows[3].entry["task"], 3);
   EXPECT_TRUE(FoldParetoRepeats(json::array()).empty());
+}
+
+study::EvaluationRecord Screening(int task, int index, bool feasible, double w) {
+  study::EvaluationRecord r;
+  r.kind = study::RecordKind::kScreening;
+  r.task = task;
+  r.index = index;
+  r.status = "ok";
+  r.result = {{"feasible", feasible}, {"objective", w}};
+  return r;
+}
+
+// The default study has 80 tasks, most of which never reach a feasible design: the lines are
+// the tasks that do, best first, each a running minimum in index order even when a resume
+// delivered the records out of order; infeasible W values never enter the minimum.
+TEST(BestSoFarByTask, DrawsTheTasksThatReachedFeasibilityBestFirstInIndexOrder) {
+  std::vector<study::EvaluationRecord> records = {
+      Screening(0, 0, false, 0.01), Screening(0, 1, false, 0.02),  // never feasible
+      Screening(1, 2, true, 0.30),  Screening(1, 0, false, 0.05),  // out of order
+      Screening(1, 1, true, 0.40),  Screening(1, 3, false, 0.10),
+      Screening(2, 0, true, 0.20),  Screening(2, 1, true, 0.25),
+  };
+  study::EvaluationRecord failed = Screening(2, 2, true, 0.01);
+  failed.status = "infeasible";  // a failed evaluation's figures are not a result
+  records.push_back(failed);
+  study::EvaluationRecord validation = Screening(3, 0, true, 0.0);
+  validation.kind = study::RecordKind::kValidation;
+  records.push_back(validation);
+
+  const ConvergenceLines c = BestSoFarByTask(records, {{1, "L4 start 0"}}, 24);
+  EXPECT_EQ(c.tasks, 3);
+  EXPECT_EQ(c.tasks_feasible, 2);
+  ASSERT_EQ(c.lines.size(), 2u);
+  EXPECT_EQ(c.lines[0].name, "task 2");  // best W 0.20 before task 1's 0.30
+  EXPECT_EQ(c.lines[0].y, (std::vector<double>{0.20, 0.20, 0.20}));
+  EXPECT_EQ(c.lines[1].name, "L4 start 0");
+  EXPECT_EQ(c.lines[1].x, (std::vector<double>{0, 1, 2, 3}));
+  ASSERT_EQ(c.lines[1].y.size(), 4u);
+  EXPECT_TRUE(std::isnan(c.lines[1].y[0]));
+  EXPECT_EQ(c.lines[1].y[1], 0.40);
+  EXPECT_EQ(c.lines[1].y[2], 0.30);
+  EXPECT_EQ(c.lines[1].y[3], 0.30);
+
+  const ConvergenceLines one = BestSoFarByTask(records, {}, 1);
+  ASSERT_EQ(one.lines.size(), 1u);
+  EXPECT_EQ(one.lines[0].name, "task 2");
+  EXPECT_EQ(one.tasks_feasible, 2);
+}
+
+// The terminal's summary names the best design's flights next to the paper's sites' flights of
+// the same scenarios (matched by name, whatever their order).
+TEST(StudyBriefReport, ListsTheBestDesignsFlightsAgainstThePapersSites) {
+  const json flight_a = {{"name", "gimbal"}, {"attitude_settle_cycles", 1.25},
+                         {"peak_attitude_error_deg", 5.5}};
+  const json flight_b = {{"name", "free"}, {"attitude_settle_cycles", 1.46},
+                         {"peak_attitude_error_deg", 11.8}};
+  const json paper_a = {{"name", "gimbal"}, {"attitude_settle_cycles", 0.98},
+                        {"peak_attitude_error_deg", 4.9}};
+  const json paper_b = {{"name", "free"}, {"attitude_settle_cycles", 0.93},
+                        {"peak_attitude_error_deg", 6.5}};
+  const json design = {{"site_names", {"L4", "L5b"}}, {"geometry", {1.5}}};
+  const json summary = {
+      {"study", {{"name", "s"}}},
+      {"counts", {{"evaluations", 10}, {"failed", 0}, {"feasible", 2}, {"finalists", 1}}},
+      {"geometry_names", {"L2c"}},
+      {"best",
+       {{"design", design}, {"objective_j", 0.036}, {"nominal_objective_j", 0.09},
+        {"paper_objective_j", 0.9}, {"paper_over_best", 25.0}}},
+      {"best_finalist", 0},
+      {"finalists", json::array({{{"validation",
+                                   {{"design", design},
+                                    {"result", {{"controller", "mpc"},
+                                                {"scenarios", {flight_a, flight_b}}}}}}}})},
+      {"paper", {{"validation", {{"result", {{"scenarios", {paper_b, paper_a}}}}}}}},
+  };
+  const std::string text = StudyBriefReport(summary);
+  EXPECT_NE(text.find("1 finalist validated"), std::string::npos) << text;
+  EXPECT_NE(text.find("flown with the mpc"), std::string::npos) << text;
+  EXPECT_NE(text.find("gimbal: 1.25, 5.5 deg (paper's sites: 0.98, 4.9 deg)"), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("free: 1.46, 11.8 deg (paper's sites: 0.93, 6.5 deg)"), std::string::npos)
+      << text;
 }
 
 }  // namespace
