@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Sets everything up and runs primer's main job: the default design study studies/default.yaml
-# on the Aerobat (primer site choice plus three linkage lengths, the finalists flown in closed
-# loop, against the paper's sites), on every core. Outputs go to reports/default/:
+# on the Aerobat (three primer sites per wing chosen among six, plus six linkage lengths; the
+# finalists flown in closed loop with the MPC, against the paper's sites), on every core. Outputs go to reports/default/:
 # evaluations.jsonl, best.yaml, best_plant.yaml, summary.json and report.html.
 # A study interrupted (Ctrl-C, a kill) continues where it stopped when run.sh runs again
 # (--resume; a finished study is run afresh).
@@ -41,5 +41,13 @@ resume=()
 if [ -f "$out/.primer-study" ] && ! grep -q '"complete": true' "$out/.primer-study"; then
   resume=(--resume)
 fi
-"$primer" study "$here/studies/default.yaml" --out "$out" --jobs "$(nproc)" "${resume[@]}" "$@"
+# Every core unless the caller says how many (primer study refuses an option given twice).
+jobs=(--jobs "$(nproc)")
+for arg in "$@"; do
+  case "$arg" in
+    --jobs | --jobs=*) jobs=() ;;
+    --resume) resume=() ;;
+  esac
+done
+"$primer" study "$here/studies/default.yaml" --out "$out" "${jobs[@]}" "${resume[@]}" "$@"
 echo "run: open $out/report.html (the best design: $out/best.yaml)"
