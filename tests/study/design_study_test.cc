@@ -62,6 +62,36 @@ TEST(DesignStudy, BestPlantFileFliesWhatTheValidationFlew) {
   fs::remove_all(dir);
 }
 
+// Every study shipped in studies/ loads and builds (site and variable names, the plant and
+// mechanism files it names), so none can rot unnoticed; and the README's main job,
+// studies/default.yaml, proves its finalists with the MPC on both stands, as it promises.
+TEST(DesignStudy, EveryShippedStudyLoadsAndBuilds) {
+  int count = 0;
+  for (const fs::directory_entry& entry :
+       fs::directory_iterator(fs::path(PRIMER_SOURCE_DIR) / "studies")) {
+    if (entry.path().extension() != ".yaml") continue;
+    SCOPED_TRACE(entry.path().string());
+    const StudyFile file = LoadStudy(entry.path().string());
+    const DesignStudy study(file);
+    EXPECT_FALSE(study.Tasks().empty());
+    EXPECT_EQ(file.spec.name, entry.path().stem().string());  // writes reports/<file name>/
+    ++count;
+  }
+  EXPECT_GE(count, 8);
+  const StudySpec spec = LoadStudy(std::string(PRIMER_SOURCE_DIR) + "/studies/default.yaml").spec;
+  EXPECT_EQ(spec.validation.controller, "mpc");
+  EXPECT_TRUE(spec.validation.require_attitude_settle);
+  EXPECT_GE(spec.validation.top_k, 1);
+  bool gimbal = false, free_from_trim = false;
+  for (const ScenarioSpec& s : spec.validation.scenarios) {
+    gimbal = gimbal || s.stand == "roll_gimbal";
+    free_from_trim = free_from_trim || (s.stand == "free" && s.trim);
+  }
+  EXPECT_TRUE(gimbal);
+  EXPECT_TRUE(free_from_trim);
+  EXPECT_TRUE(spec.compare_with_paper);
+}
+
 // A validation record's flight series survives the store exactly: written with the record
 // (one line of evaluations.jsonl), read back by ReadLog (what `primer report` reads) and
 // parsed into the same columns, bit for bit; non-finite values come back non-finite.
