@@ -98,6 +98,27 @@ BENCHMARK_REGISTER_F(AerobatFixture, BM_LinkagePrimerSites)
     ->Arg(3)
     ->Unit(benchmark::kNanosecond);
 
+// What a plant's double right-hand side calls instead since SolveMotion (per wing, primers
+// moving): positions and the total rates along the path of the crank and the 3 sites, with
+// the site lengths changing from call to call as in a flight (the local points are evaluated
+// again each time; BM_LinkagePrimerSites keeps them).
+BENCHMARK_DEFINE_F(AerobatFixture, BM_LinkageMotion)(benchmark::State& state) {
+  const std::vector<int> sites = {linkage_->ParameterIndex("L3b"), linkage_->ParameterIndex("L5a"),
+                                  linkage_->ParameterIndex("L5b")};
+  workspace_->SetDerivativeParameters(sites);
+  VectorX pdot = VectorX::Constant(3, 0.015), pddot = VectorX::Constant(3, -1.5);
+  VectorX p = p_;
+  double phi = 0.3;
+  for (auto _ : state) {
+    phi += 1e-3;
+    for (int s : sites) p[s] += 1e-9;
+    const Termination t = SolveMotion(*linkage_, p, phi, 62.8, 0.0, pdot, pddot, workspace_.get());
+    benchmark::DoNotOptimize(t);
+    benchmark::ClobberMemory();
+  }
+}
+BENCHMARK_REGISTER_F(AerobatFixture, BM_LinkageMotion)->Unit(benchmark::kNanosecond);
+
 }  // namespace
 }  // namespace primer::linkage
 

@@ -428,7 +428,6 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   const int nb = linkage.num_links() + 1;
   const int npoints = static_cast<int>(linkage.points_.size());
   evaluated_at_ = VectorX::Zero(np_);
-  parameter_changed_.assign(np_, 1);
   local_.assign(npoints, Vector2d::Zero());
   for (const PointDefinition* p : linkage.points_) {
     gradient_offset_x_.push_back(static_cast<int>(gradient_x_.size()));
@@ -475,6 +474,26 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   }
   transmission_sine_.assign(linkage.dyads_.size(), -1.0);
   dyad_length_.assign(2 * linkage.dyads_.size(), 0.0);
+  // Per parameter the point coordinates (2 i + axis) whose expressions read it.
+  reader_begin_.assign(np_ + 1, 0);
+  for (const PointDefinition* def : linkage.points_) {
+    for (int k : def->x.dependencies()) ++reader_begin_[k + 1];
+    for (int k : def->y.dependencies()) ++reader_begin_[k + 1];
+  }
+  for (int k = 0; k < np_; ++k) reader_begin_[k + 1] += reader_begin_[k];
+  readers_.assign(reader_begin_[np_], 0);
+  {
+    std::vector<int> next(reader_begin_.begin(), reader_begin_.end() - 1);
+    for (int i = 0; i < npoints; ++i) {
+      for (int k : linkage.points_[i]->x.dependencies()) readers_[next[k]++] = 2 * i;
+      for (int k : linkage.points_[i]->y.dependencies()) readers_[next[k]++] = 2 * i + 1;
+    }
+  }
+  coordinate_dirty_.assign(2 * npoints, 0);
+  dirty_coordinates_.assign(2 * npoints, 0);
+  local_rate_.assign(npoints, Vector2d::Zero());
+  local_acceleration_.assign(npoints, Vector2d::Zero());
+  out_crank_partial_ = VectorX::Zero(na);
   failure_.reserve(256);
   std::vector<int> all(np_);
   for (int i = 0; i < np_; ++i) all[i] = i;
@@ -792,7 +811,7 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
   const int np = ws.ncols_;  // differentiated parameters, padded; the pad stays zero
   ws.failed_group_ = -1;
   ws.failure_.clear();
-  ws.solved_ = ws.solved_derivatives_ = false;
+  ws.solved_ = ws.solved_derivatives_ = ws.solved_motion_ = false;
 
   // Local points depend on the parameters only: evaluate once per parameter vector.
   // Bitwise comparison (a -0 for a 0 only costs a re-evaluation).
@@ -800,31 +819,39 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
       std::memcmp(p.data(), ws.evaluated_at_.data(), sizeof(double) * p.size()) != 0) {
     // Only the coordinates that read a changed parameter are evaluated again (a plant with
     // moving primers changes a few site parameters at every solve; most coordinates read none
-    // of them). The others' values and gradients are those of a fresh evaluation: an
-    // expression reads nothing but its dependencies.
+    // of them), found through each parameter's list of readers. The others' values and
+    // gradients are those of a fresh evaluation: an expression reads nothing but its
+    // dependencies.
     const bool all = !ws.evaluated_;
-    for (int k = 0; k < ws.np_; ++k) {
-      ws.parameter_changed_[k] =
-          all || std::memcmp(p.data() + k, ws.evaluated_at_.data() + k, sizeof(double)) != 0;
+    int num_dirty = 0;
+    if (all) {
+      const int num_coordinates = 2 * static_cast<int>(L.points_.size());
+      for (int c = 0; c < num_coordinates; ++c) ws.dirty_coordinates_[num_dirty++] = c;
+    } else {
+      for (int k = 0; k < ws.np_; ++k) {
+        if (std::memcmp(p.data() + k, ws.evaluated_at_.data() + k, sizeof(double)) == 0) continue;
+        for (int r = ws.reader_begin_[k]; r < ws.reader_begin_[k + 1]; ++r) {
+          const int c = ws.readers_[r];
+          if (ws.coordinate_dirty_[c]) continue;
+          ws.coordinate_dirty_[c] = 1;
+          ws.dirty_coordinates_[num_dirty++] = c;
+        }
+      }
     }
-    auto reads_changed = [&](const Expression& e) {
-      for (int dep : e.dependencies()) {
-        if (ws.parameter_changed_[dep]) return true;
-      }
-      return false;
-    };
-    for (std::size_t i = 0; i < L.points_.size(); ++i) {
+    for (int n = 0; n < num_dirty; ++n) {
+      const int c = ws.dirty_coordinates_[n];
+      ws.coordinate_dirty_[c] = 0;
+      const int i = c / 2;
       const PointDefinition& def = *L.points_[i];
-      if (all || reads_changed(def.x)) {
+      if (c % 2 == 0) {
         ws.local_[i].x() = def.x.Evaluate(p, ws.gradient_x_.data() + ws.gradient_offset_x_[i]);
-      }
-      if (all || reads_changed(def.y)) {
+      } else {
         ws.local_[i].y() = def.y.Evaluate(p, ws.gradient_y_.data() + ws.gradient_offset_y_[i]);
       }
     }
     ws.evaluated_at_ = p;
     ws.evaluated_ = true;
-    ws.FillGradEntries();
+    ws.grad_entries_stale_ = true;  // filled when a solve needs derivatives
     for (std::size_t d = 0; d < L.dyads_.size(); ++d) {
       const DyadStep& dy = L.dyads_[d];
       ws.dyad_length_[2 * d] = (ws.local_[dy.a_j] - ws.local_[dy.a1]).norm();
@@ -834,6 +861,11 @@ Termination Linkage::SolveImpl(const Linkage& L, Linkage* reference,
     for (const Vector2d& v : ws.local_) {
       ws.length_scale_ = std::max(ws.length_scale_, v.lpNorm<Eigen::Infinity>());
     }
+  }
+
+  if (with_derivatives && ws.grad_entries_stale_) {
+    ws.FillGradEntries();
+    ws.grad_entries_stale_ = false;
   }
 
   // rows (x, y) += M * d(list)/dp over the differentiated columns: `list` is a point (its
@@ -1482,6 +1514,204 @@ void LinkageWorkspace::ScatterColumns(const double* compact, double* full) const
 }
 
 // ---------------------------------------------------------------------------------------------
+// Motion along a path of the crank and the parameters (SolveMotion).
+
+Termination SolveMotion(const Linkage& L, const Eigen::Ref<const VectorX>& p, double crank_angle,
+                        double crank_rate, double crank_acceleration,
+                        const Eigen::Ref<const VectorX>& parameter_rate,
+                        const Eigen::Ref<const VectorX>& parameter_acceleration,
+                        LinkageWorkspace* wsp) {
+  PRIMER_DEMAND(wsp != nullptr);
+  LinkageWorkspace& ws = *wsp;
+  PRIMER_THROW_UNLESS(parameter_rate.size() == ws.nact_ && parameter_acceleration.size() == ws.nact_,
+                      "linkage SolveMotion: parameter rates and accelerations have sizes ",
+                      parameter_rate.size(), " and ", parameter_acceleration.size(),
+                      ", the workspace differentiates ", ws.nact_, " parameters");
+  // Positions, and at unit crank rate the crank partials h_φ.
+  const Termination t =
+      Linkage::SolveImpl(L, nullptr, p, crank_angle, 1.0, 0.0, /*with_derivatives=*/false, &ws);
+  if (t != Termination::kConverged) return t;
+  const int nl = L.num_links();
+  const int na = L.num_angles();
+  for (int i = 0; i < na; ++i) ws.out_crank_partial_[i] = ws.out_rate_[i];
+
+  // Local points' motion: l̇ = g ṗ, l̈ = g p̈ + ṗᵀ H ṗ over the differentiated columns (g the
+  // coordinate's gradient; H ṗ by central differences of g along ṗ where it is not affine).
+  const int npoints = static_cast<int>(L.points_.size());
+  double reach = 0.0;
+  for (int c = 0; c < ws.nact_; ++c) {
+    const int i = ws.parameter_of_column_[c];
+    const double size = L.mechanism_.parameters[i].dimension == Dimension::kAngle
+                            ? std::max(std::abs(p[i]), 1.0)
+                            : std::max(std::abs(p[i]), ws.length_scale_);
+    reach = std::max(reach, std::abs(parameter_rate[c]) / size);
+  }
+  const double h = reach > 0.0 ? 1e-4 / reach : 1.0;
+  for (int i = 0; i < npoints; ++i) {
+    const PointDefinition& def = *L.points_[i];
+    double rate[2] = {0.0, 0.0}, acceleration[2] = {0.0, 0.0};
+    for (int axis = 0; axis < 2; ++axis) {
+      if (!(axis == 0 ? ws.differentiated_x_[i] : ws.differentiated_y_[i])) continue;
+      const Expression& e = axis == 0 ? def.x : def.y;
+      const int offset = axis == 0 ? ws.gradient_offset_x_[i] : ws.gradient_offset_y_[i];
+      const double* g = (axis == 0 ? ws.gradient_x_.data() : ws.gradient_y_.data()) + offset;
+      const int* cols = (axis == 0 ? ws.columns_x_.data() : ws.columns_y_.data()) + offset;
+      const std::size_t nd = e.dependencies().size();
+      double gp[Expression::kMaxDependencies], gm[Expression::kMaxDependencies];
+      const bool affine = axis == 0 ? ws.affine_x_[i] : ws.affine_y_[i];
+      if (!affine && reach > 0.0) {
+        ws.probe_p_ = p;
+        for (int c = 0; c < ws.nact_; ++c)
+          ws.probe_p_[ws.parameter_of_column_[c]] += h * parameter_rate[c];
+        e.Evaluate(ws.probe_p_, gp);
+        ws.probe_p_ = p;
+        for (int c = 0; c < ws.nact_; ++c)
+          ws.probe_p_[ws.parameter_of_column_[c]] -= h * parameter_rate[c];
+        e.Evaluate(ws.probe_p_, gm);
+      }
+      for (std::size_t k = 0; k < nd; ++k) {
+        const int c = cols[k];
+        if (c < 0) continue;
+        rate[axis] += g[k] * parameter_rate[c];
+        acceleration[axis] += g[k] * parameter_acceleration[c];
+        if (!affine && reach > 0.0) {
+          acceleration[axis] += (gp[k] - gm[k]) / (2.0 * h) * parameter_rate[c];
+        }
+      }
+    }
+    ws.local_rate_[i] = Vector2d(rate[0], rate[1]);
+    ws.local_acceleration_[i] = Vector2d(acceleration[0], acceleration[1]);
+  }
+
+  // A point's velocity and acceleration on its body, its local vector moving too:
+  // v = ȯ + θ̇ perp(R l) + R l̇,  a = ö + θ̈ perp(R l) - θ̇² R l + 2 θ̇ perp(R l̇) + R l̈.
+  struct Motion {
+    Vector2d v, a;
+  };
+  auto point_motion = [&](const Linkage::BodyPoint& bp) {
+    const int b = bp.body;
+    const Matrix2d& r = ws.r_[b];
+    const Vector2d rl = r * ws.local_[bp.point], rld = r * ws.local_rate_[bp.point];
+    const double w = ws.thd_[b];
+    return Motion{ws.od_[b] + w * Perp(rl) + rld,
+                  ws.odd_[b] + ws.thdd_[b] * Perp(rl) - w * w * rl + 2.0 * w * Perp(rld) +
+                      r * ws.local_acceleration_[bp.point]};
+  };
+  // The origin o = K - R k of a body pinned at K (motion `k`) by its local point `point`.
+  auto set_origin = [&](int b, int point, const Motion& k) {
+    const Matrix2d& r = ws.r_[b];
+    const Vector2d rk = r * ws.local_[point], rkd = r * ws.local_rate_[point];
+    const double w = ws.thd_[b];
+    ws.od_[b] = k.v - w * Perp(rk) - rkd;
+    ws.odd_[b] = k.a - ws.thdd_[b] * Perp(rk) + w * w * rk - 2.0 * w * Perp(rkd) -
+                 r * ws.local_acceleration_[point];
+  };
+
+  // The crank about its ground pivot.
+  {
+    const Linkage::CrankStep& c = L.crank_;
+    ws.thd_[c.body] = crank_rate;
+    ws.thdd_[c.body] = crank_acceleration;
+    set_origin(c.body, c.crank_point, point_motion(c.ground_point));
+  }
+  for (int step_id : L.step_order_) {
+    if (step_id >= 0) {
+      const Linkage::DyadStep& d = L.dyads_[step_id];
+      const int A = d.body_a, B = d.body_b;
+      const Motion k1 = point_motion(d.k1), k2 = point_motion(d.k2);
+      const Matrix2d& ra = ws.r_[A];
+      const Matrix2d& rb = ws.r_[B];
+      const Vector2d wa = ra * (ws.local_[d.a_j] - ws.local_[d.a1]);
+      const Vector2d wb = rb * (ws.local_[d.b_j] - ws.local_[d.b2]);
+      const Vector2d wad = ra * (ws.local_rate_[d.a_j] - ws.local_rate_[d.a1]);
+      const Vector2d wbd = rb * (ws.local_rate_[d.b_j] - ws.local_rate_[d.b2]);
+      const Vector2d wadd = ra * (ws.local_acceleration_[d.a_j] - ws.local_acceleration_[d.a1]);
+      const Vector2d wbdd = rb * (ws.local_acceleration_[d.b_j] - ws.local_acceleration_[d.b2]);
+      // M = [perp(wA), -perp(wB)] and its inverse (as in the solve; Solve checked det).
+      const double det = wa.y() * wb.x() - wa.x() * wb.y();
+      Matrix2d minv;
+      minv << -wb.x(), -wb.y(), -wa.x(), -wa.y();
+      minv *= 1.0 / det;
+      const Vector2d rates = minv * (k2.v - k1.v + wbd - wad);
+      const double wA = rates.x(), wB = rates.y();
+      const Vector2d accels =
+          minv * (k2.a - k1.a + wA * wA * wa - wB * wB * wb - 2.0 * wA * Perp(wad) +
+                  2.0 * wB * Perp(wbd) + wbdd - wadd);
+      ws.thd_[A] = wA;
+      ws.thd_[B] = wB;
+      ws.thdd_[A] = accels.x();
+      ws.thdd_[B] = accels.y();
+      set_origin(A, d.a1, k1);
+      set_origin(B, d.b2, k2);
+    } else {
+      // A Newton group: Φ_q (q̇, q̈) = -(known bodies' point motion and the unknown bodies'
+      // own local terms), with the Jacobian factored by the solve at this configuration.
+      const int n = -step_id - 1;
+      const Linkage::NewtonStep& step = L.newton_[n];
+      VectorX& res = ws.residual_[n];
+      const int nb = static_cast<int>(step.bodies.size());
+      // Unknown bodies first at zero velocity: their points' motion is then the local terms
+      // alone (R l̇ and R l̈), which join the right-hand side.
+      for (int b : step.bodies) {
+        ws.od_[b].setZero();
+        ws.thd_[b] = 0.0;
+      }
+      for (std::size_t e = 0; e < step.joints.size(); ++e) {
+        const auto& jt = step.joints[e];
+        res.segment<2>(2 * e) = -(point_motion(jt.a).v - point_motion(jt.b).v);
+      }
+      VectorX& qd = ws.qd_[n];
+      qd = ws.lu_[n].solve(res);
+      for (int i = 0; i < nb; ++i) {
+        ws.od_[step.bodies[i]] = qd.segment<2>(3 * i);
+        ws.thd_[step.bodies[i]] = qd[3 * i + 2];
+      }
+      // Accelerations: the same with the unknown bodies' accelerations zero (their points'
+      // centripetal, Coriolis and local terms join the right-hand side).
+      for (int b : step.bodies) {
+        ws.odd_[b].setZero();
+        ws.thdd_[b] = 0.0;
+      }
+      for (std::size_t e = 0; e < step.joints.size(); ++e) {
+        const auto& jt = step.joints[e];
+        res.segment<2>(2 * e) = -(point_motion(jt.a).a - point_motion(jt.b).a);
+      }
+      VectorX& qdd = ws.qdd_[n];
+      qdd = ws.lu_[n].solve(res);
+      for (int i = 0; i < nb; ++i) {
+        ws.odd_[step.bodies[i]] = qdd.segment<2>(3 * i);
+        ws.thdd_[step.bodies[i]] = qdd[3 * i + 2];
+      }
+    }
+  }
+  for (int i = 0; i < nl; ++i) {
+    ws.out_rate_[i] = ws.thd_[i + 1];
+    ws.out_acceleration_[i] = ws.thdd_[i + 1];
+  }
+  for (std::size_t r = 0; r < L.mechanism_.relative_angles.size(); ++r) {
+    const RelativeAngle& rel = L.mechanism_.relative_angles[r];
+    const int i = nl + static_cast<int>(r);
+    ws.out_rate_[i] = ws.out_rate_[rel.plus_link] - ws.out_rate_[rel.minus_link];
+    ws.out_acceleration_[i] =
+        ws.out_acceleration_[rel.plus_link] - ws.out_acceleration_[rel.minus_link];
+    ws.out_crank_partial_[i] =
+        ws.out_crank_partial_[rel.plus_link] - ws.out_crank_partial_[rel.minus_link];
+  }
+  for (int i = 0; i < na; ++i) {
+    if (!std::isfinite(ws.out_rate_[i]) || !std::isfinite(ws.out_acceleration_[i])) {
+      ws.solved_ = false;
+      ws.failed_group_ = -1;
+      ws.failure_ = ::primer::internal::Concatenate(
+          "linkage SolveMotion: non-finite rate or acceleration of ", L.angle_names_[i],
+          " at crank angle ", RadiansToDegrees(crank_angle), " deg");
+      return Termination::kNumericalFailure;
+    }
+  }
+  ws.solved_motion_ = true;
+  return Termination::kConverged;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Second-order derivatives along a direction (SolveCurvature).
 
 namespace {
@@ -1707,6 +1937,9 @@ Termination SolveCurvature(const Linkage& L, const Eigen::Ref<const VectorX>& di
                       "linkage SolveCurvature: the workspace holds no successful "
                       "Solve of mechanism '",
                       L.mechanism_.name, "'");
+  PRIMER_THROW_UNLESS(!ws.solved_motion_,
+                      "linkage SolveCurvature: the workspace's last solve was SolveMotion (total "
+                      "rates); Solve again first");
   PRIMER_THROW_UNLESS(direction.size() == ws.nact_, "linkage SolveCurvature: direction has size ",
                       direction.size(), ", the workspace differentiates ", ws.nact_, " parameters");
   // One pass per block of columns with gradients; one without them (values only).

@@ -139,6 +139,9 @@ class Linkage {
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
                                     LinkageWorkspace*, bool, bool);
+  friend Termination SolveMotion(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
+                                 double, const Eigen::Ref<const VectorX>&,
+                                 const Eigen::Ref<const VectorX>&, LinkageWorkspace*);
   friend Termination internal::SolveInto(const Linkage&, const Eigen::Ref<const VectorX>&,
                                          double, double, double, bool, LinkageWorkspace*,
                                          double*, double*);
@@ -231,6 +234,9 @@ class LinkageWorkspace {
   /// link vectors, not from the angle): a caller that needs the rotation need not take sin and
   /// cos of angle(i) again.
   Vector2d unit(int i) const;
+  /// After SolveMotion: ∂θ_i/∂φ (rad per rad of crank), the rate at unit crank rate with the
+  /// parameters held; after Solve it equals rate(i) / crank rate (not kept: read rate(i)).
+  double crank_partial(int i) const { return out_crank_partial_[i]; }
   /// d angle(i) / d p and d rate(i) / d p: rows of size num_parameters (valid only after a
   /// Solve with derivatives).
   auto d_angle(int i) const { return out_d_angle_.row(i); }
@@ -281,6 +287,9 @@ class LinkageWorkspace {
                            double, bool, LinkageWorkspace*);
   friend Termination SolveCurvature(const Linkage&, const Eigen::Ref<const VectorX>&,
                                     LinkageWorkspace*, bool, bool);
+  friend Termination SolveMotion(const Linkage&, const Eigen::Ref<const VectorX>&, double, double,
+                                 double, const Eigen::Ref<const VectorX>&,
+                                 const Eigen::Ref<const VectorX>&, LinkageWorkspace*);
   friend Termination internal::SolveInto(const Linkage&, const Eigen::Ref<const VectorX>&,
                                          double, double, double, bool, LinkageWorkspace*,
                                          double*, double*);
@@ -343,7 +352,15 @@ class LinkageWorkspace {
   // Local points (SI) and the parameters they were evaluated at.
   VectorX evaluated_at_;
   bool evaluated_ = false;
-  std::vector<char> parameter_changed_;  // per parameter, since evaluated_at_ (Solve scratch)
+  // Per parameter k the point coordinates (2 i + axis) that read it:
+  // readers_[reader_begin_[k] .. reader_begin_[k + 1]); Solve's scratch to collect the ones a
+  // parameter change makes stale, each once.
+  std::vector<int> reader_begin_, readers_;
+  std::vector<char> coordinate_dirty_;
+  std::vector<int> dirty_coordinates_;
+  // The gradient entries (and ground rows) lag the local points until a solve with
+  // derivatives fills them.
+  bool grad_entries_stale_ = true;
   double length_scale_ = 1e-3;  // largest local coordinate (m), for round-off targets
   std::vector<Vector2d> local_;
   std::vector<double> gradient_x_, gradient_y_;  // flattened per point, Expression order
@@ -374,6 +391,10 @@ class LinkageWorkspace {
   std::vector<internal::TaylorJetN<0>> taylor_values_;
   // Per Newton group: equations x (3 + 3 kTaylorBlock), one column per Taylor-Jet entry.
   std::vector<MatrixX> taylor_rhs_, taylor_sol_;
+  // SolveMotion: each point's local velocity and acceleration along the parameters' path.
+  std::vector<Vector2d> local_rate_, local_acceleration_;
+  VectorX out_crank_partial_;
+  bool solved_motion_ = false;       // the last solve was SolveMotion (total rates)
   bool solved_ = false;              // the last Solve succeeded
   bool solved_derivatives_ = false;  // ... and computed the first derivatives
   // Outputs.
@@ -431,5 +452,32 @@ Termination Solve(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
 Termination SolveCurvature(const Linkage& linkage, const Eigen::Ref<const VectorX>& direction,
                            LinkageWorkspace* workspace, bool with_gradients = true,
                            bool with_rates = true);
+
+/// Positions and the motion along a path on which the crank and the differentiated parameters
+/// (LinkageWorkspace::SetDerivativeParameters, e.g. a plant's primer lengths) move together:
+/// crank rate φ̇ and acceleration φ̈, parameter rates ṗ (`parameter_rate`) and accelerations p̈
+/// (`parameter_acceleration`), one entry per differentiated parameter in the order of
+/// workspace->derivative_parameters(). Afterwards rate(i) and acceleration(i) are the total time
+/// derivatives
+///   θ̇ = h_φ φ̇ + h_p ṗ,   θ̈ = h_φ φ̈ + h_p p̈ + h_φφ φ̇² + 2 φ̇ h_φp ṗ + ṗᵀ h_pp ṗ,
+/// crank_partial(i) = h_φ, and angle(i), unit(i), transmission and residual are those of Solve.
+/// This is what a plant's double right-hand side reads (plant/plant_dynamics.h), without
+/// derivative rows: one Solve without derivatives at unit crank rate, then one pass over the
+/// plan with the local points moving, l̇ = (∂l/∂p) ṗ and l̈ = (∂l/∂p) p̈ + ṗᵀ (∂²l/∂p²) ṗ (zero
+/// for a coordinate affine in the parameters; else the central difference of its exact gradient
+/// along ṗ, as in SolveCurvature), differentiating each dyad's closure (1) twice in time:
+///   M [θ̇A; θ̇B] = K̇2 - K̇1 + R_B u̇B - R_A u̇A,
+///   M [θ̈A; θ̈B] = K̈2 - K̈1 + θ̇A² wA - θ̇B² wB - 2 θ̇A perp(R_A u̇A) + 2 θ̇B perp(R_B u̇B)
+///                 + R_B üB - R_A üA,
+/// and each Newton group's loop equations likewise with its factored Jacobian. Equal to Solve
+/// with derivatives followed by SolveCurvature along ṗ (and along p̈ for its first order), to
+/// round-off. Leaves no derivative rows, and SolveCurvature refuses the workspace until the
+/// next Solve (its rates are the total ones). Does not allocate, except to write a failure.
+/// @return as Solve. @throws primer::Error if a rate vector has the wrong size.
+Termination SolveMotion(const Linkage& linkage, const Eigen::Ref<const VectorX>& p,
+                        double crank_angle, double crank_rate, double crank_acceleration,
+                        const Eigen::Ref<const VectorX>& parameter_rate,
+                        const Eigen::Ref<const VectorX>& parameter_acceleration,
+                        LinkageWorkspace* workspace);
 
 }  // namespace primer::linkage

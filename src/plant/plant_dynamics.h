@@ -44,10 +44,14 @@
 /// p̈ = -ṗ/τ where the rate limit r is inactive (0 where it saturates), u the command.
 ///
 /// Primer curvature: the term h_pp[ṗ, ṗ] of (C1), per wing and joint, only when that wing's
-/// ṗ ≠ 0 (else it is zero with all its derivatives). It comes from the linkage's analytic
-/// second derivatives along ṗ (linkage::SolveCurvature, at the configuration of the wing's
-/// solve, no extra solves): the double path reads only the value ṗᵀ h_pp ṗ (a quarter of the
-/// work); the Jet path also reads its partial derivatives ∂/∂φ = ṗᵀ (h_φ)_pp ṗ,
+/// ṗ ≠ 0 (else it is zero with all its derivatives). The double path takes the whole of
+/// (C1)'s rates from one linkage::SolveMotion along the path of the crank and the primers:
+/// θ̇ = h_φ φ̇ + h_p ṗ and θ̈ without the φ̈ term, h_φφ φ̇² + 2 φ̇ h_φp ṗ + ṗᵀ h_pp ṗ + h_p p̈,
+/// and h_φ, with no derivative rows and no curvature pass (the same values as the composition
+/// below to round-off, tests/linkage; 162 -> 125 ms for a second of flight with the primers
+/// moving). The Jet path composes them: the linkage's analytic second derivatives along ṗ
+/// (linkage::SolveCurvature, at the configuration of the wing's solve, no extra solves), and
+/// their partial derivatives ∂/∂φ = ṗᵀ (h_φ)_pp ṗ,
 /// ∂/∂ṗ = 2 h_pp ṗ and ∂/∂p_k = ∂(ṗᵀ h_pp ṗ)/∂p_k. It agrees with the central difference of
 /// the analytic h_p it replaced (step 1e-6 m) to 2.0e-7 of the largest value over a cycle
 /// (tests/linkage), the difference's own truncation error.
@@ -67,7 +71,8 @@
 /// difference in p remains. The primer-curvature term's Jet is its double value plus the
 /// partial derivatives above times the slopes of φ, p and ṗ. So the Jet's derivative is that
 /// of the double function (to the φ-difference's round-off), and its value is the double value
-/// exactly (the same solves, in the same order, feed both).
+/// exactly while the primers rest (the same solve feeds both) and to round-off while they move
+/// (the double path's SolveMotion against the Jet path's composition).
 
 #include <cmath>
 #include <string>
@@ -554,6 +559,39 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     VectorX& params = ws->params[side];
     for (int k = 0; k < ns; ++k) {
       params[model.site_parameter(k)] = Value(x[lay.PrimerIndex(side, k)]);
+    }
+    if constexpr (kIsDouble) {
+      if (moving[side]) {
+        // The total θ̇ and the θ̈ of (C1) without the φ̈ term, in one solve along the path of
+        // the crank and the primers (linkage::SolveMotion; file comment, "Primer curvature"):
+        // no derivative rows, no curvature pass.
+        double pdot_value[kMaxPrimerSites], pddot_value[kMaxPrimerSites];
+        for (int k = 0; k < ns; ++k) {
+          PRIMER_DEMAND(lw->derivative_parameters()[k] == model.site_parameter(k));
+          pdot_value[k] = pdot[side][k];
+          pddot_value[k] = pddot[side][k];
+        }
+        if (linkage::SolveMotion(model.linkage(), params, phi_value, phi_dot, 0.0,
+                                 Eigen::Map<const VectorX>(pdot_value, ns),
+                                 Eigen::Map<const VectorX>(pddot_value, ns),
+                                 lw) != Termination::kConverged) {
+          ws->failure = (side == 0 ? "left wing: " : "right wing: ") + lw->failure();
+          return false;
+        }
+        const int angle[2] = {model.shoulder_angle(), model.distal_angle()};
+        for (int j = 0; j < 2; ++j) {
+          const Vector2d unit = lw->unit(angle[j]);
+          unit_cos[side][j] = unit.x();
+          unit_sin[side][j] = unit.y();
+          th[side][j] = lw->angle(angle[j]);
+          J[side][j] = lw->crank_partial(angle[j]);
+          thd[side][j] = lw->rate(angle[j]);
+          thdd_b[side][j] = lw->acceleration(angle[j]);
+          ws->joint_angle[side][j] = th[side][j];
+          ws->joint_rate[side][j] = thd[side][j];
+        }
+        continue;
+      }
     }
     LinkageQuantities lq;
     const bool with_derivatives = !kIsDouble || moving[side];

@@ -648,6 +648,140 @@ TEST(Linkage, SolveCurvatureNeedsASolveAndADirectionPerDifferentiatedParameter) 
   EXPECT_THROW(SolveCurvature(linkage, VectorX::Constant(2, 0.1), &ws), Error);
   EXPECT_EQ(SolveCurvature(linkage, VectorX::Constant(1, 0.1), &ws), Termination::kConverged);
 }
+
+// ---------------------------------------------------------------------------------------------
+// Motion along a path of the crank and the parameters (SolveMotion).
+
+class LinkageMotion : public ::testing::TestWithParam<const char*> {};
+
+// Along φ(t) = φ + φ̇ t + φ̈ t²/2, p(t) = p + ṗ t + p̈ t²/2 (every parameter moving): SolveMotion's
+// total rate and acceleration against central differences in t of the angle and of the total
+// rate that Solve's first derivatives give along the path (h_φ φ̇(t) + h_p ṗ(t)); its crank
+// partial equals Solve's rate at unit crank rate.
+TEST_P(LinkageMotion, TotalRatesMatchTimeDifferencesAlongThePath) {
+  const Linkage linkage(TestMechanism(GetParam()));
+  const VectorX p0 = linkage.nominal_parameters();
+  const int na = linkage.num_angles(), np = linkage.num_parameters();
+  std::mt19937_64 rng = MakeRng();
+  std::uniform_real_distribution<double> angle(-kPi, kPi), rate(-70.0, 70.0);
+  for (int trial = 0; trial < 6; ++trial) {
+    const double phi = angle(rng), omega = rate(rng), alpha = 40.0 * rate(rng);
+    LinkageWorkspace ws(linkage);
+    ASSERT_EQ(SolveAt(linkage, p0, phi, omega, 0.0, false, &ws), Termination::kConverged)
+        << ws.failure();
+    const LinkageWorkspace seed = ws;
+    const VectorX v = TestDirection(linkage, ws, &rng);
+    const VectorX a = 30.0 * TestDirection(linkage, ws, &rng);
+    ASSERT_EQ(SolveMotion(linkage, p0, phi, omega, alpha, v, a, &ws), Termination::kConverged)
+        << ws.failure();
+    LinkageWorkspace unit = seed;
+    ASSERT_EQ(Solve(linkage, p0, phi, 1.0, 0.0, false, &unit), Termination::kConverged);
+    MatrixX analytic(2 * na, 1);
+    for (int i = 0; i < na; ++i) {
+      analytic(i, 0) = ws.rate(i);
+      analytic(na + i, 0) = ws.acceleration(i);
+      EXPECT_NEAR(ws.crank_partial(i), unit.rate(i), 1e-12 * (1.0 + std::abs(unit.rate(i))));
+      EXPECT_EQ(ws.angle(i), unit.angle(i));
+    }
+    // In units of kTime of t: the path turns at up to 70 rad/s, and the checker's step (6e-6)
+    // in t itself would leave a truncation error of 1e-6 relative (it falls as the step
+    // squared: 6e-10 at a step of 3e-7).
+    constexpr double kTime = 0.01;
+    analytic *= kTime;
+    auto f = [&](const VectorX& s) {
+      const double t = kTime * s[0];
+      LinkageWorkspace w = seed;
+      const VectorX pt = p0 + v * t + 0.5 * a * t * t, pdot = v + a * t;
+      EXPECT_EQ(Solve(linkage, pt, phi + omega * t + 0.5 * alpha * t * t, omega + alpha * t,
+                      0.0, true, &w),
+                Termination::kConverged);
+      VectorX out(2 * na);
+      for (int i = 0; i < na; ++i) {
+        out[i] = w.angle(i);
+        out[na + i] = w.rate(i) + w.d_angle(i).dot(pdot.head(np).transpose());
+      }
+      return out;
+    };
+    primer::testing::DerivativeCheckOptions options;
+    options.relative_tolerance = 1e-6;
+    options.absolute_tolerance = 1e-9 * analytic.cwiseAbs().maxCoeff();
+    EXPECT_TRUE(primer::testing::JacobianMatches(f, VectorX::Zero(1), analytic, options))
+        << GetParam() << " at crank " << RadiansToDegrees(phi) << " deg, seed " << Seed();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Mechanisms, LinkageMotion,
+                         ::testing::Values("aerobat", "fourbar", "triad"));
+
+// The plant's use (only the primer sites moving): the same θ̇ and θ̈ as the former composition
+// of Solve with the sites' derivatives and SolveCurvature along ṗ,
+//   θ̇ = rate + h_p ṗ,  θ̈ = acceleration + h_p p̈ + 2 h_φp φ̇ ṗ + ṗᵀ h_pp ṗ,
+// over a cycle, to round-off; with every rate zero, Solve's own rate and acceleration.
+TEST(LinkageMotion, PrimerSitesEqualSolveWithDerivativesAndCurvature) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  const VectorX p = linkage.nominal_parameters();
+  const std::vector<int> sites = {linkage.ParameterIndex("L3b"), linkage.ParameterIndex("L5a"),
+                                  linkage.ParameterIndex("L5b")};
+  LinkageWorkspace motion(linkage), former(linkage);
+  motion.SetDerivativeParameters(sites);
+  former.SetDerivativeParameters(sites);
+  VectorX pdot(3), pddot(3);
+  pdot << 0.1, -0.05, 0.02;  // m/s
+  pddot << -10.0, 5.0, 0.0;  // m/s²: the lag's -ṗ/τ on two sites, one held at its rate limit
+  const double omega = 62.8, alpha = 3.0;
+  for (int k = 0; k < 36; ++k) {
+    const double phi = -0.5 * kPi + k * 2.0 * kPi / 36;
+    ASSERT_EQ(Solve(linkage, p, phi, omega, alpha, true, &former), Termination::kConverged);
+    ASSERT_EQ(SolveCurvature(linkage, pdot, &former, false, false), Termination::kConverged);
+    ASSERT_EQ(SolveMotion(linkage, p, phi, omega, alpha, pdot, pddot, &motion),
+              Termination::kConverged);
+    for (int i = 0; i < linkage.num_angles(); ++i) {
+      double hp = 0.0, hpp = 0.0, bp = 0.0;
+      for (int c = 0; c < 3; ++c) {
+        hp += former.d_angle(i)[sites[c]] * pdot[c];
+        hpp += former.d_angle(i)[sites[c]] * pddot[c];
+        bp += former.d_rate(i)[sites[c]] * pdot[c];  // φ̇ h_φp ṗ
+      }
+      const double rate = former.rate(i) + hp;
+      const double acceleration = former.acceleration(i) + hpp + 2.0 * bp + former.curvature(i);
+      EXPECT_NEAR(motion.rate(i), rate, 1e-12 * std::abs(omega))
+          << linkage.angle_names()[i] << " at crank " << RadiansToDegrees(phi) << " deg";
+      EXPECT_NEAR(motion.acceleration(i), acceleration, 1e-11 * omega * omega)
+          << linkage.angle_names()[i] << " at crank " << RadiansToDegrees(phi) << " deg";
+    }
+    const VectorX zero = VectorX::Zero(3);
+    ASSERT_EQ(SolveMotion(linkage, p, phi, omega, alpha, zero, zero, &motion),
+              Termination::kConverged);
+    for (int i = 0; i < linkage.num_angles(); ++i) {
+      EXPECT_NEAR(motion.rate(i), former.rate(i), 1e-13 * omega);
+      EXPECT_NEAR(motion.acceleration(i), former.acceleration(i), 1e-12 * omega * omega);
+    }
+  }
+}
+
+TEST(LinkageMotion, DoesNotAllocateAndTheCurvatureRefusesItsTotalRates) {
+  const Linkage linkage(LoadMechanism("aerobat"));
+  LinkageWorkspace ws(linkage);
+  ws.SetDerivativeParameters({linkage.ParameterIndex("L3b"), linkage.ParameterIndex("L5b")});
+  VectorX p = linkage.nominal_parameters();
+  const VectorX v = VectorX::Constant(2, 0.05), a = VectorX::Constant(2, -5.0);
+  ASSERT_EQ(SolveMotion(linkage, p, 0.1, 60.0, 0.0, v, a, &ws), Termination::kConverged);
+  p[linkage.ParameterIndex("L3b")] += 1e-4;  // a new parameter vector: local points again
+  long allocations = -1;
+  Termination t = Termination::kNotRun;
+  {
+    primer::testing::AllocationCounter counter;
+    t = SolveMotion(linkage, p, 0.2, 60.0, 0.0, v, a, &ws);
+    allocations = counter.count();
+  }
+  EXPECT_EQ(t, Termination::kConverged);
+  EXPECT_EQ(allocations, 0);
+  EXPECT_THROW(SolveCurvature(linkage, v, &ws), Error);
+  EXPECT_THROW(SolveMotion(linkage, p, 0.2, 60.0, 0.0, VectorX::Zero(3), a, &ws), Error);
+  ASSERT_EQ(Solve(linkage, p, 0.2, 60.0, 0.0, false, &ws), Termination::kConverged);
+  EXPECT_EQ(SolveCurvature(linkage, v, &ws), Termination::kConverged);
+}
+
 }  // namespace
 }  // namespace primer::linkage
 
