@@ -491,8 +491,6 @@ LinkageWorkspace::LinkageWorkspace(const Linkage& linkage)
   }
   coordinate_dirty_.assign(2 * npoints, 0);
   dirty_coordinates_.assign(2 * npoints, 0);
-  local_rate_.assign(npoints, Vector2d::Zero());
-  local_acceleration_.assign(npoints, Vector2d::Zero());
   out_crank_partial_ = VectorX::Zero(na);
   failure_.reserve(256);
   std::vector<int> all(np_);
@@ -632,6 +630,13 @@ void LinkageWorkspace::SetDerivativeParameters(const std::vector<int>& parameter
     offset_x += def->x.dependencies().size();
     offset_y += def->y.dependencies().size();
   }
+  moving_coordinates_.clear();
+  for (std::size_t i = 0; i < differentiated_x_.size(); ++i) {
+    if (differentiated_x_[i]) moving_coordinates_.push_back(2 * static_cast<int>(i));
+    if (differentiated_y_[i]) moving_coordinates_.push_back(2 * static_cast<int>(i) + 1);
+  }
+  local_rate_.assign(L.points_.size(), Vector2d::Zero());
+  local_acceleration_.assign(L.points_.size(), Vector2d::Zero());
 }
 
 void LinkageWorkspace::BuildGradStructure() {
@@ -1537,7 +1542,6 @@ Termination SolveMotion(const Linkage& L, const Eigen::Ref<const VectorX>& p, do
 
   // Local points' motion: l̇ = g ṗ, l̈ = g p̈ + ṗᵀ H ṗ over the differentiated columns (g the
   // coordinate's gradient; H ṗ by central differences of g along ṗ where it is not affine).
-  const int npoints = static_cast<int>(L.points_.size());
   double reach = 0.0;
   for (int c = 0; c < ws.nact_; ++c) {
     const int i = ws.parameter_of_column_[c];
@@ -1547,40 +1551,38 @@ Termination SolveMotion(const Linkage& L, const Eigen::Ref<const VectorX>& p, do
     reach = std::max(reach, std::abs(parameter_rate[c]) / size);
   }
   const double h = reach > 0.0 ? 1e-4 / reach : 1.0;
-  for (int i = 0; i < npoints; ++i) {
+  // Only the coordinates that read a differentiated parameter move; the others' entries stay 0
+  // (set so with the columns).
+  for (const int coordinate : ws.moving_coordinates_) {
+    const int i = coordinate / 2, axis = coordinate % 2;
     const PointDefinition& def = *L.points_[i];
-    double rate[2] = {0.0, 0.0}, acceleration[2] = {0.0, 0.0};
-    for (int axis = 0; axis < 2; ++axis) {
-      if (!(axis == 0 ? ws.differentiated_x_[i] : ws.differentiated_y_[i])) continue;
-      const Expression& e = axis == 0 ? def.x : def.y;
-      const int offset = axis == 0 ? ws.gradient_offset_x_[i] : ws.gradient_offset_y_[i];
-      const double* g = (axis == 0 ? ws.gradient_x_.data() : ws.gradient_y_.data()) + offset;
-      const int* cols = (axis == 0 ? ws.columns_x_.data() : ws.columns_y_.data()) + offset;
-      const std::size_t nd = e.dependencies().size();
-      double gp[Expression::kMaxDependencies], gm[Expression::kMaxDependencies];
-      const bool affine = axis == 0 ? ws.affine_x_[i] : ws.affine_y_[i];
-      if (!affine && reach > 0.0) {
-        ws.probe_p_ = p;
-        for (int c = 0; c < ws.nact_; ++c)
-          ws.probe_p_[ws.parameter_of_column_[c]] += h * parameter_rate[c];
-        e.Evaluate(ws.probe_p_, gp);
-        ws.probe_p_ = p;
-        for (int c = 0; c < ws.nact_; ++c)
-          ws.probe_p_[ws.parameter_of_column_[c]] -= h * parameter_rate[c];
-        e.Evaluate(ws.probe_p_, gm);
-      }
-      for (std::size_t k = 0; k < nd; ++k) {
-        const int c = cols[k];
-        if (c < 0) continue;
-        rate[axis] += g[k] * parameter_rate[c];
-        acceleration[axis] += g[k] * parameter_acceleration[c];
-        if (!affine && reach > 0.0) {
-          acceleration[axis] += (gp[k] - gm[k]) / (2.0 * h) * parameter_rate[c];
-        }
-      }
+    const Expression& e = axis == 0 ? def.x : def.y;
+    const int offset = axis == 0 ? ws.gradient_offset_x_[i] : ws.gradient_offset_y_[i];
+    const double* g = (axis == 0 ? ws.gradient_x_.data() : ws.gradient_y_.data()) + offset;
+    const int* cols = (axis == 0 ? ws.columns_x_.data() : ws.columns_y_.data()) + offset;
+    const std::size_t nd = e.dependencies().size();
+    double gp[Expression::kMaxDependencies], gm[Expression::kMaxDependencies];
+    const bool curved = !(axis == 0 ? ws.affine_x_[i] : ws.affine_y_[i]) && reach > 0.0;
+    if (curved) {
+      ws.probe_p_ = p;
+      for (int c = 0; c < ws.nact_; ++c)
+        ws.probe_p_[ws.parameter_of_column_[c]] += h * parameter_rate[c];
+      e.Evaluate(ws.probe_p_, gp);
+      ws.probe_p_ = p;
+      for (int c = 0; c < ws.nact_; ++c)
+        ws.probe_p_[ws.parameter_of_column_[c]] -= h * parameter_rate[c];
+      e.Evaluate(ws.probe_p_, gm);
     }
-    ws.local_rate_[i] = Vector2d(rate[0], rate[1]);
-    ws.local_acceleration_[i] = Vector2d(acceleration[0], acceleration[1]);
+    double rate = 0.0, acceleration = 0.0;
+    for (std::size_t k = 0; k < nd; ++k) {
+      const int c = cols[k];
+      if (c < 0) continue;
+      rate += g[k] * parameter_rate[c];
+      acceleration += g[k] * parameter_acceleration[c];
+      if (curved) acceleration += (gp[k] - gm[k]) / (2.0 * h) * parameter_rate[c];
+    }
+    ws.local_rate_[i][axis] = rate;
+    ws.local_acceleration_[i][axis] = acceleration;
   }
 
   // A point's velocity and acceleration on its body, its local vector moving too:

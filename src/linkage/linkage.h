@@ -391,7 +391,9 @@ class LinkageWorkspace {
   std::vector<internal::TaylorJetN<0>> taylor_values_;
   // Per Newton group: equations x (3 + 3 kTaylorBlock), one column per Taylor-Jet entry.
   std::vector<MatrixX> taylor_rhs_, taylor_sol_;
-  // SolveMotion: each point's local velocity and acceleration along the parameters' path.
+  // SolveMotion: each point's local velocity and acceleration along the parameters' path, and
+  // the coordinates (2 i + axis) that read a differentiated parameter (the others stay 0).
+  std::vector<int> moving_coordinates_;
   std::vector<Vector2d> local_rate_, local_acceleration_;
   VectorX out_crank_partial_;
   bool solved_motion_ = false;       // the last solve was SolveMotion (total rates)
