@@ -1528,7 +1528,8 @@ Termination SolveMotion(const Linkage& L, const Eigen::Ref<const VectorX>& p, do
                         LinkageWorkspace* wsp) {
   PRIMER_DEMAND(wsp != nullptr);
   LinkageWorkspace& ws = *wsp;
-  PRIMER_THROW_UNLESS(parameter_rate.size() == ws.nact_ && parameter_acceleration.size() == ws.nact_,
+  PRIMER_THROW_UNLESS(parameter_rate.size() == ws.nact_ &&
+                          parameter_acceleration.size() == ws.nact_,
                       "linkage SolveMotion: parameter rates and accelerations have sizes ",
                       parameter_rate.size(), " and ", parameter_acceleration.size(),
                       ", the workspace differentiates ", ws.nact_, " parameters");

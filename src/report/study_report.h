@@ -9,8 +9,8 @@
 /// sites (work per correction and the ratio), the linkage drawings side by side (nominal with
 /// the paper's sites, best with its sites) and the gait overlay, figures of merit, the
 /// closed-loop validation metrics of the finalists and of the paper's sites, the Pareto front,
-/// the convergence history of the tasks that reached a feasible design, the finalists and the reasons the other
-/// evaluations were rejected, and the study in effect.
+/// the convergence history of the tasks that reached a feasible design, the finalists and the
+/// reasons the other evaluations were rejected, and the study in effect.
 
 #include <cstddef>
 #include <map>
