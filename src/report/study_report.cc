@@ -1,6 +1,8 @@
 #include "report/study_report.h"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <cmath>
 #include <limits>
 #include <map>
@@ -8,6 +10,8 @@
 #include <utility>
 
 #include "common/error.h"
+#include "common/fields.h"
+#include "control/mpc_controller.h"
 #include "report/sensitivity_report.h"
 #include "study/design_study.h"
 #include "sensitivity/sensitivity.h"
@@ -242,6 +246,123 @@ std::vector<ParetoRow> FoldParetoRepeats(const json& pareto) {
   return rows;
 }
 
+namespace {
+
+// A double as the shortest text that reads back to it.
+std::string ShortestText(double v) {
+  char buffer[40];
+  for (int precision = 6; precision <= 17; ++precision) {
+    std::snprintf(buffer, sizeof buffer, "%.*g", precision, v);
+    if (std::strtod(buffer, nullptr) == v) break;
+  }
+  return buffer;
+}
+
+}  // namespace
+
+std::vector<ValidationCommand> ValidationCommands(const json& validation,
+                                                  const std::map<std::string, double>& duration_s,
+                                                  const std::string& plant_file) {
+  auto need = [](const json& j, const char* key) -> const json& {
+    PRIMER_THROW_UNLESS(j.is_object() && j.contains(key), "study report: study.validation lacks '",
+                        key, "'");
+    return j[key];
+  };
+  const std::string controller = need(validation, "controller").get<std::string>();
+  std::vector<std::string> common_caveats;
+  std::string flags = " --controller " + controller;
+  if (controller == "mpc") {
+    const json& mpc = need(validation, "mpc");
+    const json& cost = need(mpc, "cost");
+    flags += " --solver " + need(mpc, "solver").get<std::string>() + " --mpc-mode " +
+             need(mpc, "mode").get<std::string>() + " --mpc-nodes " +
+             std::to_string(need(mpc, "horizon_nodes").get<int>()) + " --mpc-iterations " +
+             std::to_string(need(mpc, "real_time_iterations").get<int>()) + " --mpc-c1 " +
+             ShortestText(need(cost, "attitude_weight").get<double>()) + " --mpc-c2 " +
+             ShortestText(need(cost, "rate_weight").get<double>()) + " --mpc-cv " +
+             ShortestText(need(cost, "primer_rate_weight").get<double>()) +
+             " --mpc-predictor-states " + need(mpc, "predictor_states").get<std::string>() +
+             " --mpc-primer-modes " + need(mpc, "primer_modes").get<std::string>() +
+             " --mpc-actuator-margin " + ShortestText(need(mpc, "actuator_margin").get<double>());
+    const double roll_target = need(mpc, "roll_target_deg").get<double>();
+    if (roll_target != 0.0) {
+      flags += " --roll-target " + ShortestText(roll_target) + " --roll-target-time-constant " +
+               ShortestText(need(mpc, "roll_target_time_constant_s").get<double>());
+    }
+    // The options simulate has no flag for: the command flies simulate's defaults there.
+    json defaults = FieldsToJson(control::MpcOptions{});
+    std::vector<std::string> unflagged;
+    auto check = [&](const json& given, const json& fallback, const std::string& prefix,
+                     const std::vector<std::string>& flagged) {
+      for (auto it = given.begin(); it != given.end(); ++it) {
+        if (std::find(flagged.begin(), flagged.end(), it.key()) != flagged.end()) continue;
+        if (it->is_object()) continue;
+        if (!fallback.contains(it.key()) || fallback[it.key()] != *it) {
+          unflagged.push_back(prefix + it.key() + " = " + it->dump());
+        }
+      }
+    };
+    check(mpc, defaults, "mpc.",
+          {"solver", "mode", "horizon_nodes", "real_time_iterations", "predictor_states",
+           "primer_modes", "actuator_margin", "roll_target_deg", "roll_target_time_constant_s",
+           "roll_target_turn_rate_radps", "cost"});
+    check(cost, defaults["cost"], "mpc.cost.",
+          {"attitude_weight", "rate_weight", "primer_rate_weight"});
+    for (const std::string& u : unflagged) {
+      common_caveats.push_back("the validation set " + u +
+                               ", which primer simulate has no flag for (it flies its default)");
+    }
+    if (roll_target != 0.0) {
+      common_caveats.push_back("a roll target's turn: primer simulate chooses it with "
+                               "--roll-target-turn (auto: coordinated in free flight)");
+    }
+  } else if (controller == "pd") {
+    common_caveats.push_back(
+        "the validation's PD (pd_gain_factor, pd_roll_angle_gain_per_s, pd_kd_m_per_radps2) is "
+        "sized from the design's authority; primer simulate --controller pd flies its own "
+        "--pd-kp / --pd-kd, so this flight is not the validation's");
+  }
+  const double time_step = need(validation, "time_step_s").get<double>();
+  if (need(validation, "controller_period_s").get<double>() != 5e-3) {
+    common_caveats.push_back("the validation's controller_period_s (primer simulate updates "
+                             "the controller every 5 ms)");
+  }
+  std::vector<ValidationCommand> out;
+  for (const json& sc : need(validation, "scenarios")) {
+    ValidationCommand c;
+    c.scenario = need(sc, "name").get<std::string>();
+    std::string cmd = "primer simulate --plant " + plant_file;
+    if (need(sc, "stand").get<std::string>() == "roll_gimbal") {
+      cmd += " --stand wind_tunnel --free-rotations roll";
+    } else if (need(sc, "trim").get<bool>()) {
+      cmd += " --initial trim";
+    } else {
+      cmd += " --stand free";
+    }
+    const char* kicks[3][2] = {{"roll_kick_radps", "--roll-rate"},
+                               {"pitch_kick_radps", "--pitch-rate"},
+                               {"yaw_kick_radps", "--yaw-rate"}};
+    for (const auto& [key, flag] : kicks) {
+      const double kick = need(sc, key).get<double>();
+      if (kick != 0.0) cmd += std::string(" ") + flag + " " + ShortestText(kick);
+    }
+    cmd += flags;
+    const auto d = duration_s.find(c.scenario);
+    if (d != duration_s.end()) cmd += " --duration " + ShortestText(d->second);
+    // Beside the study directory, not in it: primer study refuses a directory holding files it
+    // did not write.
+    cmd += " --time-step " + ShortestText(time_step) + " --out ../fly_" + c.scenario;
+    c.command = cmd;
+    c.caveats = common_caveats;
+    if (d == duration_s.end()) {
+      c.caveats.push_back("no flight of this scenario is recorded: its duration (cycles / "
+                          "flapping frequency) is left to primer simulate's 1 s");
+    }
+    out.push_back(std::move(c));
+  }
+  return out;
+}
+
 ConvergenceLines BestSoFarByTask(const std::vector<study::EvaluationRecord>& records,
                                  const std::map<int, std::string>& labels,
                                  std::size_t max_lines) {
@@ -425,6 +546,35 @@ HtmlReport StudyHtmlReport(const json& summary,
     } else {
       page.AddTable(t);
     }
+  }
+
+  // How to fly the best design's validation again.
+  if (study.contains("validation") && summary.value("best_finalist", -1) >= 0) {
+    std::map<std::string, double> durations;
+    const json& finalists = summary.value("finalists", json::array());
+    const int best = summary.value("best_finalist", -1);
+    if (best < static_cast<int>(finalists.size())) {
+      for (const json& s : finalists[best]["validation"]["result"].value("scenarios",
+                                                                          json::array())) {
+        if (s.contains("duration_s") && s["duration_s"].is_number()) {
+          durations[s.value("name", "")] = s["duration_s"].get<double>();
+        }
+      }
+    }
+    std::string text;
+    std::vector<std::string> caveats;
+    for (const ValidationCommand& c : ValidationCommands(study["validation"], durations,
+                                                         "best_plant.yaml")) {
+      text += c.command + "\n";
+      for (const std::string& v : c.caveats) {
+        if (std::find(caveats.begin(), caveats.end(), v) == caveats.end()) caveats.push_back(v);
+      }
+    }
+    page.AddParagraph("To fly the best design's validation again, from this directory (each "
+                      "flight's trajectory, summary and report go to ../fly_<scenario>/, "
+                      "beside it):");
+    page.AddPreformatted(text);
+    for (const std::string& v : caveats) page.AddNote("Not the same flight: " + v + ".");
   }
 
   ClosedLoopResponses(summary, records, &page);

@@ -58,6 +58,23 @@ ConvergenceLines BestSoFarByTask(const std::vector<study::EvaluationRecord>& rec
                                  const std::map<int, std::string>& labels,
                                  std::size_t max_lines);
 
+/// The `primer simulate` command that flies one validation scenario of the study again on a
+/// plant file (best_plant.yaml for the best design), with every controller setting the
+/// validation used spelled out (none left to simulate's own defaults, whose lead margin is
+/// 0.1, not the studies' usual 0.9). `caveats` lists what the command cannot reproduce (an MPC
+/// option simulate has no flag for that differs from its default, a PD validation's gains);
+/// empty when the flight is the validation's own.
+struct ValidationCommand {
+  std::string scenario;
+  std::string command;
+  std::vector<std::string> caveats;
+};
+/// `validation`: summary.json's study.validation; `duration_s` per scenario name, from the
+/// validation records (cycles / flapping frequency). @throws primer::Error naming a missing key.
+std::vector<ValidationCommand> ValidationCommands(const nlohmann::json& validation,
+                                                  const std::map<std::string, double>& duration_s,
+                                                  const std::string& plant_file);
+
 /// The report page. `summary` is summary.json, `records` the log.
 /// @throws primer::Error naming the key for a summary that lacks what the report needs.
 HtmlReport StudyHtmlReport(const nlohmann::json& summary,

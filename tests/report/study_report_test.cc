@@ -9,6 +9,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "common/error.h"
+#include "common/fields.h"
+#include "control/mpc_controller.h"
+
 namespace primer::report {
 namespace {
 
@@ -146,6 +150,55 @@ TEST(StudyBriefReport, ListsTheBestDesignsFlightsAgainstThePapersSites) {
       << text;
   EXPECT_NE(text.find("free: 1.46, 11.8 deg (paper's sites: 0.93, 6.5 deg)"), std::string::npos)
       << text;
+}
+
+// The validation settings of summary.json as `primer simulate` flags: every MPC setting simulate
+// has a flag for is spelled out (its own lead margin default, 0.1, is not the study's 0.9), the
+// stand and kick mapped, and a setting it cannot pass named as a caveat.
+TEST(ValidationCommands, SpellOutTheValidationsControllerAndNameWhatTheyCannotPass) {
+  json validation = {
+      {"controller", "mpc"},
+      {"controller_period_s", 0.005},
+      {"time_step_s", 1e-4},
+      {"mpc", FieldsToJson(control::MpcOptions{})},
+      {"scenarios",
+       {{{"name", "gimbal"}, {"stand", "roll_gimbal"}, {"trim", false}, {"roll_kick_radps", 6.0},
+         {"pitch_kick_radps", 0.0}, {"yaw_kick_radps", 0.0}, {"cycles", 5.0}},
+        {{"name", "free"}, {"stand", "free"}, {"trim", true}, {"roll_kick_radps", 0.0},
+         {"pitch_kick_radps", -2.5}, {"yaw_kick_radps", 0.0}, {"cycles", 3.0}}}},
+  };
+  validation["mpc"]["actuator_margin"] = 0.9;
+  std::vector<ValidationCommand> c =
+      ValidationCommands(validation, {{"gimbal", 0.5}, {"free", 0.3}}, "best_plant.yaml");
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c[0].scenario, "gimbal");
+  EXPECT_EQ(c[0].command,
+            "primer simulate --plant best_plant.yaml --stand wind_tunnel --free-rotations roll "
+            "--roll-rate 6 --controller mpc --solver sqp --mpc-mode real_time --mpc-nodes 5 "
+            "--mpc-iterations 1 --mpc-c1 1 --mpc-c2 0.001 --mpc-cv 0.001 "
+            "--mpc-predictor-states reduced --mpc-primer-modes all --mpc-actuator-margin 0.9 "
+            "--duration 0.5 --time-step 0.0001 --out ../fly_gimbal");
+  EXPECT_TRUE(c[0].caveats.empty());
+  EXPECT_NE(c[1].command.find("--initial trim --pitch-rate -2.5 --controller mpc"),
+            std::string::npos)
+      << c[1].command;
+  EXPECT_NE(c[1].command.find("--duration 0.3 "), std::string::npos) << c[1].command;
+
+  // A setting without a flag, and a flight with no recorded duration.
+  validation["mpc"]["max_iterations"] = 7;
+  c = ValidationCommands(validation, {{"gimbal", 0.5}}, "best_plant.yaml");
+  ASSERT_EQ(c[0].caveats.size(), 1u);
+  EXPECT_NE(c[0].caveats[0].find("mpc.max_iterations = 7"), std::string::npos);
+  EXPECT_EQ(c[1].caveats.size(), 2u);
+  EXPECT_EQ(c[1].command.find("--duration"), std::string::npos);
+
+  // The PD's validation gains are not simulate's.
+  validation["controller"] = "pd";
+  c = ValidationCommands(validation, {{"gimbal", 0.5}}, "p.yaml");
+  EXPECT_NE(c[0].command.find("--controller pd --duration"), std::string::npos) << c[0].command;
+  ASSERT_EQ(c[0].caveats.size(), 1u);
+  EXPECT_NE(c[0].caveats[0].find("not the validation's"), std::string::npos);
+  EXPECT_THROW(ValidationCommands(json::object(), {}, "p.yaml"), Error);
 }
 
 }  // namespace
