@@ -11,12 +11,14 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "common/fields.h"
 #include "cli_test_util.h"
 #include "control/jet_code.h"
 #include "plant/plant_io.h"
 #include "plant/plant_model.h"
 #include "report/plot.h"
 #include "report/simulation_report.h"
+#include "report/study_report.h"
 
 namespace primer::cli {
 namespace {
@@ -328,6 +330,43 @@ TEST_F(SimulateCommand, MpcOnTheRollGimbalWritesItsSolveStatistics) {
   EXPECT_EQ(s["attitude_band"]["angle_deg"], 2.0);
   const std::string report = Read(dir_ / "o" / "report.html");
   EXPECT_NE(report.find("MPC solve time per update"), std::string::npos);
+}
+
+// The commands a study report prints to fly its best design's validation again
+// (report::ValidationCommands) are ones primer simulate accepts, and it flies them with the
+// study's settings, not its own defaults (a lead margin of 0.9, not 0.1).
+TEST_F(SimulateCommand, StudyReportsValidationCommandRunsWithTheStudysSettings) {
+  nlohmann::json validation = {
+      {"controller", "mpc"},
+      {"controller_period_s", 0.005},
+      {"time_step_s", 1e-4},
+      {"mpc", FieldsToJson(control::MpcOptions{})},
+      {"scenarios",
+       {{{"name", "gimbal"}, {"stand", "roll_gimbal"}, {"trim", false}, {"roll_kick_radps", 6.0},
+         {"pitch_kick_radps", 0.0}, {"yaw_kick_radps", 0.0}, {"cycles", 5.0}}}},
+  };
+  validation["mpc"]["actuator_margin"] = 0.9;
+  validation["mpc"]["cost"]["rate_weight"] = 3e-3;
+  const std::vector<report::ValidationCommand> commands =
+      report::ValidationCommands(validation, {{"gimbal", 0.05}}, "aerobat");
+  ASSERT_EQ(commands.size(), 1u);
+  EXPECT_TRUE(commands[0].caveats.empty());
+  std::vector<std::string> args;
+  std::istringstream words(commands[0].command);
+  for (std::string w; words >> w;) args.push_back(w);
+  ASSERT_GE(args.size(), 3u);
+  ASSERT_EQ(args[0], "primer");
+  args.erase(args.begin());
+  ASSERT_EQ(args[args.size() - 2], "--out");
+  args.back() = Path("o");
+  const Result r = Primer(args);
+  ASSERT_EQ(r.code, 0) << r.err << "\n" << commands[0].command;
+  const auto s = nlohmann::json::parse(Read(dir_ / "o" / "summary.json"));
+  EXPECT_EQ(s["stand"].get<std::string>().rfind("wind_tunnel", 0), 0u) << s["stand"];
+  EXPECT_NE(s["stand"].get<std::string>().find("free rotations: roll"), std::string::npos);
+  EXPECT_EQ(s["settings"]["controller"]["options"]["actuator_margin"], 0.9);
+  EXPECT_EQ(s["settings"]["controller"]["options"]["cost"]["rate_weight"], 3e-3);
+  EXPECT_EQ(s["mpc"]["solves"], 10);
 }
 
 // A commanded bank on the roll gimbal, as a user runs it (issue 11, deliverable 8): the shaped
