@@ -48,7 +48,7 @@
 /// (C1)'s rates from one linkage::SolveMotion along the path of the crank and the primers:
 /// θ̇ = h_φ φ̇ + h_p ṗ and θ̈ without the φ̈ term, h_φφ φ̇² + 2 φ̇ h_φp ṗ + ṗᵀ h_pp ṗ + h_p p̈,
 /// and h_φ, with no derivative rows and no curvature pass (the same values as the composition
-/// below to round-off, tests/linkage; 162 -> 125 ms for a second of flight with the primers
+/// below to round-off, tests/linkage; 162 -> 117 ms for a second of flight with the primers
 /// moving). The Jet path composes them: the linkage's analytic second derivatives along ṗ
 /// (linkage::SolveCurvature, at the configuration of the wing's solve, no extra solves), and
 /// their partial derivatives ∂/∂φ = ṗᵀ (h_φ)_pp ṗ,
