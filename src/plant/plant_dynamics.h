@@ -594,7 +594,9 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
       }
     }
     LinkageQuantities lq;
-    const bool with_derivatives = !kIsDouble || moving[side];
+    // A double pass gets here only with the wing's primers at rest (moving ones took
+    // SolveMotion above): no derivative rows.
+    const bool with_derivatives = !kIsDouble;
     if (!internal::ReadLinkage(model, params, phi_value, with_derivatives, lw, &lq)) {
       ws->failure = (side == 0 ? "left wing: " : "right wing: ") + lw->failure();
       return false;
