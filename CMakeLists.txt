@@ -25,6 +25,9 @@ if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x8
   set(primer_jet_variants_default ON)
 endif()
 option(PRIMER_JET_VARIANTS "Build the predictor's Jet passes for AVX2 and AVX-512 too, chosen at run time" ${primer_jet_variants_default})
+# The aerodynamic kernels also for AVX2 and AVX-512, picked at run time (aero/aero_code.h); the
+# same conditions as the Jet variants.
+option(PRIMER_AERO_VARIANTS "Build the aerodynamic kernels for AVX2 and AVX-512 too, chosen at run time" ${primer_jet_variants_default})
 add_feature_info(tests PRIMER_BUILD_TESTS "GoogleTest suite under tests/")
 add_feature_info(benchmarks PRIMER_BUILD_BENCHMARKS "Google Benchmark binaries under benchmarks/")
 add_feature_info(check_malloc PRIMER_CHECK_MALLOC "EIGEN_RUNTIME_NO_MALLOC in tests")
@@ -34,6 +37,7 @@ add_feature_info(sanitize PRIMER_SANITIZE "ASan + UBSan on our targets")
 add_feature_info(fuzz PRIMER_FUZZ "libFuzzer targets under tests/fuzz")
 add_feature_info(native PRIMER_NATIVE "-march=native on every target (binaries run only on this CPU type)")
 add_feature_info(jet_variants PRIMER_JET_VARIANTS "AVX2 / AVX-512 predictor Jet passes, dispatched at run time")
+add_feature_info(aero_variants PRIMER_AERO_VARIANTS "AVX2 / AVX-512 aerodynamic kernels, dispatched at run time")
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Ceres REQUIRED)

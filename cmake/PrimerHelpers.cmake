@@ -124,3 +124,24 @@ function(primer_embed_builtins output namespace getter)
     file(WRITE "${output}" "${content}")
   endif()
 endfunction()
+
+# primer_add_variant_object(<owner> <object library> <variant>): after building the object
+# library (one variant of some source compiled for another instruction set), checks its objects
+# with cmake/CheckVariantObject.cmake (no symbol the linker could merge with the baseline's, no
+# vector register in the static initializer, no FMA), then links them into <owner>, which
+# depends on the check.
+function(primer_add_variant_object owner objects variant)
+  set(stamp "${CMAKE_CURRENT_BINARY_DIR}/${objects}.checked")
+  add_custom_command(
+    OUTPUT "${stamp}"
+    COMMAND "${CMAKE_COMMAND}" "-DOBJECTS=$<TARGET_OBJECTS:${objects}>"
+            "-DNM=${CMAKE_NM}" "-DOBJDUMP=${CMAKE_OBJDUMP}" "-DSTAMP=${stamp}"
+            -P "${PROJECT_SOURCE_DIR}/cmake/CheckVariantObject.cmake"
+    DEPENDS ${objects} $<TARGET_OBJECTS:${objects}>
+            "${PROJECT_SOURCE_DIR}/cmake/CheckVariantObject.cmake"
+    COMMENT "Checking the ${variant} variant ${objects} for mergeable symbols"
+    VERBATIM COMMAND_EXPAND_LISTS)
+  add_custom_target(${objects}_check DEPENDS "${stamp}")
+  target_sources(${owner} PRIVATE $<TARGET_OBJECTS:${objects}>)
+  add_dependencies(${owner} ${objects}_check)
+endfunction()

@@ -5,10 +5,12 @@
 
 #include <cmath>
 #include <memory>
+#include <string>
 
 #include <benchmark/benchmark.h>
 #include <ceres/jet.h>
 
+#include "aero/aero_code.h"
 #include "plant/plant_dynamics.h"
 #include "plant/plant_io.h"
 #include "plant/simulate.h"
@@ -126,14 +128,16 @@ BENCHMARK(BM_MujocoOneSecond)->Unit(benchmark::kMillisecond);
 // flip every 5 ms between a quarter of each site's stroke above and below nominal, the two
 // wings in opposite phase (a roll command). Every right-hand side then needs the linkage
 // derivatives and the primer-curvature term.
-BENCHMARK_DEFINE_F(PlantFixture, BM_PlantOneSecondMoving)(benchmark::State& state) {
+// One second with square-wave primer commands every 5 ms, as a controller produces.
+void FlyMovingSecond(const PlantModel& model, const VectorX& x0, PlantWorkspace* ws,
+                     benchmark::State& state) {
   PlantOptions options;
-  VectorX x = x0_;
-  const int ns = model_->num_sites();
-  const VectorX nominal = model_->NominalCommands();
+  VectorX x = x0;
+  const int ns = model.num_sites();
+  const VectorX nominal = model.NominalCommands();
   VectorX u_high = nominal, u_low = nominal;
   for (int k = 0; k < ns; ++k) {
-    const double quarter = 0.25 * (model_->site_max(k) - model_->site_min(k));
+    const double quarter = 0.25 * (model.site_max(k) - model.site_min(k));
     u_high[k] += quarter;
     u_high[ns + k] -= quarter;
     u_low[k] -= quarter;
@@ -141,10 +145,10 @@ BENCHMARK_DEFINE_F(PlantFixture, BM_PlantOneSecondMoving)(benchmark::State& stat
   }
   constexpr int kStepsPerFlip = 50;  // 5 ms at 1e-4 s
   for (auto _ : state) {
-    x = x0_;
+    x = x0;
     for (int i = 0; i < 10000; ++i) {
       const VectorX& u = (i / kStepsPerFlip) % 2 == 0 ? u_high : u_low;
-      if (Step(*model_, options, u, 1e-4, false, x, ws_.get()) != Termination::kConverged) {
+      if (Step(model, options, u, 1e-4, false, x, ws) != Termination::kConverged) {
         state.SkipWithError("the flight failed");
         return;
       }
@@ -156,8 +160,33 @@ BENCHMARK_DEFINE_F(PlantFixture, BM_PlantOneSecondMoving)(benchmark::State& stat
       benchmark::Counter(10000.0 * static_cast<double>(state.iterations()),
                          benchmark::Counter::kIsRate);
 }
+
+BENCHMARK_DEFINE_F(PlantFixture, BM_PlantOneSecondMoving)(benchmark::State& state) {
+  FlyMovingSecond(*model_, x0_, ws_.get(), state);
+}
 BENCHMARK_REGISTER_F(PlantFixture, BM_PlantOneSecondMoving)
     ->Name("PlantFixture/BM_PlantOneSecond/primers_moving")
+    ->Unit(benchmark::kMillisecond);
+
+// The same moving second with the aerodynamic kernels in each instruction set side by side
+// (aero/aero_code.h: 0 baseline, 1 AVX2, 2 AVX-512; a code this build or CPU lacks is
+// skipped). The benchmarks above run the process's code (the best, or PRIMER_AERO_CODE).
+BENCHMARK_DEFINE_F(PlantFixture, BM_PlantOneSecondMovingCode)(benchmark::State& state) {
+  const aero::AeroCode code = static_cast<aero::AeroCode>(state.range(0));
+  if (!aero::AeroCodeAvailable(code)) {
+    state.SkipWithError("this build or CPU cannot run this code");
+    return;
+  }
+  const aero::internal::AeroKernels* before =
+      aero::internal::ExchangeActiveAeroKernels(&aero::internal::AeroKernelsFor(code));
+  FlyMovingSecond(*model_, x0_, ws_.get(), state);
+  aero::internal::ExchangeActiveAeroKernels(before);
+  state.SetLabel(std::string(aero::ToString(code)));
+}
+BENCHMARK_REGISTER_F(PlantFixture, BM_PlantOneSecondMovingCode)
+    ->Name("PlantFixture/BM_PlantOneSecond/primers_moving/code")
+    ->ArgName("code")
+    ->DenseRange(0, 2)
     ->Unit(benchmark::kMillisecond);
 
 BENCHMARK_DEFINE_F(PlantFixture, BM_PlantRhs)(benchmark::State& state) {

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <utility>
 
-#include "aero/strip_math.h"
+#include "aero/aero_code.h"
 
 namespace primer::aero {
 namespace {
@@ -102,61 +102,26 @@ StripFlowValues::StripFlowValues(int n)
 
 namespace internal {
 
-// The loop of EvaluateStripFlows. Its own function so that the restrict qualifiers are on
-// parameters (where GCC honours them): with them the loop needs no run-time alias checks and is
-// vectorized.
-template <bool kDerivatives>
-void StripFlowLoop(const QuasiSteadyFit& fit, int n, const double* __restrict vx_,
-                   const double* __restrict vz_, const double* __restrict speed_,
-                   double* __restrict alpha_, double* __restrict sign_, double* __restrict cl_,
-                   double* __restrict cd_, double* __restrict sin_alpha_,
-                   double* __restrict alpha_dvx_, double* __restrict alpha_dvz_,
-                   double* __restrict cl_da_, double* __restrict cd_da_,
-                   double* __restrict cos_alpha_) {
-  for (int j = 0; j < n; ++j) {
-    const double vx = vx_[j], vz = vz_[j], u = speed_[j];
-    // Reversed flow (vx < 0, StripFlow): s = -1, and U - vx = U + |vx| (the same rounding).
-    // s from the sign bit of vx + 0 (which turns -0 into +0, as vx < 0 does): a ?: here GCC
-    // turns into branches that stop the vectorization.
-    const double sign = 2.0 * std::copysign(0.5, vx + 0.0);
-    const double d = u + std::abs(vx);
-    const double tau = -vz * (1.0 / d);  // tan(α/2), |τ| <= 1 since U >= |vz|
-    const double alpha = 2.0 * Atan(tau);
-    const double alpha_deg = alpha * (1.0 / kRadiansPerDegree);
-    double sin_l, cos_l, sin_d, cos_d;
-    SinCos((fit.cl_rate * alpha_deg - fit.cl_phase_deg) * kRadiansPerDegree, &sin_l, &cos_l);
-    SinCos((fit.cd_rate * alpha_deg - fit.cd_phase_deg) * kRadiansPerDegree, &sin_d, &cos_d);
-    const double tau2 = tau * tau;
-    alpha_[j] = alpha;
-    sign_[j] = sign;
-    cl_[j] = (fit.cl0 + fit.cl1 * sin_l) * sign;
-    cd_[j] = fit.cd0 - fit.cd1 * cos_d;
-    sin_alpha_[j] = (2.0 * tau) / (1.0 + tau2);
-    if constexpr (kDerivatives) {
-      // α = 2 atan(-vz/d), d = U + s vx: ∂α/∂vx = 2 vz (vx/U + s) / (d² + vz²),
-      // ∂α/∂vz = 2 (vz²/U - d) / (d² + vz²).
-      const double inv_u = 1.0 / u;
-      const double scale = 2.0 / (d * d + vz * vz);
-      alpha_dvx_[j] = scale * vz * (vx * inv_u + sign);
-      alpha_dvz_[j] = scale * (vz * vz * inv_u - d);
-      cl_da_[j] = sign * (fit.cl1 * fit.cl_rate) * cos_l;
-      cd_da_[j] = (fit.cd1 * fit.cd_rate) * sin_d;
-      cos_alpha_[j] = (1.0 - tau2) / (1.0 + tau2);
-    }
-  }
-}
-
 template <bool kDerivatives>
 void EvaluateStripFlows(const QuasiSteadyFit& fit, double epsilon, StripFlowValues* f) {
-  // U = sqrt(vx² + vz² + ε²) as an Eigen array expression: its square root is the vector
-  // instruction, where std::sqrt in the loop would keep a scalar errno path.
-  f->speed.array() = (f->vx.array().square() + f->vz.array().square() + epsilon * epsilon).sqrt();
-  StripFlowLoop<kDerivatives>(fit, static_cast<int>(f->vx.size()), f->vx.data(), f->vz.data(),
-                              f->speed.data(), f->alpha.data(), f->lift_sign.data(),
-                              f->lift_coefficient.data(), f->drag_coefficient.data(),
-                              f->sin_alpha.data(), f->alpha_dvx.data(), f->alpha_dvz.data(),
-                              f->lift_coefficient_dalpha.data(), f->drag_coefficient_dalpha.data(),
-                              f->cos_alpha.data());
+  StripFlowArrays a;
+  a.n = static_cast<int>(f->vx.size());
+  a.vx = f->vx.data();
+  a.vz = f->vz.data();
+  a.speed = f->speed.data();
+  a.alpha = f->alpha.data();
+  a.lift_sign = f->lift_sign.data();
+  a.lift_coefficient = f->lift_coefficient.data();
+  a.drag_coefficient = f->drag_coefficient.data();
+  a.sin_alpha = f->sin_alpha.data();
+  a.alpha_dvx = f->alpha_dvx.data();
+  a.alpha_dvz = f->alpha_dvz.data();
+  a.lift_coefficient_dalpha = f->lift_coefficient_dalpha.data();
+  a.drag_coefficient_dalpha = f->drag_coefficient_dalpha.data();
+  a.cos_alpha = f->cos_alpha.data();
+  // The kernel of the process's instruction set (aero_code.h): the same bits whichever.
+  const AeroKernels& k = ActiveAeroKernels();
+  (kDerivatives ? k.strip_flow_derivatives : k.strip_flow_values)(fit, epsilon, a);
 }
 
 template void EvaluateStripFlows<false>(const QuasiSteadyFit&, double, StripFlowValues*);

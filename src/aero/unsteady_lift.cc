@@ -76,6 +76,8 @@ bool UnsteadyLiftOptions::IsValid(std::string* why) const {
 UnsteadyLiftModel::UnsteadyLiftModel(const LiftingLineGeometry& geometry,
                                      const UnsteadyLiftOptions& options)
     : geometry_(geometry), options_(options) {
+  // A bad PRIMER_AERO_CODE is refused here, before any evaluation (aero_code.h).
+  internal::ActiveAeroKernels();
   std::string why;
   PRIMER_THROW_UNLESS(geometry.IsValid(&why), why);
   PRIMER_THROW_UNLESS(options.IsValid(&why), why);

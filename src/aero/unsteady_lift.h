@@ -72,6 +72,7 @@
 
 #include <Eigen/Core>
 
+#include "aero/aero_code.h"
 #include "common/eigen_types.h"
 #include "common/error.h"
 #include "common/fields.h"
@@ -212,20 +213,6 @@ struct UnsteadyLiftWorkspace {
 
 namespace internal {
 
-// y = A x (A: rows × cols, column-major, contiguous) for doubles, the sizes fixed at compile
-// time: the accumulators stay in registers and GCC vectorizes over the rows. Row i is summed
-// in the order k = 0, 1, ..., cols-1 (a(i,0) x0 first), as in MatVec below for every T.
-template <int kRows, int kCols>
-inline void MatVecFixed(const double* a, const double* x, double* y) {
-  // Fixed-size Eigen, element-wise only (a scaled column added to the accumulator), so that the
-  // order of the sum stays ours; Eigen keeps the accumulator in vector registers.
-  const Eigen::Map<const Eigen::Matrix<double, kRows, kCols>> matrix(a);
-  Eigen::Matrix<double, kRows, 1> acc = matrix.col(0) * x[0];
-  for (int k = 1; k < kCols; ++k) acc += matrix.col(k) * x[k];
-  Eigen::Map<Eigen::Matrix<double, kRows, 1>> result(y);
-  result = acc;
-}
-
 // The same for run-time sizes; the restrict qualifiers let GCC vectorize over the rows.
 inline void MatVecDynamic(const double* __restrict a, Eigen::Index rows, Eigen::Index cols,
                           const double* __restrict x, double* __restrict y) {
@@ -240,7 +227,7 @@ inline void MatVecDynamic(const double* __restrict a, Eigen::Index rows, Eigen::
 // y = A x for a double matrix and a T vector, without allocating. Every T sums row i in the
 // same order (k = 0, 1, ..., cols-1; no Eigen product, whose reduction order is its own), so
 // the double and Jet paths agree bit for bit. For double, the Aerobat's 16 stations take the
-// fixed-size kernel. For a Jet, a row's sum is accumulated in a local (value and derivative
+// kernel of the process's instruction set (aero_code.h; the same bits whichever). For a Jet, a row's sum is accumulated in a local (value and derivative
 // in registers) rather than in y. x and y must not alias.
 template <typename T, typename In, typename Out>
 void MatVec(const MatrixX& a, const In& x, Out&& y) {
@@ -248,7 +235,7 @@ void MatVec(const MatrixX& a, const In& x, Out&& y) {
   PRIMER_ASSERT(x.size() == cols && y.size() == rows);
   if constexpr (std::is_same_v<T, double>) {
     if (rows == 16 && cols == 16) {
-      MatVecFixed<16, 16>(a.data(), x.data(), y.data());
+      ActiveAeroKernels().matvec16(a.data(), x.data(), y.data());
     } else {
       MatVecDynamic(a.data(), rows, cols, x.data(), y.data());
     }

@@ -5,6 +5,7 @@
 
 #include <boost/program_options/errors.hpp>
 
+#include "aero/aero_code.h"
 #include "common/error.h"
 #include "control/jet_code.h"
 
@@ -67,8 +68,10 @@ int Run(const std::vector<std::string>& args, std::ostream& out, std::ostream& e
   const std::vector<std::string> rest(args.begin() + 1, args.end());
   try {
     // The commands that may build the MPC's predictor read PRIMER_JET_CODE
-    // (control/jet_code.h): a bad value is refused here, before any work or output.
+    // (control/jet_code.h), every one that evaluates aerodynamics PRIMER_AERO_CODE
+    // (aero/aero_code.h): a bad value is refused here, before any work or output.
     if (name == "simulate" || name == "study") control::DefaultJetCode();
+    aero::internal::AeroCodeFromEnvironment();
     return command->run(rest, out, err);
   } catch (const Error& e) {
     err << "error: " << e.what() << "\n(see 'primer " << name << " --help')\n";

@@ -38,7 +38,7 @@ if(PRIMER_JET_VARIANTS)
     set(isa_flags -mavx2)
     if(variant STREQUAL "Avx512")
       # Eigen refuses -mavx512f without -mfma (its bug 1638); -ffp-contract=off below keeps
-      # GCC from fusing, and CheckJetVariant.cmake fails the build on any FMA instruction.
+      # GCC from fusing, and CheckVariantObject.cmake fails the build on any FMA instruction.
       set(isa_flags -mavx512f -mfma)
     endif()
     add_library(primer_control_jet_${lower} OBJECT jet_code_variant.cc)
@@ -51,19 +51,7 @@ if(PRIMER_JET_VARIANTS)
     target_compile_definitions(primer_control_jet_${lower} PRIVATE PRIMER_JET_VARIANT=${variant}
                                EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
     target_compile_options(primer_control_jet_${lower} PRIVATE ${isa_flags} -ffp-contract=off)
-    set(stamp "${CMAKE_CURRENT_BINARY_DIR}/jet_${lower}.checked")
-    add_custom_command(
-      OUTPUT "${stamp}"
-      COMMAND "${CMAKE_COMMAND}" "-DOBJECTS=$<TARGET_OBJECTS:primer_control_jet_${lower}>"
-              "-DNM=${CMAKE_NM}" "-DOBJDUMP=${CMAKE_OBJDUMP}" "-DSTAMP=${stamp}"
-              -P "${PROJECT_SOURCE_DIR}/cmake/CheckJetVariant.cmake"
-      DEPENDS primer_control_jet_${lower} $<TARGET_OBJECTS:primer_control_jet_${lower}>
-              "${PROJECT_SOURCE_DIR}/cmake/CheckJetVariant.cmake"
-      COMMENT "Checking the ${variant} Jet variant for mergeable symbols"
-      VERBATIM COMMAND_EXPAND_LISTS)
-    add_custom_target(primer_control_jet_${lower}_check DEPENDS "${stamp}")
-    target_sources(primer_control PRIVATE $<TARGET_OBJECTS:primer_control_jet_${lower}>)
-    add_dependencies(primer_control primer_control_jet_${lower}_check)
+    primer_add_variant_object(primer_control primer_control_jet_${lower} ${variant})
     string(TOUPPER ${variant} upper)
     target_compile_definitions(primer_control PRIVATE PRIMER_HAVE_JET_${upper})
   endforeach()

@@ -26,7 +26,7 @@
 /// therefore `flatten`ed: everything it calls that has a body is inlined into it, and the
 /// variant's object defines no inline (weak) function for the linker to merge; its remaining
 /// calls go to out-of-line functions of the baseline build (the linkage solves, the strip
-/// loop), which are portable. cmake/CheckJetVariant.cmake fails the build if a variant's object
+/// loop), which are portable. cmake/CheckVariantObject.cmake fails the build if a variant's object
 /// defines a weak or unique symbol, if its static initializer uses a vector register, or if it
 /// contains an FMA instruction.
 ///

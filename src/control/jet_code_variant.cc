@@ -2,7 +2,7 @@
 // once per variant, with PRIMER_JET_VARIANT naming it (Avx2, Avx512) and that variant's ISA flags
 // (src/control/CMakeLists.txt). Everything the entries call that has a body is inlined into them
 // (`flatten`), so this object defines no inline function the linker could merge with the
-// baseline's (cmake/CheckJetVariant.cmake checks the object).
+// baseline's (cmake/CheckVariantObject.cmake checks the object).
 
 #include "control/jet_code.h"
 

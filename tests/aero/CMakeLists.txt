@@ -6,5 +6,6 @@ primer_add_test(aero_test
     aero_model_test.cc
     generalized_force_test.cc
     strip_math_test.cc
+    aero_code_test.cc
   DEPS primer::aero Ceres::ceres primer::test_allocation_counter)
 

@@ -306,6 +306,22 @@ TEST_F(SimulateCommand, BadJetCodeVariableIsRefusedBeforeAnyOutput) {
   EXPECT_FALSE(std::filesystem::exists(dir_ / "o"));
 }
 
+// So is a misspelled PRIMER_AERO_CODE (aero/aero_code.h), for any command.
+TEST_F(SimulateCommand, BadAeroCodeVariableIsRefusedBeforeAnyOutput) {
+  const char* old = std::getenv("PRIMER_AERO_CODE");
+  const std::string saved = old ? old : "";
+  ::setenv("PRIMER_AERO_CODE", "avx1024", 1);
+  const Result r = Primer({"simulate", "--duration", "0.01", "--out", Path("o")});
+  if (old) {
+    ::setenv("PRIMER_AERO_CODE", saved.c_str(), 1);
+  } else {
+    ::unsetenv("PRIMER_AERO_CODE");
+  }
+  EXPECT_EQ(r.code, kExitBadInput);
+  EXPECT_NE(r.err.find("PRIMER_AERO_CODE = 'avx1024'"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "o"));
+}
+
 // Ten 5 ms MPC updates on the roll gimbal after the seed's kick: every update recorded and
 // none failed, the closed-loop keys in summary.json, the solve plots in the report.
 TEST_F(SimulateCommand, MpcOnTheRollGimbalWritesItsSolveStatistics) {

@@ -3,9 +3,11 @@
 #include "plant/simulate.h"
 
 #include <cmath>
+#include <cstring>
 
 #include <gtest/gtest.h>
 
+#include "aero/aero_code.h"
 #include "common/error.h"
 #include "plant/plant_io.h"
 
@@ -125,6 +127,35 @@ TEST(Simulate, EqualPrimersKeepRollAndYawAtZero) {
   const SimulationSummary rolled =
       Simulate(model, options, model.InitialState(), u, 0.1, &trajectory);
   EXPECT_GT(std::abs(rolled.final_state[StateLayout::kBodyRate]), 1e-3);
+}
+
+// The aerodynamic kernels' instruction sets (aero/aero_code.h) round identically: the same
+// flight, primers moving and the unsteady lift on, ends in the same bits whichever runs.
+TEST(Simulate, EveryAeroCodeFliesTheSameBits) {
+  const PlantModel& model = Model();
+  PlantOptions options;
+  VectorX u = model.NominalCommands();
+  u[0] = model.site_max(0);
+  auto final_state = [&](aero::AeroCode code) {
+    const aero::internal::AeroKernels* before =
+        aero::internal::ExchangeActiveAeroKernels(&aero::internal::AeroKernelsFor(code));
+    const SimulationSummary s = Simulate(model, options, model.InitialState(), u, 0.03, nullptr);
+    aero::internal::ExchangeActiveAeroKernels(before);
+    EXPECT_TRUE(s.IsUsable()) << s.FullReport();
+    return s.final_state;
+  };
+  const VectorX expected = final_state(aero::AeroCode::kBaseline);
+  int compared = 0;
+  for (const aero::AeroCode code : {aero::AeroCode::kAvx2, aero::AeroCode::kAvx512}) {
+    if (!aero::AeroCodeAvailable(code)) continue;
+    const VectorX actual = final_state(code);
+    ASSERT_EQ(actual.size(), expected.size());
+    EXPECT_EQ(std::memcmp(actual.data(), expected.data(), sizeof(double) * expected.size()), 0)
+        << aero::ToString(code) << ": largest difference "
+        << (actual - expected).lpNorm<Eigen::Infinity>();
+    ++compared;
+  }
+  if (compared == 0) GTEST_SKIP() << "this build or CPU has no aerodynamic variant";
 }
 
 TEST(Simulate, SummaryAndTrajectory) {

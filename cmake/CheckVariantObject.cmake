@@ -1,8 +1,9 @@
-# cmake -DOBJECTS=<obj;...> -DNM=<nm> -DOBJDUMP=<objdump> -DSTAMP=<file> -P CheckJetVariant.cmake
+# cmake -DOBJECTS=<obj;...> -DNM=<nm> -DOBJDUMP=<objdump> -DSTAMP=<file> -P CheckVariantObject.cmake
 #
-# A Jet variant's object (src/control/jet_code_variant.cc, compiled for AVX2 or AVX-512) may be
-# linked next to the baseline code only if the linker cannot merge any of its functions with the
-# baseline's (control/jet_code.h, "Why this is safe to link"):
+# A variant's object (the same source compiled for AVX2 or AVX-512 next to the baseline build:
+# src/control/jet_code_variant.cc, src/aero/aero_kernels_variant.cc) may be linked next to the
+# baseline code only if the linker cannot merge any of its functions with the baseline's
+# (control/jet_code.h, "Why this is safe to link"; aero/aero_code.h):
 # - it defines no weak ('W', 'V', 'w', 'v') or unique ('u') symbol: each would be an inline
 #   function or variable the baseline also defines, and the linker keeps one of the two copies.
 #   DW.ref.__gxx_personality_v0 (the exception personality's address, data the same in every
@@ -15,7 +16,7 @@
 
 foreach(var OBJECTS NM OBJDUMP STAMP)
   if(NOT DEFINED ${var} OR "${${var}}" STREQUAL "")
-    message(FATAL_ERROR "CheckJetVariant.cmake: ${var} is not set")
+    message(FATAL_ERROR "CheckVariantObject.cmake: ${var} is not set")
   endif()
 endforeach()
 
@@ -23,7 +24,7 @@ foreach(object IN LISTS OBJECTS)
   execute_process(COMMAND "${NM}" --defined-only "${object}" OUTPUT_VARIABLE symbols
                   RESULT_VARIABLE nm_result ERROR_VARIABLE nm_error)
   if(NOT nm_result EQUAL 0)
-    message(FATAL_ERROR "CheckJetVariant: ${NM} failed on ${object}: ${nm_error}")
+    message(FATAL_ERROR "CheckVariantObject: ${NM} failed on ${object}: ${nm_error}")
   endif()
   string(REPLACE "\n" ";" lines "${symbols}")
   set(mergeable "")
@@ -38,7 +39,7 @@ foreach(object IN LISTS OBJECTS)
   endforeach()
   if(mergeable)
     list(JOIN mergeable "\n  " text)
-    message(FATAL_ERROR "CheckJetVariant: ${object} defines symbols the linker could merge with "
+    message(FATAL_ERROR "CheckVariantObject: ${object} defines symbols the linker could merge with "
                         "the baseline build's (an inline function not inlined into the flattened "
                         "entry; control/jet_code.h):\n  ${text}")
   endif()
@@ -46,7 +47,7 @@ foreach(object IN LISTS OBJECTS)
   execute_process(COMMAND "${OBJDUMP}" -d --no-show-raw-insn "${object}" OUTPUT_VARIABLE code
                   RESULT_VARIABLE objdump_result ERROR_VARIABLE objdump_error)
   if(NOT objdump_result EQUAL 0)
-    message(FATAL_ERROR "CheckJetVariant: ${OBJDUMP} failed on ${object}: ${objdump_error}")
+    message(FATAL_ERROR "CheckVariantObject: ${OBJDUMP} failed on ${object}: ${objdump_error}")
   endif()
   string(REPLACE "\n" ";" lines "${code}")
   set(in_initializer FALSE)
@@ -60,11 +61,11 @@ foreach(object IN LISTS OBJECTS)
         set(in_initializer FALSE)
       endif()
     elseif(in_initializer AND line MATCHES "%[xyz]mm")
-      message(FATAL_ERROR "CheckJetVariant: the static initializer of ${object} uses a vector "
+      message(FATAL_ERROR "CheckVariantObject: the static initializer of ${object} uses a vector "
                           "register, which would run on every CPU at load time:\n  ${line}")
     endif()
     if(line MATCHES "[ \t]vf(n?)m(add|sub)")
-      message(FATAL_ERROR "CheckJetVariant: ${object} contains a fused multiply-add, which "
+      message(FATAL_ERROR "CheckVariantObject: ${object} contains a fused multiply-add, which "
                           "rounds differently from the baseline:\n  ${line}")
     endif()
   endforeach()
