@@ -702,9 +702,10 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     return Vector3<T>(T(v[0]), cs * v[1] - sn * v[2], sn * v[1] + cs * v[2]);
   };
   auto perp = [](const Vector3<T>& v) { return Vector3<T>(T(0.0), -v[2], v[1]); };  // x̂ × v
-  auto mirror = [](double sigma, Vector3<T>* v) {
-    if (sigma < 0.0) (*v)[1] = -(*v)[1];
-  };
+  // The right wing's vectors are the left's with y negated: a multiplication by sigma = ±1
+  // (exact, so the same bits as a negation), not a branch on it, which in the strip loop cost
+  // ~5 % of a second of flight.
+  auto mirror = [](double sigma, Vector3<T>* v) { (*v)[1] *= sigma; };
   internal::PointMotion<T> com[2][2];  // per wing, segment (0 humerus, 1 radius)
   Matrix3<T> inertia_B[2][2];
   T cs[2][2], sn[2][2];
