@@ -378,33 +378,44 @@ class DynamicsWorkspace {
 
 namespace internal {
 
-// In-place Cholesky solve of the leading n × n block of a (n <= 7): a x = b, b overwritten.
+// In-place solve of the leading n × n block of a symmetric positive definite a (n <= 7):
+// a x = b, b overwritten. Factors a = L D Lᵀ (L unit lower triangular, kept below the
+// diagonal; D's reciprocals kept on it): no square root, and one division per column, so that
+// the chain of dependent operations the factorization and the substitutions are made of (their
+// cost on a 6 x 6 system, not the arithmetic) holds n divisions instead of n square roots and
+// 3n divisions. Returns false if a pivot is not positive.
 template <typename T>
 bool CholeskySolve(Eigen::Matrix<T, 7, 7>* a, Eigen::Matrix<T, 7, 1>* b, int n) {
   Eigen::Matrix<T, 7, 7>& l = *a;
+  T d[7];  // the pivots D_jj
   for (int j = 0; j < n; ++j) {
-    T d = l(j, j);
-    for (int k = 0; k < j; ++k) d -= l(j, k) * l(j, k);
-    if (!(Value(d) > 0.0)) return false;
-    using std::sqrt;
-    l(j, j) = sqrt(d);
-    const T inv = 1.0 / l(j, j);
+    T w[7];  // w_k = L_jk D_kk, k < j
+    T djj = l(j, j);
+    for (int k = 0; k < j; ++k) {
+      w[k] = l(j, k) * d[k];
+      djj -= l(j, k) * w[k];
+    }
+    if (!(Value(djj) > 0.0)) return false;
+    d[j] = djj;
+    const T inv = 1.0 / djj;
+    l(j, j) = inv;
     for (int i = j + 1; i < n; ++i) {
       T s = l(i, j);
-      for (int k = 0; k < j; ++k) s -= l(i, k) * l(j, k);
+      for (int k = 0; k < j; ++k) s -= l(i, k) * w[k];
       l(i, j) = s * inv;
     }
   }
   Eigen::Matrix<T, 7, 1>& x = *b;
-  for (int i = 0; i < n; ++i) {
+  for (int i = 0; i < n; ++i) {  // L y = b
     T s = x[i];
     for (int k = 0; k < i; ++k) s -= l(i, k) * x[k];
-    x[i] = s / l(i, i);
+    x[i] = s;
   }
-  for (int i = n - 1; i >= 0; --i) {
+  for (int i = 0; i < n; ++i) x[i] *= l(i, i);  // D z = y
+  for (int i = n - 1; i >= 0; --i) {  // Lᵀ x = z
     T s = x[i];
     for (int k = i + 1; k < n; ++k) s -= l(k, i) * x[k];
-    x[i] = s / l(i, i);
+    x[i] = s;
   }
   return true;
 }
@@ -702,10 +713,16 @@ bool EvaluateDynamics(const PlantModel& model, const PlantOptions& options,
     return Vector3<T>(T(v[0]), cs * v[1] - sn * v[2], sn * v[1] + cs * v[2]);
   };
   auto perp = [](const Vector3<T>& v) { return Vector3<T>(T(0.0), -v[2], v[1]); };  // x̂ × v
-  // The right wing's vectors are the left's with y negated: a multiplication by sigma = ±1
-  // (exact, so the same bits as a negation), not a branch on it, which in the strip loop cost
-  // ~5 % of a second of flight.
-  auto mirror = [](double sigma, Vector3<T>* v) { (*v)[1] *= sigma; };
+  // The right wing's vectors are the left's with y negated. For doubles a multiplication by
+  // sigma = ±1 (exact, so the same bits as a negation), not a branch on it, which was the strip
+  // loop's hottest line; a Jet keeps the branch (multiplying its 25 parts by 1 costs more).
+  auto mirror = [](double sigma, Vector3<T>* v) {
+    if constexpr (kIsDouble) {
+      (*v)[1] *= sigma;
+    } else if (sigma < 0.0) {
+      (*v)[1] = -(*v)[1];
+    }
+  };
   internal::PointMotion<T> com[2][2];  // per wing, segment (0 humerus, 1 radius)
   Matrix3<T> inertia_B[2][2];
   T cs[2][2], sn[2][2];

@@ -64,6 +64,40 @@ VectorX Rhs(const PlantModel& model, const PlantOptions& options, const VectorX&
 constexpr int kJetSize = 75;  // nx + nu for the Aerobat (3 sites per wing)
 using Jet = ceres::Jet<double, kJetSize>;
 
+// The mass-matrix solve (an L D Lᵀ factorization of the leading n x n block): the solution of
+// random symmetric positive definite systems of every size to round-off, the block beyond n
+// ignored, and a matrix that is not positive definite refused.
+TEST(PlantDynamics, MassMatrixSolveSolvesPositiveDefiniteSystemsAndRefusesOthers) {
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> entry(-1.0, 1.0);
+  for (int n = 1; n <= 7; ++n) {
+    for (int trial = 0; trial < 20; ++trial) {
+      Eigen::Matrix<double, 7, 7> g;
+      for (int i = 0; i < 49; ++i) g.data()[i] = entry(rng);
+      // A G Gᵀ + 0.1 I block, padded with junk the solve must not read.
+      Eigen::Matrix<double, 7, 7> a = Eigen::Matrix<double, 7, 7>::Constant(1e300);
+      a.topLeftCorner(n, n) = g.topLeftCorner(n, n) * g.topLeftCorner(n, n).transpose() +
+                              0.1 * Eigen::MatrixXd::Identity(n, n);
+      Eigen::Matrix<double, 7, 1> b = Eigen::Matrix<double, 7, 1>::Constant(7.0);
+      for (int i = 0; i < n; ++i) b[i] = entry(rng);
+      const Eigen::MatrixXd a_n = a.topLeftCorner(n, n);
+      const Eigen::VectorXd b_n = b.head(n);
+      Eigen::Matrix<double, 7, 7> factor = a;
+      Eigen::Matrix<double, 7, 1> x = b;
+      ASSERT_TRUE(internal::CholeskySolve<double>(&factor, &x, n)) << n;
+      const Eigen::VectorXd residual = a_n * x.head(n) - b_n;
+      const double scale = a_n.norm() * x.head(n).norm() + b_n.norm();
+      EXPECT_LT(residual.norm(), 1e-13 * scale) << "n " << n << " trial " << trial;
+      for (int i = n; i < 7; ++i) EXPECT_EQ(x[i], 7.0);  // untouched beyond n
+    }
+  }
+  // Indefinite: eigenvalues 3 and -1.
+  Eigen::Matrix<double, 7, 7> a = Eigen::Matrix<double, 7, 7>::Identity();
+  a.topLeftCorner(2, 2) << 1.0, 2.0, 2.0, 1.0;
+  Eigen::Matrix<double, 7, 1> b = Eigen::Matrix<double, 7, 1>::Ones();
+  EXPECT_FALSE(internal::CholeskySolve<double>(&a, &b, 2));
+}
+
 TEST(PlantDynamics, JetRightHandSideEqualsDoubleAndMatchesFiniteDifferences) {
   const PlantModel& model = Model();
   ASSERT_EQ(model.nx() + model.nu(), kJetSize);
