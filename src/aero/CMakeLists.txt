@@ -17,8 +17,8 @@ if(PRIMER_AERO_VARIANTS)
     string(TOLOWER ${variant} lower)
     set(isa_flags -mavx2)
     if(variant STREQUAL "Avx512")
-      # Eigen refuses -mavx512f without -mfma (its bug 1638); -ffp-contract=off keeps GCC from fusing, and
-      # CheckVariantObject.cmake fails the build on any FMA instruction.
+      # Eigen refuses -mavx512f without -mfma (its bug 1638); -ffp-contract=off keeps GCC
+      # from fusing, and CheckVariantObject.cmake fails the build on any FMA instruction.
       set(isa_flags -mavx512f -mfma)
     endif()
     add_library(primer_aero_kernels_${lower} OBJECT aero_kernels_variant.cc)

@@ -18,10 +18,11 @@
 /// lane-wise (add, multiply, divide, square root, copysign, absolute value: each correctly
 /// rounded per lane), the sums keep their order, and no variant contains a fused multiply-add
 /// (-ffp-contract=off; cmake/CheckVariantObject.cmake fails the build on any). The test
-/// AeroCode.EveryVariantMatchesTheBaselineBitForBit holds the build to it, and a simulated
-/// second of flight is compared bit for bit across codes. Why the variants' objects are safe
-/// to link next to the baseline is jet_code.h's "Why this is safe to link" (each entry
-/// `flatten`ed, no mergeable symbol, checked at build time). No type crosses the boundary but
+/// AeroCode.EveryVariantMatchesTheBaselineBitForBit holds the build to it, and
+/// Simulate.EveryAeroCodeFliesTheSameBits compares a simulated flight bit for bit across
+/// codes. Why the variants' objects are safe to link next to the baseline is jet_code.h's
+/// "Why this is safe to link" (each entry `flatten`ed, no mergeable symbol, checked at build
+/// time). No type crosses the boundary but
 /// doubles, pointers and QuasiSteadyFit (eight doubles).
 ///
 /// ## Choosing

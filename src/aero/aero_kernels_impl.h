@@ -4,8 +4,9 @@
 /// The bodies of the aerodynamic kernels (aero_code.h), included by aero_code.cc (the
 /// baseline) and aero_kernels_variant.cc (compiled once per instruction set). Plain loops over
 /// doubles (the matrix-vector product with fixed-size Eigen): what GCC vectorizes for whichever
-/// vector width the translation unit is compiled for. Both translation units are compiled with -fno-math-errno, so that std::sqrt
-/// is the vector instruction (correctly rounded either way; its argument is positive here).
+/// vector width the translation unit is compiled for. Both translation units are compiled with
+/// -fno-math-errno, so that std::sqrt is the vector instruction (correctly rounded either way;
+/// its argument is positive here).
 
 #include <cmath>
 

@@ -227,8 +227,9 @@ inline void MatVecDynamic(const double* __restrict a, Eigen::Index rows, Eigen::
 // y = A x for a double matrix and a T vector, without allocating. Every T sums row i in the
 // same order (k = 0, 1, ..., cols-1; no Eigen product, whose reduction order is its own), so
 // the double and Jet paths agree bit for bit. For double, the Aerobat's 16 stations take the
-// kernel of the process's instruction set (aero_code.h; the same bits whichever). For a Jet, a row's sum is accumulated in a local (value and derivative
-// in registers) rather than in y. x and y must not alias.
+// kernel of the process's instruction set (aero_code.h; the same bits whichever). For a Jet, a
+// row's sum is accumulated in a local (value and derivative in registers) rather than in y.
+// x and y must not alias.
 template <typename T, typename In, typename Out>
 void MatVec(const MatrixX& a, const In& x, Out&& y) {
   const Eigen::Index rows = a.rows(), cols = a.cols();

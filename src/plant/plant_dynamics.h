@@ -379,11 +379,12 @@ class DynamicsWorkspace {
 namespace internal {
 
 // In-place solve of the leading n × n block of a symmetric positive definite a (n <= 7):
-// a x = b, b overwritten. Factors a = L D Lᵀ (L unit lower triangular, kept below the
-// diagonal; D's reciprocals kept on it): no square root, and one division per column, so that
-// the chain of dependent operations the factorization and the substitutions are made of (their
-// cost on a 6 x 6 system, not the arithmetic) holds n divisions instead of n square roots and
-// 3n divisions. Returns false if a pivot is not positive.
+// a x = b, b overwritten. Factors a = L D Lᵀ (the square-root-free Cholesky; L unit lower
+// triangular, kept below the diagonal; D's reciprocals kept on it): no square root and one
+// division per column, so the chain of dependent operations that the factorization and the
+// substitutions are made of (their cost on a 6 x 6 system, not the arithmetic) holds n
+// divisions instead of n square roots and 3n divisions. Returns false if a pivot is not
+// positive.
 template <typename T>
 bool CholeskySolve(Eigen::Matrix<T, 7, 7>* a, Eigen::Matrix<T, 7, 1>* b, int n) {
   Eigen::Matrix<T, 7, 7>& l = *a;
