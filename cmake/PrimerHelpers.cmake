@@ -145,3 +145,34 @@ function(primer_add_variant_object owner objects variant)
   target_sources(${owner} PRIVATE $<TARGET_OBJECTS:${objects}>)
   add_dependencies(${owner} ${objects}_check)
 endfunction()
+
+# primer_add_isa_variants(<owner> <name> SOURCE <file> DEFINE <macro> HAVE <prefix>
+#                         [DEPS ...] [DEFINITIONS ...] [OPTIONS ...])
+# The same source compiled again for AVX2 and for AVX-512 next to the baseline build
+# (control/jet_code.h, aero/aero_code.h): for each, an object library <owner>_<name>_avx2 /
+# _avx512 built from SOURCE with <macro>=Avx2 / Avx512, the ISA flags, -ffp-contract=off (no
+# fused multiply-add: the results must round as the baseline's) and the extra DEFINITIONS and
+# OPTIONS, linked against DEPS, checked and linked into <owner> (primer_add_variant_object),
+# which is compiled with <prefix>_AVX2 / <prefix>_AVX512 defined.
+function(primer_add_isa_variants owner name)
+  cmake_parse_arguments(ARG "" "SOURCE;DEFINE;HAVE" "DEPS;DEFINITIONS;OPTIONS" ${ARGN})
+  foreach(variant Avx2 Avx512)
+    string(TOLOWER ${variant} lower)
+    string(TOUPPER ${variant} upper)
+    set(isa_flags -mavx2)
+    if(variant STREQUAL "Avx512")
+      # Eigen refuses -mavx512f without -mfma (its bug 1638); -ffp-contract=off keeps GCC
+      # from fusing, and CheckVariantObject.cmake fails the build on any FMA instruction.
+      set(isa_flags -mavx512f -mfma)
+    endif()
+    set(objects ${owner}_${name}_${lower})
+    add_library(${objects} OBJECT ${ARG_SOURCE})
+    primer_configure_target(${objects})
+    target_include_directories(${objects} PRIVATE "${PROJECT_SOURCE_DIR}/src")
+    target_link_libraries(${objects} PRIVATE ${ARG_DEPS})
+    target_compile_definitions(${objects} PRIVATE ${ARG_DEFINE}=${variant} ${ARG_DEFINITIONS})
+    target_compile_options(${objects} PRIVATE ${isa_flags} -ffp-contract=off ${ARG_OPTIONS})
+    primer_add_variant_object(${owner} ${objects} ${variant})
+    target_compile_definitions(${owner} PRIVATE ${ARG_HAVE}_${upper})
+  endforeach()
+endfunction()

@@ -30,29 +30,12 @@ endif()
 # The predictor's Jet Jacobian of the plant (cmake/PrimerHelpers.cmake).
 primer_inline_hot_path(plant_predictor.cc jet_code.cc)
 
-# The same Jet passes for AVX2 and AVX-512 (control/jet_code.h): one object library per
-# variant, each object checked for symbols the linker could merge with the baseline's.
+# The same Jet passes for AVX2 and AVX-512 (control/jet_code.h; cmake/PrimerHelpers.cmake).
+# The baseline's alignment (16 bytes, SSE2) for Eigen's fixed-size objects, so that a Jet, a
+# workspace or a model has the same layout in both builds (jet_code.h, "Layout").
 if(PRIMER_JET_VARIANTS)
-  foreach(variant Avx2 Avx512)
-    string(TOLOWER ${variant} lower)
-    set(isa_flags -mavx2)
-    if(variant STREQUAL "Avx512")
-      # Eigen refuses -mavx512f without -mfma (its bug 1638); -ffp-contract=off below keeps
-      # GCC from fusing, and CheckVariantObject.cmake fails the build on any FMA instruction.
-      set(isa_flags -mavx512f -mfma)
-    endif()
-    add_library(primer_control_jet_${lower} OBJECT jet_code_variant.cc)
-    primer_configure_target(primer_control_jet_${lower})
-    target_include_directories(primer_control_jet_${lower} PRIVATE "${PROJECT_SOURCE_DIR}/src")
-    target_link_libraries(primer_control_jet_${lower} PRIVATE primer::plant Eigen3::Eigen
-                          Ceres::ceres)
-    # The baseline's alignment (16 bytes, SSE2) for Eigen's fixed-size objects, so that a Jet,
-    # a workspace or a model has the same layout in both builds (jet_code.h, "Layout").
-    target_compile_definitions(primer_control_jet_${lower} PRIVATE PRIMER_JET_VARIANT=${variant}
-                               EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
-    target_compile_options(primer_control_jet_${lower} PRIVATE ${isa_flags} -ffp-contract=off)
-    primer_add_variant_object(primer_control primer_control_jet_${lower} ${variant})
-    string(TOUPPER ${variant} upper)
-    target_compile_definitions(primer_control PRIVATE PRIMER_HAVE_JET_${upper})
-  endforeach()
+  primer_add_isa_variants(primer_control jet SOURCE jet_code_variant.cc
+    DEFINE PRIMER_JET_VARIANT HAVE PRIMER_HAVE_JET
+    DEPS primer::plant Eigen3::Eigen Ceres::ceres
+    DEFINITIONS EIGEN_MAX_ALIGN_BYTES=16 EIGEN_MAX_STATIC_ALIGN_BYTES=16)
 endif()
